@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(chaindyn VERSION 0.1.0 LANGUAGES CXX)
+
+# ---- build type and flags -----------------------------------------------------------
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CHAINDYN_NATIVE "Compile for the build machine's CPU (-march=native); off for portable images" OFF)
+option(CHAINDYN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(CHAINDYN_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(CHAINDYN_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(CHAINDYN_WITH_DART "Compare against DART (libdart-dev) in chaindyn_bench" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+if(CHAINDYN_NATIVE)
+  add_compile_options(-march=native)
+else()
+  # x86-64-v2 runs on every x86-64 CPU of the last decade; portable for the container image.
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    add_compile_options(-march=x86-64-v2)
+  endif()
+endif()
+if(CHAINDYN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+
+# ---- the parts, bottom-up (arrows only point down, see docs/ARCHITECTURE.md) ----------
+# Each part owns its CMakeLists.txt; a part appears in the build once its folder has one.
+foreach(part core core/urdf render api server tools)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
+
+if(CHAINDYN_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(CHAINDYN_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,4 @@
+file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(BENCH_SOURCES)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,117 @@
+#include "core/inverse_dynamics.hpp"
+
+#include "core/checks.hpp"
+
+namespace chaindyn {
+
+Loads Loads::Of(const Model& model) {
+  Loads l;
+  l.gravity = model.gravity;
+  return l;
+}
+
+namespace detail {
+
+int CheckLoads(const Model& model, const Loads& loads) {
+  CheckFinite3("gravity", loads.gravity);
+  CheckFinite6("f_tip", loads.f_tip);
+  const int tip = loads.tip_frame < 0 ? model.tip_frame : loads.tip_frame;
+  CheckFrameIndex("tip_frame", model, tip);
+  return tip;
+}
+
+void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Vector3d& gravity,
+          const Vector6d& f_tip, int tip_frame, InverseDynamicsTerms* terms) {
+  const int n = model.dof();
+  if (terms) terms->links.resize(n);
+
+  Vector6d Vd0;  // Vdot_0 = (0, -g)
+  Vd0 << Vector3d::Zero(), -gravity;
+
+  // ---- forward iterations, base to tip --------------------------------------------------
+  for (int i = 0; i < n; ++i) {
+    const Joint& joint = model.joints[i];
+    const Vector6d& Ai = joint.A;
+    const int p = model.parent[i];
+
+    // T_{i-1,i} = M_{i-1,i} exp([A_i] q_i); its inverse is the book's T_{i,i-1}
+    const SE3& Ti = data.T[i] = model.M[i] * JointMotion(joint, q[i]);
+
+    // V_i = [Ad_{T_{i,i-1}}] V_{i-1} + A_i qd_i
+    const Vector6d Ai_qdi = Ai * qd[i];
+    Vector6d AdV;
+    if (p < 0) AdV.setZero(); else AdV = Ti.AdInv(data.V[p]);
+    const Vector6d& Vi = data.V[i] = AdV + Ai_qdi;
+
+    // Vdot_i = [Ad_{T_{i,i-1}}] Vdot_{i-1} + [ad_{V_i}] A_i qd_i + A_i qdd_i
+    const Vector6d AdVd = Ti.AdInv(p < 0 ? Vd0 : data.Vd[p]);
+    const Vector6d adVAqd = ad(Vi, Ai_qdi);
+    const Vector6d& Vdi = data.Vd[i] = AdVd + adVAqd + Ai * qdd[i];
+
+    // Rigid-body part of F_i: G_i Vdot_i - [ad_{V_i}]^T G_i V_i (outboard wrenches added below)
+    const BodyInertia& Gi = model.G[i];
+    const Vector6d GVd = Gi * Vdi;
+    const Vector6d gyro = -adT(Vi, Gi * Vi);
+    data.F[i] = GVd + gyro;
+
+    if (terms) {
+      LinkTerms& t = terms->links[i];
+      t.twist_from_parent = AdV;
+      t.twist_added = Ai_qdi;
+      t.V = Vi;
+      t.accel_from_parent = AdVd;
+      t.velocity_product = adVAqd;
+      t.accel_added = Ai * qdd[i];
+      t.Vd = Vdi;
+      t.inertial = GVd;
+      t.gyroscopic = gyro;
+      t.rigid_body = data.F[i];
+      t.wrench_outboard.setZero();
+      t.wrench_tip.setZero();
+    }
+  }
+
+  // F_{n+1} = F_tip, carried to the body b that holds the tip frame: [Ad_{T_{n+1,b}}]^T F_tip
+  const Frame& tip = model.frames[tip_frame];
+  if (tip.body >= 0) {
+    const Vector6d Ftip_b = tip.placement.AdInvT(f_tip);
+    data.F[tip.body] += Ftip_b;
+    if (terms) terms->links[tip.body].wrench_tip = Ftip_b;
+  }
+
+  // ---- backward iterations, tip to base -------------------------------------------------
+  for (int i = n - 1; i >= 0; --i) {
+    // F_i is complete: its children have added [Ad_{T_{i+1,i}}]^T F_{i+1} to it
+    // tau_i = F_i^T A_i
+    data.tau[i] = data.F[i].dot(model.joints[i].A);
+    const int p = model.parent[i];
+    if (p >= 0) {
+      const Vector6d AdTF = data.T[i].AdInvT(data.F[i]);
+      data.F[p] += AdTF;
+      if (terms) terms->links[p].wrench_outboard += AdTF;
+    }
+    if (terms) {
+      terms->links[i].F = data.F[i];
+      terms->links[i].tau = data.tau[i];
+    }
+  }
+}
+
+}  // namespace detail
+
+const VectorXd& InverseDynamics(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd) {
+  return InverseDynamics(model, data, q, qd, qdd, Loads::Of(model));
+}
+
+const VectorXd& InverseDynamics(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd,
+                                const Loads& loads, InverseDynamicsTerms* terms) {
+  const int n = model.dof();
+  CheckJointVector("q", q, n);
+  CheckJointVector("qd", qd, n);
+  CheckJointVector("qdd", qdd, n);
+  const int tip = detail::CheckLoads(model, loads);
+  detail::Rnea(model, data, q, qd, qdd, loads.gravity, loads.f_tip, tip, terms);
+  return data.tau;
+}
+
+}  // namespace chaindyn
