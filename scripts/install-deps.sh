@@ -17,9 +17,11 @@ BUILD_PKGS=(
   libdart-dev libdart-utils-urdf-dev libdart-external-ikfast-dev
   curl
 )
+# What the chaindyn-server binary needs at run time (the Dockerfile's runtime stage; proven
+# by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm). curl: HEALTHCHECK.
 RUNTIME_PKGS=(
   liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16
-  ca-certificates
+  ca-certificates curl
 )
 
 if [[ "${1:-}" == "--runtime" ]]; then PKGS=("${RUNTIME_PKGS[@]}"); else PKGS=("${BUILD_PKGS[@]}"); fi
