@@ -13,6 +13,7 @@ Data::Data(const Model& model) : n(model.dof()), ldlt(model.dof()) {
   tau = VectorXd::Zero(n);
   Mq = MatrixXd::Zero(n, n);
   Ic.assign(nb, Matrix6d::Zero());
+  Ycrb.assign(nb, BodyInertia());
   S0.assign(nb, Vector6d::Zero());
   IA.assign(nb, Matrix6d::Zero());
   pA.assign(nb, Vector6d::Zero());
@@ -25,7 +26,8 @@ Data::Data(const Model& model) : n(model.dof()), ldlt(model.dof()) {
   zeros = VectorXd::Zero(n);
   ei = VectorXd::Zero(n);
   J = Matrix6Xd::Zero(6, n);
-  for (VectorXd* v : {&k1q, &k1v, &k2q, &k2v, &k3q, &k3v, &k4q, &k4v, &qtmp, &vtmp, &tau_total})
+  for (VectorXd* v : {&k1q, &k1v, &k2q, &k2v, &k3q, &k3v, &k4q, &k4v, &qtmp, &vtmp, &tau_total, &sim_q,
+                      &sim_qd, &sim_tau})
     *v = VectorXd::Zero(n);
 }
 

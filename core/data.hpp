@@ -31,6 +31,7 @@ struct Data {
   // --- mass matrix and forward dynamics --------------------------------------------------
   MatrixXd Mq;                // M(q) (n x n)
   std::vector<Matrix6d> Ic;   // composite rigid-body inertias (CRBA)
+  std::vector<BodyInertia> Ycrb;  // composite rigid-body inertia of the subtree of i, in the base frame (CRBA)
   std::vector<Vector6d> S0;   // A_i expressed in the base frame / scratch 6-vectors
   std::vector<Matrix6d> IA;   // articulated-body inertias (ABA)
   std::vector<Vector6d> pA;   // articulated bias wrenches (ABA)
@@ -49,6 +50,7 @@ struct Data {
 
   // --- integrators scratch (state vectors of size n) -------------------------------------
   VectorXd k1q, k1v, k2q, k2v, k3q, k3v, k4q, k4v, qtmp, vtmp, tau_total;
+  VectorXd sim_q, sim_qd, sim_tau;  // Simulate: current state (q, qd) and the torque function's tau
 };
 
 }  // namespace chaindyn

@@ -1,0 +1,42 @@
+#include "core/bias_forces.hpp"
+
+#include "core/checks.hpp"
+#include "core/inverse_dynamics.hpp"
+
+namespace chaindyn {
+
+namespace {
+int DefaultTip(const Model& model) { return model.tip_frame < 0 ? 0 : model.tip_frame; }
+}  // namespace
+
+const VectorXd& VelQuadraticForces(const Model& model, Data& data, VecIn q, VecIn qd) {
+  const int n = model.dof();
+  CheckJointVector("q", q, n);
+  CheckJointVector("qd", qd, n);
+  // c(q, qd) = ID(q, qd, 0) with g = 0, F_tip = 0
+  data.zeros.setZero();
+  detail::Rnea(model, data, q, qd, data.zeros, Vector3d::Zero(), Vector6d::Zero(), DefaultTip(model), nullptr);
+  return data.tau;
+}
+
+const VectorXd& GravityForces(const Model& model, Data& data, VecIn q, const Vector3d& gravity) {
+  CheckJointVector("q", q, model.dof());
+  CheckFinite3("gravity", gravity);
+  // g(q) = ID(q, 0, 0) with gravity, F_tip = 0
+  data.zeros.setZero();
+  detail::Rnea(model, data, q, data.zeros, data.zeros, gravity, Vector6d::Zero(), DefaultTip(model), nullptr);
+  return data.tau;
+}
+
+const VectorXd& EndEffectorForces(const Model& model, Data& data, VecIn q, const Vector6d& f_tip, int tip_frame) {
+  CheckJointVector("q", q, model.dof());
+  CheckFinite6("f_tip", f_tip);
+  const int tip = tip_frame < 0 ? model.tip_frame : tip_frame;
+  CheckFrameIndex("tip_frame", model, tip);
+  // J^T F_tip = ID(q, 0, 0) with g = 0 and F_tip
+  data.zeros.setZero();
+  detail::Rnea(model, data, q, data.zeros, data.zeros, Vector3d::Zero(), f_tip, tip, nullptr);
+  return data.tau;
+}
+
+}  // namespace chaindyn

@@ -1,0 +1,63 @@
+#include "core/energy.hpp"
+
+#include "core/checks.hpp"
+#include "core/forward_kinematics.hpp"
+
+namespace chaindyn {
+
+namespace {
+
+// K = sum_i 1/2 V_i^T G_i V_i, from data.V.
+double KineticFromTwists(const Model& model, const Data& data) {
+  double K = 0;
+  for (int i = 0; i < model.dof(); ++i) K += data.V[i].dot(model.G[i] * data.V[i]);
+  return 0.5 * K;
+}
+
+// P = -g . sum_i m_i c_i(world) = -g . sum_i (R_{0,i} h_i + m_i p_{0,i}), from data.oMi.
+double PotentialFromPoses(const Model& model, const Data& data, const Vector3d& gravity) {
+  Vector3d mc = Vector3d::Zero();
+  for (int i = 0; i < model.dof(); ++i) {
+    const SE3& X = data.oMi[i];
+    mc.noalias() += X.R * model.G[i].h;
+    mc += model.G[i].m * X.p;
+  }
+  return -gravity.dot(mc);
+}
+
+}  // namespace
+
+double KineticEnergy(const Model& model, Data& data, VecIn q, VecIn qd) {
+  const int n = model.dof();
+  CheckJointVector("q", q, n);
+  CheckJointVector("qd", qd, n);
+  // forward recursion: V_i = [Ad_{T_{i,lambda(i)}}] V_lambda(i) + A_i qd_i
+  for (int i = 0; i < n; ++i) {
+    const SE3& Ti = data.T[i] = model.M[i] * JointMotion(model.joints[i], q[i]);
+    const int p = model.parent[i];
+    data.V[i] = model.joints[i].A * qd[i];
+    if (p >= 0) data.V[i] += Ti.AdInv(data.V[p]);
+  }
+  return KineticFromTwists(model, data);
+}
+
+double PotentialEnergy(const Model& model, Data& data, VecIn q, const Vector3d& gravity) {
+  CheckFinite3("gravity", gravity);
+  ForwardKinematics(model, data, q);  // checks q
+  return PotentialFromPoses(model, data, gravity);
+}
+
+namespace detail {
+
+double EnergyFromKinematics(const Model& model, Data& data, const Vector3d& gravity) {
+  // T_{0,i} = T_{0,lambda(i)} T_{lambda(i),i}
+  for (int i = 0; i < model.dof(); ++i) {
+    const int p = model.parent[i];
+    data.oMi[i] = p < 0 ? data.T[i] : data.oMi[p] * data.T[i];
+  }
+  return KineticFromTwists(model, data) + PotentialFromPoses(model, data, gravity);
+}
+
+}  // namespace detail
+
+}  // namespace chaindyn

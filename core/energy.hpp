@@ -1,0 +1,25 @@
+// chaindyn/core/energy.hpp — kinetic and potential energy of a kinematic tree
+// (Modern Robotics 8.1 and 8.2.1).
+//
+//   KineticEnergy   K = sum_i 1/2 V_i^T G_i V_i = 1/2 qd^T M(q) qd      (8.2.1, 8.3.3)
+//                   with V_i the twist of body i in {i} (computed by the forward recursion)
+//   PotentialEnergy P = -sum_i m_i g . c_i(q)                             (8.1)
+//                   with c_i the centre of mass of body i in the base frame, g in the base frame
+// Energies in J. q (rad | m), qd (rad/s | m/s): (n x 1); gravity (m/s^2).
+// The total E = K + P of an unactuated, undamped robot is constant in time.
+#pragma once
+
+#include "core/data.hpp"
+
+namespace chaindyn {
+
+double KineticEnergy(const Model& model, Data& data, VecIn q, VecIn qd);
+double PotentialEnergy(const Model& model, Data& data, VecIn q, const Vector3d& gravity);
+
+namespace detail {
+// K + P from data.T (T_{lambda(i),i}) and data.V (body twists) already filled by a forward pass
+// (e.g. detail::Aba); fills data.oMi. Unchecked.
+double EnergyFromKinematics(const Model& model, Data& data, const Vector3d& gravity);
+}  // namespace detail
+
+}  // namespace chaindyn

@@ -1,0 +1,36 @@
+// chaindyn/core/mass_matrix.hpp — the joint-space mass matrix M(q) of a kinematic tree
+// (Modern Robotics 8.3.3 and 8.2; Featherstone's composite rigid body algorithm).
+//
+//   tau = M(q) qdd + c(q, qd) + g(q) + J^T(q) F_tip                                 (8.1)
+//   M(q) (n x n) is symmetric positive definite when every moving subtree has mass.
+//   Units: M_ij in kg m^2 (revolute-revolute), kg m (mixed), kg (prismatic-prismatic).
+//
+// MassMatrixNaive — the book's way (8.3.3): column i of M is the inverse dynamics with
+//   qdd = e_i, qd = 0, g = 0, F_tip = 0. n recursions, O(n^2). Kept as the oracle.
+// MassMatrix — composite rigid body algorithm (CRBA), here in the base frame {0}:
+//   S_i   = [Ad_{T_{0,i}}] A_i                 screw axis of joint i in {0}
+//   Yc_i  = G_i^{0} + sum_{children j} Yc_j    composite inertia of the subtree of i in {0}
+//                                              (a rigid-body inertia: 10 parameters)
+//   F_i   = Yc_i S_i                           wrench to accelerate the subtree along S_i
+//   M_ji  = M_ij = S_j^T F_i  for j = i and every ancestor j of i; M_ji = 0 otherwise.
+// Both leave the full symmetric matrix in data.Mq and return it. q: (n x 1).
+// MassMatrix does not allocate.
+#pragma once
+
+#include "core/data.hpp"
+
+namespace chaindyn {
+
+const MatrixXd& MassMatrixNaive(const Model& model, Data& data, VecIn q);
+const MatrixXd& MassMatrix(const Model& model, Data& data, VecIn q);
+
+namespace detail {
+// CRBA, unchecked (q must have n finite entries). Fills data.T, data.oMi, data.S0, data.Ycrb, data.Mq.
+void Crba(const Model& model, Data& data, VecIn q);
+// The rigid-body inertia (m, h, I_o) given in {b}, expressed in {a} with X = T_{ab} = (R, p):
+//   m' = m,  h' = R h + m p,
+//   I_o' = R I_o R^T - [y][p] - [p][y] - m [p]^2,  y = R h   (parallel-axis theorem, 8.2.1)
+BodyInertia TransformInertia(const SE3& X, const BodyInertia& Y);
+}  // namespace detail
+
+}  // namespace chaindyn
