@@ -41,22 +41,27 @@ Matrix3d MatrixExp3(const Matrix3d& so3mat) {
 }
 
 Matrix3d MatrixLog3(const Matrix3d& R) {
-  const double acosinput = std::clamp((R.trace() - 1) / 2.0, -1.0, 1.0);
-  if (acosinput >= 1.0 - 1e-15) return Matrix3d::Zero();
-  if (acosinput <= -1.0 + 1e-12) {
-    // theta = pi: omega from the column of R + I with the largest diagonal entry (3.2.3.3).
-    Vector3d omg;
-    if (1 + R(2, 2) > 1e-6)
-      omg = (1.0 / std::sqrt(2 * (1 + R(2, 2)))) * Vector3d(R(0, 2), R(1, 2), 1 + R(2, 2));
-    else if (1 + R(1, 1) > 1e-6)
-      omg = (1.0 / std::sqrt(2 * (1 + R(1, 1)))) * Vector3d(R(0, 1), 1 + R(1, 1), R(2, 1));
-    else
-      omg = (1.0 / std::sqrt(2 * (1 + R(0, 0)))) * Vector3d(1 + R(0, 0), R(1, 0), R(2, 0));
-    return VecToso3(M_PI * omg.normalized());
+  // From Rodrigues (3.51): cos(theta) = (tr R - 1) / 2 and sin(theta) w = vec(R - R^T) / 2.
+  // theta = atan2(sin, cos) is accurate over all of [0, pi]; the book's acos((tr R - 1) / 2) loses
+  // half the digits near 0 and near pi (DEPARTURE from the book's code, same result).
+  const double c = std::clamp((R.trace() - 1) / 2.0, -1.0, 1.0);
+  const Vector3d sw = 0.5 * Vector3d(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
+  const double s = sw.norm();
+  if (s == 0 && c > 0) return Matrix3d::Zero();  // R = I
+  const double theta = std::atan2(s, c);
+  if (c > 0) {
+    // theta < pi/2: [w] theta = theta / sin(theta) * (R - R^T) / 2
+    return VecToso3((theta / s) * sw);
   }
-  const double theta = std::acos(acosinput);
-  // [w] theta = theta / (2 sin theta) (R - R^T)
-  return theta / (2.0 * std::sin(theta)) * (R - R.transpose());
+  // theta >= pi/2 (the book's theta = pi case, generalised): the symmetric part of (3.51) gives
+  //   (R + R^T) / 2 - cos(theta) I = (1 - cos(theta)) w w^T;
+  // take w from its column with the largest diagonal entry, and its sign from sin(theta) w.
+  const Matrix3d B = 0.5 * (R + R.transpose()) - c * Matrix3d::Identity();
+  Eigen::Index k;
+  B.diagonal().maxCoeff(&k);
+  Vector3d w = B.col(k).normalized();
+  if (w.dot(sw) < 0) w = -w;
+  return VecToso3(theta * w);
 }
 
 Matrix4d RpToTrans(const Matrix3d& R, const Vector3d& p) { return SE3(R, p).matrix(); }
@@ -129,11 +134,12 @@ Matrix4d MatrixLog6(const Matrix4d& T) {
   }
   const double theta = so3ToVec(omgmat).norm();
   const Matrix3d w = omgmat / theta;
-  // G^-1(theta) = I/theta - [w]/2 + (1/theta - cot(theta/2)/2)[w]^2   (3.92)
-  const Matrix3d Ginv = Matrix3d::Identity() / theta - w / 2.0 +
-                        (1.0 / theta - 1.0 / std::tan(theta / 2.0) / 2.0) * w * w;
+  // v theta = G^-1(theta) p theta with (3.92)
+  //   G^-1(theta) theta = I - [w] theta / 2 + (1 - (theta / 2) cot(theta / 2)) [w]^2
+  const double half = theta / 2.0;
+  const Matrix3d Ginv_theta = Matrix3d::Identity() - omgmat / 2.0 + (1.0 - half / std::tan(half)) * w * w;
   m.topLeftCorner<3, 3>() = omgmat;
-  m.topRightCorner<3, 1>() = Ginv * p * theta;
+  m.topRightCorner<3, 1>() = Ginv_theta * p;
   return m;
 }
 
@@ -162,7 +168,8 @@ double DistanceToSE3(const Matrix4d& T) {
   if (T.topLeftCorner<3, 3>().determinant() <= 0) return 1e9;
   m.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>().transpose() * T.topLeftCorner<3, 3>();
   m.topRightCorner<3, 1>().setZero();
-  return (m - Matrix4d::Identity()).norm() + T.bottomLeftCorner<1, 3>().norm();
+  // || [R^T R, 0; bottom row of T] - I ||_F (book code library); the bottom row counts once.
+  return (m - Matrix4d::Identity()).norm();
 }
 
 SE3 ExpScrew(const Vector6d& S, double theta) {
