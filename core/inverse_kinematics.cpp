@@ -1,0 +1,161 @@
+#include "core/inverse_kinematics.hpp"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+
+#include "core/checks.hpp"
+#include "core/forward_kinematics.hpp"
+#include "core/rigid_body_motions.hpp"
+
+namespace chaindyn {
+
+namespace {
+
+constexpr double kPinvCutoff = 1e-15;  // relative to the largest singular value (numpy's pinv rcond)
+
+void CheckTarget(const char* argument, const Matrix4d& T) {
+  if (!T.allFinite()) throw InvalidArgument(argument, std::string(argument) + " is not finite");
+  const double d = DistanceToSE3(T);
+  if (!(d < 1e-6))
+    throw InvalidArgument(argument, std::string(argument) +
+                                        " is not a rigid transform (rotation not orthonormal or bottom row not "
+                                        "[0 0 0 1]; distance " + std::to_string(d) + ")");
+}
+
+void CheckTolerances(double eomg, double ev, int max_iterations) {
+  if (!(eomg >= 0) || !std::isfinite(eomg)) throw InvalidArgument("eomg", "eomg must be finite and >= 0");
+  if (!(ev >= 0) || !std::isfinite(ev)) throw InvalidArgument("ev", "ev must be finite and >= 0");
+  if (max_iterations < 0) throw InvalidArgument("max_iterations", "max_iterations must be >= 0");
+}
+
+// dtheta = W diag(g(s_k)) U^T V for J = U S W^T with g(s) = s / (s^2 + lambda^2) (g = 1/s when
+// lambda = 0, and 0 below the pseudo-inverse cutoff). dtheta must be sized n.
+template <typename Svd>
+void SvdStep(const Svd& svd, const Vector6d& V, double lambda, Eigen::Ref<VectorXd> dtheta) {
+  const auto& s = svd.singularValues();
+  const auto& U = svd.matrixU();
+  const auto& W = svd.matrixV();
+  dtheta.setZero();
+  if (s.size() == 0) return;
+  const double cutoff = kPinvCutoff * s[0];
+  for (Eigen::Index k = 0; k < s.size(); ++k) {
+    if (lambda == 0 && !(s[k] > cutoff)) continue;
+    const double gk = lambda == 0 ? 1.0 / s[k] : s[k] / (s[k] * s[k] + lambda * lambda);
+    dtheta += W.col(k) * (gk * U.col(k).dot(V));
+  }
+}
+
+// The book's loop, shared by IKinBody and IKinSpace. `error` computes the error twist at theta,
+// `jacobian` the matching Jacobian.
+template <typename ErrorFn, typename JacobianFn>
+bool NewtonLoop(VectorXd& thetalist, double eomg, double ev, int max_iterations, ErrorFn error,
+                JacobianFn jacobian) {
+  Vector6d V = error(thetalist);
+  bool err = V.head<3>().norm() > eomg || V.tail<3>().norm() > ev;
+  Eigen::JacobiSVD<MatrixXd> svd;
+  VectorXd dtheta(thetalist.size());
+  for (int i = 0; err && i < max_iterations; ++i) {
+    // theta^{i+1} = theta^i + J^+(theta^i) V
+    svd.compute(jacobian(thetalist), Eigen::ComputeThinU | Eigen::ComputeThinV);
+    SvdStep(svd, V, 0.0, dtheta);
+    thetalist += dtheta;
+    V = error(thetalist);
+    err = V.head<3>().norm() > eomg || V.tail<3>().norm() > ev;
+  }
+  return !err;
+}
+
+void CheckList(const Matrix6Xd& list, const VectorXd& thetalist, const char* list_name) {
+  if (thetalist.size() != list.cols())
+    throw InvalidArgument("thetalist", "thetalist has " + std::to_string(thetalist.size()) + " entries, " +
+                                           list_name + " has " + std::to_string(list.cols()) + " columns");
+  if (!thetalist.allFinite()) throw InvalidArgument("thetalist", "thetalist is not finite");
+}
+
+}  // namespace
+
+bool IKinBody(const Matrix6Xd& Blist, const Matrix4d& M, const Matrix4d& T, VectorXd& thetalist, double eomg,
+              double ev, int max_iterations) {
+  CheckList(Blist, thetalist, "Blist");
+  CheckTarget("M", M);
+  CheckTarget("T", T);
+  CheckTolerances(eomg, ev, max_iterations);
+  return NewtonLoop(
+      thetalist, eomg, ev, max_iterations,
+      // [V_b] = log(T_sb^-1 T_sd)
+      [&](const VectorXd& th) -> Vector6d { return se3ToVec(MatrixLog6(TransInv(FKinBody(M, Blist, th)) * T)); },
+      [&](const VectorXd& th) { return JacobianBody(Blist, th); });
+}
+
+bool IKinSpace(const Matrix6Xd& Slist, const Matrix4d& M, const Matrix4d& T, VectorXd& thetalist, double eomg,
+               double ev, int max_iterations) {
+  CheckList(Slist, thetalist, "Slist");
+  CheckTarget("M", M);
+  CheckTarget("T", T);
+  CheckTolerances(eomg, ev, max_iterations);
+  return NewtonLoop(
+      thetalist, eomg, ev, max_iterations,
+      // V_s = [Ad_{T_sb}] log(T_sb^-1 T_sd)
+      [&](const VectorXd& th) -> Vector6d {
+        const Matrix4d Tsb = FKinSpace(M, Slist, th);
+        return Adjoint(Tsb) * se3ToVec(MatrixLog6(TransInv(Tsb) * T));
+      },
+      [&](const VectorXd& th) { return JacobianSpace(Slist, th); });
+}
+
+IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matrix4d& T_target, VecIn q0,
+                           const IKOptions& options) {
+  const int n = model.dof();
+  CheckFrameIndex("frame", model, frame);
+  CheckJointVector("q0", q0, n);
+  CheckTarget("T_target", T_target);
+  CheckTolerances(options.eomg, options.ev, options.max_iterations);
+  if (!(options.damping >= 0) || !std::isfinite(options.damping))
+    throw InvalidArgument("damping", "damping must be finite and >= 0");
+
+  IKResult result;
+  result.q = q0;
+  const auto clamp = [&](VectorXd& q) {
+    if (!options.clamp_to_limits) return;
+    for (int i = 0; i < n; ++i)
+      q[i] = std::clamp(q[i], model.joints[i].limits.lower, model.joints[i].limits.upper);
+  };
+  clamp(result.q);
+  const SE3 Td(T_target);
+
+  // The error twist at result.q: [V_b] = log(T_{0,f}^-1 T_d); V_s = [Ad_{T_{0,f}}] V_b.
+  // Leaves data.oMi at result.q for the Jacobian.
+  const auto error = [&]() -> Vector6d {
+    ForwardKinematics(model, data, result.q);
+    const Frame& f = model.frames[frame];
+    const SE3 oMf = f.body < 0 ? f.placement : data.oMi[f.body] * f.placement;
+    const Vector6d Vb = se3ToVec(MatrixLog6((oMf.inverse() * Td).matrix()));
+    return options.kind == JacobianKind::kBody ? Vb : oMf.Ad(Vb);
+  };
+
+  Eigen::JacobiSVD<MatrixXd> svd(6, n, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  VectorXd dq(n);
+  Vector6d V = error();
+  const auto converged = [&] {
+    result.error_omega = V.head<3>().norm();
+    result.error_v = V.tail<3>().norm();
+    return result.error_omega <= options.eomg && result.error_v <= options.ev;
+  };
+  result.success = converged();
+  while (!result.success && result.iterations < options.max_iterations) {
+    // q <- q + J^+ V  (or the damped step J^T (J J^T + lambda^2 I)^-1 V), J at the current q
+    detail::FrameJacobianFromKinematics(model, data, frame, options.kind);
+    svd.compute(data.J);
+    SvdStep(svd, V, options.damping, dq);
+    result.q += dq;
+    clamp(result.q);
+    ++result.iterations;
+    if (!result.q.allFinite()) break;  // cannot happen with a finite step; never loop on NaN
+    V = error();
+    result.success = converged();
+  }
+  return result;
+}
+
+}  // namespace chaindyn
