@@ -1,0 +1,230 @@
+#include "core/trajectory.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+#include "core/rigid_body_motions.hpp"
+
+namespace chaindyn {
+namespace {
+
+std::string ArgumentOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InvalidArgument& e) {
+    return e.argument();
+  }
+  return "no throw";
+}
+
+// Book code library examples.
+TEST(TimeScaling, BookExamples) {
+  EXPECT_NEAR(CubicTimeScaling(2, 0.6), 0.216, 1e-15);
+  EXPECT_NEAR(QuinticTimeScaling(2, 0.6), 0.16308, 1e-15);
+}
+
+TEST(TimeScaling, BoundaryConditions) {
+  for (double Tf : {0.1, 1.0, 7.5}) {
+    for (int method : {3, 5}) {
+      const TimeScalingSample a = TimeScaling(method, Tf, 0.0), b = TimeScaling(method, Tf, Tf);
+      EXPECT_EQ(a.s, 0.0);
+      EXPECT_EQ(b.s, 1.0);
+      EXPECT_EQ(a.sd, 0.0);
+      EXPECT_EQ(b.sd, 0.0);
+      // the limits from inside the interval
+      const double e = 1e-9 * Tf;
+      EXPECT_NEAR(TimeScaling(method, Tf, e).sd, 0.0, 1e-8 / Tf);
+      EXPECT_NEAR(TimeScaling(method, Tf, Tf - e).sd, 0.0, 1e-8 / Tf);
+      if (method == 5) {
+        EXPECT_NEAR(TimeScaling(5, Tf, e).sdd, 0.0, 1e-7 / (Tf * Tf));
+        EXPECT_NEAR(TimeScaling(5, Tf, Tf - e).sdd, 0.0, 1e-7 / (Tf * Tf));
+      } else {
+        // the cubic starts and stops with a jump in acceleration: +-6 / Tf^2
+        EXPECT_NEAR(TimeScaling(3, Tf, e).sdd, 6 / (Tf * Tf), 1e-6 / (Tf * Tf));
+        EXPECT_NEAR(TimeScaling(3, Tf, Tf - e).sdd, -6 / (Tf * Tf), 1e-6 / (Tf * Tf));
+      }
+      // symmetric: s(Tf - t) = 1 - s(t), and s(Tf / 2) = 1/2 with the peak velocity there
+      EXPECT_NEAR(TimeScaling(method, Tf, 0.3 * Tf).s + TimeScaling(method, Tf, 0.7 * Tf).s, 1.0, 1e-15);
+      EXPECT_NEAR(TimeScaling(method, Tf, Tf / 2).s, 0.5, 1e-15);
+      EXPECT_NEAR(TimeScaling(method, Tf, Tf / 2).sd, (method == 3 ? 1.5 : 1.875) / Tf, 1e-14 / Tf);  // 9.2.2.1
+      // clamped outside [0, Tf]
+      EXPECT_EQ(TimeScaling(method, Tf, -1.0).s, 0.0);
+      EXPECT_EQ(TimeScaling(method, Tf, 2 * Tf).s, 1.0);
+      EXPECT_EQ(TimeScaling(method, Tf, 2 * Tf).sd, 0.0);
+      EXPECT_EQ(TimeScaling(method, Tf, -1.0).sdd, 0.0);
+    }
+  }
+}
+
+// sdot and sddot against central differences of s and sdot.
+TEST(TimeScaling, DerivativesMatchFiniteDifferences) {
+  const double Tf = 2.3, h = 1e-6;
+  for (int method : {3, 5}) {
+    for (double t = 0.05; t < Tf - 0.05; t += 0.1) {
+      const TimeScalingSample x = TimeScaling(method, Tf, t);
+      const TimeScalingSample p = TimeScaling(method, Tf, t + h), m = TimeScaling(method, Tf, t - h);
+      EXPECT_NEAR(x.sd, (p.s - m.s) / (2 * h), 1e-9);
+      EXPECT_NEAR(x.sdd, (p.sd - m.sd) / (2 * h), 1e-8);
+      EXPECT_GE(x.s, 0.0);
+      EXPECT_LE(x.s, 1.0);
+      EXPECT_GE(x.sd, 0.0);  // monotone
+    }
+  }
+  EXPECT_NEAR(CubicTimeScaling(2.3, 0.7), TimeScaling(3, 2.3, 0.7).s, 0.0);
+  EXPECT_NEAR(QuinticTimeScaling(2.3, 0.7), TimeScaling(5, 2.3, 0.7).s, 0.0);
+}
+
+TEST(JointTrajectory, BookExample) {
+  VectorXd start(8), end(8);
+  start << 1, 0, 0, 1, 1, 0.2, 0, 1;
+  end << 1.2, 0.5, 0.6, 1.1, 2, 2, 0.9, 1;
+  MatrixXd expected(6, 8);
+  expected << 1, 0, 0, 1, 1, 0.2, 0, 1,                        //
+      1.0208, 0.052, 0.0624, 1.0104, 1.104, 0.3872, 0.0936, 1,  //
+      1.0704, 0.176, 0.2112, 1.0352, 1.352, 0.8336, 0.3168, 1,  //
+      1.1296, 0.324, 0.3888, 1.0648, 1.648, 1.3664, 0.5832, 1,  //
+      1.1792, 0.448, 0.5376, 1.0896, 1.896, 1.8128, 0.8064, 1,  //
+      1.2, 0.5, 0.6, 1.1, 2, 2, 0.9, 1;
+  const MatrixXd traj = JointTrajectory(start, end, 4, 6, 3);
+  ASSERT_EQ(traj.rows(), 6);
+  ASSERT_EQ(traj.cols(), 8);
+  EXPECT_LT((traj - expected).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+TEST(JointTrajectory, QuinticRowsAndEndpoints) {
+  const Eigen::Vector3d a(0.1, -2, 3), b(1.5, 0.5, -1);
+  const MatrixXd traj = JointTrajectory(a, b, 3.0, 31, 5);
+  EXPECT_EQ((traj.row(0).transpose() - a).norm(), 0.0);
+  EXPECT_LT((traj.row(30).transpose() - b).norm(), 1e-15);
+  for (int i = 0; i < 31; ++i) {
+    const double s = QuinticTimeScaling(3.0, 0.1 * i);
+    EXPECT_LT((traj.row(i).transpose() - (a + s * (b - a))).norm(), 1e-14);
+  }
+  // N = 2: just the endpoints
+  const MatrixXd two = JointTrajectory(a, b, 1.0, 2, 3);
+  EXPECT_EQ(two.rows(), 2);
+  EXPECT_LT((two.row(1).transpose() - b).norm(), 1e-15);
+}
+
+Matrix4d BookXstart() {
+  Matrix4d X;
+  X << 1, 0, 0, 1, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1;
+  return X;
+}
+Matrix4d BookXend() {
+  Matrix4d X;
+  X << 0, 0, 1, 0.1, 1, 0, 0, 0, 0, 1, 0, 4.1, 0, 0, 0, 1;
+  return X;
+}
+
+// Book code library ScrewTrajectory example (printed to 3 decimals).
+TEST(ScrewTrajectory, BookExample) {
+  const std::vector<Matrix4d> traj = ScrewTrajectory(BookXstart(), BookXend(), 5, 4, 3);
+  ASSERT_EQ(traj.size(), 4u);
+  Matrix4d x1, x2;
+  x1 << 0.904, -0.25, 0.346, 0.441, 0.346, 0.904, -0.25, 0.529, -0.25, 0.346, 0.904, 1.601, 0, 0, 0, 1;
+  x2 << 0.346, -0.25, 0.904, -0.117, 0.904, 0.346, -0.25, 0.473, -0.25, 0.904, 0.346, 3.274, 0, 0, 0, 1;
+  EXPECT_LT((traj[0] - BookXstart()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((traj[1] - x1).cwiseAbs().maxCoeff(), 5e-4);
+  EXPECT_LT((traj[2] - x2).cwiseAbs().maxCoeff(), 5e-4);
+  EXPECT_LT((traj[3] - BookXend()).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+// Book code library CartesianTrajectory example (method 5, printed to 3 decimals).
+TEST(CartesianTrajectory, BookExample) {
+  const std::vector<Matrix4d> traj = CartesianTrajectory(BookXstart(), BookXend(), 5, 4, 5);
+  ASSERT_EQ(traj.size(), 4u);
+  Matrix4d x1, x2;
+  x1 << 0.937, -0.214, 0.277, 0.811, 0.277, 0.937, -0.214, 0, -0.214, 0.277, 0.937, 1.651, 0, 0, 0, 1;
+  x2 << 0.277, -0.214, 0.937, 0.289, 0.937, 0.277, -0.214, 0, -0.214, 0.937, 0.277, 3.449, 0, 0, 0, 1;
+  EXPECT_LT((traj[0] - BookXstart()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((traj[1] - x1).cwiseAbs().maxCoeff(), 5e-4);
+  EXPECT_LT((traj[2] - x2).cwiseAbs().maxCoeff(), 5e-4);
+  EXPECT_LT((traj[3] - BookXend()).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+// Properties with independent truths: the screw path has X_start^-1 X_i = exp(s_i [S theta]) with a
+// fixed screw (so log(X_start^-1 X_i) is s_i times the full log); the Cartesian path moves the origin
+// on the straight line and turns about the fixed axis of R_start^T R_end.
+TEST(ScrewAndCartesianTrajectory, PathProperties) {
+  const Matrix4d Xs = BookXstart(), Xe = BookXend();
+  const int N = 11;
+  const double Tf = 2;
+  const std::vector<Matrix4d> screw = ScrewTrajectory(Xs, Xe, Tf, N, 5);
+  const std::vector<Matrix4d> cart = CartesianTrajectory(Xs, Xe, Tf, N, 5);
+  const Vector6d full = se3ToVec(MatrixLog6(TransInv(Xs) * Xe));
+  const Vector3d wfull = so3ToVec(MatrixLog3(Xs.topLeftCorner<3, 3>().transpose() * Xe.topLeftCorner<3, 3>()));
+  for (int i = 0; i < N; ++i) {
+    const double s = QuinticTimeScaling(Tf, Tf * i / (N - 1));
+    EXPECT_LT((se3ToVec(MatrixLog6(TransInv(Xs) * screw[i])) - s * full).norm(), 1e-12) << i;
+    EXPECT_LT(DistanceToSE3(screw[i]), 1e-14);
+    const Vector3d p = cart[i].topRightCorner<3, 1>();
+    const Vector3d p_line = Xs.topRightCorner<3, 1>() + s * (Xe.topRightCorner<3, 1>() - Xs.topRightCorner<3, 1>());
+    EXPECT_LT((p - p_line).norm(), 1e-14) << i;
+    const Matrix3d Rrel = Xs.topLeftCorner<3, 3>().transpose() * cart[i].topLeftCorner<3, 3>();
+    EXPECT_LT((so3ToVec(MatrixLog3(Rrel)) - s * wfull).norm(), 1e-12) << i;
+    // same rotations on both paths; different origins in between (the screw path is not straight)
+    EXPECT_LT((cart[i].topLeftCorner<3, 3>() - screw[i].topLeftCorner<3, 3>()).norm(), 1e-12);
+  }
+  EXPECT_GT((cart[5].topRightCorner<3, 1>() - screw[5].topRightCorner<3, 1>()).norm(), 0.1);
+}
+
+TEST(QuinticJointTrajectory, MatchesJointTrajectoryAndDerivatives) {
+  const Eigen::Vector4d a(0.1, -2, 3, 0), b(1.5, 0.5, -1, 0);
+  const double Tf = 1.7;
+  const QuinticJointTrajectory traj(a, b, Tf);
+  EXPECT_EQ(traj.dof(), 4);
+  const MatrixXd rows = JointTrajectory(a, b, Tf, 18, 5);
+  VectorXd q(4), qd(4), qdd(4), qp(4), qdp(4), qddp(4), qm(4), qdm(4), qddm(4);
+  for (int i = 0; i < 18; ++i) {
+    traj.Evaluate(Tf * i / 17, q, qd, qdd);
+    EXPECT_LT((q - rows.row(i).transpose()).norm(), 1e-14);
+  }
+  const double h = 1e-6;
+  for (double t = 0.05; t < Tf; t += 0.1) {
+    traj.Evaluate(t, q, qd, qdd);
+    traj.Evaluate(t + h, qp, qdp, qddp);
+    traj.Evaluate(t - h, qm, qdm, qddm);
+    EXPECT_LT((qd - (qp - qm) / (2 * h)).cwiseAbs().maxCoeff(), 1e-8);
+    EXPECT_LT((qdd - (qdp - qdm) / (2 * h)).cwiseAbs().maxCoeff(), 1e-7);
+  }
+  // rest to rest, clamped outside [0, Tf]
+  for (double t : {-5.0, 0.0}) {
+    traj.Evaluate(t, q, qd, qdd);
+    EXPECT_EQ((q - a).norm(), 0.0);
+    EXPECT_EQ(qd.norm() + qdd.norm(), 0.0);
+  }
+  for (double t : {Tf, Tf + 3, static_cast<double>(INFINITY)}) {
+    traj.Evaluate(t, q, qd, qdd);
+    EXPECT_EQ((q - b).norm(), 0.0);
+    EXPECT_EQ(qd.norm() + qdd.norm(), 0.0);
+  }
+}
+
+TEST(Trajectory, BadArguments) {
+  const Eigen::Vector2d a(0, 0), b(1, 1);
+  EXPECT_EQ(ArgumentOf([] { CubicTimeScaling(0, 0.5); }), "Tf");
+  EXPECT_EQ(ArgumentOf([] { QuinticTimeScaling(-1, 0.5); }), "Tf");
+  EXPECT_EQ(ArgumentOf([] { QuinticTimeScaling(NAN, 0.5); }), "Tf");
+  EXPECT_EQ(ArgumentOf([] { CubicTimeScaling(1, NAN); }), "t");
+  EXPECT_EQ(ArgumentOf([] { TimeScaling(4, 1, 0.5); }), "method");
+  EXPECT_EQ(ArgumentOf([&] { JointTrajectory(a, b, 0, 5, 3); }), "Tf");
+  EXPECT_EQ(ArgumentOf([&] { JointTrajectory(a, b, 1, 1, 3); }), "N");
+  EXPECT_EQ(ArgumentOf([&] { JointTrajectory(a, b, 1, 5, 4); }), "method");
+  EXPECT_EQ(ArgumentOf([&] { JointTrajectory(a, Eigen::Vector3d(1, 1, 1), 1, 5, 3); }), "thetaend");
+  EXPECT_EQ(ArgumentOf([&] { JointTrajectory(Eigen::Vector2d(NAN, 0), b, 1, 5, 3); }), "thetastart");
+  EXPECT_EQ(ArgumentOf([&] { ScrewTrajectory(BookXstart(), BookXend(), 5, 0, 3); }), "N");
+  EXPECT_EQ(ArgumentOf([&] { ScrewTrajectory(BookXstart(), BookXend(), 5, 4, 1); }), "method");
+  EXPECT_EQ(ArgumentOf([&] { CartesianTrajectory(BookXstart(), BookXend(), -5, 4, 3); }), "Tf");
+  Matrix4d bad = BookXend();
+  bad(0, 0) = 0.5;
+  EXPECT_EQ(ArgumentOf([&] { ScrewTrajectory(BookXstart(), bad, 5, 4, 3); }), "Xend");
+  EXPECT_EQ(ArgumentOf([&] { CartesianTrajectory(bad, BookXend(), 5, 4, 3); }), "Xstart");
+  EXPECT_EQ(ArgumentOf([&] { QuinticJointTrajectory(a, b, 0); }), "Tf");
+  EXPECT_EQ(ArgumentOf([&] { QuinticJointTrajectory(a, Eigen::Vector3d(1, 1, 1), 1); }), "q_end");
+}
+
+}  // namespace
+}  // namespace chaindyn
