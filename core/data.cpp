@@ -29,6 +29,7 @@ Data::Data(const Model& model) : n(model.dof()), ldlt(model.dof()) {
   for (VectorXd* v : {&k1q, &k1v, &k2q, &k2v, &k3q, &k3v, &k4q, &k4v, &qtmp, &vtmp, &tau_total, &sim_q,
                       &sim_qd, &sim_tau})
     *v = VectorXd::Zero(n);
+  ctrl_a = VectorXd::Zero(n);
 }
 
 }  // namespace chaindyn

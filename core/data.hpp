@@ -51,6 +51,9 @@ struct Data {
   // --- integrators scratch (state vectors of size n) -------------------------------------
   VectorXd k1q, k1v, k2q, k2v, k3q, k3v, k4q, k4v, qtmp, vtmp, tau_total;
   VectorXd sim_q, sim_qd, sim_tau;  // Simulate: current state (q, qd) and the torque function's tau
+
+  // --- control (core/control.hpp) --------------------------------------------------------
+  VectorXd ctrl_a;            // (n x 1) commanded acceleration of ComputedTorque
 };
 
 }  // namespace chaindyn
