@@ -1,0 +1,415 @@
+#include "core/simulate.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "core/energy.hpp"
+#include "core/forward_dynamics.hpp"
+#include "core/inverse_dynamics.hpp"
+#include "dyn_robots.hpp"  // includes test_robots.hpp
+
+namespace chaindyn {
+namespace {
+
+const TorqueFunction kNoTorque;  // empty: tau = 0
+
+// max_k |E_k - E_0| over a run.
+double EnergyDrift(const SimulationResult& r) {
+  double d = 0;
+  for (double e : r.energy) d = std::max(d, std::abs(e - r.energy.front()));
+  return d;
+}
+
+SimulationResult FreeSwing(const Model& model, Integrator integrator, double dt, double duration) {
+  Data data(model);
+  SimulationOptions opt;
+  opt.dt = dt;
+  opt.steps = static_cast<int>(std::lround(duration / dt));
+  opt.integrator = integrator;
+  opt.loads = Loads::Of(model);
+  const Eigen::Vector3d q0(0.3, 0.5, -0.4), qd0(0.0, 0.5, 0.0);
+  return Simulate(model, data, q0, qd0, opt, kNoTorque);
+}
+
+// Undamped free swing of a 3R arm: E = K + P is conserved by the dynamics, so the drift is the
+// integrator's error: first order for Euler (halving dt halves it), fourth order for RK4.
+TEST(Simulate, FreeSwingEnergyDriftOrders) {
+  const Model model = test::PlanarArm({0.5, 0.4, 0.3}, {1.0, 0.8, 0.5});
+  const double T = 1.0;
+  const double e1 = EnergyDrift(FreeSwing(model, Integrator::kEuler, 2e-3, T));
+  const double e2 = EnergyDrift(FreeSwing(model, Integrator::kEuler, 1e-3, T));
+  const double r_euler = e1 / e2;
+  EXPECT_GT(r_euler, 1.7);
+  EXPECT_LT(r_euler, 2.3);
+  const double k1 = EnergyDrift(FreeSwing(model, Integrator::kRK4, 2e-2, T));
+  const double k2 = EnergyDrift(FreeSwing(model, Integrator::kRK4, 1e-2, T));
+  EXPECT_GT(k1 / k2, 10.0);  // ~16 for a fourth-order method
+  const double rk4 = EnergyDrift(FreeSwing(model, Integrator::kRK4, 1e-3, T));
+  EXPECT_LT(rk4, 1e-6 * e2);
+}
+
+// A 1R pendulum (constant mass matrix, so (q, qd) are canonical up to a constant): semi-implicit
+// Euler is symplectic there, its energy error stays bounded, while explicit Euler's grows with
+// time. (With a configuration-dependent M(q) semi-implicit Euler on (q, qd) is not symplectic.)
+TEST(Simulate, SemiImplicitEulerEnergyStaysBoundedOnAPendulum) {
+  const Model model = test::PlanarArm({0.5}, {1.0});
+  Data data(model);
+  SimulationOptions opt;
+  opt.dt = 1e-3;
+  opt.loads = Loads::Of(model);
+  auto drift = [&](Integrator integ, double duration) {
+    opt.integrator = integ;
+    opt.steps = static_cast<int>(std::lround(duration / opt.dt));
+    return EnergyDrift(Simulate(model, data, Eigen::Matrix<double, 1, 1>(0.3), Eigen::Matrix<double, 1, 1>(0.0), opt,
+                                kNoTorque));
+  };
+  const double se1 = drift(Integrator::kSemiImplicitEuler, 1.0), se10 = drift(Integrator::kSemiImplicitEuler, 10.0);
+  const double eu1 = drift(Integrator::kEuler, 1.0), eu10 = drift(Integrator::kEuler, 10.0);
+  EXPECT_LT(se10, 1.5 * se1);
+  EXPECT_GT(eu10, 5.0 * eu1);
+  EXPECT_LT(se10, 0.2 * eu10);
+}
+
+// Viscous damping only removes energy: E_k non-increasing (RK4, fine step).
+TEST(Simulate, DampingDissipatesEnergyMonotonically) {
+  const Model model = test::PandaLike(/*damping=*/0.8, /*friction=*/0.0);
+  Data data(model);
+  SimulationOptions opt;
+  opt.dt = 1e-3;
+  opt.steps = 1500;
+  opt.integrator = Integrator::kRK4;
+  opt.loads = Loads::Of(model);
+  std::mt19937 rng(3);
+  const VectorXd q0 = test::RandomVector(7, rng, 1.5), qd0 = test::RandomVector(7, rng, 2.0);
+  const SimulationResult r = Simulate(model, data, q0, qd0, opt, kNoTorque);
+  ASSERT_TRUE(r.ok) << r.message;
+  const double scale = std::abs(r.energy.front()) + 1.0;
+  for (size_t k = 1; k < r.energy.size(); ++k) ASSERT_LE(r.energy[k], r.energy[k - 1] + 1e-12 * scale) << k;
+  EXPECT_LT(r.energy.back(), r.energy.front() - 0.1);
+  // the same robot without joint friction conserves energy (to RK4 accuracy)
+  opt.joint_friction = false;
+  const SimulationResult free = Simulate(model, data, q0, qd0, opt, kNoTorque);
+  EXPECT_LT(EnergyDrift(free), 1e-6 * scale);
+}
+
+// tau_applied = tau - damping qd - friction sign(qd): one Euler step by hand.
+TEST(Simulate, AppliesDampingAndCoulombFriction) {
+  const Model model = test::PandaLike(0.7, 0.3);
+  Data data(model), ref(model);
+  std::mt19937 rng(5);
+  VectorXd q0 = test::RandomVector(7, rng, 1.5), qd0 = test::RandomVector(7, rng, 2.0);
+  qd0[3] = 0.0;  // sign(0) = 0: no friction torque on this joint
+  const VectorXd tau_cmd = test::RandomVector(7, rng, 3.0);
+  SimulationOptions opt;
+  opt.dt = 1e-3;
+  opt.steps = 1;
+  opt.loads = Loads::Of(model);
+  const SimulationResult r =
+      Simulate(model, data, q0, qd0, opt, [&](double, const VectorXd&, const VectorXd&, VectorXd& tau) { tau = tau_cmd; });
+  ASSERT_TRUE(r.ok);
+  VectorXd tau_applied = tau_cmd;
+  for (int i = 0; i < 7; ++i) {
+    const double s = qd0[i] > 0 ? 1 : (qd0[i] < 0 ? -1 : 0);
+    tau_applied[i] -= 0.7 * qd0[i] + 0.3 * s;
+  }
+  VectorXd q = q0, qd = qd0;
+  const VectorXd qdd = ForwardDynamics(model, ref, q, qd, tau_applied);
+  EulerStep(q, qd, qdd, opt.dt);
+  EXPECT_LT((r.qdd.row(0).transpose() - qdd).cwiseAbs().maxCoeff(), 1e-13);
+  EXPECT_LT((r.q.row(1).transpose() - q).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_LT((r.qd.row(1).transpose() - qd).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_EQ((r.tau.row(0).transpose() - tau_cmd).cwiseAbs().maxCoeff(), 0.0);  // recorded: the command
+}
+
+// Records: row k = state after k * record_every steps, t[k] = k * record_every * dt, checked
+// against a hand-written loop of ForwardDynamics + EulerStep.
+TEST(Simulate, RecordsEveryNthStep) {
+  const Model model = test::AxisTree(5, 8, true);
+  Data data(model), ref(model);
+  std::mt19937 rng(12);
+  const VectorXd q0 = test::RandomVector(5, rng, 1.0), qd0 = test::RandomVector(5, rng, 1.0);
+  auto torque = [](double t, const VectorXd& q, const VectorXd& qd, VectorXd& tau) {
+    tau = -2.0 * q - 0.5 * qd;
+    tau[0] += std::sin(3 * t);
+  };
+  SimulationOptions opt;
+  opt.dt = 2e-3;
+  opt.steps = 10;
+  opt.record_every = 3;
+  opt.loads.gravity = Vector3d(0, 0, -9.81);
+  const SimulationResult r = Simulate(model, data, q0, qd0, opt, torque);
+  ASSERT_TRUE(r.ok);
+  ASSERT_EQ(r.t.size(), 4u);  // steps 0, 3, 6, 9
+  ASSERT_EQ(r.q.rows(), 4);
+  ASSERT_EQ(r.energy.size(), 4u);
+  EXPECT_EQ((r.q.row(0).transpose() - q0).cwiseAbs().maxCoeff(), 0.0);
+  VectorXd q = q0, qd = qd0, tau(5);
+  for (int k = 0; k <= 9; ++k) {
+    const double t = k * opt.dt;
+    torque(t, q, qd, tau);
+    const VectorXd qdd = ForwardDynamics(model, ref, q, qd, tau, opt.loads);
+    if (k % 3 == 0) {
+      const int row = k / 3;
+      EXPECT_DOUBLE_EQ(r.t[row], t);
+      EXPECT_LT((r.q.row(row).transpose() - q).cwiseAbs().maxCoeff(), 1e-14) << k;
+      EXPECT_LT((r.qd.row(row).transpose() - qd).cwiseAbs().maxCoeff(), 1e-14) << k;
+      EXPECT_LT((r.qdd.row(row).transpose() - qdd).cwiseAbs().maxCoeff(), 1e-12) << k;
+      EXPECT_LT((r.tau.row(row).transpose() - tau).cwiseAbs().maxCoeff(), 1e-14) << k;
+      const double E = KineticEnergy(model, ref, q, qd) + PotentialEnergy(model, ref, q, opt.loads.gravity);
+      EXPECT_NEAR(r.energy[row], E, 1e-12 * std::max(1.0, std::abs(E))) << k;
+    }
+    EulerStep(q, qd, qdd, opt.dt);
+  }
+}
+
+// The torque function sees each RK4 stage's time: t, t + dt/2, t + dt/2, t + dt.
+TEST(Simulate, Rk4CallsTheTorqueAtStageTimes) {
+  const Model model = test::PlanarArm({0.5, 0.4}, {1.0, 0.8});
+  Data data(model);
+  std::vector<double> times;
+  SimulationOptions opt;
+  opt.dt = 0.01;
+  opt.steps = 2;
+  opt.integrator = Integrator::kRK4;
+  const SimulationResult r = Simulate(model, data, Eigen::Vector2d(0.1, 0.2), Eigen::Vector2d(0, 0), opt,
+                                      [&](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
+                                        times.push_back(t);
+                                        tau.setConstant(0.1);
+                                      });
+  ASSERT_TRUE(r.ok);
+  const std::vector<double> expected = {0, 0.005, 0.005, 0.01, 0.01, 0.015, 0.015, 0.02, 0.02};
+  ASSERT_EQ(times.size(), expected.size());
+  for (size_t k = 0; k < times.size(); ++k) EXPECT_NEAR(times[k], expected[k], 1e-15) << k;
+}
+
+// 1R rotor without gravity and a constant torque: qdd = tau / I is constant, and the Euler rule
+// q += qd dt + 1/2 qdd dt^2 is exact: q(t) = q0 + qd0 t + tau t^2 / (2 I).
+TEST(Simulate, ConstantTorqueRotorIsExact) {
+  ModelBuilder b("rotor");
+  JointSpec j;
+  j.name = "spin";
+  j.A = JointSpec::RevoluteAxis(Vector3d::UnitZ());
+  Matrix3d Ic = Matrix3d::Identity() * 0.05;
+  Ic(2, 2) = 0.2;
+  b.AddBody(j, SpatialInertia(3.0, Vector3d::Zero(), Ic), "disc");
+  const Model model = b.Build();
+  Data data(model);
+  SimulationOptions opt;
+  opt.dt = 0.01;
+  opt.steps = 200;
+  opt.record_every = 50;
+  opt.loads = Loads::NoGravity();
+  const double tau0 = 0.6, q0 = 0.2, qd0 = -1.0, I = 0.2;
+  for (Integrator integ : {Integrator::kEuler, Integrator::kRK4}) {
+    opt.integrator = integ;
+    const SimulationResult r =
+        Simulate(model, data, Eigen::Matrix<double, 1, 1>(q0), Eigen::Matrix<double, 1, 1>(qd0), opt,
+                 [&](double, const VectorXd&, const VectorXd&, VectorXd& tau) { tau[0] = tau0; });
+    ASSERT_TRUE(r.ok);
+    ASSERT_EQ(r.q.rows(), 5);
+    for (int k = 0; k < 5; ++k) {
+      const double t = r.t[k];
+      EXPECT_NEAR(r.q(k, 0), q0 + qd0 * t + 0.5 * tau0 / I * t * t, 1e-12);
+      EXPECT_NEAR(r.qd(k, 0), qd0 + tau0 / I * t, 1e-12);
+      EXPECT_NEAR(r.qdd(k, 0), tau0 / I, 1e-12);
+    }
+  }
+}
+
+// A NaN torque stops the run at that step; the records before it are kept.
+TEST(Simulate, NonFiniteTorqueStopsWithFailedStep) {
+  const Model model = test::PandaLike();
+  Data data(model);
+  SimulationOptions opt;
+  opt.dt = 1e-3;
+  opt.steps = 100;
+  for (Integrator integ : {Integrator::kEuler, Integrator::kSemiImplicitEuler}) {
+    opt.integrator = integ;
+    const SimulationResult r = Simulate(model, data, VectorXd::Zero(7), VectorXd::Zero(7), opt,
+                                        [](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
+                                          tau.setZero();
+                                          if (t > 0.0495) tau[2] = NAN;  // from step 50 on
+                                        });
+    EXPECT_FALSE(r.ok);
+    EXPECT_EQ(r.failed_step, 50);
+    EXPECT_NE(r.message.find("tau"), std::string::npos) << r.message;
+    ASSERT_EQ(r.t.size(), 50u);
+    EXPECT_EQ(r.q.rows(), 50);
+    EXPECT_EQ(r.qdd.rows(), 50);
+    EXPECT_EQ(r.energy.size(), 50u);
+    EXPECT_TRUE(r.q.allFinite() && r.qd.allFinite() && r.qdd.allFinite() && r.tau.allFinite());
+    EXPECT_DOUBLE_EQ(r.t.back(), 49 * opt.dt);
+  }
+  // inside an RK4 step (a stage at t + dt/2 sees the NaN): the step that was being taken fails
+  opt.integrator = Integrator::kRK4;
+  const SimulationResult r = Simulate(model, data, VectorXd::Zero(7), VectorXd::Zero(7), opt,
+                                      [](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
+                                        tau.setZero();
+                                        if (t > 0.0102 && t < 0.0107) tau[0] = INFINITY;  // t = 10.5 ms
+                                      });
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.failed_step, 10);
+  EXPECT_EQ(r.t.size(), 11u);  // steps 0..10 recorded (10's record precedes its stages)
+}
+
+// A massless moving subtree: a clear failure at step 0, not NaNs.
+TEST(Simulate, SingularMassMatrixIsReportedNotOk) {
+  ModelBuilder b("massless_leaf");
+  JointSpec j1;
+  j1.name = "j1";
+  j1.A = JointSpec::RevoluteAxis(Vector3d::UnitZ());
+  b.AddBody(j1, SpatialInertia(1.0, Vector3d(0.3, 0, 0), Matrix3d::Identity() * 0.01), "heavy");
+  JointSpec j2 = j1;
+  j2.name = "j2";
+  j2.parent = 0;
+  b.AddBody(j2, SpatialInertia(0.0, Vector3d::Zero(), Matrix3d::Zero()), "ghost");
+  const Model model = b.Build();
+  Data data(model);
+  SimulationOptions opt;
+  opt.steps = 10;
+  const SimulationResult r = Simulate(model, data, Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0), opt, kNoTorque);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.failed_step, 0);
+  EXPECT_NE(r.message.find("singular"), std::string::npos) << r.message;
+  EXPECT_EQ(r.q.rows(), 0);
+}
+
+TEST(Simulate, RejectsBadArguments) {
+  const Model model = test::BookChain();
+  Data data(model);
+  const VectorXd z = VectorXd::Zero(3);
+  auto arg_of = [&](const VectorXd& q, const VectorXd& qd, const SimulationOptions& opt,
+                    const TorqueFunction& f = kNoTorque) -> std::string {
+    try {
+      Simulate(model, data, q, qd, opt, f);
+    } catch (const InvalidArgument& e) {
+      return e.argument();
+    }
+    return "";
+  };
+  SimulationOptions ok;
+  ok.steps = 3;
+  EXPECT_EQ(arg_of(VectorXd::Zero(2), z, ok), "q");
+  EXPECT_EQ(arg_of(z, VectorXd::Constant(3, NAN), ok), "qd");
+  SimulationOptions o = ok;
+  o.dt = 0;
+  EXPECT_EQ(arg_of(z, z, o), "dt");
+  o = ok;
+  o.dt = INFINITY;
+  EXPECT_EQ(arg_of(z, z, o), "dt");
+  o = ok;
+  o.steps = -1;
+  EXPECT_EQ(arg_of(z, z, o), "steps");
+  o = ok;
+  o.record_every = 0;
+  EXPECT_EQ(arg_of(z, z, o), "record_every");
+  o = ok;
+  o.loads.f_tip[4] = NAN;
+  EXPECT_EQ(arg_of(z, z, o), "f_tip");
+  EXPECT_EQ(arg_of(z, z, ok, [](double, const VectorXd&, const VectorXd&, VectorXd& tau) { tau.resize(2); }), "tau");
+  // steps = 0: only the initial state
+  const SimulationResult r0 = Simulate(model, data, z, z, [] {
+    SimulationOptions s;
+    s.steps = 0;
+    return s;
+  }(), kNoTorque);
+  EXPECT_TRUE(r0.ok);
+  EXPECT_EQ(r0.q.rows(), 1);
+}
+
+// InverseDynamicsTrajectory row k == InverseDynamics(row k).
+TEST(Trajectories, InverseDynamicsTrajectoryRowByRow) {
+  const Model model = test::BookChain();
+  Data data(model);
+  std::mt19937 rng(4);
+  const int N = 6;
+  MatrixXd th(N, 3), dth(N, 3), ddth(N, 3), Ftip(N, 6);
+  for (int k = 0; k < N; ++k) {
+    th.row(k) = test::RandomVector(3, rng, 2).transpose();
+    dth.row(k) = test::RandomVector(3, rng, 1).transpose();
+    ddth.row(k) = test::RandomVector(3, rng, 3).transpose();
+    Ftip.row(k) = test::RandomVector(6, rng, 2).transpose();
+  }
+  const Vector3d g(0, 0, -9.8);
+  const MatrixXd taumat = InverseDynamicsTrajectory(model, data, th, dth, ddth, g, Ftip);
+  ASSERT_EQ(taumat.rows(), N);
+  ASSERT_EQ(taumat.cols(), 3);
+  for (int k = 0; k < N; ++k) {
+    Loads loads;
+    loads.gravity = g;
+    loads.f_tip = Ftip.row(k).transpose();
+    const VectorXd tau = InverseDynamics(model, data, th.row(k).transpose(), dth.row(k).transpose(),
+                                         ddth.row(k).transpose(), loads);
+    EXPECT_LT((taumat.row(k).transpose() - tau).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  try {
+    InverseDynamicsTrajectory(model, data, th, dth.topRows(N - 1), ddth, g, Ftip);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "dthetamat");
+  }
+  try {
+    InverseDynamicsTrajectory(model, data, th, dth, ddth, g, Ftip.leftCols(3));
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "Ftipmat");
+  }
+}
+
+// ForwardDynamicsTrajectory with intRes = 1 is q_{k+1} = Euler(q_k, FD(q_k, tau_k)); feeding its
+// accelerations (qd_{k+1} - qd_k) / dt back through InverseDynamicsTrajectory returns taumat.
+TEST(Trajectories, ForwardThenInverseRoundTrip) {
+  const Model model = test::BookChain();
+  Data data(model);
+  const int N = 8;
+  MatrixXd taumat(N, 3), Ftip(N, 6);
+  for (int k = 0; k < N; ++k) {
+    taumat.row(k) << 3.0 + 0.2 * k, -6.0 + 1.5 * k, -5.0 + 0.6 * k;
+    Ftip.row(k) << 1, 1, 1, 1, 1, 1;
+  }
+  const Vector3d g(0, 0, -9.8);
+  const double dt = 0.01;
+  MatrixXd thetamat, dthetamat;
+  ForwardDynamicsTrajectory(model, data, Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.1, 0.2, 0.3), taumat, g,
+                            Ftip, dt, 1, thetamat, dthetamat);
+  ASSERT_EQ(thetamat.rows(), N);
+  EXPECT_EQ((thetamat.row(0) - Eigen::RowVector3d(0.1, 0.1, 0.1)).cwiseAbs().maxCoeff(), 0.0);
+  const MatrixXd ddth = (dthetamat.bottomRows(N - 1) - dthetamat.topRows(N - 1)) / dt;
+  const MatrixXd tau_back = InverseDynamicsTrajectory(model, data, thetamat.topRows(N - 1), dthetamat.topRows(N - 1),
+                                                      ddth, g, Ftip.topRows(N - 1));
+  EXPECT_LT((tau_back - taumat.topRows(N - 1)).cwiseAbs().maxCoeff(), 1e-9);
+
+  // intRes substeps: the same as intRes times more rows of a repeated torque
+  MatrixXd th8, dth8;
+  ForwardDynamicsTrajectory(model, data, Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.1, 0.2, 0.3), taumat, g,
+                            Ftip, dt, 4, th8, dth8);
+  MatrixXd tau_fine(4 * (N - 1) + 1, 3), F_fine(4 * (N - 1) + 1, 6);
+  for (int k = 0; k < tau_fine.rows(); ++k) {
+    tau_fine.row(k) = taumat.row(std::min(k / 4, N - 1));
+    F_fine.row(k) = Ftip.row(std::min(k / 4, N - 1));
+  }
+  MatrixXd thf, dthf;
+  ForwardDynamicsTrajectory(model, data, Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.1, 0.2, 0.3), tau_fine, g,
+                            F_fine, dt / 4, 1, thf, dthf);
+  for (int k = 0; k < N; ++k) EXPECT_LT((th8.row(k) - thf.row(4 * k)).cwiseAbs().maxCoeff(), 1e-13) << k;
+
+  try {
+    ForwardDynamicsTrajectory(model, data, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), taumat, g, Ftip, dt, 0,
+                              thetamat, dthetamat);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "intRes");
+  }
+  try {
+    ForwardDynamicsTrajectory(model, data, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), taumat.leftCols(2), g,
+                              Ftip, dt, 1, thetamat, dthetamat);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "taumat");
+  }
+}
+
+}  // namespace
+}  // namespace chaindyn
