@@ -1,0 +1,25 @@
+# chaindyn_render: scene from (robot, q) -> OSMesa pixels -> PNG (DESIGN.md, render/).
+# Links the core and the URDF Robot interface (core/urdf/robot.hpp: header only for this part),
+# OSMesa (llvmpipe, the CPU rasteriser), assimp for meshes and libpng.
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(assimp REQUIRED)
+find_package(PNG REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(chaindyn_render
+  scene.cpp
+  mesh_cache.cpp
+  camera.cpp
+  renderer.cpp
+  png.cpp
+  frames.cpp
+  viewer_page.cpp
+)
+add_library(chaindyn::render ALIAS chaindyn_render)
+target_include_directories(chaindyn_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(chaindyn_render
+  PUBLIC chaindyn::core Threads::Threads
+  PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG)
+# OSMesa exports the GL entry points itself (PLATFORM.md): prototypes, no loader.
+target_compile_definitions(chaindyn_render PRIVATE GL_GLEXT_PROTOTYPES)
+set_target_properties(chaindyn_render PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,177 @@
+#include "render/frames.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace chaindyn::render {
+
+FrameSampler::FrameSampler(std::vector<double> times, MatrixXd q, double fps, Sampling sampling,
+                           const FrameLimits& limits)
+    : t_(std::move(times)), q_(std::move(q)), fps_(fps), sampling_(sampling) {
+  if (t_.empty()) throw InvalidArgument("times", "times is empty: a trajectory needs at least one sample");
+  if (static_cast<Eigen::Index>(t_.size()) != q_.rows())
+    throw InvalidArgument("q", "q has " + std::to_string(q_.rows()) + " rows, times has " + std::to_string(t_.size()) +
+                                   " entries");
+  for (size_t j = 0; j < t_.size(); ++j) {
+    if (!std::isfinite(t_[j])) throw InvalidArgument("times", "times[" + std::to_string(j) + "] is not finite");
+    if (j > 0 && t_[j] < t_[j - 1])
+      throw InvalidArgument("times", "times is not non-decreasing at index " + std::to_string(j));
+  }
+  if (!q_.allFinite()) throw InvalidArgument("q", "q is not finite");
+  if (!std::isfinite(fps) || fps <= 0 || fps > limits.max_fps)
+    throw InvalidArgument("fps", "fps must be in (0, " + std::to_string(static_cast<int>(limits.max_fps)) + "]");
+  // K = max(1, ceil(duration fps - 1e-9))
+  const double duration = t_.back() - t_.front();
+  const double k = std::ceil(duration * fps - 1e-9);
+  if (k > limits.max_frames)
+    throw InvalidArgument("fps", "a " + std::to_string(duration) + " s trajectory at " + std::to_string(fps) +
+                                     " fps has " + std::to_string(static_cast<long long>(k)) +
+                                     " frames, the limit is " + std::to_string(limits.max_frames));
+  frames_ = std::max(1, static_cast<int>(k));
+}
+
+double FrameSampler::frame_time(int k) const {
+  if (k < 0 || k >= frames_)
+    throw InvalidArgument("frame", "frame " + std::to_string(k) + " is outside [0, " + std::to_string(frames_) + ")");
+  return t_.front() + k / fps_;
+}
+
+void FrameSampler::StateAt(int k, VectorXd& out) const {
+  const double t = frame_time(k);
+  // j: the last sample with t_j <= t (upper_bound - 1); t >= t_0 always
+  const auto it = std::upper_bound(t_.begin(), t_.end(), t);
+  const size_t j = static_cast<size_t>(std::max<std::ptrdiff_t>(0, (it - t_.begin()) - 1));
+  if (j + 1 >= t_.size()) {
+    out = q_.row(static_cast<Eigen::Index>(t_.size() - 1)).transpose();
+    return;
+  }
+  const double t0 = t_[j], t1 = t_[j + 1];
+  if (sampling_ == Sampling::kNearest) {
+    out = q_.row(static_cast<Eigen::Index>((t1 - t < t - t0) ? j + 1 : j)).transpose();
+    return;
+  }
+  // q = q_j + s (q_{j+1} - q_j),  s = (t - t_j) / (t_{j+1} - t_j)
+  const double s = t1 > t0 ? (t - t0) / (t1 - t0) : 0.0;
+  out = (q_.row(static_cast<Eigen::Index>(j)) * (1 - s) + q_.row(static_cast<Eigen::Index>(j + 1)) * s).transpose();
+}
+
+VectorXd FrameSampler::StateAt(int k) const {
+  VectorXd q;
+  StateAt(k, q);
+  return q;
+}
+
+namespace {
+// Hull points and bounds of every frame's scene.
+void Sweep(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames, AlignedBox3d* box,
+           std::vector<Vector3d>* hull) {
+  if (frames.dof() != robot.model.dof())
+    throw InvalidArgument("q", "q has " + std::to_string(frames.dof()) + " columns, the robot has " +
+                                   std::to_string(robot.model.dof()) + " joints");
+  const std::vector<AlignedBox3d>* mb = meshes.local_bounds.size() == robot.visuals.size() ? &meshes.local_bounds : nullptr;
+  Data data(robot.model);
+  VectorXd q;
+  for (int k = 0; k < frames.frame_count(); ++k) {
+    frames.StateAt(k, q);
+    const Scene s = BuildScene(robot, data, q, mb);
+    if (box) box->extend(s.bounds);
+    if (hull) hull->insert(hull->end(), s.hull.begin(), s.hull.end());
+  }
+}
+}  // namespace
+
+AlignedBox3d TrajectoryBounds(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames) {
+  AlignedBox3d box;
+  Sweep(robot, meshes, frames, &box, nullptr);
+  return box;
+}
+
+Camera TrajectoryCamera(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
+                        const RenderOptions& options) {
+  CheckRenderOptions(options);
+  if (options.camera) return *options.camera;
+  if (options.frame_bounds && !options.frame_bounds->isEmpty())
+    return DefaultCamera(*options.frame_bounds, options.width, options.height);
+  std::vector<Vector3d> hull;
+  Sweep(robot, meshes, frames, nullptr, &hull);
+  return DefaultCamera(hull, options.width, options.height);
+}
+
+namespace {
+// Options with the camera and the grid fixed for the whole trajectory.
+RenderOptions FixedFraming(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
+                           const RenderOptions& options) {
+  RenderOptions o = options;
+  if (o.camera && o.frame_bounds) return o;
+  AlignedBox3d box;
+  std::vector<Vector3d> hull;
+  Sweep(robot, meshes, frames, &box, &hull);
+  if (!o.camera)
+    o.camera = o.frame_bounds && !o.frame_bounds->isEmpty() ? DefaultCamera(*o.frame_bounds, o.width, o.height)
+                                                           : DefaultCamera(hull, o.width, o.height);
+  if (!o.frame_bounds) o.frame_bounds = box;
+  return o;
+}
+
+std::string RenderOne(Renderer& renderer, const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
+                      int k, const RenderOptions& fixed, Data& data, VectorXd& q) {
+  frames.StateAt(k, q);
+  const std::vector<AlignedBox3d>* mb = meshes.local_bounds.size() == robot.visuals.size() ? &meshes.local_bounds : nullptr;
+  const Scene scene = BuildScene(robot, data, q, mb);
+  return renderer.RenderPng(scene, meshes, fixed);
+}
+}  // namespace
+
+std::string RenderFramePng(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames, int k,
+                           const RenderOptions& options) {
+  frames.frame_time(k);  // checks k
+  CheckRenderOptions(options);
+  const RenderOptions fixed = FixedFraming(robot, meshes, frames, options);
+  Data data(robot.model);
+  VectorXd q;
+  return RenderOne(ThreadRenderer(), robot, meshes, frames, k, fixed, data, q);
+}
+
+void RenderFramesPng(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
+                     const RenderOptions& options, int first, int last, int threads,
+                     const std::function<void(int, std::string&&)>& sink) {
+  if (first < 0 || last > frames.frame_count() || first > last)
+    throw InvalidArgument("frames", "frame range [" + std::to_string(first) + ", " + std::to_string(last) +
+                                        ") is outside [0, " + std::to_string(frames.frame_count()) + ")");
+  CheckRenderOptions(options);
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::min(threads, std::max(1, last - first));
+  const RenderOptions fixed = FixedFraming(robot, meshes, frames, options);
+
+  std::atomic<int> next{first};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&](bool on_caller) {
+    try {
+      // one OSMesa context per worker; the caller's thread reuses its own renderer
+      std::unique_ptr<Renderer> own;
+      Renderer* renderer = nullptr;
+      if (on_caller) renderer = &ThreadRenderer();
+      else renderer = (own = std::make_unique<Renderer>()).get();
+      Data data(robot.model);
+      VectorXd q;
+      for (int k = next++; k < last && !failed; k = next++) sink(k, RenderOne(*renderer, robot, meshes, frames, k, fixed, data, q));
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      failed = true;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(work, false);
+  work(true);
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace chaindyn::render

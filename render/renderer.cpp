@@ -1,0 +1,391 @@
+#include "render/renderer.hpp"
+
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "render/png.hpp"
+
+namespace chaindyn::render {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kMaxSupersampledPixels = 2048 * 2048;  // beyond: draw without supersampling
+
+// A unit shape as indexed triangles (positions, normals), built once.
+struct UnitShape {
+  std::vector<float> positions, normals;
+  std::vector<std::uint32_t> indices;
+  void Vertex(const Vector3d& p, const Vector3d& n) {
+    for (int k = 0; k < 3; ++k) positions.push_back(static_cast<float>(p[k]));
+    for (int k = 0; k < 3; ++k) normals.push_back(static_cast<float>(n[k]));
+  }
+  std::uint32_t count() const { return static_cast<std::uint32_t>(positions.size() / 3); }
+  void Quad(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d) {
+    indices.insert(indices.end(), {a, b, c, a, c, d});
+  }
+};
+
+// [-1/2, 1/2]^3, 4 vertices per face with the face normal.
+UnitShape MakeBox() {
+  UnitShape s;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign : {-1, 1}) {
+      Vector3d n = Vector3d::Zero();
+      n[axis] = sign;
+      const Vector3d u = Vector3d::Unit((axis + 1) % 3), v = Vector3d::Unit((axis + 2) % 3);
+      const std::uint32_t base = s.count();
+      const Vector3d c = 0.5 * n;
+      s.Vertex(c - 0.5 * u - 0.5 * v, n);
+      s.Vertex(c + 0.5 * u - 0.5 * v, n);
+      s.Vertex(c + 0.5 * u + 0.5 * v, n);
+      s.Vertex(c - 0.5 * u + 0.5 * v, n);
+      if (sign > 0) s.Quad(base, base + 1, base + 2, base + 3);
+      else s.Quad(base, base + 3, base + 2, base + 1);
+    }
+  return s;
+}
+
+// Radius 1, z in [-1/2, 1/2]; smooth side, flat caps.
+UnitShape MakeCylinder(int segments = 40) {
+  UnitShape s;
+  for (int i = 0; i <= segments; ++i) {
+    const double a = 2 * kPi * i / segments;
+    const Vector3d n(std::cos(a), std::sin(a), 0);
+    s.Vertex(n + Vector3d(0, 0, -0.5), n);
+    s.Vertex(n + Vector3d(0, 0, 0.5), n);
+  }
+  for (int i = 0; i < segments; ++i) s.Quad(2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1);
+  for (int sign : {-1, 1}) {
+    const Vector3d n(0, 0, sign);
+    const std::uint32_t centre = s.count();
+    s.Vertex(0.5 * n, n);
+    for (int i = 0; i <= segments; ++i) {
+      const double a = 2 * kPi * i / segments;
+      s.Vertex(Vector3d(std::cos(a), std::sin(a), 0.5 * sign), n);
+    }
+    for (int i = 0; i < segments; ++i) {
+      const std::uint32_t a = centre + 1 + i, b = centre + 2 + i;
+      if (sign > 0) s.indices.insert(s.indices.end(), {centre, a, b});
+      else s.indices.insert(s.indices.end(), {centre, b, a});
+    }
+  }
+  return s;
+}
+
+// Radius 1, latitude-longitude.
+UnitShape MakeSphere(int rings = 20, int segments = 36) {
+  UnitShape s;
+  for (int r = 0; r <= rings; ++r) {
+    const double th = kPi * r / rings;
+    for (int i = 0; i <= segments; ++i) {
+      const double ph = 2 * kPi * i / segments;
+      const Vector3d n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+      s.Vertex(n, n);
+    }
+  }
+  const std::uint32_t w = segments + 1;
+  for (int r = 0; r < rings; ++r)
+    for (int i = 0; i < segments; ++i) s.Quad(r * w + i, (r + 1) * w + i, (r + 1) * w + i + 1, r * w + i + 1);
+  return s;
+}
+
+const UnitShape& Box() {
+  static const UnitShape s = MakeBox();
+  return s;
+}
+const UnitShape& Cylinder() {
+  static const UnitShape s = MakeCylinder();
+  return s;
+}
+const UnitShape& Sphere() {
+  static const UnitShape s = MakeSphere();
+  return s;
+}
+
+void DrawArrays(const float* positions, const float* normals, const std::uint32_t* indices, size_t n_indices) {
+  glVertexPointer(3, GL_FLOAT, 0, positions);
+  glNormalPointer(GL_FLOAT, 0, normals);
+  glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(n_indices), GL_UNSIGNED_INT, indices);
+}
+void DrawShape(const UnitShape& s) { DrawArrays(s.positions.data(), s.normals.data(), s.indices.data(), s.indices.size()); }
+
+// Grid spacing from the 1-2-5 series giving about `cells` cells across `extent` metres.
+double GridSpacing(double extent, double cells) {
+  const double raw = extent / cells;
+  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * decade >= raw) return m * decade;
+  return 10 * decade;
+}
+
+void SetColor(const urdf::Color& c) { glColor4f(c.r, c.g, c.b, c.a); }
+
+}  // namespace
+
+void CheckRenderOptions(const RenderOptions& o, const RenderLimits& limits) {
+  if (o.width < 1 || o.width > limits.max_width)
+    throw InvalidArgument("width", "width " + std::to_string(o.width) + " is outside [1, " +
+                                       std::to_string(limits.max_width) + "] pixels");
+  if (o.height < 1 || o.height > limits.max_height)
+    throw InvalidArgument("height", "height " + std::to_string(o.height) + " is outside [1, " +
+                                        std::to_string(limits.max_height) + "] pixels");
+  if (o.supersample != 1 && o.supersample != 2)
+    throw InvalidArgument("supersample", "supersample must be 1 or 2");
+  if (o.camera) CheckCamera(*o.camera);
+  if (o.frame_bounds && !o.frame_bounds->isEmpty() &&
+      (!o.frame_bounds->min().allFinite() || !o.frame_bounds->max().allFinite()))
+    throw InvalidArgument("frame_bounds", "frame_bounds is not finite");
+}
+
+Camera DefaultCamera(const AlignedBox3d& bounds, int width, int height) {
+  return AutoCamera(bounds, static_cast<double>(width) / height);
+}
+Camera DefaultCamera(const std::vector<Vector3d>& points, int width, int height) {
+  return AutoCamera(points, static_cast<double>(width) / height);
+}
+Camera DefaultCamera(const Scene& scene, int width, int height) { return DefaultCamera(scene.hull, width, height); }
+
+struct Renderer::Impl {
+  OSMesaContext ctx = nullptr;
+  std::vector<std::uint8_t> buffer;  // the OSMesa colour buffer, rows bottom to top
+  int buf_w = 0, buf_h = 0;
+  Camera camera;
+  Image out;
+
+  Impl() {
+    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 0,
+                           OSMESA_ACCUM_BITS, 0, OSMESA_PROFILE, OSMESA_COMPAT_PROFILE,
+                           OSMESA_CONTEXT_MAJOR_VERSION, 2, OSMESA_CONTEXT_MINOR_VERSION, 1, 0};
+    ctx = OSMesaCreateContextAttribs(attribs, nullptr);
+    if (!ctx) throw std::runtime_error("OSMesa: cannot create an OpenGL context");
+  }
+  ~Impl() {
+    if (ctx) OSMesaDestroyContext(ctx);
+  }
+
+  // Draws into `buffer` at (w, h) = output size * supersample. Returns the supersample used.
+  int Draw(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& o);
+  // Box-filters the buffer into `dst` (top-down RGBA at the output size).
+  void Resolve(int s, int width, int height, std::uint8_t* dst) const;
+};
+
+int Renderer::Impl::Draw(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& o) {
+  const int s = (o.supersample == 2 && static_cast<long>(o.width) * o.height <= kMaxSupersampledPixels) ? 2 : 1;
+  const int W = o.width * s, H = o.height * s;
+  if (W != buf_w || H != buf_h) {
+    buffer.assign(static_cast<size_t>(W) * H * 4, 0);
+    buf_w = W, buf_h = H;
+  }
+  // Bind every call: the renderer may move between threads of a pool (one at a time).
+  if (!OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, W, H))
+    throw std::runtime_error("OSMesa: cannot bind the context to a " + std::to_string(W) + "x" + std::to_string(H) + " buffer");
+
+  const AlignedBox3d frame = o.frame_bounds && !o.frame_bounds->isEmpty() ? *o.frame_bounds : scene.bounds;
+  camera = o.camera                             ? *o.camera
+           : o.frame_bounds && !o.frame_bounds->isEmpty() ? DefaultCamera(*o.frame_bounds, o.width, o.height)
+                                                          : DefaultCamera(scene, o.width, o.height);
+  const double aspect = static_cast<double>(o.width) / o.height;
+
+  // ---- ground grid extent: a square about the base covering the framed box -----------------
+  AlignedBox3d fb = frame.isEmpty() ? AlignedBox3d(Vector3d::Zero(), Vector3d::Zero()) : frame;
+  const double reach = std::max({std::abs(fb.min().x()), std::abs(fb.max().x()), std::abs(fb.min().y()),
+                                 std::abs(fb.max().y()), 0.5 * fb.sizes().z(), 0.05});
+  const double spacing = GridSpacing(2.4 * reach, 12);
+  const int half_cells = static_cast<int>(std::ceil(1.2 * reach / spacing));
+  const double G = half_cells * spacing;
+  const double zg = std::min(0.0, fb.min().z());
+
+  // ---- near and far planes from the distance to everything drawn ---------------------------
+  AlignedBox3d all = fb;
+  if (o.grid) all.extend(Vector3d(-G, -G, zg)).extend(Vector3d(G, G, zg));
+  all.extend(scene.bounds);
+  const Vector3d centre = all.center();
+  const double R = 0.5 * all.diagonal().norm() + 1e-3;
+  const double L = (centre - camera.position).norm();
+  const double far_plane = L + R;
+  const double near_plane = std::max(L - R, 1e-3 * far_plane);
+
+  glViewport(0, 0, W, H);
+  glClearColor(o.background.r, o.background.g, o.background.b, 1.0f);
+  glClearDepth(1.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_DITHER);
+
+  glMatrixMode(GL_PROJECTION);
+  const Eigen::Matrix4d P = ProjectionMatrix(camera.fov_deg, aspect, near_plane, far_plane);
+  glLoadMatrixd(P.data());  // Eigen is column-major, as OpenGL
+  glMatrixMode(GL_MODELVIEW);
+
+  // ---- lights in eye space (fixed to the camera): key upper left, fill right, ambient --------
+  glLoadIdentity();
+  glEnable(GL_LIGHTING);
+  const GLfloat key_dir[] = {-0.45f, 0.75f, 0.55f, 0.0f}, fill_dir[] = {0.7f, -0.15f, 0.45f, 0.0f};
+  const GLfloat key_diffuse[] = {0.72f, 0.72f, 0.70f, 1}, key_specular[] = {0.35f, 0.35f, 0.35f, 1};
+  const GLfloat fill_diffuse[] = {0.30f, 0.31f, 0.34f, 1}, none[] = {0, 0, 0, 1};
+  const GLfloat ambient[] = {0.26f, 0.26f, 0.27f, 1};
+  glLightfv(GL_LIGHT0, GL_POSITION, key_dir);
+  glLightfv(GL_LIGHT0, GL_DIFFUSE, key_diffuse);
+  glLightfv(GL_LIGHT0, GL_SPECULAR, key_specular);
+  glLightfv(GL_LIGHT0, GL_AMBIENT, none);
+  glLightfv(GL_LIGHT1, GL_POSITION, fill_dir);
+  glLightfv(GL_LIGHT1, GL_DIFFUSE, fill_diffuse);
+  glLightfv(GL_LIGHT1, GL_SPECULAR, none);
+  glLightfv(GL_LIGHT1, GL_AMBIENT, none);
+  glEnable(GL_LIGHT0);
+  glEnable(GL_LIGHT1);
+  glLightModelfv(GL_LIGHT_MODEL_AMBIENT, ambient);
+  glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
+  const GLfloat mat_specular[] = {0.25f, 0.25f, 0.25f, 1};
+  glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, mat_specular);
+  glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 40.0f);
+  glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+  glEnable(GL_COLOR_MATERIAL);
+  glEnable(GL_NORMALIZE);  // scaled unit shapes and <mesh scale>
+  glShadeModel(GL_SMOOTH);
+
+  const Eigen::Matrix4d V = ViewMatrix(camera);
+  glLoadMatrixd(V.data());
+
+  // ---- ground grid -------------------------------------------------------------------------
+  if (o.grid) {
+    glDisable(GL_LIGHTING);
+    glLineWidth(static_cast<float>(s));
+    const urdf::Color line{o.background.r * 0.80f, o.background.g * 0.80f, o.background.b * 0.82f, 1};
+    const urdf::Color axis{o.background.r * 0.62f, o.background.g * 0.62f, o.background.b * 0.66f, 1};
+    glBegin(GL_LINES);
+    for (int i = -half_cells; i <= half_cells; ++i) {
+      SetColor(i == 0 ? axis : line);
+      const double c = i * spacing;
+      glVertex3d(c, -G, zg), glVertex3d(c, G, zg);
+      glVertex3d(-G, c, zg), glVertex3d(G, c, zg);
+    }
+    glEnd();
+    glEnable(GL_LIGHTING);
+  }
+
+  // ---- drawables: opaque first, then translucent (blended, no depth writes) ------------------
+  glEnableClientState(GL_VERTEX_ARRAY);
+  glEnableClientState(GL_NORMAL_ARRAY);
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      glEnable(GL_BLEND);
+      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      glDepthMask(GL_FALSE);
+    }
+    for (const Drawable& d : scene.drawables) {
+      const Mesh* mesh = nullptr;
+      if (d.shape == Shape::kMesh && d.visual >= 0 && static_cast<size_t>(d.visual) < meshes.meshes.size())
+        mesh = meshes.meshes[d.visual].get();
+      // T_{0,geom} diag(scale): the unit shape or the mesh's vertices to the world
+      Eigen::Matrix4d M = d.pose.matrix();
+      Vector3d scale = d.scale;
+      if (d.shape == Shape::kMesh && !mesh) scale = Vector3d::Constant(kPlaceholderEdge);  // placeholder cube
+      M.topLeftCorner<3, 3>() = M.topLeftCorner<3, 3>() * scale.asDiagonal();
+      if (!M.allFinite()) continue;
+      glPushMatrix();
+      glMultMatrixd(M.data());
+      if (d.shape == Shape::kMesh && mesh) {
+        for (const MeshPart& part : mesh->parts) {
+          const urdf::Color c = d.has_color ? d.color : part.has_color ? part.color : kDefaultColor;
+          if ((c.a < 1.0f) != (pass == 1)) continue;
+          SetColor(c);
+          DrawArrays(part.positions.data(), part.normals.data(), part.indices.data(), part.indices.size());
+        }
+      } else {
+        const urdf::Color c = d.shape == Shape::kMesh ? kPlaceholderColor : d.has_color ? d.color : kDefaultColor;
+        if ((c.a < 1.0f) == (pass == 1)) {
+          SetColor(c);
+          DrawShape(d.shape == Shape::kSphere ? Sphere() : d.shape == Shape::kCylinder ? Cylinder() : Box());
+        }
+      }
+      glPopMatrix();
+    }
+  }
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glDisableClientState(GL_NORMAL_ARRAY);
+  glDisableClientState(GL_VERTEX_ARRAY);
+
+  // ---- triads on top: x red, y green, z blue -------------------------------------------------
+  if (o.triads) {
+    const double len = 0.12 * std::max(fb.diagonal().norm(), 0.1);
+    glDisable(GL_LIGHTING);
+    glDisable(GL_DEPTH_TEST);
+    glLineWidth(3.0f * s);
+    glBegin(GL_LINES);
+    for (const SE3* T : {&scene.base, &scene.tip})
+      for (int k = 0; k < 3; ++k) {
+        glColor3f(k == 0 ? 0.85f : 0.1f, k == 1 ? 0.7f : 0.1f, k == 2 ? 0.9f : 0.1f);
+        const Vector3d a = T->p, b = T->p + len * T->R.col(k);
+        glVertex3d(a.x(), a.y(), a.z()), glVertex3d(b.x(), b.y(), b.z());
+      }
+    glEnd();
+    glEnable(GL_DEPTH_TEST);
+    glEnable(GL_LIGHTING);
+  }
+  glFinish();  // the colour buffer now holds the frame (PLATFORM.md: same bytes as glReadPixels)
+  return s;
+}
+
+void Renderer::Impl::Resolve(int s, int width, int height, std::uint8_t* dst) const {
+  const size_t src_stride = static_cast<size_t>(buf_w) * 4;
+  if (s == 1) {
+    for (int y = 0; y < height; ++y)
+      std::copy_n(buffer.data() + src_stride * (height - 1 - y), 4 * static_cast<size_t>(width), dst + 4 * static_cast<size_t>(width) * y);
+    return;
+  }
+  // output row y (top-down) = mean of buffer rows 2(H-1-y) and 2(H-1-y)+1 (bottom-up), 2x2 box
+  for (int y = 0; y < height; ++y) {
+    const std::uint8_t* r0 = buffer.data() + src_stride * (2 * static_cast<size_t>(height - 1 - y));
+    const std::uint8_t* r1 = r0 + src_stride;
+    std::uint8_t* out = dst + 4 * static_cast<size_t>(width) * y;
+    for (int x = 0; x < width; ++x) {
+      const std::uint8_t* a = r0 + 8 * x;
+      const std::uint8_t* b = r1 + 8 * x;
+      for (int c = 0; c < 3; ++c) out[4 * x + c] = static_cast<std::uint8_t>((a[c] + a[c + 4] + b[c] + b[c + 4] + 2) >> 2);
+      out[4 * x + 3] = 255;
+    }
+  }
+}
+
+Renderer::Renderer(RenderLimits limits) : limits_(limits), impl_(std::make_unique<Impl>()) {}
+Renderer::~Renderer() = default;
+
+const Camera& Renderer::last_camera() const { return impl_->camera; }
+
+Image Renderer::Render(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
+  CheckRenderOptions(options, limits_);
+  const int s = impl_->Draw(scene, meshes, options);
+  Image img;
+  img.width = options.width;
+  img.height = options.height;
+  img.rgba.resize(static_cast<size_t>(img.width) * img.height * 4);
+  impl_->Resolve(s, img.width, img.height, img.rgba.data());
+  return img;
+}
+
+std::string Renderer::RenderPng(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
+  CheckRenderOptions(options, limits_);
+  const int s = impl_->Draw(scene, meshes, options);
+  if (s == 1) return EncodePng(impl_->buffer.data(), options.width, options.height, /*bottom_up=*/true);
+  Image& img = impl_->out;
+  img.width = options.width;
+  img.height = options.height;
+  img.rgba.resize(static_cast<size_t>(img.width) * img.height * 4);
+  impl_->Resolve(s, img.width, img.height, img.rgba.data());
+  return EncodePng(img.rgba.data(), img.width, img.height);
+}
+
+Renderer& ThreadRenderer() {
+  thread_local Renderer renderer;
+  return renderer;
+}
+
+}  // namespace chaindyn::render

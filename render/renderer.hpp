@@ -1,0 +1,94 @@
+// chaindyn/render/renderer.hpp — stage 2 of the renderer (MuJoCo's mjr_ stage): draws a Scene
+// into RGBA pixels with OSMesa (Mesa's llvmpipe rasteriser on the CPU; no GPU, no display).
+//
+// The picture: a flat background, a ground grid on z = min(0, lowest point) sized to the framed
+// box, every drawable lit by a key and a fill light fixed to the camera plus ambient (Gouraud
+// shading, two-sided lighting so inconsistently wound meshes still shade), depth-tested, and
+// anti-aliased by 2x2 supersampling (the frame is drawn at twice the size and box-filtered).
+// Optional RGB = xyz coordinate triads at the base and tip frames.
+//
+// Threads: a Renderer owns one OSMesa context and must be used by one thread at a time;
+// contexts on different threads render concurrently (PLATFORM.md: identical images, ~1.8x
+// frames/s with 2 contexts on 2 cores). ThreadRenderer() gives each thread its own.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "render/camera.hpp"
+#include "render/mesh_cache.hpp"
+#include "render/scene.hpp"
+
+namespace chaindyn::render {
+
+struct RenderLimits {
+  int max_width = 4096;   // pixels
+  int max_height = 4096;  // pixels
+};
+
+struct RenderOptions {
+  int width = 640;   // pixels, 1..RenderLimits::max_width
+  int height = 480;  // pixels, 1..RenderLimits::max_height
+  // Explicit camera; without it, the auto-framed 3/4 view at fov 40 deg of `frame_bounds` if
+  // set, else of the scene's hull points (DefaultCamera).
+  std::optional<Camera> camera;
+  // The box the grid covers (and auto-framing fits when there is no camera), e.g. the union over
+  // a whole trajectory so grid and camera stay still while the robot moves (frames.hpp).
+  // Default: scene.bounds.
+  std::optional<AlignedBox3d> frame_bounds;
+  bool grid = true;
+  bool triads = false;  // xyz triads (red, green, blue) at the base and tip frames
+  urdf::Color background{0.94f, 0.95f, 0.97f, 1.0f};
+  int supersample = 2;  // 1 (off) or 2 (2x2); images over 2048 x 2048 are drawn without it
+};
+
+// Throws InvalidArgument naming the field ("width", "height", "supersample", "camera/...").
+void CheckRenderOptions(const RenderOptions& options, const RenderLimits& limits = {});
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgba;  // width * height * 4, rows top to bottom
+  const std::uint8_t* at(int x, int y) const { return rgba.data() + 4 * (static_cast<size_t>(y) * width + x); }
+};
+
+// The colours the renderer uses, for tests: the default for drawables without one, and the
+// placeholder of a mesh that failed to load.
+inline constexpr urdf::Color kDefaultColor{0.7f, 0.7f, 0.72f, 1.0f};
+inline constexpr urdf::Color kPlaceholderColor{1.0f, 0.0f, 1.0f, 1.0f};
+
+class Renderer {
+ public:
+  explicit Renderer(RenderLimits limits = {});
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Draws `scene`; meshes.meshes[d.visual] is drawn for a mesh drawable (null: placeholder
+  // cube). `meshes` may be empty for a robot of primitives only.
+  Image Render(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options);
+  // Render + EncodePng (level 1, SUB filter) without an extra copy of the pixels.
+  std::string RenderPng(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options);
+  // The camera Render used for the last frame (auto-framed or explicit).
+  const Camera& last_camera() const;
+  const RenderLimits& limits() const { return limits_; }
+
+ private:
+  struct Impl;
+  RenderLimits limits_;
+  std::unique_ptr<Impl> impl_;
+};
+
+// This thread's renderer (created on first use, destroyed at thread exit).
+Renderer& ThreadRenderer();
+
+// The camera a frame is drawn with when RenderOptions::camera and frame_bounds are not set:
+// AutoCamera of scene.hull at the image's aspect.
+Camera DefaultCamera(const Scene& scene, int width, int height);
+// AutoCamera of a box (or of points) at the image's aspect.
+Camera DefaultCamera(const AlignedBox3d& bounds, int width, int height);
+Camera DefaultCamera(const std::vector<Vector3d>& points, int width, int height);
+
+}  // namespace chaindyn::render
