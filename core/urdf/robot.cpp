@@ -22,7 +22,7 @@
 #include <sstream>
 
 #include "core/data.hpp"
-#include "core/inverse_dynamics.hpp"
+#include "core/mass_matrix.hpp"
 #include "core/urdf/xml_checks.hpp"
 
 namespace chaindyn::urdf {
@@ -151,19 +151,11 @@ auto Named(const std::string& owner, F&& f) {
   }
 }
 
-// Mass matrix column by column from inverse dynamics: M e_i = tau(q, 0, e_i) with g = 0
-// (the book's 8.4 method; used only for the load-time singularity check).
+// M(q) by the composite rigid body algorithm (core/mass_matrix.hpp); "singular" when its
+// smallest eigenvalue is below 1e-12 of the largest (used only for the load-time check).
 bool MassMatrixSingularAt(const Model& model, Data& data, const VectorXd& q) {
-  const int n = model.dof();
-  MatrixXd M(n, n);
-  VectorXd zero = VectorXd::Zero(n), e = VectorXd::Zero(n);
-  const Loads none = Loads::NoGravity();
-  for (int i = 0; i < n; ++i) {
-    e.setZero();
-    e[i] = 1;
-    M.col(i) = InverseDynamics(model, data, q, zero, e, none);
-  }
-  const Eigen::SelfAdjointEigenSolver<MatrixXd> es(0.5 * (M + M.transpose()), Eigen::EigenvaluesOnly);
+  const MatrixXd& M = MassMatrix(model, data, q);
+  const Eigen::SelfAdjointEigenSolver<MatrixXd> es(M, Eigen::EigenvaluesOnly);
   const double lmax = es.eigenvalues().cwiseAbs().maxCoeff();
   return !(es.eigenvalues().minCoeff() > 1e-12 * std::max(lmax, 1e-300));
 }
