@@ -16,6 +16,8 @@ BUILD_PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libdart-dev libdart-utils-urdf-dev libdart-external-ikfast-dev
   curl
+  locales
+  wrk
 )
 # What the chaindyn-server binary needs at run time (the Dockerfile's runtime stage; proven
 # by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm). curl: HEALTHCHECK.
