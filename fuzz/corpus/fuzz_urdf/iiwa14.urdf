@@ -1,0 +1,177 @@
+<?xml version="1.0"?>
+<!-- iiwa14: KUKA LBR iiwa 14 R820 (7 DOF). Kinematics from KUKA's data sheet (360 / 420 /
+     400 / 126 mm between the axis crossings and the flange) in the joint-frame layout of
+     IFL-CAMP's iiwa_stack; joint ranges, speeds and torques from KUKA's data sheet; masses,
+     centres of mass and inertias are iiwa_stack's estimates (not identified values).
+     Meshes: relative paths, links 0-4 binary STL and links 5-7 OBJ. See README.md. -->
+<robot name="iiwa14">
+  <material name="iiwa_grey"><color rgba="0.7 0.7 0.7 1"/></material>
+  <material name="iiwa_orange"><color rgba="1.0 0.42 0.04 1"/></material>
+
+  <link name="iiwa_link_0">
+    <inertial>
+      <origin xyz="-0.1 0 0.07" rpy="0 0 0"/>
+      <mass value="5.0"/>
+      <inertia ixx="0.05" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0.03"/>
+    </inertial>
+    <visual>
+      <geometry><mesh filename="meshes/link_0.stl"/></geometry>
+      <material name="iiwa_grey"/>
+    </visual>
+  </link>
+
+  <joint name="iiwa_joint_1" type="revolute">
+    <parent link="iiwa_link_0"/>
+    <child link="iiwa_link_1"/>
+    <origin xyz="0 0 0.1575" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.967060" upper="2.967060" effort="320" velocity="1.483530"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+
+  <link name="iiwa_link_1">
+    <inertial>
+      <origin xyz="0 -0.03 0.12" rpy="0 0 0"/>
+      <mass value="4.0"/>
+      <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.09" iyz="0" izz="0.02"/>
+    </inertial>
+    <visual>
+      <geometry><mesh filename="meshes/link_1.stl"/></geometry>
+      <material name="iiwa_orange"/>
+    </visual>
+  </link>
+
+  <joint name="iiwa_joint_2" type="revolute">
+    <parent link="iiwa_link_1"/>
+    <child link="iiwa_link_2"/>
+    <origin xyz="0 0 0.2025" rpy="1.5707963267948966 0 3.141592653589793"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.094395" upper="2.094395" effort="320" velocity="1.483530"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+
+  <link name="iiwa_link_2">
+    <inertial>
+      <origin xyz="0.0003 0.059 0.042" rpy="0 0 0"/>
+      <mass value="4.0"/>
+      <inertia ixx="0.05" ixy="0" ixz="0" iyy="0.018" iyz="0" izz="0.044"/>
+    </inertial>
+    <visual>
+      <geometry><mesh filename="meshes/link_2.stl"/></geometry>
+      <material name="iiwa_grey"/>
+    </visual>
+  </link>
+
+  <joint name="iiwa_joint_3" type="revolute">
+    <parent link="iiwa_link_2"/>
+    <child link="iiwa_link_3"/>
+    <origin xyz="0 0.2045 0" rpy="1.5707963267948966 0 3.141592653589793"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.967060" upper="2.967060" effort="176" velocity="1.745329"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+
+  <link name="iiwa_link_3">
+    <inertial>
+      <origin xyz="0 0.03 0.13" rpy="0 0 0"/>
+      <mass value="3.0"/>
+      <inertia ixx="0.08" ixy="0" ixz="0" iyy="0.075" iyz="0" izz="0.01"/>
+    </inertial>
+    <visual>
+      <geometry><mesh filename="meshes/link_3.stl"/></geometry>
+      <material name="iiwa_orange"/>
+    </visual>
+  </link>
+
+  <joint name="iiwa_joint_4" type="revolute">
+    <parent link="iiwa_link_3"/>
+    <child link="iiwa_link_4"/>
+    <origin xyz="0 0 0.2155" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.094395" upper="2.094395" effort="176" velocity="1.308997"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+
+  <link name="iiwa_link_4">
+    <inertial>
+      <origin xyz="0 0.067 0.034" rpy="0 0 0"/>
+      <mass value="2.7"/>
+      <inertia ixx="0.03" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.029"/>
+    </inertial>
+    <visual>
+      <geometry><mesh filename="meshes/link_4.stl"/></geometry>
+      <material name="iiwa_grey"/>
+    </visual>
+  </link>
+
+  <joint name="iiwa_joint_5" type="revolute">
+    <parent link="iiwa_link_4"/>
+    <child link="iiwa_link_5"/>
+    <origin xyz="0 0.1845 0" rpy="-1.5707963267948966 3.141592653589793 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.967060" upper="2.967060" effort="110" velocity="2.268928"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+
+  <link name="iiwa_link_5">
+    <inertial>
+      <origin xyz="0.0001 0.021 0.076" rpy="0 0 0"/>
+      <mass value="1.7"/>
+      <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.018" iyz="0" izz="0.005"/>
+    </inertial>
+    <visual>
+      <geometry><mesh filename="meshes/link_5.obj"/></geometry>
+      <material name="iiwa_orange"/>
+    </visual>
+  </link>
+
+  <joint name="iiwa_joint_6" type="revolute">
+    <parent link="iiwa_link_5"/>
+    <child link="iiwa_link_6"/>
+    <origin xyz="0 0 0.2155" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.094395" upper="2.094395" effort="40" velocity="2.356194"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+
+  <link name="iiwa_link_6">
+    <inertial>
+      <origin xyz="0 0.0006 0.0004" rpy="0 0 0"/>
+      <mass value="1.8"/>
+      <inertia ixx="0.005" ixy="0" ixz="0" iyy="0.0036" iyz="0" izz="0.0047"/>
+    </inertial>
+    <visual>
+      <geometry><mesh filename="meshes/link_6.obj"/></geometry>
+      <material name="iiwa_grey"/>
+    </visual>
+  </link>
+
+  <joint name="iiwa_joint_7" type="revolute">
+    <parent link="iiwa_link_6"/>
+    <child link="iiwa_link_7"/>
+    <origin xyz="0 0.081 0" rpy="-1.5707963267948966 3.141592653589793 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.054326" upper="3.054326" effort="40" velocity="2.356194"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+
+  <link name="iiwa_link_7">
+    <inertial>
+      <origin xyz="0 0 0.02" rpy="0 0 0"/>
+      <mass value="0.3"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
+    </inertial>
+    <visual>
+      <geometry><mesh filename="meshes/link_7.obj"/></geometry>
+      <material name="iiwa_orange"/>
+    </visual>
+  </link>
+
+  <!-- the flange (media flange surface), 126 mm from axis 6 -->
+  <joint name="iiwa_joint_ee" type="fixed">
+    <parent link="iiwa_link_7"/>
+    <child link="iiwa_link_ee"/>
+    <origin xyz="0 0 0.045" rpy="0 0 0"/>
+  </joint>
+  <link name="iiwa_link_ee"/>
+</robot>

@@ -1,0 +1,1 @@
+<robot name="m"><link name="base"/><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link><joint name="j" type="continuous"><parent link="base"/><child link="a"/></joint><joint name="k" type="fixed"><parent link="a"/><child link="b"/><origin xyz="1 0 0"/></joint></robot>
