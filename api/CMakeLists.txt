@@ -1,0 +1,18 @@
+# chaindyn_api: routes, request parsing/validation, JSON/CBOR/MessagePack out, result store,
+# OpenAPI document. The HTTP library appears only here and in server/.
+find_package(nlohmann_json 3.11 REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+
+file(GLOB API_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(chaindyn_api ${API_SOURCES})
+add_library(chaindyn::api ALIAS chaindyn_api)
+target_include_directories(chaindyn_api PUBLIC ${PROJECT_SOURCE_DIR})
+# PkgConfig::HTTPLIB carries cpp-httplib's pkg-config cflags (-DCPPHTTPLIB_OPENSSL_SUPPORT ...):
+# without them Request/ClientImpl have a different layout from the compiled library's.
+target_link_libraries(chaindyn_api PUBLIC chaindyn::core chaindyn::urdf nlohmann_json::nlohmann_json
+                                          PkgConfig::HTTPLIB)
+if(TARGET chaindyn::render)  # temporary while render/ is being written
+  target_link_libraries(chaindyn_api PUBLIC chaindyn::render)
+  target_compile_definitions(chaindyn_api PRIVATE CHAINDYN_HAVE_RENDER=1)
+endif()
+set_target_properties(chaindyn_api PROPERTIES POSITION_INDEPENDENT_CODE ON)

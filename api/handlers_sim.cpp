@@ -1,0 +1,506 @@
+// chaindyn/api/handlers_sim.cpp — POST /simulate, the stored results (GET /simulations/{id}),
+// their frames (rendered on first request, cached on disk), plot and viewer page, and
+// POST /render.
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "api/atomic_file.hpp"
+#include "api/plot_svg.hpp"
+#include "api/query.hpp"
+#include "api/store.hpp"
+#include "core/control.hpp"
+#include "core/simulate.hpp"
+#include "core/trajectory.hpp"
+#include "render/frames.hpp"
+#include "render/mesh_cache.hpp"
+#include "render/renderer.hpp"
+#include "render/scene.hpp"
+#include "render/viewer_page.hpp"
+
+#include <httplib.h>  // after Eigen: <resolv.h> defines a macro _res that breaks Eigen
+
+namespace chaindyn::api {
+
+namespace {
+
+// ------------------------------------------------------------------ request pieces ----
+struct RenderRequest {
+  bool enabled = false;
+  double fps = 30;
+  int width = 640, height = 480;
+  std::optional<render::Camera> camera;
+  std::string camera_json;  // verbatim, stored with the result
+};
+
+std::string ValueToJson(const Value& v) {
+  Writer w(Format::kJson);
+  std::function<void(const Value&)> emit = [&](const Value& x) {
+    switch (x.kind) {
+      case Kind::kNull: w.Null(); break;
+      case Kind::kBool: w.Bool(x.boolean); break;
+      case Kind::kNumber: w.Number(x.number); break;
+      case Kind::kString: w.String(x.str()); break;
+      case Kind::kArray:
+        w.BeginArray();
+        for (std::uint32_t i = 0; i < x.size; ++i) emit(x[i]);
+        w.End();
+        break;
+      case Kind::kObject:
+        w.BeginObject();
+        for (std::uint32_t i = 0; i < x.size; ++i) {
+          w.Key(x.members()[i].key);
+          emit(x.members()[i].value);
+        }
+        w.End();
+        break;
+    }
+  };
+  emit(v);
+  return w.Take();
+}
+
+render::Camera ReadCamera(const Value& v, const std::string& ptr) {
+  ObjectReader c(v, ptr);
+  render::Camera cam;
+  if (const Value* p = c.Get("position")) cam.position = ReadVector3(*p, c.Pointer("position"), "position");
+  if (const Value* t = c.Get("target")) cam.target = ReadVector3(*t, c.Pointer("target"), "target");
+  if (const Value* u = c.Get("up")) cam.up = ReadVector3(*u, c.Pointer("up"), "up");
+  cam.fov_deg = c.Number("fov_deg", cam.fov_deg);
+  c.Finish();
+  try {
+    render::CheckCamera(cam);
+  } catch (const chaindyn::InvalidArgument& e) {
+    std::string arg = e.argument();
+    if (arg.rfind("camera/", 0) == 0) arg = arg.substr(7);
+    throw Invalid(ptr + "/" + arg, e.what());
+  }
+  return cam;
+}
+
+void CheckImageSize(const Limits& l, int width, int height, const std::string& ptr) {
+  for (auto [v, name] : {std::pair{width, "width"}, std::pair{height, "height"}})
+    if (v < 1 || v > l.max_image_side)
+      throw LimitExceeded(ptr + "/" + name, std::string(name) + " must be between 1 and " +
+                                                std::to_string(l.max_image_side) + " pixels",
+                          "max-image-side", l.max_image_side);
+  if (static_cast<std::size_t>(width) * static_cast<std::size_t>(height) > l.max_pixels)
+    throw LimitExceeded(ptr + "/width", std::to_string(width) + " x " + std::to_string(height) +
+                                            " pixels is more than the limit of " + std::to_string(l.max_pixels),
+                        "max-pixels", static_cast<double>(l.max_pixels));
+}
+
+RenderRequest ReadRender(const Value& v, const Limits& l, const std::string& ptr) {
+  ObjectReader r(v, ptr);
+  RenderRequest rr;
+  rr.enabled = true;
+  rr.fps = r.Number("fps", 30.0);
+  if (!(rr.fps > 0) || rr.fps > 240) throw Invalid(r.Pointer("fps"), "fps must be in (0, 240]");
+  rr.width = static_cast<int>(r.Integer("width", 1, 1 << 20, 640));
+  rr.height = static_cast<int>(r.Integer("height", 1, 1 << 20, 480));
+  CheckImageSize(l, rr.width, rr.height, ptr);
+  if (const Value* c = r.Get("camera")) {
+    rr.camera = ReadCamera(*c, r.Pointer("camera"));
+    rr.camera_json = ValueToJson(*c);
+  }
+  r.Finish();
+  return rr;
+}
+
+// Piecewise-linear torque table: tau(t) interpolated between rows, held outside.
+struct TorqueTable {
+  std::vector<double> t;
+  MatrixXd tau;  // rows x n
+  void Eval(double time, VectorXd& out) const {
+    const auto rows = static_cast<Eigen::Index>(t.size());
+    if (time <= t.front()) {
+      out = tau.row(0).transpose();
+      return;
+    }
+    if (time >= t.back()) {
+      out = tau.row(rows - 1).transpose();
+      return;
+    }
+    const auto it = std::upper_bound(t.begin(), t.end(), time);
+    const auto j = static_cast<Eigen::Index>(it - t.begin()) - 1;
+    const double a = (time - t[static_cast<std::size_t>(j)]) / (t[static_cast<std::size_t>(j) + 1] - t[static_cast<std::size_t>(j)]);
+    out = ((1 - a) * tau.row(j) + a * tau.row(j + 1)).transpose();
+  }
+};
+
+// --------------------------------------------------------------- response writing ----
+void WriteSimulation(Writer& w, const StoredSimulation& s) {
+  const std::string base = "/simulations/" + s.id;
+  w.BeginObject();
+  w.Member("id", s.id);
+  w.Member("url", base);
+  w.Member("robot", s.robot);
+  w.Key("joints");
+  w.BeginArray(s.joints.size());
+  for (const auto& j : s.joints) w.String(j);
+  w.End();
+  w.Member("integrator", s.integrator);
+  w.Member("dt", s.dt);
+  w.MemberInt("steps", s.steps);
+  w.MemberInt("record_every", s.record_every);
+  w.MemberBool("ok", s.ok);
+  if (!s.ok) {
+    w.MemberInt("failed_step", s.failed_step);
+    w.Member("message", s.message);
+  }
+  w.Key("warnings");
+  w.BeginArray(s.warnings.size());
+  for (const auto& x : s.warnings) w.String(x);
+  w.End();
+  w.Key("t");
+  w.Numbers(s.t.data(), s.t.size());
+  for (auto [name, m] : {std::pair{"q", &s.q}, std::pair{"qd", &s.qd}, std::pair{"qdd", &s.qdd},
+                         std::pair{"tau", &s.tau}}) {
+    w.Key(name);
+    w.Rows(*m);
+  }
+  w.Key("energy");
+  w.Numbers(s.energy.data(), s.energy.size());
+  w.Member("plot_url", base + "/plot.svg");
+  w.Member("view_url", base + "/view");
+  // Frames are listed when rendering was requested (any simulation's frames can be fetched).
+  const int listed = s.render ? s.frame_count : 0;
+  w.Key("frames");
+  w.BeginArray(static_cast<std::size_t>(listed));
+  for (int k = 0; k < listed; ++k) w.String(base + "/frames/" + std::to_string(k) + ".png");
+  w.End();
+  if (s.render) {
+    w.Key("render");
+    w.BeginObject();
+    w.Member("fps", s.fps);
+    w.MemberInt("width", s.width);
+    w.MemberInt("height", s.height);
+    w.End();
+  }
+  w.End();
+}
+
+SimulationPtr LoadSimulation(Call& call) {
+  const std::string& id = call.params.at(0);
+  SimulationPtr s = call.service.store().Load(id);
+  if (!s) throw NotFound("no simulation " + id + " (ids come from POST /simulate)");
+  return s;
+}
+
+// The robot a stored simulation ran on: the live one if its URDF is unchanged, else the
+// stored URDF text (so frames can be drawn after the robot was deleted or replaced).
+RobotPtr SimulationRobot(Call& call, const StoredSimulation& s) {
+  if (RobotPtr r = call.service.robots().Find(s.robot))
+    if (r->robot->urdf == s.urdf) return r;
+  try {
+    const std::filesystem::path base = s.urdf_path.empty() ? std::filesystem::path() :
+                                                             std::filesystem::path(s.urdf_path).parent_path();
+    return call.service.robots().Inline(s.urdf, base);
+  } catch (const std::exception& e) {
+    throw ApiError(410, "robot-gone", "robot no longer loadable",
+                   "the robot of simulation " + s.id + " cannot be loaded any more: " + e.what());
+  }
+}
+
+// Frames are drawn at the requested fps, or (no render requested) at up to 30 fps.
+render::RenderOptions FrameOptions(const StoredSimulation& s) {
+  render::RenderOptions o;
+  o.width = s.width;
+  o.height = s.height;
+  if (!s.camera_json.empty()) {
+    const auto c = nlohmann::json::parse(s.camera_json);
+    render::Camera cam;
+    auto v3 = [&](const char* k, Vector3d& out) {
+      if (c.contains(k)) out = Vector3d(c[k][0].get<double>(), c[k][1].get<double>(), c[k][2].get<double>());
+    };
+    v3("position", cam.position);
+    v3("target", cam.target);
+    v3("up", cam.up);
+    if (c.contains("fov_deg")) cam.fov_deg = c["fov_deg"].get<double>();
+    o.camera = cam;
+  }
+  return o;
+}
+
+render::FrameSampler Sampler(const StoredSimulation& s) {
+  render::FrameLimits fl;
+  fl.max_frames = std::max(1, s.frame_count);
+  fl.max_fps = std::max(fl.max_fps, s.fps);
+  return render::FrameSampler(s.t, s.q, s.fps, render::Sampling::kInterpolate, fl);
+}
+
+}  // namespace
+
+namespace handlers {
+
+void Simulate(Call& call) {
+  const Limits& limits = call.service.limits();
+  ObjectReader top(call.Body(), "");
+  const Query qr = ReadQuery(call, top, true);
+  const Model& model = *qr.model;
+  const int n = model.dof();
+  if (qr.robot->robot->mass_matrix_singular)
+    throw ApiError(422, "singular-mass-matrix", "singular mass matrix",
+                   "robot \"" + qr.robot->name + "\" has a massless moving body: M(q) is singular, so it cannot "
+                   "be simulated (GET /robots/" + qr.robot->name + " shows the warnings)", "/robot");
+  VectorXd q0, qd0 = VectorXd::Zero(n);
+  ReadVector(top.Require("q0"), "/q0", "q0", n, q0);
+  if (const Value* v = top.Get("qd0")) ReadVector(*v, "/qd0", "qd0", n, qd0);
+
+  SimulationOptions opt;
+  opt.loads = qr.loads;
+  opt.dt = top.Number("dt");
+  if (!(opt.dt > 0)) throw Invalid("/dt", "dt must be > 0 (s)");
+  const bool has_steps = top.Has("steps"), has_duration = top.Has("duration");
+  if (has_steps == has_duration) throw Invalid(has_steps ? "/duration" : "/steps", "give exactly one of \"steps\" and \"duration\"");
+  double steps_d;
+  std::string steps_ptr = has_steps ? "/steps" : "/duration";
+  if (has_steps) {
+    steps_d = static_cast<double>(top.Integer("steps", 0, std::int64_t{1} << 40));
+  } else {
+    const double duration = top.Number("duration");
+    if (duration < 0) throw Invalid("/duration", "duration must be >= 0 (s)");
+    steps_d = std::round(duration / opt.dt);
+  }
+  if (steps_d * n > static_cast<double>(limits.max_steps_dof))
+    throw LimitExceeded(steps_ptr, "the simulation has " + std::to_string(static_cast<long long>(steps_d)) +
+                                       " steps x " + std::to_string(n) + " joints, more than the limit of " +
+                                       std::to_string(limits.max_steps_dof),
+                        "max-steps-dof", static_cast<double>(limits.max_steps_dof));
+  opt.steps = static_cast<int>(steps_d);
+  const std::string integrator = top.String("integrator", std::string("euler"));
+  if (integrator != "euler" && integrator != "semi_implicit_euler" && integrator != "rk4")
+    throw Invalid("/integrator", "integrator must be \"euler\", \"semi_implicit_euler\" or \"rk4\", not \"" +
+                                     integrator + "\"");
+  opt.integrator = ParseIntegrator(integrator);
+  opt.record_every = static_cast<int>(top.Integer("record_every", 1, 1 << 30, 1));
+  opt.joint_friction = top.Bool("joint_friction", true);
+
+  // torques: {"constant": [...]} | {"table": {"t": [...], "tau": [[...], ...]}} | {"controller": {...}}
+  VectorXd tau_const = VectorXd::Zero(n);
+  TorqueTable table;
+  enum { kConstant, kTable, kController } mode = kConstant;
+  ControlOptions copt;
+  std::optional<QuinticJointTrajectory> reference;
+  if (const Value* tv = top.Get("torques")) {
+    ObjectReader t(*tv, "/torques");
+    int kinds = t.Has("constant") + t.Has("table") + t.Has("controller");
+    if (kinds != 1)
+      throw Invalid("/torques", "torques needs exactly one of \"constant\", \"table\", \"controller\"");
+    if (const Value* c = t.Get("constant")) {
+      ReadVector(*c, "/torques/constant", "constant", n, tau_const);
+    } else if (const Value* tb = t.Get("table")) {
+      mode = kTable;
+      ObjectReader r(*tb, "/torques/table");
+      const Value& times = r.Require("t");
+      if (!times.is_array() || times.size < 1) throw Invalid("/torques/table/t", "t must be a non-empty array of times (s)");
+      for (std::uint32_t i = 0; i < times.size; ++i) {
+        const double ti = ReadNumber(times[i], "/torques/table/t/" + std::to_string(i));
+        if (i && ti <= table.t.back())
+          throw Invalid("/torques/table/t/" + std::to_string(i), "times must be strictly increasing");
+        table.t.push_back(ti);
+      }
+      ReadMatrix(r.Require("tau"), "/torques/table/tau", static_cast<int>(times.size), n, table.tau);
+      r.Finish();
+    } else {
+      mode = kController;
+      const Value& cv = *t.Get("controller");
+      ObjectReader c(cv, "/torques/controller");
+      const std::string kind = c.String("kind", std::string("computed_torque"));
+      if (kind != "computed_torque" && kind != "pd" && kind != "pid")
+        throw Invalid("/torques/controller/kind", "kind must be \"computed_torque\", \"pd\" or \"pid\"");
+      copt.controller = ParseControllerKind(kind);
+      VectorXd goal;
+      ReadVector(c.Require("goal"), "/torques/controller/goal", "goal", n, goal);
+      const double Tf = c.Number("duration", 1.0);
+      if (!(Tf > 0)) throw Invalid("/torques/controller/duration", "duration must be > 0 (s)");
+      copt.Kp = c.Number("kp", copt.Kp);
+      copt.Ki = c.Number("ki", 0.0);
+      copt.Kd = c.Number("kd", copt.Kd);
+      for (auto [g, name] : {std::pair{copt.Kp, "kp"}, std::pair{copt.Ki, "ki"}, std::pair{copt.Kd, "kd"}})
+        if (g < 0) throw Invalid("/torques/controller/" + std::string(name), std::string(name) + " must be >= 0");
+      copt.gravity_compensation = c.Bool("gravity_compensation", true);
+      c.Finish();
+      reference.emplace(q0, goal, Tf);
+    }
+    t.Finish();
+  }
+  RenderRequest rr;
+  if (const Value* rv = top.Get("render")) rr = ReadRender(*rv, limits, "/render");
+  top.Finish();
+
+  const double duration = opt.steps * opt.dt;
+  const double frames_d = std::max(1.0, std::ceil(duration * rr.fps - 1e-9));
+  if (rr.enabled && frames_d > static_cast<double>(limits.max_frames))
+    throw LimitExceeded("/render/fps", "duration x fps = " + std::to_string(static_cast<long long>(frames_d)) +
+                                           " frames, more than the limit of " + std::to_string(limits.max_frames),
+                        "max-frames", static_cast<double>(limits.max_frames));
+
+  // Run, with the compute deadline checked every 1024 torque evaluations.
+  Data& data = ThreadData(*qr.robot);
+  std::uint64_t calls = 0;
+  auto check = [&]() {
+    if ((++calls & 1023) == 0) call.CheckDeadline();
+  };
+  SimulationResult res;
+  try {
+    if (mode == kController) {
+      copt.simulation = opt;
+      ControlResult cr = SimulateControl(
+          model, data, q0, qd0,
+          [&](double t, Eigen::Ref<VectorXd> qd_, Eigen::Ref<VectorXd> qdd_, Eigen::Ref<VectorXd> qddd_) {
+            check();
+            reference->Evaluate(t, qd_, qdd_, qddd_);
+          },
+          copt);
+      res = std::move(cr.simulation);
+    } else {
+      TorqueFunction fn = [&](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
+        check();
+        if (mode == kTable) table.Eval(t, tau);
+        else tau = tau_const;
+      };
+      res = chaindyn::Simulate(model, data, q0, qd0, opt, fn);
+    }
+  } catch (const chaindyn::InvalidArgument& e) {
+    std::string a = e.argument();
+    if (a == "q") a = "q0";
+    else if (a == "qd") a = "qd0";
+    throw Invalid("/" + PointerToken(a), e.what());
+  }
+  call.service.metrics().simulations.fetch_add(1, std::memory_order_relaxed);
+  call.service.metrics().simulation_steps.fetch_add(static_cast<std::uint64_t>(opt.steps), std::memory_order_relaxed);
+
+  StoredSimulation s;
+  s.id = RandomHex(16);
+  s.robot = qr.robot->name;
+  s.urdf = qr.robot->robot->urdf;
+  s.urdf_path = qr.robot->urdf_path.string();
+  for (const auto& j : model.joints) s.joints.push_back(j.name);
+  s.dt = opt.dt;
+  s.steps = opt.steps;
+  s.record_every = opt.record_every;
+  s.integrator = integrator;
+  s.ok = res.ok;
+  s.failed_step = res.failed_step;
+  s.message = res.message;
+  s.warnings = qr.robot->robot->warnings;
+  if (!res.ok) s.warnings.push_back("stopped at step " + std::to_string(res.failed_step) + ": " + res.message);
+  s.t = std::move(res.t);
+  s.energy = std::move(res.energy);
+  s.q = std::move(res.q);
+  s.qd = std::move(res.qd);
+  s.qdd = std::move(res.qdd);
+  s.tau = std::move(res.tau);
+  // Frames: the requested fps, or (for /view and the frame URLs of any simulation) 30 fps,
+  // fewer if that would exceed --max-frames.
+  const double t0 = s.t.empty() ? 0 : s.t.front(), t_end = s.t.empty() ? 0 : s.t.back();
+  s.render = rr.enabled;
+  s.fps = rr.enabled ? rr.fps : (t_end > t0 ? std::min(30.0, limits.max_frames / (t_end - t0)) : 30.0);
+  s.width = rr.width;
+  s.height = rr.height;
+  s.camera_json = rr.camera_json;
+  s.frame_count = static_cast<int>(std::max(1.0, std::ceil((t_end - t0) * s.fps - 1e-9)));
+  try {
+    call.service.store().Save(s);
+  } catch (const std::exception& e) {
+    throw ApiError(507, "storage", "result not stored", std::string("the result could not be stored: ") + e.what());
+  }
+  Writer w = call.MakeWriter(64 * 1024 + s.t.size() * (4 * static_cast<std::size_t>(n) + 2) * 22);
+  WriteSimulation(w, s);
+  call.res.set_header("Location", "/simulations/" + s.id);
+  call.Reply(w);
+}
+
+void GetSimulation(Call& call) {
+  SimulationPtr s = LoadSimulation(call);
+  Writer w = call.MakeWriter(64 * 1024 + s->t.size() * (4 * static_cast<std::size_t>(s->q.cols()) + 2) * 22);
+  WriteSimulation(w, *s);
+  call.Reply(w);
+}
+
+void GetFrame(Call& call) {
+  SimulationPtr s = LoadSimulation(call);
+  const std::string& ks = call.params.at(1);
+  int k = -1;
+  if (ks.empty() || ks.size() > 9 || ks.find_first_not_of("0123456789") != std::string::npos ||
+      (k = std::stoi(ks)) >= s->frame_count)
+    throw NotFound("simulation " + s->id + " has frames 0.." + std::to_string(s->frame_count - 1) + ", not " + ks);
+  std::string png;
+  if (!call.service.store().ReadFrame(s->id, k, png)) {
+    RobotPtr robot = SimulationRobot(call, *s);
+    const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
+    png = render::RenderFramePng(*robot->robot, meshes, Sampler(*s), k, FrameOptions(*s));
+    call.service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
+    try {
+      call.service.store().WriteFrame(s->id, k, png);
+    } catch (const std::exception&) {
+      // The cache is an optimisation: a full disk still serves the frame.
+    }
+  }
+  call.res.set_header("Cache-Control", "public, max-age=31536000, immutable");
+  call.ReplyText(std::move(png), "image/png");
+}
+
+void GetPlot(Call& call) {
+  SimulationPtr s = LoadSimulation(call);
+  const auto n = s->q.cols();
+  PlotPanel pq{"joint positions q (rad | m)", {}}, pt{"joint torques tau (N m | N)", {}}, pe{"total energy (J)", {}};
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const std::string label = static_cast<std::size_t>(j) < s->joints.size() ? s->joints[static_cast<std::size_t>(j)]
+                                                                             : "joint " + std::to_string(j);
+    PlotSeries a{label, std::vector<double>(static_cast<std::size_t>(s->q.rows()))};
+    PlotSeries b{label, std::vector<double>(static_cast<std::size_t>(s->q.rows()))};
+    for (Eigen::Index r = 0; r < s->q.rows(); ++r) {
+      a.y[static_cast<std::size_t>(r)] = s->q(r, j);
+      b.y[static_cast<std::size_t>(r)] = s->tau(r, j);
+    }
+    pq.series.push_back(std::move(a));
+    pt.series.push_back(std::move(b));
+  }
+  pe.series.push_back({"kinetic + potential", s->energy});
+  std::string title = "simulation " + s->id.substr(0, 8) + " of " + s->robot + " (" + s->integrator + ", dt " +
+                      std::to_string(s->dt) + " s)";
+  if (!s->ok) title += ", stopped at step " + std::to_string(s->failed_step);
+  call.res.set_header("Cache-Control", "public, max-age=31536000, immutable");
+  call.ReplyText(PlotSvg(title, s->t, {pq, pt, pe}), "image/svg+xml");
+}
+
+void GetView(Call& call) {
+  SimulationPtr s = LoadSimulation(call);
+  render::ViewerPageOptions o;
+  o.title = "chaindyn: " + s->robot + " simulation " + s->id.substr(0, 8);
+  for (int k = 0; k < s->frame_count; ++k) o.frame_urls.push_back(s->id + "/frames/" + std::to_string(k) + ".png");
+  o.fps = s->fps;
+  o.t0 = s->t.empty() ? 0 : s->t.front();
+  o.plot_url = s->id + "/plot.svg";
+  o.width = s->width;
+  o.height = s->height;
+  // Relative URLs resolve against /simulations/{id}/view -> /simulations/: "ID/frames/k.png".
+  call.ReplyText(render::ViewerPage(o), "text/html; charset=utf-8");
+}
+
+void Render(Call& call) {
+  const Limits& limits = call.service.limits();
+  ObjectReader top(call.Body(), "");
+  const Query qr = ReadQuery(call, top, false);
+  VectorXd q;
+  ReadVector(top.Require("q"), "/q", "q", qr.model->dof(), q);
+  render::RenderOptions o;
+  o.width = static_cast<int>(top.Integer("width", 1, 1 << 20, 640));
+  o.height = static_cast<int>(top.Integer("height", 1, 1 << 20, 480));
+  CheckImageSize(limits, o.width, o.height, "");
+  if (const Value* c = top.Get("camera")) o.camera = ReadCamera(*c, "/camera");
+  o.grid = top.Bool("grid", true);
+  o.triads = top.Bool("triads", false);
+  top.Finish();
+  const render::RobotMeshes meshes = render::LoadRobotMeshes(*qr.robot->robot, render::DefaultMeshCache(), false);
+  Data& data = ThreadData(*qr.robot);
+  const render::Scene scene = render::BuildScene(*qr.robot->robot, data, q, &meshes.local_bounds);
+  render::Renderer& renderer = render::ThreadRenderer();
+  std::string png = renderer.RenderPng(scene, meshes, o);
+  call.service.metrics().renders.fetch_add(1, std::memory_order_relaxed);
+  call.ReplyText(std::move(png), "image/png");
+}
+
+}  // namespace handlers
+}  // namespace chaindyn::api

@@ -1,0 +1,57 @@
+// chaindyn/api/limits.hpp — every limit and setting of the service, with its flag, its
+// environment variable and its default. The server's flag parser, docs/api.md and the
+// OpenAPI document all read this one table.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace chaindyn::api {
+
+struct Limits {
+  std::size_t max_body_bytes = 64u << 20;      // request body (413 above)
+  std::size_t max_batch = 100000;              // entries of "states"
+  std::size_t max_steps_dof = 4000000;         // simulation steps * dof
+  std::size_t max_frames = 2000;               // frames of one simulation (duration * fps)
+  std::size_t max_pixels = 1920u * 1080u;      // width * height of one image
+  int max_image_side = 4096;                   // width and height each
+  std::size_t max_urdf_bytes = 8u << 20;       // one URDF text
+  int max_json_depth = 64;                     // nesting of a request document
+  int max_ik_iterations = 1000;                // inverse kinematics iterations
+  double compute_timeout_s = 30;               // a single computation (simulate, batch, IK)
+  int read_timeout_s = 10;                     // a client that sends too slowly is cut off
+  int write_timeout_s = 10;                    // a client that reads too slowly is cut off
+  int keep_alive_timeout_s = 5;                // idle keep-alive connection closed after this
+  std::size_t keep_alive_max = 100000;         // requests per keep-alive connection
+  std::size_t inline_robot_cache = 32;         // parsed inline URDFs kept (LRU)
+  std::size_t result_cache = 16;               // simulation results kept in memory (LRU)
+};
+
+struct Options {
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  std::filesystem::path robots_dir;            // bundled robots (read-only)
+  std::vector<std::filesystem::path> package_paths;  // extra package:// roots for meshes
+  std::filesystem::path data_dir;              // uploads and simulation results (read-write)
+  int threads = 64;                            // pool threads (>= concurrent connections)
+  std::string access_log = "-";                // "-" = stderr, "off", or a file path
+  Limits limits;
+};
+
+// One entry per flag: --name VALUE or env CHAINDYN_NAME (upper case, '-' -> '_').
+struct Setting {
+  const char* flag;        // without the leading "--"
+  const char* value_name;  // e.g. "N", "DIR", "BYTES"
+  const char* help;
+  std::string default_text;
+};
+std::vector<Setting> Settings(const Options& defaults = {});
+// Sets the option named `flag` from its text; throws std::invalid_argument with a message.
+void SetOption(Options& options, const std::string& flag, const std::string& value);
+// The environment variable for a flag: "max-body-bytes" -> "CHAINDYN_MAX_BODY_BYTES".
+std::string EnvName(const std::string& flag);
+
+}  // namespace chaindyn::api

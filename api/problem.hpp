@@ -1,0 +1,57 @@
+// chaindyn/api/problem.hpp — errors as RFC 9457 problem documents.
+//
+// Every error the API answers is an ApiError turned into application/problem+json:
+//   {"type": "urn:chaindyn:problem:invalid-request", "title": "invalid request", "status": 400,
+//    "detail": "q has 5 entries, the robot has 7 joints", "pointer": "/q"}
+// `pointer` is a JSON pointer (RFC 6901) to the failing field of the request body; batch
+// entries carry their index ("/states/3/q").
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace chaindyn::api {
+
+class ApiError : public std::runtime_error {
+ public:
+  ApiError(int status, std::string type, std::string title, const std::string& detail, std::string pointer = {})
+      : std::runtime_error(detail), status_(status), type_(std::move(type)), title_(std::move(title)),
+        pointer_(std::move(pointer)) {}
+
+  int status() const noexcept { return status_; }
+  const std::string& type() const noexcept { return type_; }      // last part of the type URN
+  const std::string& title() const noexcept { return title_; }
+  const std::string& pointer() const noexcept { return pointer_; }
+  // Name and value of the limit that was exceeded (empty otherwise).
+  std::string limit_name;
+  double limit_value = 0;
+
+ private:
+  int status_;
+  std::string type_, title_, pointer_;
+};
+
+// 400 "invalid request" at `pointer`.
+inline ApiError Invalid(const std::string& pointer, const std::string& detail) {
+  return ApiError(400, "invalid-request", "invalid request", detail, pointer);
+}
+// 400 "limit exceeded": a configured limit (named as its flag, e.g. "max-steps-dof").
+inline ApiError LimitExceeded(const std::string& pointer, const std::string& detail, const std::string& limit,
+                              double value) {
+  ApiError e(400, "limit-exceeded", "limit exceeded", detail, pointer);
+  e.limit_name = limit;
+  e.limit_value = value;
+  return e;
+}
+inline ApiError NotFound(const std::string& detail, const std::string& pointer = {}) {
+  return ApiError(404, "not-found", "not found", detail, pointer);
+}
+
+// Escapes one reference token of a JSON pointer: "~" -> "~0", "/" -> "~1".
+std::string PointerToken(std::string_view key);
+
+// The problem document as JSON text.
+std::string ProblemJson(const ApiError& e, std::string_view instance = {});
+
+}  // namespace chaindyn::api

@@ -1,0 +1,75 @@
+// chaindyn/api/query.hpp — what every dynamics query shares: the robot, the loads (gravity,
+// f_tip, tip_frame) and the single-state / batch ("states": [...]) shape.
+#pragma once
+
+#include <string>
+#include <utility>
+
+#include "api/request.hpp"
+#include "api/service.hpp"
+#include "core/loads.hpp"
+
+namespace chaindyn::api {
+
+struct Query {
+  RobotPtr robot;
+  const Model* model = nullptr;
+  Loads loads;
+};
+
+// Reads "robot" (required), and when with_loads: "gravity", "f_tip", "tip_frame" (optional;
+// gravity defaults to the robot's).
+Query ReadQuery(Call& call, ObjectReader& top, bool with_loads);
+
+// Maps a core InvalidArgument's argument name to the request field under `prefix`.
+std::string ArgumentPointer(const std::string& prefix, const std::string& argument);
+
+// Runs `state(reader, pointer_prefix, writer)` once on the top-level object (single state,
+// answer written as an object at the root) or once per entry of "states" (answer
+// {"results": [...]} in the same order). `state` reads its fields, calls reader.Finish(),
+// computes and writes one result object. Core InvalidArguments are mapped to the entry.
+template <class StateFn>
+void RunStates(Call& call, ObjectReader& top, StateFn&& state, std::size_t reserve_per_state = 256) {
+  const Value* states = top.Get("states");
+  if (!states) {
+    Writer w = call.MakeWriter(reserve_per_state);
+    try {
+      state(top, std::string(), w);
+    } catch (const chaindyn::InvalidArgument& e) {
+      throw Invalid(ArgumentPointer("", e.argument()), e.what());
+    }
+    call.Reply(w);
+    return;
+  }
+  if (!states->is_array()) throw Invalid("/states", "states must be an array of state objects");
+  const Limits& limits = call.service.limits();
+  if (states->size > limits.max_batch)
+    throw LimitExceeded("/states", "states has " + std::to_string(states->size) + " entries, the limit is " +
+                                       std::to_string(limits.max_batch),
+                        "max-batch", static_cast<double>(limits.max_batch));
+  for (const char* single : {"q", "qd", "qdd", "tau", "target", "q0"})
+    if (top.Has(single))
+      throw Invalid("/" + std::string(single), std::string("give either \"") + single +
+                                                   "\" at the top level or \"states\", not both");
+  top.Finish();
+  Writer w = call.MakeWriter(64 + reserve_per_state * states->size);
+  w.BeginObject(1);
+  w.Key("results");
+  w.BeginArray(states->size);
+  for (std::uint32_t i = 0; i < states->size; ++i) {
+    const std::string prefix = "/states/" + std::to_string(i);
+    ObjectReader s((*states)[i], prefix);
+    try {
+      state(s, prefix, w);
+    } catch (const chaindyn::InvalidArgument& e) {
+      throw Invalid(ArgumentPointer(prefix, e.argument()), e.what());
+    }
+    if ((i & 255) == 255) call.CheckDeadline();
+  }
+  w.End();
+  w.End();
+  call.service.metrics().batch_states.fetch_add(states->size, std::memory_order_relaxed);
+  call.Reply(w);
+}
+
+}  // namespace chaindyn::api

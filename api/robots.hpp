@@ -1,0 +1,85 @@
+// chaindyn/api/robots.hpp — the robots the service knows: bundled (read-only folder), uploaded
+// (the data dir, shared by replicas), and inline URDFs sent with a query (LRU cache by text).
+//
+// Models are shared read-only (std::shared_ptr<const urdf::Robot>); each worker thread keeps
+// its own Data per robot (ThreadData), so queries never lock or allocate a workspace.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <list>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <shared_mutex>
+#include <string>
+#include <vector>
+
+#include "api/limits.hpp"
+#include "core/data.hpp"
+#include "core/urdf/robot.hpp"
+
+namespace chaindyn::api {
+
+enum class RobotSource { kBundled, kUploaded, kInline };
+const char* RobotSourceName(RobotSource s);
+
+struct RobotEntry {
+  std::string name;
+  RobotSource source = RobotSource::kBundled;
+  std::shared_ptr<const urdf::Robot> robot;
+  std::uint64_t id = 0;               // unique per loaded entry (keys the per-thread Data)
+  std::filesystem::path urdf_path;    // file it came from (empty for inline)
+  std::filesystem::file_time_type mtime{};  // uploaded: to notice another replica's change
+};
+using RobotPtr = std::shared_ptr<const RobotEntry>;
+
+// A file that comes with an uploaded URDF (a mesh), named by its path relative to the URDF.
+struct UploadFile {
+  std::string path;
+  std::string content;
+};
+
+class RobotRegistry {
+ public:
+  explicit RobotRegistry(const Options& options);
+
+  // Loads every bundled robot; returns the names that failed and why (logged by the caller).
+  std::vector<std::string> LoadBundled();
+
+  // Bundled or uploaded robot called `name`, or nullptr.
+  RobotPtr Find(const std::string& name);
+  // All robots (bundled first, then uploaded), by name.
+  std::vector<RobotPtr> List();
+  // A robot from URDF text sent inline; cached by the text. Throws urdf::UrdfError.
+  // `base_dir`: folder for relative mesh paths (default: the robots folder).
+  RobotPtr Inline(const std::string& urdf, const std::filesystem::path& base_dir = {});
+
+  // Stores an upload atomically and loads it. Throws ApiError (400 bad name/URDF, 409 exists).
+  RobotPtr Upload(const std::string& name, const std::string& urdf, const std::vector<UploadFile>& files);
+  // Removes an uploaded robot. Throws ApiError (404 unknown, 409 bundled).
+  void Delete(const std::string& name);
+
+  urdf::LoadOptions load_options() const;
+  std::filesystem::path uploads_dir() const { return options_.data_dir / "robots"; }
+
+ private:
+  RobotPtr LoadUploaded(const std::string& name);
+  RobotPtr Make(const std::string& name, RobotSource source, urdf::Robot&& robot, const std::filesystem::path& file);
+
+  Options options_;
+  std::shared_mutex mutex_;
+  std::map<std::string, RobotPtr> bundled_;
+  std::map<std::string, RobotPtr> uploaded_;
+  std::mutex inline_mutex_;
+  std::list<std::pair<std::string, RobotPtr>> inline_;  // most recent first
+};
+
+// The calling thread's Data for `robot`: created on first use, kept for the thread's life
+// (a small LRU per thread, so deleted robots do not pile up).
+Data& ThreadData(const RobotEntry& robot);
+
+// Robot names: 1-64 characters of [A-Za-z0-9_.-], not starting with '.'.
+bool ValidRobotName(const std::string& name);
+
+}  // namespace chaindyn::api

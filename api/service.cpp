@@ -1,0 +1,377 @@
+// chaindyn/api/service.cpp — route table, dispatcher, content negotiation, error mapping,
+// access log and metrics.
+#include "api/service.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <httplib.h>  // after Eigen (service.hpp): <resolv.h> defines a macro _res
+
+#include <cstring>
+#include <ctime>
+#include <nlohmann/json.hpp>
+
+#include "api/problem.hpp"
+#include "api/request.hpp"
+#include "api/store.hpp"
+#include "core/urdf/robot.hpp"
+
+namespace chaindyn::api {
+
+const std::vector<Route>& Routes() {
+  static const std::vector<Route> routes = {
+      {"GET", "/", handlers::Index, "this page: the endpoints with a curl example each"},
+      {"GET", "/healthz", handlers::Healthz, "liveness and readiness"},
+      {"GET", "/metrics", handlers::Metrics, "Prometheus metrics"},
+      {"GET", "/openapi.json", handlers::OpenApi, "the OpenAPI 3.1 document of this API"},
+      {"GET", "/robots", handlers::ListRobots, "list the robots"},
+      {"POST", "/robots", handlers::UploadRobot, "upload a URDF (?name=NAME), with meshes as multipart parts"},
+      {"GET", "/robots/{name}", handlers::GetRobot, "describe a robot: joints, links, frames, mass, meshes"},
+      {"DELETE", "/robots/{name}", handlers::DeleteRobot, "delete an uploaded robot"},
+      {"GET", "/robots/{name}/urdf", handlers::GetRobotUrdf, "the robot's URDF text"},
+      {"POST", "/inverse-dynamics", handlers::InverseDynamics, "tau = M(q) qdd + c(q, qd) + g(q) + J^T F_tip"},
+      {"POST", "/mass-matrix", handlers::MassMatrix, "the mass matrix M(q)"},
+      {"POST", "/forward-dynamics", handlers::ForwardDynamics, "qdd = M(q)^-1 (tau - c - g - J^T F_tip)"},
+      {"POST", "/bias-forces", handlers::BiasForces, "c(q, qd), g(q) and J^T(q) F_tip separately"},
+      {"POST", "/forward-kinematics", handlers::ForwardKinematics, "the 4x4 pose of a frame in the base frame"},
+      {"POST", "/jacobian", handlers::Jacobian, "the space or body Jacobian (6 x n, angular rows first)"},
+      {"POST", "/inverse-kinematics", handlers::InverseKinematics, "joint angles that reach a target pose"},
+      {"POST", "/simulate", handlers::Simulate, "integrate the forward dynamics in time"},
+      {"GET", "/simulations/{id}", handlers::GetSimulation, "a stored simulation result"},
+      {"GET", "/simulations/{id}/frames/{k}.png", handlers::GetFrame, "frame k of a simulation (PNG)"},
+      {"GET", "/simulations/{id}/plot.svg", handlers::GetPlot, "joint angles, torques and energy against time"},
+      {"GET", "/simulations/{id}/view", handlers::GetView, "an HTML page playing the frames beside the plot"},
+      {"POST", "/render", handlers::Render, "render the robot at q (PNG)"},
+  };
+  return routes;
+}
+
+namespace {
+
+std::vector<std::string> RouteLabels() {
+  std::vector<std::string> l;
+  for (const Route& r : Routes()) l.push_back(std::string(r.method) + " " + r.path);
+  return l;
+}
+
+// Matches `path` against a template; fills params. Segments: literal, "{x}", or "{x}.ext".
+bool MatchTemplate(std::string_view tmpl, std::string_view path, std::vector<std::string>& params) {
+  params.clear();
+  std::size_t ti = 0, pi = 0;
+  while (true) {
+    const bool tend = ti >= tmpl.size(), pend = pi >= path.size();
+    if (tend || pend) return tend && pend;
+    if (tmpl[ti] != '/' || path[pi] != '/') return false;
+    ++ti;
+    ++pi;
+    const std::size_t te = std::min(tmpl.find('/', ti), tmpl.size());
+    const std::size_t pe = std::min(path.find('/', pi), path.size());
+    const std::string_view ts = tmpl.substr(ti, te - ti), ps = path.substr(pi, pe - pi);
+    const auto open = ts.find('{');
+    if (open == std::string_view::npos) {
+      if (ts != ps) return false;
+    } else {
+      const auto close = ts.find('}');
+      const std::string_view prefix = ts.substr(0, open), suffix = ts.substr(close + 1);
+      if (ps.size() <= prefix.size() + suffix.size() || ps.substr(0, prefix.size()) != prefix ||
+          ps.substr(ps.size() - suffix.size()) != suffix)
+        return false;
+      params.emplace_back(ps.substr(prefix.size(), ps.size() - prefix.size() - suffix.size()));
+    }
+    ti = te;
+    pi = pe;
+  }
+}
+
+thread_local int t_route = -1;
+thread_local std::chrono::steady_clock::time_point t_start;
+
+// Quality-ordered media types from an Accept header: the first one we can write wins.
+Format Negotiate(const std::string& accept, bool& acceptable) {
+  acceptable = true;
+  if (accept.empty()) return Format::kJson;
+  Format best = Format::kJson;
+  double best_q = -1;
+  bool any = false;
+  std::size_t start = 0;
+  while (start < accept.size()) {
+    std::size_t end = accept.find(',', start);
+    if (end == std::string::npos) end = accept.size();
+    std::string item = accept.substr(start, end - start);
+    start = end + 1;
+    double q = 1;
+    const auto qpos = item.find(";q=");
+    if (qpos != std::string::npos) q = std::atof(item.c_str() + qpos + 3);
+    const auto semi = item.find(';');
+    std::string mt = item.substr(0, semi);
+    while (!mt.empty() && mt.front() == ' ') mt.erase(mt.begin());
+    while (!mt.empty() && mt.back() == ' ') mt.pop_back();
+    Format f;
+    if (mt == "*/*" || mt == "application/*") f = Format::kJson;
+    else if (!FormatFromMediaType(mt, f)) continue;
+    if (q <= 0) continue;
+    any = true;
+    if (q > best_q) {
+      best_q = q;
+      best = f;
+    }
+  }
+  if (!any) acceptable = false;
+  return best;
+}
+
+std::string StatusTitle(int status) {
+  switch (status) {
+    case 400: return "bad request";
+    case 404: return "not found";
+    case 405: return "method not allowed";
+    case 408: return "request timeout";
+    case 413: return "payload too large";
+    case 414: return "URI too long";
+    case 415: return "unsupported media type";
+    case 416: return "range not satisfiable";
+    default: return status >= 500 ? "internal error" : "error";
+  }
+}
+
+}  // namespace
+
+std::string ProblemJson(const ApiError& e, std::string_view instance) {
+  Writer w(Format::kJson);
+  w.BeginObject();
+  w.Member("type", "urn:chaindyn:problem:" + e.type());
+  w.Member("title", e.title());
+  w.MemberInt("status", e.status());
+  w.Member("detail", std::string_view(e.what()));
+  if (!e.pointer().empty() || e.status() == 400) w.Member("pointer", e.pointer());
+  if (!e.limit_name.empty()) {
+    w.Key("limit");
+    w.BeginObject();
+    w.Member("name", e.limit_name);
+    w.Member("value", e.limit_value);
+    w.End();
+  }
+  if (!instance.empty()) w.Member("instance", instance);
+  w.End();
+  return w.Take();
+}
+
+void SetProblem(httplib::Response& res, const ApiError& e, std::string_view instance) {
+  res.status = e.status();
+  res.set_content(ProblemJson(e, instance), "application/problem+json");
+}
+
+// ---------------------------------------------------------------------------- Call ----
+const Value& Call::Body() {
+  if (doc_) return doc_->root();
+  Format in = Format::kJson;
+  const std::string ct = req.get_header_value("Content-Type");
+  if (!ct.empty() && !FormatFromMediaType(ct, in))
+    throw ApiError(415, "unsupported-media-type", "unsupported media type",
+                   "Content-Type " + ct + " is not accepted: use application/json, application/cbor or "
+                   "application/msgpack");
+  if (req.body.empty()) throw Invalid("", "the request body is empty: a JSON object is expected");
+  try {
+    doc_.emplace(Document::Parse(req.body, in, service.limits().max_json_depth));
+  } catch (const DecodeError& e) {
+    throw Invalid("", e.what());
+  }
+  return doc_->root();
+}
+
+void Call::Reply(Writer& w, int status) {
+  res.status = status;
+  const char* ct = w.content_type();
+  res.body = w.Take();
+  res.set_header("Content-Type", ct);
+}
+
+void Call::ReplyText(std::string body, const char* content_type, int status) {
+  res.status = status;
+  res.body = std::move(body);
+  res.set_header("Content-Type", content_type);
+}
+
+void Call::CheckDeadline() const {
+  if (std::chrono::steady_clock::now() > deadline)
+    throw ApiError(503, "timeout", "computation timed out",
+                   "the computation ran longer than the limit (--compute-timeout " +
+                       std::to_string(service.limits().compute_timeout_s) + " s)");
+}
+
+// ------------------------------------------------------------------------- Service ----
+Service::Service(Options options)
+    : options_(std::move(options)), robots_(options_), metrics_(RouteLabels()) {
+  store_ = std::make_unique<ResultStore>(options_.data_dir, options_.limits.result_cache);
+  if (options_.access_log == "off") {
+    log_enabled_ = false;
+  } else if (options_.access_log != "-" && !options_.access_log.empty()) {
+    log_fd_ = ::open(options_.access_log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (log_fd_ < 0) throw std::runtime_error("cannot open access log " + options_.access_log);
+  }
+}
+
+Service::~Service() {
+  if (log_fd_ > 2) ::close(log_fd_);
+}
+
+std::vector<std::string> Service::Start() {
+  if (!options_.data_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(options_.data_dir / "robots", ec);
+    std::filesystem::create_directories(options_.data_dir / "simulations", ec);
+  }
+  return robots_.LoadBundled();
+}
+
+RobotPtr Service::ResolveRobot(const Value* robot, const std::string& pointer) {
+  if (!robot) throw Invalid(pointer, "missing field \"robot\": a robot name or {\"urdf\": \"<robot ...>\"}");
+  if (robot->is_string()) {
+    const std::string name(robot->str());
+    RobotPtr r = robots_.Find(name);
+    if (!r) throw NotFound("no robot called \"" + name + "\" (GET /robots lists them)", pointer);
+    return r;
+  }
+  if (robot->is_object()) {
+    ObjectReader o(*robot, pointer);
+    const Value& u = o.Require("urdf");
+    o.Finish();
+    if (!u.is_string()) throw Invalid(pointer + "/urdf", "urdf must be a string of URDF XML");
+    if (u.size > options_.limits.max_urdf_bytes)
+      throw LimitExceeded(pointer + "/urdf", "the URDF has " + std::to_string(u.size) + " bytes", "max-urdf-bytes",
+                          static_cast<double>(options_.limits.max_urdf_bytes));
+    try {
+      return robots_.Inline(std::string(u.str()));
+    } catch (const urdf::UrdfError& e) {
+      throw Invalid(pointer + "/urdf", std::string("invalid URDF: ") + e.what());
+    }
+  }
+  throw Invalid(pointer, "robot must be a name (string) or an object {\"urdf\": ...}, not a " +
+                             std::string(KindName(robot->kind)));
+}
+
+void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
+  const auto& routes = Routes();
+  Call call(req, res, *this);
+  std::string allow;
+  const Route* route = nullptr;
+  const std::string method = req.method == "HEAD" ? "GET" : req.method;
+  std::vector<std::string> params;
+  for (std::size_t i = 0; i < routes.size(); ++i) {
+    if (!MatchTemplate(routes[i].path, req.path, params)) continue;
+    if (method == routes[i].method) {
+      route = &routes[i];
+      t_route = static_cast<int>(i);
+      call.params = params;
+      break;
+    }
+    allow += (allow.empty() ? "" : ", ") + std::string(routes[i].method);
+  }
+  try {
+    if (!route) {
+      if (!allow.empty()) {
+        res.set_header("Allow", allow);
+        throw ApiError(405, "method-not-allowed", "method not allowed",
+                       req.method + " is not allowed on " + req.path + " (allowed: " + allow + ")");
+      }
+      throw NotFound("no route " + req.method + " " + req.path + " (GET / lists the endpoints)");
+    }
+    bool acceptable = true;
+    call.out = Negotiate(req.get_header_value("Accept"), acceptable);
+    call.deadline = std::chrono::steady_clock::now() +
+                    std::chrono::microseconds(static_cast<long long>(options_.limits.compute_timeout_s * 1e6));
+    route->handler(call);
+  } catch (const ApiError& e) {
+    SetProblem(res, e, req.path);
+  } catch (const chaindyn::InvalidArgument& e) {
+    SetProblem(res, Invalid("/" + PointerToken(e.argument()), e.what()), req.path);
+  } catch (const chaindyn::NumericalError& e) {
+    SetProblem(res, ApiError(422, "numerical-error", "numerical error", e.what()), req.path);
+  } catch (const std::bad_alloc&) {
+    SetProblem(res, ApiError(503, "out-of-memory", "out of memory", "the server ran out of memory for this request"),
+               req.path);
+  } catch (const std::exception& e) {
+    SetProblem(res, ApiError(500, "internal", "internal error", e.what()), req.path);
+  } catch (...) {
+    SetProblem(res, ApiError(500, "internal", "internal error", "unknown exception"), req.path);
+  }
+}
+
+void Service::Log(const httplib::Request& req, const httplib::Response& res) {
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  metrics_.Observe(t_route, res.status, secs);
+  t_route = -1;
+  if (!log_enabled_) return;
+  // One write(2) per line: lines from different threads never interleave.
+  char ts[32];
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  std::strftime(ts, sizeof ts, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  std::string line;
+  line.reserve(128);
+  line += ts;
+  line += ' ';
+  line += req.remote_addr;
+  line += ' ';
+  line += req.method;
+  line += ' ';
+  line += req.path;
+  line += ' ';
+  line += std::to_string(res.status);
+  line += ' ';
+  line += std::to_string(res.body.size());
+  line += ' ';
+  char ms[32];
+  std::snprintf(ms, sizeof ms, "%.3fms", secs * 1e3);
+  line += ms;
+  line += '\n';
+  [[maybe_unused]] auto w = ::write(log_fd_, line.data(), line.size());
+}
+
+void Service::Attach(httplib::Server& server) {
+  const Limits& l = options_.limits;
+  auto dispatch = [this](const httplib::Request& req, httplib::Response& res) { Dispatch(req, res); };
+  // One catch-all per method: the route table does the matching (and 404/405 answers).
+  server.Get(".*", dispatch);
+  server.Post(".*", dispatch);
+  server.Put(".*", dispatch);
+  server.Patch(".*", dispatch);
+  server.Delete(".*", dispatch);
+  server.Options(".*", dispatch);
+  server.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+    t_start = std::chrono::steady_clock::now();
+    t_route = -1;
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  // httplib's own errors (413 body too large, 400 bad request line, ...) get a problem body too.
+  server.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    std::string detail = StatusTitle(res.status);
+    if (res.status == 413) detail = "the request body is larger than the limit (--max-body-bytes)";
+    SetProblem(res, ApiError(res.status, "http-" + std::to_string(res.status), StatusTitle(res.status), detail),
+               req.path);
+    return httplib::Server::HandlerResponse::Handled;
+  }));
+  server.set_exception_handler([](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
+    std::string what = "unknown exception";
+    try {
+      if (ep) std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    SetProblem(res, ApiError(500, "internal", "internal error", what), req.path);
+  });
+  server.set_logger([this](const httplib::Request& req, const httplib::Response& res) { Log(req, res); });
+  server.set_tcp_nodelay(true);
+  server.set_keep_alive_max_count(l.keep_alive_max);
+  server.set_keep_alive_timeout(l.keep_alive_timeout_s);
+  server.set_read_timeout(l.read_timeout_s, 0);
+  server.set_write_timeout(l.write_timeout_s, 0);
+  server.set_payload_max_length(l.max_body_bytes);
+  const int threads = options_.threads;
+  server.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
+}
+
+}  // namespace chaindyn::api

@@ -1,0 +1,123 @@
+// chaindyn-server: flags + environment, the worker pool, listen, graceful stop.
+//
+//   chaindyn-server [--host ADDR] [--port N] [--robots DIR] [--data DIR] [--threads N] ...
+// Every flag also reads CHAINDYN_<FLAG> from the environment (flags win); `--help` lists
+// them all with their defaults. SIGTERM/SIGINT: stop accepting, finish the requests in
+// flight, exit 0.
+#include "api/service.hpp"  // first: Eigen before httplib (<resolv.h> defines _res)
+
+#include <httplib.h>
+#include <signal.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "api/limits.hpp"
+#include "api/service.hpp"
+
+namespace {
+
+void Usage(const chaindyn::api::Options& d) {
+  std::printf("usage: chaindyn-server [--flag VALUE]...\n\n");
+  for (const auto& s : chaindyn::api::Settings(d))
+    std::printf("  --%-20s %-8s %s\n  %-31s env %s, default %s\n", s.flag, s.value_name, s.help, "",
+                chaindyn::api::EnvName(s.flag).c_str(), s.default_text.c_str());
+}
+
+// The robots/ folder of the source tree, found from the binary's location (build/server/..).
+std::filesystem::path DefaultRobotsDir(const char* argv0) {
+  std::error_code ec;
+  std::filesystem::path exe = std::filesystem::canonical("/proc/self/exe", ec);
+  if (ec) exe = std::filesystem::absolute(argv0);
+  for (std::filesystem::path p = exe.parent_path(); !p.empty() && p != p.root_path(); p = p.parent_path()) {
+    if (std::filesystem::is_directory(p / "robots")) return p / "robots";
+    if (std::filesystem::is_directory(p / "share/chaindyn/robots")) return p / "share/chaindyn/robots";
+  }
+  return "robots";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace chaindyn::api;
+  Options options;
+  options.robots_dir = DefaultRobotsDir(argv[0]);
+  options.data_dir = "data";
+  const Options defaults = options;
+  try {
+    // Environment first, flags override.
+    for (const auto& s : Settings(defaults))
+      if (const char* v = std::getenv(EnvName(s.flag).c_str())) SetOption(options, s.flag, v);
+    for (int i = 1; i < argc; ++i) {
+      std::string a = argv[i];
+      if (a == "--help" || a == "-h") {
+        Usage(defaults);
+        return 0;
+      }
+      if (a.rfind("--", 0) != 0) throw std::invalid_argument("unexpected argument " + a);
+      a = a.substr(2);
+      std::string value;
+      const auto eq = a.find('=');
+      if (eq != std::string::npos) {
+        value = a.substr(eq + 1);
+        a = a.substr(0, eq);
+      } else {
+        if (i + 1 >= argc) throw std::invalid_argument("--" + a + " needs a value");
+        value = argv[++i];
+      }
+      SetOption(options, a, value);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "chaindyn-server: %s (--help lists the flags)\n", e.what());
+    return 2;
+  }
+
+  // Block the stop signals in every thread; one thread waits for them and stops the server.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  try {
+    Service service(options);
+    for (const auto& problem : service.Start()) std::fprintf(stderr, "chaindyn-server: robot not loaded: %s\n", problem.c_str());
+    httplib::Server server;
+    service.Attach(server);
+
+    int port = options.port;
+    if (port == 0) {
+      port = server.bind_to_any_port(options.host);
+      if (port < 0) throw std::runtime_error("cannot bind " + options.host);
+    } else if (!server.bind_to_port(options.host, port)) {
+      throw std::runtime_error("cannot listen on " + options.host + ":" + std::to_string(port));
+    }
+    std::fprintf(stderr, "chaindyn-server: listening on http://%s:%d (robots %s, data %s, %d threads)\n",
+                 options.host.c_str(), port, options.robots_dir.c_str(), options.data_dir.c_str(), options.threads);
+
+    std::thread waiter([&] {
+      int sig = 0;
+      sigwait(&stop_signals, &sig);
+      std::fprintf(stderr, "chaindyn-server: %s, stopping\n", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+      server.stop();
+    });
+    const bool ok = server.listen_after_bind();  // returns after stop(); the pool drains first
+    if (!ok && server.is_running()) std::fprintf(stderr, "chaindyn-server: listen failed\n");
+    // If listen ended without a signal (it failed), wake the waiter so it can be joined.
+    if (waiter.joinable()) {
+      pthread_kill(waiter.native_handle(), SIGTERM);
+      waiter.join();
+    }
+    std::fprintf(stderr, "chaindyn-server: stopped\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "chaindyn-server: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

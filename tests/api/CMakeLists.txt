@@ -1,0 +1,7 @@
+# api_tests: unit tests of the codecs and readers, and integration tests that start the real
+# server in-process on a free port (bind_to_any_port) and talk to it with httplib::Client.
+file(GLOB API_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(api_tests ${API_TEST_SOURCES})
+target_link_libraries(api_tests PRIVATE chaindyn::api GTest::gtest_main)
+target_compile_definitions(api_tests PRIVATE CHAINDYN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -1,0 +1,173 @@
+// POST /inverse-dynamics and the other query endpoints against independent truths: the
+// closed-form 2R dynamics of the book (8.1.1), the in-process core on the same robot
+// (bit-identical through JSON, whose numbers round-trip exactly), and identities between
+// endpoints (FD(ID(qdd)) = qdd, ID = M qdd + c + g).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/inverse_dynamics.hpp"
+#include "test_server.hpp"
+
+namespace chaindyn::api::test {
+namespace {
+
+using nlohmann::json;
+
+class Dynamics : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { server_ = new TestServer(TestRobotsDir(), TempDir("data-dyn")); }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+  }
+  static json Post(const std::string& path, const json& body, int expect = 200) {
+    auto c = server_->Client();
+    auto r = c.Post(path, body.dump(), "application/json");
+    EXPECT_TRUE(r) << path;
+    if (!r) return json();
+    EXPECT_EQ(r->status, expect) << path << " " << r->body;
+    return json::parse(r->body);
+  }
+  static TestServer* server_;
+};
+TestServer* Dynamics::server_ = nullptr;
+
+// Book 8.1.1 (Lagrangian of the 2R arm with point masses at the link ends), gravity g along -y.
+Eigen::Vector2d ClosedForm2R(double t1, double t2, double d1, double d2, double dd1, double dd2, double g) {
+  const double c2 = std::cos(t2), s2 = std::sin(t2), c1 = std::cos(t1), c12 = std::cos(t1 + t2);
+  const double M11 = kM1 * kL1 * kL1 + kM2 * (kL1 * kL1 + 2 * kL1 * kL2 * c2 + kL2 * kL2);
+  const double M12 = kM2 * (kL1 * kL2 * c2 + kL2 * kL2);
+  const double M22 = kM2 * kL2 * kL2;
+  const double cc1 = -kM2 * kL1 * kL2 * s2 * (2 * d1 * d2 + d2 * d2);
+  const double cc2 = kM2 * kL1 * kL2 * d1 * d1 * s2;
+  const double g1 = (kM1 + kM2) * kL1 * g * c1 + kM2 * g * kL2 * c12;
+  const double g2 = kM2 * g * kL2 * c12;
+  return {M11 * dd1 + M12 * dd2 + cc1 + g1, M12 * dd1 + M22 * dd2 + cc2 + g2};
+}
+
+TEST_F(Dynamics, InverseDynamicsMatchesTheClosedForm2R) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-2, 2);
+  for (int k = 0; k < 5; ++k) {
+    const double t1 = U(rng), t2 = U(rng), d1 = U(rng), d2 = U(rng), a1 = U(rng), a2 = U(rng);
+    const json r = Post("/inverse-dynamics", {{"robot", "planar2r"},
+                                              {"q", {t1, t2}},
+                                              {"qd", {d1, d2}},
+                                              {"qdd", {a1, a2}},
+                                              {"gravity", {0, -9.81, 0}}});
+    const Eigen::Vector2d expect = ClosedForm2R(t1, t2, d1, d2, a1, a2, 9.81);
+    ASSERT_EQ(r["tau"].size(), 2u);
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(r["tau"][i].get<double>(), expect[i], 1e-6 * (1 + std::abs(expect[i])));
+  }
+}
+
+TEST_F(Dynamics, InverseDynamicsIsBitIdenticalToTheCore) {
+  RobotPtr robot = server_->service().robots().Find("planar2r");
+  ASSERT_TRUE(robot);
+  Data data(robot->robot->model);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-3, 3);
+  VectorXd q(2), qd(2), qdd(2);
+  for (int i = 0; i < 2; ++i) q[i] = U(rng), qd[i] = U(rng), qdd[i] = U(rng);
+  Loads loads = Loads::Of(robot->robot->model);
+  loads.f_tip << 0.1, -0.2, 0.3, 1.5, -2.5, 3.5;
+  const VectorXd tau = chaindyn::InverseDynamics(robot->robot->model, data, q, qd, qdd, loads);
+  const json r = Post("/inverse-dynamics", {{"robot", "planar2r"},
+                                            {"q", {q[0], q[1]}},
+                                            {"qd", {qd[0], qd[1]}},
+                                            {"qdd", {qdd[0], qdd[1]}},
+                                            {"f_tip", {0.1, -0.2, 0.3, 1.5, -2.5, 3.5}}});
+  EXPECT_EQ(r["tau"][0].get<double>(), tau[0]);
+  EXPECT_EQ(r["tau"][1].get<double>(), tau[1]);
+}
+
+TEST_F(Dynamics, BatchAnswersInOrderAndEqualsSingleQueries) {
+  json states = json::array();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-2, 2);
+  for (int k = 0; k < 50; ++k)
+    states.push_back({{"q", {U(rng), U(rng)}}, {"qd", {U(rng), U(rng)}}, {"qdd", {U(rng), U(rng)}}});
+  const json batch = Post("/inverse-dynamics", {{"robot", "planar2r"}, {"states", states}});
+  ASSERT_EQ(batch["results"].size(), 50u);
+  for (int k : {0, 17, 49}) {
+    json single = states[k];
+    single["robot"] = "planar2r";
+    const json one = Post("/inverse-dynamics", single);
+    EXPECT_EQ(batch["results"][k]["tau"], one["tau"]) << k;
+  }
+}
+
+TEST_F(Dynamics, ExplainGivesTheTermsOfTheRecursion) {
+  const json r = Post("/inverse-dynamics", {{"robot", "planar2r"},
+                                            {"q", {0.3, -0.4}},
+                                            {"qd", {0.5, 1.0}},
+                                            {"qdd", {-0.2, 0.7}},
+                                            {"explain", true}});
+  ASSERT_EQ(r["links"].size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    const json& l = r["links"][i];
+    // tau_i = F_i^T A_i, and V_i = [Ad] V_{i-1} + A_i qd_i (the book's recursion, term by term).
+    EXPECT_NEAR(l["tau"].get<double>(), r["tau"][i].get<double>(), 1e-12);
+    for (int k = 0; k < 6; ++k)
+      EXPECT_NEAR(l["V"][k].get<double>(),
+                  l["twist_from_parent"][k].get<double>() + l["twist_added"][k].get<double>(), 1e-12);
+  }
+  EXPECT_EQ(r["links"][0]["joint"], "shoulder");
+}
+
+TEST_F(Dynamics, EndpointsAgree) {
+  const json q = {0.4, -1.1}, qd = {0.7, -0.3}, qdd = {1.5, -0.5};
+  const json id = Post("/inverse-dynamics", {{"robot", "planar2r"}, {"q", q}, {"qd", qd}, {"qdd", qdd}});
+  const json mm = Post("/mass-matrix", {{"robot", "planar2r"}, {"q", q}});
+  const json bias = Post("/bias-forces", {{"robot", "planar2r"}, {"q", q}, {"qd", qd}});
+  const json fd = Post("/forward-dynamics", {{"robot", "planar2r"}, {"q", q}, {"qd", qd}, {"tau", id["tau"]}});
+  ASSERT_EQ(mm["mass_matrix"].size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    // tau = M qdd + c + g  (8.1)
+    double sum = bias["c"][i].get<double>() + bias["g"][i].get<double>() + bias["jt_f"][i].get<double>();
+    for (int j = 0; j < 2; ++j) sum += mm["mass_matrix"][i][j].get<double>() * qdd[j].get<double>();
+    EXPECT_NEAR(sum, id["tau"][i].get<double>(), 1e-9 * (1 + std::abs(sum)));
+    // FD(ID(qdd)) = qdd
+    EXPECT_NEAR(fd["qdd"][i].get<double>(), qdd[i].get<double>(), 1e-9);
+    EXPECT_NEAR(mm["mass_matrix"][i][1 - i].get<double>(), mm["mass_matrix"][1 - i][i].get<double>(), 1e-12);
+  }
+}
+
+TEST_F(Dynamics, ForwardKinematicsAndJacobianOfThe2R) {
+  const double t1 = 0.3, t2 = 0.9;
+  const json fk = Post("/forward-kinematics", {{"robot", "planar2r"}, {"q", {t1, t2}}});
+  EXPECT_EQ(fk["frame"], "tool");
+  EXPECT_NEAR(fk["transform"][0][3].get<double>(), kL1 * std::cos(t1) + kL2 * std::cos(t1 + t2), 1e-9);
+  EXPECT_NEAR(fk["transform"][1][3].get<double>(), kL1 * std::sin(t1) + kL2 * std::sin(t1 + t2), 1e-9);
+  EXPECT_EQ(fk["transform"][3], json({0, 0, 0, 1}));
+  const json js = Post("/jacobian", {{"robot", "planar2r"}, {"q", {t1, t2}}, {"kind", "space"}});
+  ASSERT_EQ(js["jacobian"].size(), 6u);
+  // Space Jacobian of a planar 2R (angular rows first): omega_z = 1 for both joints,
+  // joint 2's linear part = -omega x q2 with q2 = (L1 c1, L1 s1, 0): (L1 s1, -L1 c1, 0).
+  EXPECT_NEAR(js["jacobian"][2][0].get<double>(), 1, 1e-12);
+  EXPECT_NEAR(js["jacobian"][2][1].get<double>(), 1, 1e-12);
+  EXPECT_NEAR(js["jacobian"][3][1].get<double>(), kL1 * std::sin(t1), 1e-9);
+  EXPECT_NEAR(js["jacobian"][4][1].get<double>(), -kL1 * std::cos(t1), 1e-9);
+}
+
+TEST_F(Dynamics, InverseKinematicsReachesAPoseFromForwardKinematics) {
+  const json fk = Post("/forward-kinematics", {{"robot", "planar2r"}, {"q", {0.5, 0.8}}});
+  const json ik = Post("/inverse-kinematics",
+                       {{"robot", "planar2r"}, {"target", fk["transform"]}, {"q0", {0.3, 0.5}}});
+  EXPECT_TRUE(ik["success"].get<bool>()) << ik.dump();
+  EXPECT_NEAR(ik["q"][0].get<double>(), 0.5, 1e-5);
+  EXPECT_NEAR(ik["q"][1].get<double>(), 0.8, 1e-5);
+}
+
+TEST_F(Dynamics, InlineRobotGivesTheSameAnswerAsTheNamedOne) {
+  const json body = {{"q", {0.1, 0.2}}, {"qd", {0.3, 0.4}}, {"qdd", {0.5, 0.6}}};
+  json named = body, inl = body;
+  named["robot"] = "planar2r";
+  inl["robot"] = {{"urdf", Planar2R()}};
+  EXPECT_EQ(Post("/inverse-dynamics", named)["tau"], Post("/inverse-dynamics", inl)["tau"]);
+}
+
+}  // namespace
+}  // namespace chaindyn::api::test

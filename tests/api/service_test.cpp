@@ -1,0 +1,170 @@
+// The service as a whole: the book's example over HTTP, the route table against the OpenAPI
+// document, metrics, content negotiation, concurrency, slow clients.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <netinet/in.h>
+#include <arpa/inet.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "test_server.hpp"
+
+namespace chaindyn::api::test {
+namespace {
+
+using nlohmann::json;
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    Limits l;
+    l.read_timeout_s = 1;
+    server_ = new TestServer(TestRobotsDir(), TempDir("data-service"), l);
+  }
+  static void TearDownTestSuite() { delete server_; }
+  static TestServer* server_;
+};
+TestServer* ServiceTest::server_ = nullptr;
+
+TEST_F(ServiceTest, BookExampleThroughInverseDynamics) {
+  // Modern Robotics, InverseDynamics example (code library): the UR5's first three links.
+  if (!server_->service().robots().Find("mr_example")) GTEST_SKIP() << "robots/mr_example not bundled";
+  const json body = {{"robot", "mr_example"},       {"q", {0.1, 0.1, 0.1}},       {"qd", {0.1, 0.2, 0.3}},
+                     {"qdd", {2, 1.5, 1}},          {"gravity", {0, 0, -9.8}},    {"f_tip", {1, 1, 1, 1, 1, 1}}};
+  auto r = server_->Client().Post("/inverse-dynamics", body.dump(), "application/json");
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json tau = json::parse(r->body)["tau"];
+  const double expect[3] = {74.69616155, -33.06766016, -3.23057314};
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(tau[i].get<double>(), expect[i], 1e-6);
+}
+
+TEST_F(ServiceTest, EveryRouteIsInTheOpenApiDocumentAndViceVersa) {
+  auto r = server_->Client().Get("/openapi.json");
+  ASSERT_EQ(r->status, 200);
+  const json doc = json::parse(r->body);
+  EXPECT_EQ(doc["openapi"].get<std::string>().substr(0, 3), "3.1");
+  std::set<std::string> in_doc, in_table;
+  for (auto p = doc["paths"].begin(); p != doc["paths"].end(); ++p)
+    for (auto m = p.value().begin(); m != p.value().end(); ++m) {
+      std::string method = m.key();
+      for (auto& ch : method) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+      in_doc.insert(method + " " + p.key());
+      EXPECT_TRUE(m.value().contains("responses")) << p.key();
+      EXPECT_TRUE(m.value().contains("summary")) << p.key();
+    }
+  for (const Route& route : Routes()) in_table.insert(std::string(route.method) + " " + route.path);
+  EXPECT_EQ(in_doc, in_table);
+  // And every route answers something other than 404 "no route" (parameters filled in).
+  auto c = server_->Client();
+  for (const Route& route : Routes()) {
+    std::string path = route.path;
+    for (auto [from, to] : {std::pair{"{name}", "planar2r"}, std::pair{"{id}", "0123456789abcdef0123456789abcdef"},
+                            std::pair{"{k}", "0"}})
+      if (auto at = path.find(from); at != std::string::npos) path.replace(at, std::string(from).size(), to);
+    httplib::Result res = std::string(route.method) == "GET"    ? c.Get(path)
+                          : std::string(route.method) == "POST" ? c.Post(path, "{}", "application/json")
+                                                                : c.Delete(path + "_absent");
+    ASSERT_TRUE(res) << path;
+    if (res->status == 404) EXPECT_EQ(res->body.find("no route"), std::string::npos) << route.path;
+  }
+}
+
+TEST_F(ServiceTest, IndexHealthAndMetrics) {
+  auto c = server_->Client();
+  auto index = c.Get("/");
+  ASSERT_EQ(index->status, 200);
+  for (const Route& r : Routes()) EXPECT_NE(index->body.find(r.path), std::string::npos) << r.path;
+  EXPECT_NE(index->body.find("curl "), std::string::npos);
+  auto h = c.Get("/healthz");
+  EXPECT_EQ(json::parse(h->body)["status"], "ok");
+  c.Post("/inverse-dynamics", R"({"robot":"planar2r","q":[0,0],"qd":[0,0],"qdd":[0,0]})", "application/json");
+  c.Post("/inverse-dynamics", R"({"robot":"planar2r"})", "application/json");
+  auto m = c.Get("/metrics");
+  ASSERT_EQ(m->status, 200);
+  EXPECT_NE(m->body.find(R"(chaindyn_http_requests_total{route="/inverse-dynamics",method="POST",status="200"})"),
+            std::string::npos);
+  EXPECT_NE(m->body.find(R"(chaindyn_http_requests_total{route="/inverse-dynamics",method="POST",status="400"})"),
+            std::string::npos);
+  EXPECT_NE(m->body.find("chaindyn_http_request_duration_seconds_bucket{route=\"/inverse-dynamics\""),
+            std::string::npos);
+  EXPECT_NE(m->body.find("chaindyn_simulations_total"), std::string::npos);
+  EXPECT_NE(m->body.find("chaindyn_frames_rendered_total"), std::string::npos);
+}
+
+TEST_F(ServiceTest, CborAndMsgpackInAndOut) {
+  const json body = {{"robot", "planar2r"},
+                     {"states", {{{"q", {0.1, 0.2}}, {"qd", {0.3, 0.4}}, {"qdd", {0.5, 0.6}}},
+                                 {{"q", {-0.1, 0.7}}, {"qd", {0.0, 1.4}}, {"qdd", {2.5, 0.1}}}}}};
+  auto c = server_->Client();
+  auto js = c.Post("/inverse-dynamics", body.dump(), "application/json");
+  ASSERT_EQ(js->status, 200);
+  const json expect = json::parse(js->body);
+  const auto cb = json::to_cbor(body);
+  httplib::Headers h = {{"Accept", "application/cbor"}};
+  auto r = c.Post("/inverse-dynamics", h, std::string(cb.begin(), cb.end()), "application/cbor");
+  ASSERT_EQ(r->status, 200);
+  EXPECT_EQ(r->get_header_value("Content-Type"), "application/cbor");
+  EXPECT_EQ(json::from_cbor(r->body), expect);
+  const auto mp = json::to_msgpack(body);
+  httplib::Headers hm = {{"Accept", "application/msgpack"}};
+  auto m = c.Post("/inverse-dynamics", hm, std::string(mp.begin(), mp.end()), "application/msgpack");
+  ASSERT_EQ(m->status, 200);
+  EXPECT_EQ(json::from_msgpack(m->body), expect);
+  httplib::Headers bad = {{"Accept", "text/csv"}};
+  // Unknown Accept: answered in JSON (the default), not refused.
+  auto j2 = c.Post("/inverse-dynamics", bad, body.dump(), "application/json");
+  EXPECT_EQ(j2->status, 200);
+}
+
+TEST_F(ServiceTest, ConcurrentClientsGetTheirOwnAnswers) {
+  std::atomic<int> wrong{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 8; ++t)
+    threads.emplace_back([&, t] {
+      auto c = server_->Client();
+      for (int k = 0; k < 40; ++k) {
+        const double a = 0.01 * (t * 100 + k);
+        const json body = {{"robot", "planar2r"}, {"q", {a, -a}}, {"qd", {0, 0}}, {"qdd", {0, 0}},
+                           {"gravity", {0, 0, 0}}};
+        auto r = c.Post("/forward-kinematics", json({{"robot", "planar2r"}, {"q", {a, 0.0}}}).dump(), "application/json");
+        if (!r || r->status != 200) {
+          ++wrong;
+          continue;
+        }
+        const double x = json::parse(r->body)["transform"][0][3].get<double>();
+        if (std::abs(x - (kL1 + kL2) * std::cos(a)) > 1e-9) ++wrong;
+        auto id = c.Post("/inverse-dynamics", body.dump(), "application/json");
+        if (!id || id->status != 200 || json::parse(id->body)["tau"] != json({0.0, 0.0})) ++wrong;
+      }
+    });
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(wrong.load(), 0);
+}
+
+TEST_F(ServiceTest, SlowClientIsCutOffAndOthersAreServed) {
+  // A client that sends half a request and stalls: the server closes it after the read
+  // timeout (1 s here) while serving everyone else.
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(server_->port()));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  const std::string partial = "POST /inverse-dynamics HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{\"ro";
+  ASSERT_EQ(::send(fd, partial.data(), partial.size(), 0), static_cast<ssize_t>(partial.size()));
+  EXPECT_EQ(server_->Client().Get("/healthz")->status, 200);
+  timeval tv{20, 0};  // generous upper bound: the cut-off itself is what is tested
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  char buf[4096];
+  ssize_t got;
+  std::string answer;
+  while ((got = ::recv(fd, buf, sizeof buf, 0)) > 0) answer.append(buf, static_cast<std::size_t>(got));
+  EXPECT_EQ(got, 0) << "the server did not close the stalled connection";
+  ::close(fd);
+}
+
+}  // namespace
+}  // namespace chaindyn::api::test
