@@ -18,6 +18,7 @@ BUILD_PKGS=(
   curl
   locales
   wrk
+  nginx debootstrap python3
 )
 # What the chaindyn-server binary needs at run time (the Dockerfile's runtime stage; proven
 # by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm). curl: HEALTHCHECK.
