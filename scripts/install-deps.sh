@@ -16,6 +16,7 @@ BUILD_PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libdart-dev libdart-utils-urdf-dev libdart-external-ikfast-dev
   curl
+  chromium
   locales
   wrk
   nginx debootstrap python3
