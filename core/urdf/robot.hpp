@@ -69,6 +69,22 @@ class UrdfError : public std::runtime_error {
   std::string element_;
 };
 
+// Loads a URDF (docs/urdf.md has the full mapping, every check and its message):
+//  - joint order = depth first from the root link, children in the order their joints appear
+//    in the file; fixed joints are merged into their parent body (mass, COM, inertia by the
+//    parallel-axis theorem) and every URDF link stays a frame of the same name;
+//  - joint <origin> -> M_{parent,child} with R = Rz(yaw) Ry(pitch) Rx(roll); <axis> in the
+//    child frame, normalised; <inertial><origin xyz rpy> -> COM and I_c = R I R^T in the link
+//    frame; <limit>, <dynamics damping friction> -> JointLimits, damping, friction;
+//  - default tip frame: the deepest link of the longest chain (every joint counted), ties to
+//    the one reached through fewer moving joints, then the first in joint order;
+//  - rejected with UrdfError: size/depth over the limits, DOCTYPE/ENTITY, malformed XML,
+//    non-finite or unparsable numbers, cycles, several roots, missing links, floating/planar
+//    and <mimic> joints, negative mass, inertia not positive definite or breaking the triangle
+//    inequality, mesh paths leaving the allowed roots, no moving joint;
+//  - warnings (Robot::warnings): moving link without <inertial>, singular mass matrix
+//    (also Robot::mass_matrix_singular), mesh not found (unless require_meshes).
+// Thread-safe: urdfdom itself runs under a mutex in the "C" numeric locale.
 Robot LoadUrdfFile(const std::filesystem::path& file, const LoadOptions& options = {});
 // `base_dir` plays the role of the URDF's folder for relative and file:// mesh paths.
 Robot LoadUrdfString(const std::string& xml, const std::filesystem::path& base_dir,
