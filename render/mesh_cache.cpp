@@ -102,15 +102,14 @@ std::shared_ptr<const Mesh> LoadMesh(const fs::path& path, const MeshLimits& lim
   KeepOnlySupportedImporters(importer);
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
+  // vertices as authored, in the link frame (rviz semantics; see the header)
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
                    aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
   if (format == Format::kStl) flags |= aiProcess_DropNormals;  // per-face normals: regenerate smooth ones
   const aiScene* ai = importer.ReadFile(path.string(), flags);
   if (!ai) throw MeshError(path, std::string("cannot parse: ") + importer.GetErrorString());
   if (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE) throw MeshError(path, "incomplete scene (no meshes)");
-
-  // COLLADA: assimp converted to Y-up; the URDF world is Z-up: (x, y, z) -> (x, -z, y).
-  const bool y_up_to_z_up = (format == Format::kDae);
 
   auto mesh = std::make_shared<Mesh>();
   mesh->path = path;
@@ -128,11 +127,8 @@ std::shared_ptr<const Mesh> LoadMesh(const fs::path& path, const MeshLimits& lim
     part.positions.resize(3 * static_cast<size_t>(am->mNumVertices));
     part.normals.resize(3 * static_cast<size_t>(am->mNumVertices));
     for (unsigned v = 0; v < am->mNumVertices; ++v) {
-      aiVector3D p = am->mVertices[v], n = am->mNormals[v];
-      if (y_up_to_z_up) {
-        p = aiVector3D(p.x, -p.z, p.y);
-        n = aiVector3D(n.x, -n.z, n.y);
-      }
+      const aiVector3D p = am->mVertices[v];
+      aiVector3D n = am->mNormals[v];
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
         throw MeshError(path, "vertex " + std::to_string(v) + " is not finite");
       const float len = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);

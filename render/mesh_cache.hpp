@@ -8,10 +8,10 @@
 // normals are dropped first), PreTransformVertices (node transforms baked in), and the
 // structure validated.
 //
-// COLLADA: assimp applies <unit meter> and converts <up_axis> to its Y-up convention; the
-// URDF world is Z-up, so the loader rotates assimp's output by R_x(+90 deg), (x, y, z) -> (x, -z, y).
-// A Z_UP file therefore keeps its authored coordinates (scaled to metres) and a Y_UP file stands
-// up along z — the same result as Gazebo, which honours the up-axis.
+// COLLADA: <unit meter> is applied (vertices in metres). <up_axis> is ignored, as rviz does
+// (its mesh loader skips assimp's root-node Y-up conversion): URDF meshes in the wild are made
+// to look right in rviz, so their vertices are taken in the link frame as authored. chaindyn's
+// own generated meshes rely on the same (tools/meshgen).
 //
 // Colours: a COLLADA/OBJ material's diffuse colour is kept per part (used when the URDF gives
 // no colour); STL has no colour.

@@ -110,11 +110,12 @@ TEST_F(MeshFiles, ColladaZUpInMillimetresKeepsItsCoordinatesInMetres) {
   EXPECT_NEAR(mesh->parts[0].color.r, 0.8f, 1e-6);
 }
 
-TEST_F(MeshFiles, ColladaYUpStandsUpAlongZ) {
-  // authored with y up: the 0.2 m edge along +y is "up", so in the Z-up world it lies along +z
+TEST_F(MeshFiles, ColladaUpAxisIsIgnoredAsRvizDoes) {
+  // Y_UP and X_UP files keep their vertices as authored (in the link frame), only the unit applies
   test::WriteText(dir / "y.dae", Dae("1", "Y_UP", "0 0 0 0.1 0 0 0 0.2 0"));
-  const auto mesh = LoadMesh(dir / "y.dae");
-  ExpectBox(mesh->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0, 0.2));
+  ExpectBox(LoadMesh(dir / "y.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0.2, 0));
+  test::WriteText(dir / "x.dae", Dae("0.01", "X_UP", "0 0 0 10 0 0 0 0 30"));
+  ExpectBox(LoadMesh(dir / "x.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0, 0.3));
 }
 
 TEST_F(MeshFiles, MissingEmptyAndUnsupportedFilesAreClearErrors) {

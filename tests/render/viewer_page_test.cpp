@@ -2,9 +2,18 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <regex>
+#include <sstream>
 
 #include "core/types.hpp"
+#include "render/frames.hpp"
+#include "render/png.hpp"
+#include "render_test_robots.hpp"
 
 namespace chaindyn::render {
 namespace {
@@ -62,6 +71,83 @@ TEST(ViewerPage, RejectsNoFramesAndBadFps) {
   o.plot_url.clear();
   o.fps = 30;
   EXPECT_EQ(ViewerPage(o).find("id=\"plot\""), std::string::npos);
+}
+
+// ---- the page in a real browser --------------------------------------------------------------
+// Writes a demo (12 frames of the in-code arm, a plot, the page) to a temp dir, serves it with
+// python3 -m http.server, takes a headless chromium screenshot and checks that the first frame
+// (the arm's orange link) and the plot (its blue curve) are both visible in it. Skipped when
+// chromium or python3 is not installed.
+
+bool Have(const char* program) { return std::system((std::string("command -v ") + program + " >/dev/null 2>&1").c_str()) == 0; }
+
+TEST(ViewerPage, ChromiumShowsTheFirstFrameAndThePlot) {
+  if (!Have("chromium") || !Have("python3")) GTEST_SKIP() << "chromium or python3 not installed";
+  namespace fs = std::filesystem;
+  const fs::path dir = test::TempDir("viewer");
+  fs::create_directories(dir / "site" / "frames");
+  // frames
+  const urdf::Robot robot = test::Arm3();
+  std::vector<double> t;
+  MatrixXd q(41, 3);
+  for (int j = 0; j <= 40; ++j) {
+    t.push_back(0.01 * j);
+    q.row(j) << 0.8 * t.back(), -0.3, 0.5;
+  }
+  const FrameSampler frames(t, q, 30);
+  RenderOptions o;
+  RenderFramesPng(robot, {}, frames, o, 0, frames.frame_count(), 2, [&](int k, std::string&& png) {
+    std::ofstream(dir / "site" / "frames" / (std::to_string(k) + ".png"), std::ios::binary) << png;
+  });
+  // a plot: white with a thick pure-blue sine curve
+  const int pw = 400, ph = 300;
+  std::vector<std::uint8_t> plot(4 * pw * ph, 255);
+  for (int x = 0; x < pw; ++x) {
+    const int yc = static_cast<int>(ph / 2 - 100 * std::sin(x / 40.0));
+    for (int y = std::max(0, yc - 4); y < std::min(ph, yc + 4); ++y) {
+      std::uint8_t* p = &plot[4 * (y * pw + x)];
+      p[0] = 0, p[1] = 60, p[2] = 255;
+    }
+  }
+  std::ofstream(dir / "site" / "plot.png", std::ios::binary) << EncodePng(plot.data(), pw, ph);
+  ViewerPageOptions vo;
+  for (int k = 0; k < frames.frame_count(); ++k) vo.frame_urls.push_back("frames/" + std::to_string(k) + ".png");
+  vo.fps = 30;
+  vo.plot_url = "plot.png";
+  vo.autoplay = false;  // the screenshot must show frame 0
+  std::ofstream(dir / "site" / "view.html") << ViewerPage(vo);
+
+  const int port = 20000 + static_cast<int>(::getpid() % 20000);
+  const std::string d = dir.string();
+  const std::string serve = "cd '" + d + "/site' && (python3 -m http.server " + std::to_string(port) +
+                            " --bind 127.0.0.1 >/dev/null 2>&1 & echo $! > '" + d + "/server.pid'); sleep 1";
+  ASSERT_EQ(std::system(serve.c_str()), 0);
+  const std::string shot = "timeout 90 chromium --headless --no-sandbox --disable-gpu --no-first-run "
+                           "--disable-background-networking --disable-component-update --disable-sync "
+                           "--user-data-dir='" + d + "/profile' --window-size=1200,640 --virtual-time-budget=4000 "
+                           "--screenshot='" + d + "/shot.png' http://127.0.0.1:" + std::to_string(port) +
+                           "/view.html >'" + d + "/chromium.log' 2>&1";
+  const int rc = std::system(shot.c_str());
+  const int killed = std::system(("kill $(cat '" + d + "/server.pid') 2>/dev/null").c_str());
+  (void)killed;
+  ASSERT_EQ(rc, 0) << "chromium failed, see " << d << "/chromium.log";
+  std::ifstream in(dir / "shot.png", std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  int w = 0, h = 0;
+  const auto px = DecodePng(s.str(), w, h);
+  long orange = 0, blue = 0;
+  for (size_t i = 0; i < px.size(); i += 4) {
+    const int r = px[i], g = px[i + 1], b = px[i + 2];
+    orange += r > 150 && g > 60 && g < 160 && b < 60;  // link2 (0.95, 0.55, 0.1), lit
+    blue += r < 30 && g > 40 && g < 80 && b > 230;     // the plot's curve
+  }
+  EXPECT_GT(orange, 300) << "the first frame is not visible in " << d << "/shot.png";
+  EXPECT_GT(blue, 1000) << "the plot is not visible in " << d << "/shot.png";
+  if (!HasFailure()) {
+    if (const char* keep = std::getenv("CHAINDYN_VIEWER_SHOT")) fs::copy_file(dir / "shot.png", keep, fs::copy_options::overwrite_existing);
+    fs::remove_all(dir);
+  }
 }
 
 }  // namespace
