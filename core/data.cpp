@@ -18,6 +18,8 @@ Data::Data(const Model& model) : n(model.dof()), ldlt(model.dof()) {
   IA.assign(nb, Matrix6d::Zero());
   pA.assign(nb, Vector6d::Zero());
   c.assign(nb, Vector6d::Zero());
+  oV.assign(nb, Vector6d::Zero());
+  oA.assign(nb, Vector6d::Zero());
   U.assign(nb, Vector6d::Zero());
   D = VectorXd::Zero(n);
   u = VectorXd::Zero(n);

@@ -36,6 +36,8 @@ struct Data {
   std::vector<Matrix6d> IA;   // articulated-body inertias (ABA)
   std::vector<Vector6d> pA;   // articulated bias wrenches (ABA)
   std::vector<Vector6d> c;    // velocity-product accelerations ad_{V_i} A_i qd_i (ABA)
+  std::vector<Vector6d> oV;   // twist of body i expressed in the base frame {0} (ABA)
+  std::vector<Vector6d> oA;   // acceleration of body i in {0}, including the -g of the base (ABA)
   std::vector<Vector6d> U;    // IA_i A_i (ABA)
   VectorXd D;                 // A_i^T U_i (ABA)
   VectorXd u;                 // tau_i - A_i^T pA_i (ABA)

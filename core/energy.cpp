@@ -49,13 +49,15 @@ double PotentialEnergy(const Model& model, Data& data, VecIn q, const Vector3d& 
 
 namespace detail {
 
-double EnergyFromKinematics(const Model& model, Data& data, const Vector3d& gravity) {
-  // T_{0,i} = T_{0,lambda(i)} T_{lambda(i),i}
+double EnergyAfterAba(const Model& model, const Data& data, const Vector3d& gravity) {
+  double K = 0;
+  Vector3d mc = Vector3d::Zero();
   for (int i = 0; i < model.dof(); ++i) {
-    const int p = model.parent[i];
-    data.oMi[i] = p < 0 ? data.T[i] : data.oMi[p] * data.T[i];
+    const BodyInertia& Y = data.Ycrb[i];
+    K += data.oV[i].dot(Y * data.oV[i]);  // V^T G V is the same in every frame
+    mc += Y.h;                            // m c in {0}
   }
-  return KineticFromTwists(model, data) + PotentialFromPoses(model, data, gravity);
+  return 0.5 * K - gravity.dot(mc);
 }
 
 }  // namespace detail

@@ -5,34 +5,11 @@
 #include "core/checks.hpp"
 #include "core/inverse_dynamics.hpp"
 #include "core/mass_matrix.hpp"
+#include "core/world_frame.hpp"
 
 namespace chaindyn {
 
 namespace {
-
-// A_i^T v, exploiting A = (s e_k, 0) for a revolute joint about a coordinate axis.
-inline double AxisDot(const Joint& j, const Vector6d& v) {
-  switch (j.kind) {
-    case JointMotionKind::kRotationX:
-    case JointMotionKind::kRotationY:
-    case JointMotionKind::kRotationZ:
-      return (j.sign * j.scale) * v[static_cast<int>(j.kind)];
-    default:
-      return j.A.dot(v);
-  }
-}
-
-// I A_i (6 x 1), likewise: a scaled column of I for A = (s e_k, 0).
-inline Vector6d AxisMul(const Joint& j, const Matrix6d& I) {
-  switch (j.kind) {
-    case JointMotionKind::kRotationX:
-    case JointMotionKind::kRotationY:
-    case JointMotionKind::kRotationZ:
-      return (j.sign * j.scale) * I.col(static_cast<int>(j.kind));
-    default:
-      return I * j.A;
-  }
-}
 
 // G (6 x 6) = [I_o [h]; [h]^T m 1] from the ten parameters.
 inline void SetInertiaMatrix(const BodyInertia& G, Matrix6d& out) {
@@ -42,35 +19,6 @@ inline void SetInertiaMatrix(const BodyInertia& G, Matrix6d& out) {
   out.topRightCorner<3, 3>() = H;
   out.bottomLeftCorner<3, 3>() = H.transpose();
   out.bottomRightCorner<3, 3>() = G.m * Matrix3d::Identity();
-}
-
-// IA_p += X^T Ia X with X = [Ad_{T_{i,p}}] and T_{p,i} = (R, p); Ia symmetric, blocks
-// Ia = [A B; B^T C]. With A1 = R A R^T, B1 = R B R^T, C1 = R C R^T:
-//   X^T Ia X = [A1 + K + K^T - [p] C1 [p]    B1 + [p] C1]     K = [p] B1^T
-//              [(B1 + [p] C1)^T              C1         ]
-// (X^T = [1 [p]; 0 1] diag(R, R): rotate, then shift the reference point.)
-inline void AddCongruence(const SE3& T, const Matrix6d& Ia, Matrix6d& IAp) {
-  const Matrix3d& R = T.R;
-  const Vector3d& p = T.p;
-  Matrix3d RA, A1, B1, C1;
-  RA.noalias() = R * Ia.topLeftCorner<3, 3>();
-  A1.noalias() = RA * R.transpose();
-  RA.noalias() = R * Ia.topRightCorner<3, 3>();
-  B1.noalias() = RA * R.transpose();
-  RA.noalias() = R * Ia.bottomRightCorner<3, 3>();
-  C1.noalias() = RA * R.transpose();
-  Matrix3d PC, K, PCP;
-  for (int j = 0; j < 3; ++j) {
-    PC.col(j) = p.cross(C1.col(j));                          // [p] C1
-    K.col(j) = p.cross(B1.row(j).transpose());               // [p] B1^T
-  }
-  // [p] C1 [p] = -[p] ([p] C1)^T   (C1 symmetric)
-  for (int j = 0; j < 3; ++j) PCP.col(j) = -p.cross(PC.row(j).transpose());
-  const Matrix3d E = B1 + PC;
-  IAp.topLeftCorner<3, 3>() += A1 + K + K.transpose() - PCP;
-  IAp.topRightCorner<3, 3>() += E;
-  IAp.bottomLeftCorner<3, 3>() += E.transpose();
-  IAp.bottomRightCorner<3, 3>() += C1;
 }
 
 [[noreturn]] void ThrowSingular(const Model& model, int i, double D) {
@@ -87,66 +35,66 @@ void Aba(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vec
          const Vector6d& f_tip, int tip_frame) {
   const int n = model.dof();
 
-  // ---- pass 1, base to tip: T_i, V_i, c_i, IA_i = G_i, pA_i = -[ad_{V_i}]^T G_i V_i ------------
+  // ---- pass 1, base to tip (all in {0}) ---------------------------------------------------
   for (int i = 0; i < n; ++i) {
-    const Joint& joint = model.joints[i];
+    // T_{0,i}, S_i = [Ad_{T_{0,i}}] A_i, G_i^0
+    BaseFrameBody(model, data, i, q[i]);
+    const Vector6d& Si = data.S0[i];
     const int p = model.parent[i];
-    // T_{lambda(i),i} = M_{lambda(i),i} exp([A_i] q_i)
-    const SE3& Ti = data.T[i] = model.M[i] * JointMotion(joint, q[i]);
-    // V_i = [Ad_{T_{i,lambda(i)}}] V_lambda(i) + A_i qd_i
-    const Vector6d vJ = joint.A * qd[i];
-    Vector6d& Vi = data.V[i];
+    // V_i = V_lambda(i) + S_i qd_i
+    const Vector6d vJ = Si * qd[i];
+    Vector6d& Vi = data.oV[i];
     if (p < 0) {
       Vi = vJ;
-      data.c[i].setZero();  // [ad_{V_i}] A_i qd_i = [ad_vJ] vJ = 0
+      data.c[i].setZero();  // [ad_vJ] vJ = 0
     } else {
-      Vi = Ti.AdInv(data.V[p]) + vJ;
-      // c_i = [ad_{V_i}] A_i qd_i
+      Vi = data.oV[p] + vJ;
+      // c_i = [ad_{V_i}] S_i qd_i
       data.c[i] = ad(Vi, vJ);
     }
-    const BodyInertia& Gi = model.G[i];
-    SetInertiaMatrix(Gi, data.IA[i]);
-    // pA_i = -[ad_{V_i}]^T G_i V_i
-    data.pA[i] = -adT(Vi, Gi * Vi);
+    // IA_i = G_i^0,  pA_i = -[ad_{V_i}]^T G_i^0 V_i
+    const BodyInertia& Yi = data.Ycrb[i];
+    SetInertiaMatrix(Yi, data.IA[i]);
+    data.pA[i] = -adT(Vi, Yi * Vi);
   }
-  // F_tip enters like an applied wrench the body must supply: pA_b += [Ad_{T_{n+1,b}}]^T F_tip
+  // F_tip (in the tip frame {n+1}) enters like a wrench the tip body must supply:
+  //   pA_b += [Ad_{T_{n+1,0}}]^T F_tip,  T_{0,n+1} = T_{0,b} T_{b,n+1}
   const Frame& tip = model.frames[tip_frame];
-  if (tip.body >= 0) data.pA[tip.body] += tip.placement.AdInvT(f_tip);
+  if (tip.body >= 0) data.pA[tip.body] += (data.oMi[tip.body] * tip.placement).AdInvT(f_tip);
 
-  // ---- pass 2, tip to base: articulated inertias and bias wrenches ---------------------------
+  // ---- pass 2, tip to base: articulated inertias and bias wrenches --------------------------
   for (int i = n - 1; i >= 0; --i) {
-    const Joint& joint = model.joints[i];
     const Matrix6d& IAi = data.IA[i];
-    // U_i = IA_i A_i,  D_i = A_i^T U_i,  u_i = tau_i - A_i^T pA_i
-    const Vector6d& Ui = data.U[i] = AxisMul(joint, IAi);
-    const double Di = data.D[i] = AxisDot(joint, Ui);
-    const double scale = IAi.diagonal().sum();
-    if (!(Di > 1e-12 * scale)) ThrowSingular(model, i, Di);
-    const double ui = data.u[i] = tau[i] - AxisDot(joint, data.pA[i]);
+    const Vector6d& Si = data.S0[i];
+    // U_i = IA_i S_i,  D_i = S_i^T U_i,  u_i = tau_i - S_i^T pA_i
+    Vector6d& Ui = data.U[i];
+    Ui.noalias() = IAi * Si;
+    const double Di = data.D[i] = Si.dot(Ui);
+    if (!(Di > 1e-12 * IAi.diagonal().sum())) ThrowSingular(model, i, Di);
+    const double ui = data.u[i] = tau[i] - Si.dot(data.pA[i]);
     const int p = model.parent[i];
     if (p < 0) continue;
-    // Ia_i = IA_i - U_i U_i^T / D_i
+    // Ia_i = IA_i - U_i U_i^T / D_i;  IA_lambda(i) += Ia_i
     Matrix6d Ia = IAi;
     Ia.noalias() -= (Ui / Di) * Ui.transpose();
-    // pa_i = pA_i + Ia_i c_i + U_i u_i / D_i
-    Vector6d pa = data.pA[i] + (ui / Di) * Ui;
-    pa.noalias() += Ia * data.c[i];
-    // IA_p += [Ad_{T_{i,p}}]^T Ia_i [Ad_{T_{i,p}}],  pA_p += [Ad_{T_{i,p}}]^T pa_i
-    AddCongruence(data.T[i], Ia, data.IA[p]);
-    data.pA[p] += data.T[i].AdInvT(pa);
+    data.IA[p] += Ia;
+    // pa_i = pA_i + Ia_i c_i + U_i u_i / D_i;  pA_lambda(i) += pa_i
+    Vector6d& pAp = data.pA[p];
+    pAp += data.pA[i] + (ui / Di) * Ui;
+    pAp.noalias() += Ia * data.c[i];
   }
 
-  // ---- pass 3, base to tip: accelerations (Vdot_0 = (0, -g)) ----------------------------------
-  Vector6d Vd0;
-  Vd0 << Vector3d::Zero(), -gravity;
+  // ---- pass 3, base to tip: accelerations (Vdot_base = (0, -g)) ---------------------------
+  Vector6d a0;
+  a0 << Vector3d::Zero(), -gravity;
   for (int i = 0; i < n; ++i) {
     const int p = model.parent[i];
-    // a'_i = [Ad_{T_{i,lambda(i)}}] Vdot_lambda(i) + c_i
-    const Vector6d a = data.T[i].AdInv(p < 0 ? Vd0 : data.Vd[p]) + data.c[i];
+    // a'_i = Vdot_lambda(i) + c_i
+    const Vector6d a = (p < 0 ? a0 : data.oA[p]) + data.c[i];
     // qdd_i = (u_i - U_i^T a'_i) / D_i
     const double qddi = data.qdd[i] = (data.u[i] - data.U[i].dot(a)) / data.D[i];
-    // Vdot_i = a'_i + A_i qdd_i
-    data.Vd[i] = a + model.joints[i].A * qddi;
+    // Vdot_i = a'_i + S_i qdd_i
+    data.oA[i] = a + data.S0[i] * qddi;
   }
 }
 

@@ -6,21 +6,25 @@
 // ForwardDynamicsNaive — the book's way (8.5): M(q) by n inverse-dynamics calls
 //   (MassMatrixNaive), the bias b = c + g + J^T F_tip by one more call with qdd = 0, then
 //   qdd = M^-1 (tau - b) by an LDL^T factorisation. O(n^3). Kept as the oracle.
-// ForwardDynamics — articulated body algorithm (ABA), O(n), in the body frames {i}:
+// ForwardDynamics — articulated body algorithm (ABA), O(n). It runs in the fixed base frame {0}
+// (as Pinocchio does), so the articulated inertias of children add to their parent's without a
+// change of frame; every quantity below is expressed in {0} (S_i = [Ad_{T_{0,i}}] A_i,
+// G_i^0 = G_i seen from {0}, see core/world_frame.hpp):
 //   pass 1, base to tip:
-//     T_{lambda(i),i} = M_{lambda(i),i} exp([A_i] q_i)
-//     V_i  = [Ad_{T_{i,lambda(i)}}] V_lambda(i) + A_i qd_i
-//     c_i  = [ad_{V_i}] A_i qd_i                         velocity-product acceleration
-//     IA_i = G_i,   pA_i = -[ad_{V_i}]^T G_i V_i  (+ [Ad_{T_{n+1,i}}]^T F_tip on the tip body)
+//     V_i  = V_lambda(i) + S_i qd_i                        twist of body i (V_root = S qd)
+//     c_i  = [ad_{V_i}] S_i qd_i                           velocity-product acceleration
+//     IA_i = G_i^0,   pA_i = -[ad_{V_i}]^T G_i^0 V_i  (+ F_tip carried to {0} on the tip body)
 //   pass 2, tip to base:
-//     U_i = IA_i A_i,   D_i = A_i^T U_i,   u_i = tau_i - A_i^T pA_i
-//     Ia_i = IA_i - U_i U_i^T / D_i,       pa_i = pA_i + Ia_i c_i + U_i u_i / D_i
-//     IA_lambda(i) += [Ad_{T_{i,lambda(i)}}]^T Ia_i [Ad_{T_{i,lambda(i)}}]
-//     pA_lambda(i) += [Ad_{T_{i,lambda(i)}}]^T pa_i
-//   pass 3, base to tip (Vdot_0 = (0, -g) carries gravity):
-//     a'_i   = [Ad_{T_{i,lambda(i)}}] Vdot_lambda(i) + c_i
+//     U_i = IA_i S_i,   D_i = S_i^T U_i,   u_i = tau_i - S_i^T pA_i
+//     IA_lambda(i) += IA_i - U_i U_i^T / D_i
+//     pA_lambda(i) += pA_i + (IA_i - U_i U_i^T / D_i) c_i + U_i u_i / D_i
+//   pass 3, base to tip (Vdot_base = (0, -g) carries gravity):
+//     a'_i   = Vdot_lambda(i) + c_i
 //     qdd_i  = (u_i - U_i^T a'_i) / D_i
-//     Vdot_i = a'_i + A_i qdd_i
+//     Vdot_i = a'_i + S_i qdd_i
+// Each step is the book's body-frame recursion (8.5, Featherstone's ABA) with every spatial
+// vector mapped to {0} by [Ad_{T_{0,i}}] (twists) or [Ad_{T_{i,0}}]^T (wrenches); the equations
+// F = G Vdot - [ad_V]^T G V and tau = S^T F keep their form in any frame.
 // Both return data.qdd (n x 1, rad/s^2 | m/s^2). q (rad | m), qd (rad/s | m/s), tau (N m | N).
 // A singular M(q) (a moving subtree without mass or inertia about its joint axis: D_i <= 1e-12
 // relative to the subtree's articulated inertia) throws NumericalError naming the joint.
@@ -40,7 +44,8 @@ const VectorXd& ForwardDynamics(const Model& model, Data& data, VecIn q, VecIn q
 
 namespace detail {
 // ABA, unchecked (sizes/finiteness are the caller's; tip_frame a valid frame index).
-// Fills data.T, data.V (twists), data.Vd, data.qdd; throws NumericalError if D_i is not positive.
+// Fills data.T, data.oMi, data.S0, data.Ycrb (G_i^0), data.oV, data.oA, data.qdd and the
+// scratch data.IA, pA, c, U, D, u (all in {0}); throws NumericalError if a D_i is not positive.
 void Aba(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vector3d& gravity,
          const Vector6d& f_tip, int tip_frame);
 }  // namespace detail

@@ -25,12 +25,9 @@ const MatrixXd& MassMatrixNaive(const Model& model, Data& data, VecIn q);
 const MatrixXd& MassMatrix(const Model& model, Data& data, VecIn q);
 
 namespace detail {
-// CRBA, unchecked (q must have n finite entries). Fills data.T, data.oMi, data.S0, data.Ycrb, data.Mq.
+// CRBA, unchecked (q must have n finite entries). Fills data.T, data.oMi, data.S0 (S_i in {0}),
+// data.Ycrb (composite inertias in {0}) and data.Mq.
 void Crba(const Model& model, Data& data, VecIn q);
-// The rigid-body inertia (m, h, I_o) given in {b}, expressed in {a} with X = T_{ab} = (R, p):
-//   m' = m,  h' = R h + m p,
-//   I_o' = R I_o R^T - [y][p] - [p][y] - m [p]^2,  y = R h   (parallel-axis theorem, 8.2.1)
-BodyInertia TransformInertia(const SE3& X, const BodyInertia& Y);
 }  // namespace detail
 
 }  // namespace chaindyn

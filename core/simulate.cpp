@@ -117,8 +117,8 @@ SimulationResult Simulate(const Model& model, Data& data, VecIn q0, VecIn qd0, c
       res.qd.row(rec) = qd.transpose();
       res.qdd.row(rec) = data.qdd.transpose();
       res.tau.row(rec) = data.sim_tau.transpose();
-      // E = K + P from the twists and transforms the ABA just computed for (q_k, qd_k)
-      res.energy.push_back(detail::EnergyFromKinematics(model, data, opt.loads.gravity));
+      // E = K + P from the twists and inertias the ABA just computed for (q_k, qd_k)
+      res.energy.push_back(detail::EnergyAfterAba(model, data, opt.loads.gravity));
       ++rec;
     }
     if (k == opt.steps) break;
@@ -179,7 +179,7 @@ SimulationResult Simulate(const Model& model, Data& data, VecIn q0, VecIn qd0, c
     }
   }
 
-  if (rec < records) {
+  if (rec < records) {  // stopped early: keep the records computed so far
     res.q.conservativeResize(rec, n);
     res.qd.conservativeResize(rec, n);
     res.qdd.conservativeResize(rec, n);

@@ -133,18 +133,5 @@ TEST(MassMatrix, RejectsBadQ) {
   }
 }
 
-// Transforming a rigid-body inertia must agree with the 6x6 congruence
-// G_a = [Ad_{T_ba}]^T G_b [Ad_{T_ba}].
-TEST(MassMatrix, TransformInertiaMatchesCongruence) {
-  std::mt19937 rng(4);
-  for (int trial = 0; trial < 10; ++trial) {
-    const BodyInertia Y(test::RandomInertia(rng));
-    const SE3 X(test::RandomRotation(rng), Vector3d(test::RandomVector(3, rng, 1.0)));
-    const Matrix6d AdInv = X.inverse().AdMatrix();
-    const Matrix6d expected = AdInv.transpose() * Y.matrix() * AdInv;
-    EXPECT_LT(MaxRelDiff(detail::TransformInertia(X, Y).matrix(), expected), 1e-13);
-  }
-}
-
 }  // namespace
 }  // namespace chaindyn
