@@ -1,0 +1,128 @@
+// The core algorithms must not touch the heap once their Data exists (DESIGN.md). This is a
+// separate executable because it replaces malloc/calloc/realloc (which operator new and Eigen's
+// dynamic matrices both end in) with counting wrappers around glibc's own allocator.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstddef>
+
+#include "core/energy.hpp"
+#include "core/forward_dynamics.hpp"
+#include "core/mass_matrix.hpp"
+#include "core/simulate.hpp"
+#include "../dyn_robots.hpp"  // includes test_robots.hpp
+
+#if defined(__SANITIZE_ADDRESS__)
+#define CHAINDYN_COUNT_ALLOCATIONS 0  // the sanitizer owns malloc
+#else
+#define CHAINDYN_COUNT_ALLOCATIONS 1
+#endif
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+#if CHAINDYN_COUNT_ALLOCATIONS
+extern "C" {
+void* __libc_malloc(size_t n);
+void* __libc_calloc(size_t n, size_t size);
+void* __libc_realloc(void* p, size_t n);
+void* __libc_memalign(size_t alignment, size_t n);
+
+void* malloc(size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(size_t n, size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(size_t alignment, size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, n);
+}
+}
+#endif
+
+namespace chaindyn {
+namespace {
+
+// Number of heap allocations made by f().
+template <class F>
+long Allocations(F&& f) {
+  g_allocations = 0;
+  g_counting = true;
+  f();
+  g_counting = false;
+  return g_allocations.load();
+}
+
+class NoAllocation : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!CHAINDYN_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+    // the counter must see both malloc (Eigen) and operator new, or every test below is vacuous
+    ASSERT_GT(Allocations([] { VectorXd v(100); v.setZero(); }), 0);
+    ASSERT_GT(Allocations([] { ::operator delete(::operator new(24)); }), 0);  // a call, not elidable
+  }
+};
+
+TEST_F(NoAllocation, MassMatrixAndForwardDynamics) {
+  for (const Model& model : {test::PandaLike(), test::AxisTree(12, 4)}) {
+    Data data(model);
+    const int n = model.dof();
+    std::mt19937 rng(1);
+    const VectorXd q = test::RandomVector(n, rng, 2), qd = test::RandomVector(n, rng, 1), tau = test::RandomVector(n, rng, 3);
+    Loads loads = Loads::Of(model);
+    loads.f_tip << 1, 2, 3, 4, 5, 6;
+    double sink = 0;
+    EXPECT_EQ(Allocations([&] {
+                for (int k = 0; k < 50; ++k) sink += MassMatrix(model, data, q)(0, 0);
+              }),
+              0);
+    EXPECT_EQ(Allocations([&] {
+                for (int k = 0; k < 50; ++k) sink += ForwardDynamics(model, data, q, qd, tau, loads)[0];
+              }),
+              0);
+    EXPECT_EQ(Allocations([&] {
+                sink += KineticEnergy(model, data, q, qd) + PotentialEnergy(model, data, q, loads.gravity);
+              }),
+              0);
+    EXPECT_TRUE(std::isfinite(sink));
+  }
+}
+
+// Simulate allocates its result once; the steps themselves allocate nothing: the count is the
+// same for 10 and for 2000 steps, for every integrator.
+TEST_F(NoAllocation, SimulateStepsDoNotAllocate) {
+  const Model model = test::PandaLike(0.5, 0.2);
+  Data data(model);
+  const VectorXd q0 = VectorXd::Constant(7, 0.3), qd0 = VectorXd::Constant(7, -0.2);
+  const TorqueFunction pd = [](double t, const VectorXd& q, const VectorXd& qd, VectorXd& tau) {
+    tau = -20.0 * q - 2.0 * qd;
+    tau[0] += std::sin(t);
+  };
+  for (Integrator integ : {Integrator::kEuler, Integrator::kSemiImplicitEuler, Integrator::kRK4}) {
+    SimulationOptions opt;
+    opt.integrator = integ;
+    opt.loads = Loads::Of(model);
+    auto count = [&](int steps) {
+      opt.steps = steps;
+      bool ok = false;
+      const long a = Allocations([&] { ok = Simulate(model, data, q0, qd0, opt, pd).ok; });
+      EXPECT_TRUE(ok);
+      return a;
+    };
+    const long short_run = count(10), long_run = count(2000);
+    EXPECT_EQ(short_run, long_run) << IntegratorName(integ);
+    EXPECT_LE(long_run, 8) << IntegratorName(integ);  // the result's vectors and matrices
+  }
+}
+
+}  // namespace
+}  // namespace chaindyn
