@@ -32,12 +32,15 @@ TestServer* ServiceTest::server_ = nullptr;
 TEST_F(ServiceTest, BookExampleThroughInverseDynamics) {
   // Modern Robotics, InverseDynamics example (code library): the UR5's first three links.
   if (!server_->service().robots().Find("mr_example")) GTEST_SKIP() << "robots/mr_example not bundled";
-  const json body = {{"robot", "mr_example"},       {"q", {0.1, 0.1, 0.1}},       {"qd", {0.1, 0.2, 0.3}},
-                     {"qdd", {2, 1.5, 1}},          {"gravity", {0, 0, -9.8}},    {"f_tip", {1, 1, 1, 1, 1, 1}}};
+  // The book's joint 1 has |omega| = sqrt(2) (S1 = (1,0,1, 0,1,0)); the URDF joint uses the unit
+  // axis, so q1 = sqrt(2) theta1 (and its rates) and tau1 = tau1_book / sqrt(2) (robots/mr_example).
+  const double r2 = std::sqrt(2.0);
+  const json body = {{"robot", "mr_example"},  {"q", {0.1 * r2, 0.1, 0.1}},  {"qd", {0.1 * r2, 0.2, 0.3}},
+                     {"qdd", {2 * r2, 1.5, 1}}, {"gravity", {0, 0, -9.8}}, {"f_tip", {1, 1, 1, 1, 1, 1}}};
   auto r = server_->Client().Post("/inverse-dynamics", body.dump(), "application/json");
   ASSERT_EQ(r->status, 200) << r->body;
   const json tau = json::parse(r->body)["tau"];
-  const double expect[3] = {74.69616155, -33.06766016, -3.23057314};
+  const double expect[3] = {74.69616155 / r2, -33.06766016, -3.23057314};
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(tau[i].get<double>(), expect[i], 1e-6);
 }
 
@@ -68,7 +71,9 @@ TEST_F(ServiceTest, EveryRouteIsInTheOpenApiDocumentAndViceVersa) {
                           : std::string(route.method) == "POST" ? c.Post(path, "{}", "application/json")
                                                                 : c.Delete(path + "_absent");
     ASSERT_TRUE(res) << path;
-    if (res->status == 404) EXPECT_EQ(res->body.find("no route"), std::string::npos) << route.path;
+    if (res->status == 404) {
+      EXPECT_EQ(res->body.find("no route"), std::string::npos) << route.path;
+    }
   }
 }
 

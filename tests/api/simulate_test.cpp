@@ -159,7 +159,7 @@ TEST_F(Simulation, BadRequestsNameTheField) {
   b["q0"] = {0.1};
   problem(b, "/q0");
   b = Swing(1000);
-  b["render"] = {{"fps", 100}};  // 1 s x 100 fps > 50 frames
+  b["render"] = {{"fps", 100}, {"width", 160}, {"height", 120}};  // 1 s x 100 fps > 50 frames
   EXPECT_EQ(problem(b, "/render/fps")["limit"]["name"], "max-frames");
   b = Swing(10);
   b["render"] = {{"width", 640}, {"height", 480}};
@@ -220,7 +220,8 @@ TEST_F(Simulation, RenderReturnsAPng) {
   ASSERT_TRUE(r);
   ASSERT_EQ(r->status, 200) << r->body;
   EXPECT_EQ(r->body.substr(1, 3), "PNG");
-  auto bad = c.Post("/render", json({{"robot", "planar2r"}, {"q", {0.3, 0.6}}, {"camera", {{"fov_deg", 500}}}}).dump(),
+  auto bad = c.Post("/render", json({{"robot", "planar2r"}, {"q", {0.3, 0.6}}, {"width", 96}, {"height", 64},
+                                 {"camera", {{"fov_deg", 500}}}}).dump(),
                     "application/json");
   EXPECT_EQ(bad->status, 400);
   EXPECT_EQ(json::parse(bad->body)["pointer"], "/camera/fov_deg");
