@@ -21,7 +21,8 @@ pid=$!
 for _ in $(seq 100); do curl -sf "http://127.0.0.1:$port/healthz" >/dev/null && break; sleep 0.1; done
 base="http://127.0.0.1:$port"
 
-echo "== wrk single-state inverse dynamics"
+load_before="$(cut -d' ' -f1-3 /proc/loadavg)"
+echo "== wrk single-state inverse dynamics (load average before: $load_before)"
 wrk -t2 -c64 -d15s --latency -s "$root/bench/load/id_single.lua" "$base" | tee "$tmp/wrk.txt"
 
 echo "== batch and simulate timings"
@@ -33,6 +34,8 @@ curl -s "$base/metrics" | grep -E '^chaindyn_http_requests_total' > "$tmp/metric
   echo
   echo "Produced by \`bench/load/run.sh\` on $(date -u +%Y-%m-%d) ($(nproc) cores, $(uname -m), loopback;"
   echo "wrk and the server share the cores; the server runs with --threads 64 --access-log off)."
+  echo "Load average of the machine when the run started: $load_before (1/5/15 min). A load above the"
+  echo "core count means other processes shared the CPU and the numbers below are pessimistic."
   echo "Re-run it to refresh this file. Goals (issue 4): >= 30,000 req/s single-state with p99 <= 5 ms at"
   echo "64 connections; 10,000-state batch <= 30 ms (JSON) and <= 10 ms (CBOR); 10 s at 1 kHz RK4"
   echo "Panda simulation <= 40 ms including the JSON. Zero non-2xx."
