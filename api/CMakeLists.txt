@@ -9,10 +9,6 @@ add_library(chaindyn::api ALIAS chaindyn_api)
 target_include_directories(chaindyn_api PUBLIC ${PROJECT_SOURCE_DIR})
 # PkgConfig::HTTPLIB carries cpp-httplib's pkg-config cflags (-DCPPHTTPLIB_OPENSSL_SUPPORT ...):
 # without them Request/ClientImpl have a different layout from the compiled library's.
-target_link_libraries(chaindyn_api PUBLIC chaindyn::core chaindyn::urdf nlohmann_json::nlohmann_json
-                                          PkgConfig::HTTPLIB)
-if(TARGET chaindyn::render)  # temporary while render/ is being written
-  target_link_libraries(chaindyn_api PUBLIC chaindyn::render)
-  target_compile_definitions(chaindyn_api PRIVATE CHAINDYN_HAVE_RENDER=1)
-endif()
+target_link_libraries(chaindyn_api PUBLIC chaindyn::core chaindyn::urdf chaindyn::render
+                                          nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
 set_target_properties(chaindyn_api PROPERTIES POSITION_INDEPENDENT_CODE ON)
