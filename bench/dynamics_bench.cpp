@@ -75,7 +75,9 @@ BenchRobot LoadRobot(const std::string& name, int expected_dof, Model (*in_code)
       std::filesystem::path(env && *env ? env : CHAINDYN_ROBOTS_DIR) / name / (name + ".urdf");
   if (std::filesystem::exists(file)) {
     try {
-      urdf::Robot robot = urdf::LoadUrdfFile(file);
+      urdf::LoadOptions options;
+      options.package_paths = {file.parent_path().parent_path()};  // package://<robot>/... under robots/
+      urdf::Robot robot = urdf::LoadUrdfFile(file, options);
       if (robot.model.dof() == expected_dof) {
         r.model = std::move(robot.model);
         r.source = "urdf:" + file.string();
