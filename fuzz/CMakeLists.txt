@@ -23,7 +23,8 @@ function(chaindyn_fuzzer name)
 endfunction()
 
 if(TARGET chaindyn::urdf)
-  chaindyn_fuzzer(fuzz_urdf SOURCES fuzz_urdf.cpp LIBS chaindyn::urdf chaindyn::core)
+  # tinyxml (urdfdom's XML parser, a Debian shared library): the fuzzer's nesting oracle
+  chaindyn_fuzzer(fuzz_urdf SOURCES fuzz_urdf.cpp LIBS chaindyn::urdf chaindyn::core tinyxml)
 endif()
 
 if(TARGET chaindyn::render)
@@ -33,7 +34,8 @@ if(TARGET chaindyn::render)
 endif()
 
 if(TARGET chaindyn::api AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_api_request.cpp)
-  chaindyn_fuzzer(fuzz_api_request SOURCES fuzz_api_request.cpp LIBS chaindyn::api)
+  chaindyn_fuzzer(fuzz_api_request SOURCES fuzz_api_request.cpp LIBS chaindyn::api
+                  DEFS CHAINDYN_ROBOTS_DIR="${PROJECT_SOURCE_DIR}/robots")
 endif()
 
 # `cmake --build build-fuzz --target fuzz_all` builds every fuzzer and only what they link.
