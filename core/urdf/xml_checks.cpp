@@ -62,10 +62,20 @@ void CheckXmlText(const std::string& xml, const LoadOptions& options) {
     if (At(xml, i, "<?")) {
       end = xml.find("?>", i + 2);
       if (end == std::string::npos) throw UrdfError("", "malformed XML: unterminated <? at line " + std::to_string(LineOf(xml, i)));
+      // TinyXML ends a <?...> at its first '>', not at "?>": a '>' before "?>" would let it read
+      // elements that this scan skipped as part of the declaration (found by fuzz/fuzz_urdf).
+      if (xml.find('>', i + 2) < end + 1)
+        throw UrdfError("", "malformed XML: '>' inside <?...?> at line " + std::to_string(LineOf(xml, i)));
       i = end + 2;
       continue;
     }
     const bool closing = At(xml, i, "</");
+    // TinyXML reads '<' + anything but a letter or '_' as an "unknown" node ending at the first
+    // '>' (quotes not honoured), so it could see elements inside what this scan takes for a
+    // quoted attribute value. A URDF has no such nodes: reject them (found by fuzz/fuzz_urdf).
+    const unsigned char first = i + 1 < n ? static_cast<unsigned char>(xml[i + 1]) : 0;
+    if (!closing && !((first >= 'a' && first <= 'z') || (first >= 'A' && first <= 'Z') || first == '_'))
+      throw UrdfError("", "malformed XML: '<' not followed by an element name at line " + std::to_string(LineOf(xml, i)));
     // Find the end of the tag, skipping quoted attribute values (they may contain '>').
     size_t j = i + 1;
     char quote = 0;
@@ -81,7 +91,10 @@ void CheckXmlText(const std::string& xml, const LoadOptions& options) {
     }
     if (j >= n) throw UrdfError("", "malformed XML: unterminated tag at line " + std::to_string(LineOf(xml, i)));
     if (closing) {
-      --depth;
+      // A closing tag with nothing open (before or after the root element) would lower the
+      // count and let the elements after it nest deeper than max_depth (found by fuzz/fuzz_urdf).
+      if (--depth < 0)
+        throw UrdfError("", "malformed XML: closing tag without an open element at line " + std::to_string(LineOf(xml, i)));
     } else if (xml[j - 1] != '/') {
       if (++depth > options.max_depth)
         throw UrdfError("", "XML nested deeper than the limit of " + std::to_string(options.max_depth) +
