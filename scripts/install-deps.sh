@@ -18,6 +18,7 @@ BUILD_PKGS=(
   curl
   chromium
   locales
+  clang libclang-rt-14-dev
   wrk
   nginx debootstrap python3
 )
