@@ -33,7 +33,7 @@ double KineticEnergy(const Model& model, Data& data, VecIn q, VecIn qd) {
   CheckJointVector("qd", qd, n);
   // forward recursion: V_i = [Ad_{T_{i,lambda(i)}}] V_lambda(i) + A_i qd_i
   for (int i = 0; i < n; ++i) {
-    const SE3& Ti = data.T[i] = model.M[i] * JointMotion(model.joints[i], q[i]);
+    const SE3& Ti = data.T[i] = JointPlacement(model.M[i], model.joints[i], q[i]);
     const int p = model.parent[i];
     data.V[i] = model.joints[i].A * qd[i];
     if (p >= 0) data.V[i] += Ti.AdInv(data.V[p]);

@@ -9,7 +9,7 @@ void ForwardKinematics(const Model& model, Data& data, VecIn q) {
   CheckJointVector("q", q, model.dof());
   // T_{0,i} = T_{0,lambda(i)} T_{lambda(i),i}, base to tip
   for (int i = 0; i < model.dof(); ++i) {
-    data.T[i] = model.M[i] * JointMotion(model.joints[i], q[i]);
+    data.T[i] = JointPlacement(model.M[i], model.joints[i], q[i]);
     const int p = model.parent[i];
     data.oMi[i] = p < 0 ? data.T[i] : data.oMi[p] * data.T[i];
   }

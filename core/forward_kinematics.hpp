@@ -24,7 +24,7 @@ Matrix4d FKinBody(const Matrix4d& M, const Matrix6Xd& Blist, VecIn thetalist);
 // Unchecked forward pass used inside the algorithms: data.T[i] only.
 namespace detail {
 inline void JointTransforms(const Model& model, Data& data, VecIn q) {
-  for (int i = 0; i < model.dof(); ++i) data.T[i] = model.M[i] * JointMotion(model.joints[i], q[i]);
+  for (int i = 0; i < model.dof(); ++i) data.T[i] = JointPlacement(model.M[i], model.joints[i], q[i]);
 }
 }  // namespace detail
 

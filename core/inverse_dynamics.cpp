@@ -31,40 +31,38 @@ void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Ve
   // ---- forward iterations, base to tip --------------------------------------------------
   for (int i = 0; i < n; ++i) {
     const Joint& joint = model.joints[i];
-    const Vector6d& Ai = joint.A;
     const int p = model.parent[i];
 
     // T_{i-1,i} = M_{i-1,i} exp([A_i] q_i); its inverse is the book's T_{i,i-1}
-    const SE3& Ti = data.T[i] = model.M[i] * JointMotion(joint, q[i]);
+    const SE3& Ti = data.T[i] = JointPlacement(model.M[i], joint, q[i]);
 
     // V_i = [Ad_{T_{i,i-1}}] V_{i-1} + A_i qd_i
-    const Vector6d Ai_qdi = Ai * qd[i];
-    Vector6d AdV;
-    if (p < 0) AdV.setZero(); else AdV = Ti.AdInv(data.V[p]);
-    const Vector6d& Vi = data.V[i] = AdV + Ai_qdi;
+    Vector6d& Vi = data.V[i];
+    if (p < 0) Vi.setZero(); else Vi = Ti.AdInv(data.V[p]);
+    if (terms) terms->links[i].twist_from_parent = Vi;
+    AddAxis(joint, qd[i], Vi);
 
     // Vdot_i = [Ad_{T_{i,i-1}}] Vdot_{i-1} + [ad_{V_i}] A_i qd_i + A_i qdd_i
-    const Vector6d AdVd = Ti.AdInv(p < 0 ? Vd0 : data.Vd[p]);
-    const Vector6d adVAqd = ad(Vi, Ai_qdi);
-    const Vector6d& Vdi = data.Vd[i] = AdVd + adVAqd + Ai * qdd[i];
+    Vector6d& Vdi = data.Vd[i];
+    Vdi = Ti.AdInv(p < 0 ? Vd0 : data.Vd[p]);
+    const Vector6d adVAqd = AdAxis(Vi, joint, qd[i]);
+    if (terms) terms->links[i].accel_from_parent = Vdi;
+    Vdi += adVAqd;
+    AddAxis(joint, qdd[i], Vdi);
 
     // Rigid-body part of F_i: G_i Vdot_i - [ad_{V_i}]^T G_i V_i (outboard wrenches added below)
     const BodyInertia& Gi = model.G[i];
-    const Vector6d GVd = Gi * Vdi;
-    const Vector6d gyro = -adT(Vi, Gi * Vi);
-    data.F[i] = GVd + gyro;
+    data.F[i] = Gi * Vdi - adT(Vi, Gi * Vi);
 
     if (terms) {
       LinkTerms& t = terms->links[i];
-      t.twist_from_parent = AdV;
-      t.twist_added = Ai_qdi;
+      t.twist_added = joint.A * qd[i];
       t.V = Vi;
-      t.accel_from_parent = AdVd;
       t.velocity_product = adVAqd;
-      t.accel_added = Ai * qdd[i];
+      t.accel_added = joint.A * qdd[i];
       t.Vd = Vdi;
-      t.inertial = GVd;
-      t.gyroscopic = gyro;
+      t.inertial = Gi * Vdi;
+      t.gyroscopic = -adT(Vi, Gi * Vi);
       t.rigid_body = data.F[i];
       t.wrench_outboard.setZero();
       t.wrench_tip.setZero();
@@ -83,7 +81,7 @@ void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Ve
   for (int i = n - 1; i >= 0; --i) {
     // F_i is complete: its children have added [Ad_{T_{i+1,i}}]^T F_{i+1} to it
     // tau_i = F_i^T A_i
-    data.tau[i] = data.F[i].dot(model.joints[i].A);
+    data.tau[i] = AxisDot(model.joints[i], data.F[i]);
     const int p = model.parent[i];
     if (p >= 0) {
       const Vector6d AdTF = data.T[i].AdInvT(data.F[i]);

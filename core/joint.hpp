@@ -75,7 +75,7 @@ inline SE3 JointMotion(const Joint& j, double q) {
     case JointMotionKind::kRotationY:
     case JointMotionKind::kRotationZ: {
       // Rotation about +-e_a: only the 2x2 block of the other two axes changes.
-      const double s = std::sin(j.sign * q), c = std::cos(q);
+      const double s = j.sign * std::sin(q), c = std::cos(q);  // sin and cos of one argument: one sincos
       SE3 X;
       const int a = static_cast<int>(j.kind);
       const int b = (a + 1) % 3, d = (a + 2) % 3;
@@ -98,6 +98,93 @@ inline SE3 JointMotion(const Joint& j, double q) {
       X.p = wxv - X.R * wxv + w * (w.dot(v) * q);
       return X;
     }
+  }
+}
+
+// M exp([A] q) with the joint's structure used (book 3.51, 3.88): for a rotation about +-e_a only
+// two columns of R change, one sincos; for a translation only p changes.
+template <int a>
+inline SE3 PlacementRotationAxis(const SE3& M, double s, double c) {
+  constexpr int b = (a + 1) % 3, d = (a + 2) % 3;
+  // R = M.R Rot_a(theta):  col a = M.R e_a,  col b = c M.R e_b + s M.R e_d,  col d = c M.R e_d - s M.R e_b
+  SE3 X;
+  X.R.col(a) = M.R.col(a);
+  X.R.col(b) = c * M.R.col(b) + s * M.R.col(d);
+  X.R.col(d) = c * M.R.col(d) - s * M.R.col(b);
+  X.p = M.p;
+  return X;
+}
+
+// T_{lambda(i),i}(q) = M_{lambda(i),i} exp([A_i] q_i), the joint's structure used.
+inline SE3 JointPlacement(const SE3& M, const Joint& j, double q) {
+  const double theta = j.scale * q;
+  switch (j.kind) {
+    case JointMotionKind::kRotationX:
+    case JointMotionKind::kRotationY:
+    case JointMotionKind::kRotationZ: {
+      const double s = std::sin(theta), c = std::cos(theta);  // one sincos call
+      const double ss = j.sign * s;                           // rotation by sign * theta about e_a
+      if (j.kind == JointMotionKind::kRotationX) return PlacementRotationAxis<0>(M, ss, c);
+      if (j.kind == JointMotionKind::kRotationY) return PlacementRotationAxis<1>(M, ss, c);
+      return PlacementRotationAxis<2>(M, ss, c);
+    }
+    case JointMotionKind::kTranslation:
+      // exp([A] q) = (1, v theta):  T = (M.R, M.p + M.R v theta)
+      return SE3(M.R, M.p + M.R * (j.unit.tail<3>() * theta));
+    default:
+      return M * JointMotion(j, q);
+  }
+}
+
+// ---- products with the screw axis A, sparse for rotations about a coordinate axis ------------
+// For kRotationX/Y/Z, A = (a e_k, 0) with a = sign * scale: every product below touches one or
+// two components instead of six.
+
+// A^T F: the component of the wrench F that does work on the joint.
+inline double AxisDot(const Joint& j, const Vector6d& F) {
+  switch (j.kind) {
+    case JointMotionKind::kRotationX:
+    case JointMotionKind::kRotationY:
+    case JointMotionKind::kRotationZ:
+      return j.sign * j.scale * F[static_cast<int>(j.kind)];
+    default:
+      return j.A.dot(F);
+  }
+}
+
+// out += A x
+inline void AddAxis(const Joint& j, double x, Vector6d& out) {
+  switch (j.kind) {
+    case JointMotionKind::kRotationX:
+    case JointMotionKind::kRotationY:
+    case JointMotionKind::kRotationZ:
+      out[static_cast<int>(j.kind)] += j.sign * j.scale * x;
+      return;
+    default:
+      out += j.A * x;
+  }
+}
+
+// [ad_V] (A x) = (w x w', w x v' + v x w') with (w', v') = A x.
+inline Vector6d AdAxis(const Vector6d& V, const Joint& j, double x) {
+  Vector6d out;
+  switch (j.kind) {
+    case JointMotionKind::kRotationX:
+    case JointMotionKind::kRotationY:
+    case JointMotionKind::kRotationZ: {
+      // u x (a e_k) for u = w and u = v: the two components of u other than k, permuted
+      const int k = static_cast<int>(j.kind), b = (k + 1) % 3, d = (k + 2) % 3;
+      const double a = j.sign * j.scale * x;
+      out[k] = 0;
+      out[b] = a * V[d];
+      out[d] = -a * V[b];
+      out[3 + k] = 0;
+      out[3 + b] = a * V[3 + d];
+      out[3 + d] = -a * V[3 + b];
+      return out;
+    }
+    default:
+      return ad(V, j.A * x);
   }
 }
 

@@ -5,7 +5,7 @@
 // Both algorithms run in the fixed base frame {0} (as Pinocchio does): composite and
 // articulated inertias of children then add to their parent's without a change of frame.
 // Per body i, base to tip:
-//   T_{lambda(i),i} = M_{lambda(i),i} exp([A_i] q_i)            JointPlacement
+//   T_{lambda(i),i} = M_{lambda(i),i} exp([A_i] q_i)            JointPlacement (core/joint.hpp)
 //   T_{0,i}         = T_{0,lambda(i)} T_{lambda(i),i}
 //   S_i             = [Ad_{T_{0,i}}] A_i                        screw axis in {0}
 //   G_i^0           = G_i seen from {0}                          TransformInertia
@@ -16,40 +16,6 @@
 #include "core/data.hpp"
 
 namespace chaindyn::detail {
-
-// M exp([A] q) with the joint's structure used (book 3.51, 3.88): for a rotation about +-e_a only
-// two columns of R change, one sincos; for a translation only p changes.
-template <int a>
-inline SE3 PlacementRotationAxis(const SE3& M, double s, double c) {
-  constexpr int b = (a + 1) % 3, d = (a + 2) % 3;
-  // R = M.R Rot_a(theta):  col a = M.R e_a,  col b = c M.R e_b + s M.R e_d,  col d = c M.R e_d - s M.R e_b
-  SE3 X;
-  X.R.col(a) = M.R.col(a);
-  X.R.col(b) = c * M.R.col(b) + s * M.R.col(d);
-  X.R.col(d) = c * M.R.col(d) - s * M.R.col(b);
-  X.p = M.p;
-  return X;
-}
-
-inline SE3 JointPlacement(const SE3& M, const Joint& j, double q) {
-  const double theta = j.scale * q;
-  switch (j.kind) {
-    case JointMotionKind::kRotationX:
-    case JointMotionKind::kRotationY:
-    case JointMotionKind::kRotationZ: {
-      const double s = std::sin(theta), c = std::cos(theta);  // one sincos call
-      const double ss = j.sign * s;                           // rotation by sign * theta about e_a
-      if (j.kind == JointMotionKind::kRotationX) return PlacementRotationAxis<0>(M, ss, c);
-      if (j.kind == JointMotionKind::kRotationY) return PlacementRotationAxis<1>(M, ss, c);
-      return PlacementRotationAxis<2>(M, ss, c);
-    }
-    case JointMotionKind::kTranslation:
-      // exp([A] q) = (1, v theta):  T = (M.R, M.p + M.R v theta)
-      return SE3(M.R, M.p + M.R * (j.unit.tail<3>() * theta));
-    default:
-      return M * JointMotion(j, q);
-  }
-}
 
 // [Ad_T] A for the joint's A, with T = T_{0,i} = (R, p):  (R w, p x R w + R v).
 inline Vector6d ScrewInBase(const SE3& T, const Joint& j) {

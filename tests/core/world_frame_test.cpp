@@ -22,7 +22,7 @@ TEST(WorldFrame, JointPlacementAndScrewMatchTheGeneralForms) {
     ++kinds[static_cast<int>(j.kind)];
     for (double q : {-2.7, -0.3, 0.0, 0.8, 3.1}) {
       const SE3 expected = model.M[i] * JointMotion(j, q);
-      const SE3 X = detail::JointPlacement(model.M[i], j, q);
+      const SE3 X = JointPlacement(model.M[i], j, q);
       EXPECT_LT(MaxRelDiff(X.matrix(), expected.matrix()), 1e-15) << i;
     }
     const SE3 T(test::RandomRotation(rng), Vector3d(test::RandomVector(3, rng, 1.0)));
