@@ -227,12 +227,15 @@ Robot LoadUrdfString(const std::string& xml, const fs::path& base_dir, const Loa
         spec.origin = origin;  // M_{parent,child}
         const Vector3d axis = ToVec(j->axis);
         if (!(axis.norm() > 1e-12)) throw UrdfError(owner, "axis is zero");
+        // URDF semantics: the axis is normalised. The chaindyn extension normalize="false" keeps
+        // it as written (the book's screw axes need not be unit: exp([S] theta), |omega| != 1).
+        const Vector3d a = it.joint->axis_as_written ? axis : Vector3d(axis.normalized());
         if (j->type == ::urdf::Joint::PRISMATIC) {
           spec.type = JointType::kPrismatic;
-          spec.A = JointSpec::PrismaticAxis(axis);  // A = (0, axis/|axis|)
+          spec.A << Vector3d::Zero(), a;  // A = (0, axis)
         } else {
           spec.type = j->type == ::urdf::Joint::CONTINUOUS ? JointType::kContinuous : JointType::kRevolute;
-          spec.A = JointSpec::RevoluteAxis(axis);   // A = (axis/|axis|, 0)
+          spec.A << a, Vector3d::Zero();  // A = (axis, 0)
         }
         if (j->limits) {
           const auto& L = *j->limits;

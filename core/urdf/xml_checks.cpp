@@ -95,10 +95,12 @@ void CheckXmlText(const std::string& xml, const LoadOptions& options) {
       // count and let the elements after it nest deeper than max_depth (found by fuzz/fuzz_urdf).
       if (--depth < 0)
         throw UrdfError("", "malformed XML: closing tag without an open element at line " + std::to_string(LineOf(xml, i)));
-    } else if (xml[j - 1] != '/') {
-      if (++depth > options.max_depth)
+    } else {
+      // An element, self-closing (<a/>) or not, sits one level below the open ones.
+      if (depth + 1 > options.max_depth)
         throw UrdfError("", "XML nested deeper than the limit of " + std::to_string(options.max_depth) +
                                 " elements (line " + std::to_string(LineOf(xml, i)) + ")");
+      if (xml[j - 1] != '/') ++depth;
     }
     i = j + 1;
   }
@@ -212,6 +214,14 @@ XmlSummary ScanUrdfDocument(const std::string& xml) {
       j.child = c->Attribute("link");
       j.has_mimic = e->FirstChildElement("mimic") != nullptr;
       j.has_limit = e->FirstChildElement("limit") != nullptr;
+      if (const TiXmlElement* axis = e->FirstChildElement("axis")) {
+        if (const char* norm = axis->Attribute("normalize")) {
+          const std::string v = norm;
+          if (v != "true" && v != "false")
+            throw UrdfError(owner, "<axis normalize=\"" + v + "\">: expected \"true\" or \"false\"");
+          j.axis_as_written = (v == "false");
+        }
+      }
       out.joints.push_back(std::move(j));
     } else if (tag == "material") {
       CheckElementNumbers(e, "material '" + NameOf(e) + "'");

@@ -23,6 +23,9 @@ struct XmlJoint {
   std::string name, type, parent, child;
   bool has_mimic = false;
   bool has_limit = false;
+  // chaindyn extension <axis xyz="..." normalize="false"/>: keep the axis length as written, so
+  // the screw axis is A = (axis, 0) with |omega| != 1 as the book allows (robots/mr_example).
+  bool axis_as_written = false;
 };
 
 struct XmlSummary {

@@ -4,8 +4,9 @@
      mass), Glist (diagonal spatial inertias) and Slist; here every link frame sits on its
      joint axis and the inertias are placed by <inertial><origin>, which gives the same
      dynamics (README.md derives each number). Joint 1's book screw axis S1 = (1,0,1, 0,1,0)
-     has |omega| = sqrt(2): the URDF joint is the unit axis (1,0,1)/sqrt(2) through
-     (-0.5, 0, 0.5), so q1 = sqrt(2) * theta1 and tau1 = tau1_book / sqrt(2). -->
+     has |omega| = sqrt(2); normalize="false" (a chaindyn extension, docs/urdf.md) keeps it as
+     the book writes it, so q = theta and tau = the book's tau exactly. Other URDF tools ignore
+     the attribute and normalise the axis (then q1 = sqrt(2) theta1). -->
 <robot name="mr_example">
   <material name="blue"><color rgba="0.2 0.4 0.8 1"/></material>
   <material name="grey"><color rgba="0.55 0.55 0.58 1"/></material>
@@ -21,7 +22,7 @@
     <parent link="base"/>
     <child link="link1"/>
     <origin xyz="-0.5 0 0.5" rpy="0 0 0"/>
-    <axis xyz="1 0 1"/>
+    <axis xyz="1 0 1" normalize="false"/>
   </joint>
 
   <link name="link1">

@@ -32,16 +32,14 @@ TestServer* ServiceTest::server_ = nullptr;
 TEST_F(ServiceTest, BookExampleThroughInverseDynamics) {
   // Modern Robotics, InverseDynamics example (code library): the UR5's first three links.
   if (!server_->service().robots().Find("mr_example")) GTEST_SKIP() << "robots/mr_example not bundled";
-  // The book's joint 1 has |omega| = sqrt(2) (S1 = (1,0,1, 0,1,0)); the URDF joint uses the unit
-  // axis, so q1 = sqrt(2) theta1 (and its rates) and tau1 = tau1_book / sqrt(2) (robots/mr_example).
-  const double r2 = std::sqrt(2.0);
-  const json body = {{"robot", "mr_example"},  {"q", {0.1 * r2, 0.1, 0.1}},  {"qd", {0.1 * r2, 0.2, 0.3}},
-                     {"qdd", {2 * r2, 1.5, 1}}, {"gravity", {0, 0, -9.8}}, {"f_tip", {1, 1, 1, 1, 1, 1}}};
+  // The book's state as the book writes it: robots/mr_example keeps S1 = (1,0,1, 0,1,0) as written.
+  const json body = {{"robot", "mr_example"},  {"q", {0.1, 0.1, 0.1}},  {"qd", {0.1, 0.2, 0.3}},
+                     {"qdd", {2, 1.5, 1}}, {"gravity", {0, 0, -9.8}}, {"f_tip", {1, 1, 1, 1, 1, 1}}};
   auto r = server_->Client().Post("/inverse-dynamics", body.dump(), "application/json");
   ASSERT_EQ(r->status, 200) << r->body;
   const json tau = json::parse(r->body)["tau"];
-  const double expect[3] = {74.69616155 / r2, -33.06766016, -3.23057314};
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(tau[i].get<double>(), expect[i], 1e-6);
+  const double expect[3] = {74.69616155, -33.06766016, -3.23057314};
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(tau[i].get<double>(), expect[i], 1e-8);
 }
 
 TEST_F(ServiceTest, EveryRouteIsInTheOpenApiDocumentAndViceVersa) {
@@ -87,7 +85,14 @@ TEST_F(ServiceTest, IndexHealthAndMetrics) {
   EXPECT_EQ(json::parse(h->body)["status"], "ok");
   c.Post("/inverse-dynamics", R"({"robot":"planar2r","q":[0,0],"qd":[0,0],"qdd":[0,0]})", "application/json");
   c.Post("/inverse-dynamics", R"({"robot":"planar2r"})", "application/json");
-  auto m = c.Get("/metrics");
+  // A request is counted by the access logger, which httplib calls after the response has been
+  // written: the client can see the answer before the count. Wait (bounded) for the 400 line.
+  httplib::Result m = c.Get("/metrics");
+  for (int k = 0; k < 200 && m && m->body.find(R"(status="400")") == std::string::npos; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    m = c.Get("/metrics");
+  }
+  ASSERT_TRUE(m);
   ASSERT_EQ(m->status, 200);
   EXPECT_NE(m->body.find(R"(chaindyn_http_requests_total{route="/inverse-dynamics",method="POST",status="200"})"),
             std::string::npos);

@@ -152,9 +152,8 @@ TEST(BundledRobots, Planar2RGravityAndMassMatrixClosedForm) {
 }
 
 // ---- mr_example: the book's 3-link chain ----------------------------------------------------
-// URDF joint 1 is the unit axis of the book's S1 = (1,0,1, 0,1,0) (|omega| = sqrt 2), so with
-// D = diag(sqrt2, 1, 1): q_urdf = D theta, tau_book = D tau_urdf, M_book = D M_urdf D.
-const Eigen::Vector3d kD(std::sqrt(2.0), 1, 1);
+// URDF joint 1 keeps the book's S1 = (1,0,1, 0,1,0) as written (<axis normalize="false">,
+// |omega| = sqrt 2), so q = theta and tau, M are the book's directly.
 
 TEST(BundledRobots, MrExampleMatchesTheBooksInverseDynamicsExample) {
   const urdf::Robot r = LoadBundled("mr_example");
@@ -163,8 +162,7 @@ TEST(BundledRobots, MrExampleMatchesTheBooksInverseDynamicsExample) {
   loads.gravity = Vector3d(0, 0, -9.8);
   loads.f_tip << 1, 1, 1, 1, 1, 1;
   loads.tip_frame = r.model.FrameIndex("tip");
-  const VectorXd tau_u = Tau(r.model, kD.cwiseProduct(theta), kD.cwiseProduct(dtheta), kD.cwiseProduct(ddtheta), loads);
-  const Vector3d tau_book = kD.cwiseProduct(Vector3d(tau_u));
+  const VectorXd tau_book = Tau(r.model, theta, dtheta, ddtheta, loads);
   // Book, InverseDynamics example: [74.69616155, -33.06766016, -3.23057314]
   EXPECT_NEAR(tau_book[0], 74.69616155, 1e-7);
   EXPECT_NEAR(tau_book[1], -33.06766016, 1e-7);
@@ -175,7 +173,6 @@ TEST(BundledRobots, MrExampleEqualsTheBookListsModelEverywhere) {
   const urdf::Robot r = LoadBundled("mr_example");
   const Model book = BookChain();  // built from the book's Mlist/Glist/Slist (tests/core)
   std::mt19937 rng(11);
-  const MatrixXd D = MatrixXd(kD.asDiagonal());
   for (int trial = 0; trial < 10; ++trial) {
     const VectorXd th = RandomVector(3, rng, 2), dth = RandomVector(3, rng, 2), ddth = RandomVector(3, rng, 2);
     Loads lb;
@@ -185,9 +182,9 @@ TEST(BundledRobots, MrExampleEqualsTheBookListsModelEverywhere) {
     Loads lu = lb;
     lu.tip_frame = r.model.FrameIndex("tip");
     const VectorXd tb = Tau(book, th, dth, ddth, lb);
-    const VectorXd tu = Tau(r.model, D * th, D * dth, D * ddth, lu);
-    EXPECT_LT(RelErr(D * tu, tb), 1e-10);
-    EXPECT_LT(RelErr(D * MassMatrixById(r.model, D * th) * D, MassMatrixById(book, th)), 1e-10);
+    const VectorXd tu = Tau(r.model, th, dth, ddth, lu);
+    EXPECT_LT(RelErr(tu, tb), 1e-10);
+    EXPECT_LT(RelErr(MassMatrixById(r.model, th), MassMatrixById(book, th)), 1e-10);
   }
 }
 
@@ -199,7 +196,7 @@ TEST(BundledRobots, MrExampleGravityAtZeroByHand) {
   const double m[3] = {3.7, 8.393, 2.275};
   const Vector3d c[3] = {{0, 0, 0.089159}, {0.28, 0.13585, 0.089159}, {0.675, 0.01615, 0.089159}};
   const Vector3d a[3] = {{-0.5, 0, 0.5}, {0, 0, 0.089}, {0.425, 0, 0.089}};
-  const Vector3d w[3] = {Vector3d(1, 0, 1).normalized(), {0, 1, 0}, {0, 1, 0}};
+  const Vector3d w[3] = {Vector3d(1, 0, 1), {0, 1, 0}, {0, 1, 0}};  // the book's omega_i, S1 not unit
   Loads loads;
   loads.gravity = g;
   const VectorXd tau = Tau(r.model, VectorXd::Zero(3), VectorXd::Zero(3), VectorXd::Zero(3), loads);

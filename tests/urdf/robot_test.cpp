@@ -55,6 +55,28 @@ TEST(UrdfLoader, AxesAreNormalisedInTheChildFrame) {
   EXPECT_EQ(r.model.joints[1].type, JointType::kPrismatic);
 }
 
+// chaindyn extension: <axis normalize="false"> keeps the written length (a book screw axis with
+// |omega| != 1); any other value than true/false is an error naming the joint.
+TEST(UrdfLoader, AxisNormalizeFalseKeepsTheWrittenLength) {
+  auto joint = [](const std::string& axis_attrs) {
+    return "<joint name=\"j1\" type=\"continuous\"><parent link=\"base\"/><child link=\"a\"/>"
+           "<axis " + axis_attrs + "/></joint>";
+  };
+  const auto kept = LoadUrdfString(Robot(Link("base") + Link("a", Inertial(1)) + joint("xyz=\"1 0 1\" normalize=\"false\"")), "");
+  Vector6d A;
+  A << 1, 0, 1, 0, 0, 0;
+  EXPECT_LT((kept.model.joints[0].A - A).norm(), 1e-15);
+  EXPECT_NEAR(kept.model.joints[0].scale, std::sqrt(2.0), 1e-15);
+  const auto unit = LoadUrdfString(Robot(Link("base") + Link("a", Inertial(1)) + joint("xyz=\"1 0 1\" normalize=\"true\"")), "");
+  EXPECT_NEAR(unit.model.joints[0].A.head<3>().norm(), 1.0, 1e-15);
+  try {
+    LoadUrdfString(Robot(Link("base") + Link("a", Inertial(1)) + joint("xyz=\"1 0 1\" normalize=\"maybe\"")), "");
+    FAIL() << "normalize=maybe accepted";
+  } catch (const urdf::UrdfError& e) {
+    EXPECT_EQ(e.element(), "joint 'j1'");
+  }
+}
+
 TEST(UrdfLoader, DefaultAxisIsX) {
   const std::string j = "<joint name=\"j\" type=\"continuous\"><parent link=\"base\"/><child link=\"a\"/></joint>";
   const auto r = LoadUrdfString(Robot(Link("base") + Link("a", Inertial(1)) + j), "");
