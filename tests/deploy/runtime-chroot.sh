@@ -26,8 +26,14 @@ trap cleanup EXIT
 if [[ -f $CACHE ]]; then
   tar -C "$ROOT" -xf "$CACHE"
 else
-  debootstrap --variant=minbase bookworm "$ROOT" "$MIRROR" > /tmp/debootstrap.log 2>&1 \
-    || { tail -30 /tmp/debootstrap.log; exit 1; }
+  # A mirror that cannot be reached is not a failure of the runtime list: skip, loudly.
+  if ! debootstrap --variant=minbase bookworm "$ROOT" "$MIRROR" > /tmp/debootstrap.log 2>&1; then
+    tail -30 /tmp/debootstrap.log
+    if grep -qiE 'Failed getting release file|Couldn.t download|Temporary failure|Could not resolve' /tmp/debootstrap.log; then
+      echo "SKIP runtime-chroot: the Debian mirror $MIRROR is not reachable"; exit 0
+    fi
+    exit 1
+  fi
   tar -C "$ROOT" -cf "$CACHE" .
 fi
 chmod 0755 "$ROOT"   # mktemp made it 0700; the unprivileged server user must traverse it
@@ -37,6 +43,8 @@ cp /etc/resolv.conf "$ROOT/etc/resolv.conf" 2>/dev/null || true
 [[ -f /etc/apt/sources.list.d/debian.sources ]] && cp /etc/apt/sources.list.d/debian.sources "$ROOT/etc/apt/sources.list.d/" && rm -f "$ROOT/etc/apt/sources.list"
 
 install -D -m 0755 scripts/install-deps.sh "$ROOT/tmp/install-deps.sh"
+chroot "$ROOT" apt-get update -qq > /tmp/runtime-install.log 2>&1 \
+  || { tail -10 /tmp/runtime-install.log; echo "SKIP runtime-chroot: apt-get update failed in the chroot (mirror unreachable)"; exit 0; }
 chroot "$ROOT" /tmp/install-deps.sh --runtime > /tmp/runtime-install.log 2>&1 || { tail -30 /tmp/runtime-install.log; exit 1; }
 install -D -m 0755 "$SERVER" "$ROOT/usr/local/bin/chaindyn-server"
 mkdir -p "$ROOT/opt/chaindyn" && cp -r robots "$ROOT/opt/chaindyn/robots"
