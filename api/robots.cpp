@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <functional>
+#include <set>
 #include <system_error>
 
 #include "api/atomic_file.hpp"
@@ -212,6 +213,15 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
   for (const auto& f : files)
     if (!SafeRelativePath(f.path) || f.path == "robot.urdf")
       throw Invalid("", "file name \"" + f.path + "\" is not a safe relative path");
+  // A file that is also a folder of another ("meshes" and "meshes/a.stl", "robot.urdf/x") cannot
+  // be written: a 400, not a filesystem error and a 500 (found by fuzz/fuzz_api_request).
+  std::set<std::string> names{"robot.urdf"};
+  for (const auto& f : files) names.insert(f.path);
+  for (const auto& f : files)
+    for (std::size_t slash = f.path.find('/'); slash != std::string::npos; slash = f.path.find('/', slash + 1))
+      if (names.count(f.path.substr(0, slash)))
+        throw Invalid("", "file names \"" + f.path.substr(0, slash) + "\" and \"" + f.path +
+                              "\" conflict: a file cannot also be a folder");
   const fs::path root = uploads_dir();
   std::error_code ec;
   fs::create_directories(root, ec);
