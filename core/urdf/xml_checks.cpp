@@ -63,7 +63,7 @@ void CheckXmlText(const std::string& xml, const LoadOptions& options) {
       end = xml.find("?>", i + 2);
       if (end == std::string::npos) throw UrdfError("", "malformed XML: unterminated <? at line " + std::to_string(LineOf(xml, i)));
       // TinyXML ends a <?...> at its first '>', not at "?>": a '>' before "?>" would let it read
-      // elements that this scan skipped as part of the declaration (found by fuzz/fuzz_urdf).
+      // elements that this scan skipped as part of the declaration (docs/fuzzing.md).
       if (xml.find('>', i + 2) < end + 1)
         throw UrdfError("", "malformed XML: '>' inside <?...?> at line " + std::to_string(LineOf(xml, i)));
       i = end + 2;
@@ -72,7 +72,7 @@ void CheckXmlText(const std::string& xml, const LoadOptions& options) {
     const bool closing = At(xml, i, "</");
     // TinyXML reads '<' + anything but a letter or '_' as an "unknown" node ending at the first
     // '>' (quotes not honoured), so it could see elements inside what this scan takes for a
-    // quoted attribute value. A URDF has no such nodes: reject them (found by fuzz/fuzz_urdf).
+    // quoted attribute value. A URDF has no such nodes: reject them (docs/fuzzing.md).
     const unsigned char first = i + 1 < n ? static_cast<unsigned char>(xml[i + 1]) : 0;
     if (!closing && !((first >= 'a' && first <= 'z') || (first >= 'A' && first <= 'Z') || first == '_'))
       throw UrdfError("", "malformed XML: '<' not followed by an element name at line " + std::to_string(LineOf(xml, i)));
@@ -92,7 +92,7 @@ void CheckXmlText(const std::string& xml, const LoadOptions& options) {
     if (j >= n) throw UrdfError("", "malformed XML: unterminated tag at line " + std::to_string(LineOf(xml, i)));
     if (closing) {
       // A closing tag with nothing open (before or after the root element) would lower the
-      // count and let the elements after it nest deeper than max_depth (found by fuzz/fuzz_urdf).
+      // count and let the elements after it nest deeper than max_depth (docs/fuzzing.md).
       if (--depth < 0)
         throw UrdfError("", "malformed XML: closing tag without an open element at line " + std::to_string(LineOf(xml, i)));
     } else {

@@ -1,6 +1,7 @@
-// Regression tests for what fuzz/fuzz_urdf found (docs/fuzzing.md). Each input once crashed
-// the process: the text scan (CheckXmlText) that bounds TinyXML's recursion counted nesting
-// differently from TinyXML, so TinyXML recursed 50,000 elements deep and overflowed the stack.
+// Regression tests for the URDF nesting-limit bypasses found while fuzzing (docs/fuzzing.md,
+// findings 1-3 and 8). The first three once crashed the process: the text scan (CheckXmlText)
+// that bounds TinyXML's recursion counted nesting differently from TinyXML, so TinyXML recursed
+// 50,000 elements deep and overflowed the stack.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -61,6 +62,25 @@ TEST(FuzzRegressions, UnknownNodesWithQuotesAreRejected) {
       << ErrorOf(xml);
   for (const char* bad : {"< robot/>", "<1/>", "<:x/>", "<\xc3\xa4/>", "<"})
     EXPECT_NE(ErrorOf(bad).find("not followed by an element name"), std::string::npos) << bad;
+}
+
+TEST(FuzzRegressions, SelfClosingElementsCountTowardsTheDepth) {
+  // fuzz_urdf: a self-closing element inside max_depth open ones sat at depth max_depth + 1.
+  urdf::LoadOptions opt;
+  opt.max_depth = 1;
+  try {
+    LoadUrdfString(kRobot, "", opt);  // <link/> is at depth 2
+    ADD_FAILURE() << "loaded";
+  } catch (const UrdfError& e) {
+    EXPECT_NE(std::string(e.what()).find("XML nested deeper than the limit of 1 elements"), std::string::npos) << e.what();
+  }
+  opt.max_depth = 2;  // passes the scan; rejected later for having no joint
+  try {
+    LoadUrdfString(kRobot, "", opt);
+    ADD_FAILURE() << "loaded";
+  } catch (const UrdfError& e) {
+    EXPECT_NE(std::string(e.what()).find("no moving joints"), std::string::npos) << e.what();
+  }
 }
 
 TEST(FuzzRegressions, OrdinaryProloguesStillLoad) {
