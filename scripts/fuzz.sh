@@ -30,10 +30,11 @@ command -v clang++ > /dev/null || { echo "fuzz: clang++ not found (scripts/insta
 # Build type "Fuzz": -O1 keeps the sanitizers' reports readable and compiles fast; no NDEBUG, so
 # assert() and Eigen's bounds checks stay on.
 t0=$(date +%s)
+mkdir -p "$build"
 CC=clang CXX=clang++ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Fuzz \
   -DCMAKE_CXX_FLAGS_FUZZ="-O1 -gline-tables-only" \
   -DCHAINDYN_FUZZ=ON -DCHAINDYN_SANITIZE=ON -DCHAINDYN_BUILD_TESTS=OFF -DCHAINDYN_BUILD_BENCH=OFF \
-  -DCHAINDYN_WITH_DART=OFF > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+  -DCHAINDYN_WITH_DART=OFF > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 cmake --build "$build" -j"$(nproc)" --target fuzz_all
 echo "fuzz: build took $(( $(date +%s) - t0 )) s"
 
