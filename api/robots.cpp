@@ -1,6 +1,8 @@
 // chaindyn/api/robots.cpp
 #include "api/robots.hpp"
 
+#include <cctype>
+
 #include <algorithm>
 #include <atomic>
 #include <functional>
@@ -222,6 +224,27 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
       if (names.count(f.path.substr(0, slash)))
         throw Invalid("", "file names \"" + f.path.substr(0, slash) + "\" and \"" + f.path +
                               "\" conflict: a file cannot also be a folder");
+  // Uploaded meshes are untrusted input to assimp: only binary/ASCII STL and OBJ without
+  // `mtllib`. assimp 5.2.5's COLLADA importer crashes or exhausts memory on small hostile files,
+  // and its OBJ importer opens any file an `mtllib` line names (docs/fuzzing.md, findings 5-7).
+  // The bundled robots' COLLADA meshes are trusted and still load.
+  for (const auto& f : files) {
+    std::string ext = fs::path(f.path).extension().string();
+    for (auto& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (ext != ".stl" && ext != ".obj")
+      throw ApiError(415, "unsupported-mesh", "unsupported mesh format",
+                     "file \"" + f.path + "\": uploads carry STL or OBJ meshes only (COLLADA and other " +
+                         "formats are accepted for bundled robots only: assimp's importers are not safe on untrusted files)");
+    if (ext == ".obj") {
+      for (std::size_t pos = f.content.find("mtllib"); pos != std::string::npos; pos = f.content.find("mtllib", pos + 1)) {
+        std::size_t b = pos;
+        while (b > 0 && (f.content[b - 1] == ' ' || f.content[b - 1] == '\t')) --b;
+        if (b == 0 || f.content[b - 1] == '\n' || f.content[b - 1] == '\r')
+          throw ApiError(415, "unsupported-mesh", "unsupported mesh feature",
+                         "file \"" + f.path + "\": OBJ 'mtllib' is not accepted in uploads (assimp would open the file it names)");
+      }
+    }
+  }
   const fs::path root = uploads_dir();
   std::error_code ec;
   fs::create_directories(root, ec);

@@ -96,6 +96,26 @@ TEST(Robots, MultipartUploadWithAMesh) {
   httplib::MultipartFormDataItems evil = {{"urdf", urdf, "robot.urdf", "application/xml"},
                                           {"mesh", stl, "../../tri.stl", "model/stl"}};
   EXPECT_EQ(s.Client().Post("/robots?name=evil", evil)->status, 400);
+  // Untrusted meshes reach assimp only as STL or OBJ without mtllib (docs/fuzzing.md 5-7).
+  const std::string dae_urdf = std::string(urdf).replace(urdf.find("meshes/tri.stl"), 14, "meshes/tri.dae");
+  httplib::MultipartFormDataItems dae = {{"urdf", dae_urdf, "robot.urdf", "application/xml"},
+                                         {"mesh", "<COLLADA/>", "meshes/tri.dae", "model/vnd.collada+xml"}};
+  auto rd = s.Client().Post("/robots?name=dae", dae);
+  ASSERT_TRUE(rd);
+  EXPECT_EQ(rd->status, 415) << rd->body;
+  EXPECT_NE(rd->body.find("meshes/tri.dae"), std::string::npos) << rd->body;
+  const std::string obj_urdf = std::string(urdf).replace(urdf.find("meshes/tri.stl"), 14, "meshes/tri.obj");
+  httplib::MultipartFormDataItems mtl = {
+      {"urdf", obj_urdf, "robot.urdf", "application/xml"},
+      {"mesh", "v 0 0 0\nv 1 0 0\nv 0 1 0\n  mtllib ../../../etc/passwd\nf 1 2 3\n", "meshes/tri.obj", "model/obj"}};
+  auto rm = s.Client().Post("/robots?name=mtl", mtl);
+  ASSERT_TRUE(rm);
+  EXPECT_EQ(rm->status, 415) << rm->body;
+  EXPECT_EQ(s.Client().Get("/robots/dae")->status, 404);
+  EXPECT_EQ(s.Client().Get("/robots/mtl")->status, 404);
+  httplib::MultipartFormDataItems obj = {{"urdf", obj_urdf, "robot.urdf", "application/xml"},
+                                         {"mesh", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "meshes/tri.obj", "model/obj"}};
+  EXPECT_EQ(s.Client().Post("/robots?name=objok", obj)->status, 201);
 }
 
 }  // namespace
