@@ -47,6 +47,11 @@ std::vector<Setting> Settings(const Options& d) {
       {"threads", "N", "worker threads; one serves a keep-alive connection, so >= concurrent connections",
        std::to_string(d.threads)},
       {"access-log", "FILE", "one line per request: '-' = stderr, 'off', or a file", d.access_log},
+      {"api-key", "KEY",
+       "require 'Authorization: Bearer KEY' or 'X-API-Key: KEY' on every route but /healthz (401 otherwise)",
+       d.api_key.empty() ? "(none: no authentication)" : "(set)"},
+      {"cors-origin", "ORIGIN", "answer CORS requests from this origin ('*' for any); CORS is off when empty",
+       d.cors_origin.empty() ? "(off)" : d.cors_origin},
       {"max-body-bytes", "BYTES", "largest request body (413 above)", std::to_string(l.max_body_bytes)},
       {"max-batch", "N", "largest \"states\" batch", std::to_string(l.max_batch)},
       {"max-steps-dof", "N", "largest simulation: steps * dof", std::to_string(l.max_steps_dof)},
@@ -84,6 +89,8 @@ void SetOption(Options& o, const std::string& f, const std::string& v) {
   } else if (f == "data") o.data_dir = v;
   else if (f == "threads") o.threads = ParseNumber<int>(f, v, 1);
   else if (f == "access-log") o.access_log = v;
+  else if (f == "api-key") o.api_key = v;
+  else if (f == "cors-origin") o.cors_origin = v;
   else if (f == "max-body-bytes") l.max_body_bytes = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "max-batch") l.max_batch = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "max-steps-dof") l.max_steps_dof = ParseNumber<std::size_t>(f, v, 1);

@@ -38,6 +38,8 @@ struct Options {
   std::filesystem::path data_dir;              // uploads and simulation results (read-write)
   int threads = 64;                            // pool threads (>= concurrent connections)
   std::string access_log = "-";                // "-" = stderr, "off", or a file path
+  std::string api_key;                         // non-empty: every route but /healthz needs it
+  std::string cors_origin;                     // non-empty: CORS for this origin; empty: CORS off
   Limits limits;
 };
 

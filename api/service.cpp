@@ -250,6 +250,21 @@ RobotPtr Service::ResolveRobot(const Value* robot, const std::string& pointer) {
                              std::string(KindName(robot->kind)));
 }
 
+namespace {
+// Equal strings, in time that depends only on the lengths (no early exit on the first
+// differing byte), so the key cannot be guessed byte by byte from response times.
+bool ConstantTimeEquals(const std::string& a, const std::string& b) {
+  const std::size_t n = std::max(a.size(), b.size());
+  unsigned diff = a.size() != b.size() ? 1u : 0u;
+  for (std::size_t i = 0; i < n; ++i) {
+    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    diff |= static_cast<unsigned>(x ^ y);
+  }
+  return diff == 0;
+}
+}  // namespace
+
 void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
   const auto& routes = Routes();
   Call call(req, res, *this);
@@ -268,6 +283,30 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
     allow += (allow.empty() ? "" : ", ") + std::string(routes[i].method);
   }
   try {
+    // CORS only when configured: the origin header on every answer, preflights answered here.
+    if (!options_.cors_origin.empty()) {
+      res.set_header("Access-Control-Allow-Origin", options_.cors_origin);
+      res.set_header("Vary", "Origin");
+      if (req.method == "OPTIONS" && req.has_header("Access-Control-Request-Method")) {
+        res.set_header("Access-Control-Allow-Methods", allow.empty() ? "GET, POST, DELETE" : allow);  // the path's methods
+        res.set_header("Access-Control-Allow-Headers", "Content-Type, Accept, Authorization, X-API-Key");
+        res.set_header("Access-Control-Max-Age", "600");
+        res.status = 204;
+        return;
+      }
+    }
+    // API key (--api-key): every route but the health probe; compared in constant time.
+    if (!options_.api_key.empty() && req.path != "/healthz") {
+      std::string given = req.get_header_value("X-API-Key");
+      const std::string auth = req.get_header_value("Authorization");
+      if (given.empty() && auth.rfind("Bearer ", 0) == 0) given = auth.substr(7);
+      if (!ConstantTimeEquals(given, options_.api_key)) {
+        res.set_header("WWW-Authenticate", "Bearer realm=\"chaindyn\"");
+        throw ApiError(401, "unauthorized", "unauthorized",
+                       given.empty() ? "this server needs an API key: 'Authorization: Bearer KEY' or 'X-API-Key: KEY'"
+                                     : "the API key is not valid");
+      }
+    }
     if (!route) {
       if (!allow.empty()) {
         res.set_header("Allow", allow);

@@ -1,0 +1,94 @@
+// --api-key and --cors-origin (issue 7): off by default; when set, every route but /healthz needs
+// the key, and CORS headers name exactly the configured origin.
+#include <gtest/gtest.h>
+
+#include "test_server.hpp"
+
+namespace chaindyn::api::test {
+namespace {
+
+// A server with non-default Options (TestServer takes limits only).
+class OptionsServer {
+ public:
+  explicit OptionsServer(Options o) {
+    o.host = "127.0.0.1";
+    o.robots_dir = TestRobotsDir();
+    o.data_dir = TempDir("data-auth");
+    o.threads = 4;
+    o.access_log = "off";
+    service_ = std::make_unique<Service>(o);
+    service_->Start();
+    service_->Attach(server_);
+    port_ = server_.bind_to_any_port("127.0.0.1");
+    thread_ = std::thread([this] { server_.listen_after_bind(); });
+    for (int i = 0; i < 2000 && !server_.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ~OptionsServer() {
+    server_.stop();
+    thread_.join();
+  }
+  httplib::Client Client() const { return httplib::Client("127.0.0.1", port_); }
+
+ private:
+  std::unique_ptr<Service> service_;
+  httplib::Server server_;
+  int port_ = 0;
+  std::thread thread_;
+};
+
+const char* kBody = R"({"robot":"planar2r","q":[0,0],"qd":[0,0],"qdd":[0,0]})";
+
+TEST(Auth, OffByDefaultAndNoCorsHeaders) {
+  OptionsServer s(Options{});
+  auto r = s.Client().Post("/inverse-dynamics", kBody, "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_FALSE(r->has_header("Access-Control-Allow-Origin"));
+}
+
+TEST(Auth, ApiKeyRequiredEverywhereButHealthz) {
+  Options o;
+  o.api_key = "s3cret-key";
+  OptionsServer s(o);
+  auto c = s.Client();
+  auto none = c.Post("/inverse-dynamics", kBody, "application/json");
+  ASSERT_TRUE(none);
+  EXPECT_EQ(none->status, 401);
+  EXPECT_EQ(none->get_header_value("Content-Type"), "application/problem+json");
+  EXPECT_NE(none->get_header_value("WWW-Authenticate").find("Bearer"), std::string::npos);
+  EXPECT_EQ(c.Get("/robots")->status, 401);
+  EXPECT_EQ(c.Get("/metrics")->status, 401);
+  EXPECT_EQ(c.Get("/healthz")->status, 200);  // probes need no key
+
+  auto wrong = c.Post("/inverse-dynamics", {{"Authorization", "Bearer s3cret-kez"}}, kBody, "application/json");
+  EXPECT_EQ(wrong->status, 401);
+  auto prefix = c.Post("/inverse-dynamics", {{"X-API-Key", "s3cret"}}, kBody, "application/json");
+  EXPECT_EQ(prefix->status, 401);
+  auto longer = c.Post("/inverse-dynamics", {{"X-API-Key", "s3cret-key!"}}, kBody, "application/json");
+  EXPECT_EQ(longer->status, 401);
+
+  auto bearer = c.Post("/inverse-dynamics", {{"Authorization", "Bearer s3cret-key"}}, kBody, "application/json");
+  EXPECT_EQ(bearer->status, 200) << bearer->body;
+  auto header = c.Post("/inverse-dynamics", {{"X-API-Key", "s3cret-key"}}, kBody, "application/json");
+  EXPECT_EQ(header->status, 200) << header->body;
+}
+
+TEST(Auth, CorsOnlyForTheConfiguredOrigin) {
+  Options o;
+  o.cors_origin = "https://app.example";
+  OptionsServer s(o);
+  auto c = s.Client();
+  auto r = c.Post("/inverse-dynamics", {{"Origin", "https://app.example"}}, kBody, "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_EQ(r->get_header_value("Access-Control-Allow-Origin"), "https://app.example");
+  httplib::Headers pre = {{"Origin", "https://app.example"}, {"Access-Control-Request-Method", "POST"}};
+  auto p = c.Options("/inverse-dynamics", pre);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p->status, 204);
+  EXPECT_NE(p->get_header_value("Access-Control-Allow-Methods").find("POST"), std::string::npos);
+  EXPECT_NE(p->get_header_value("Access-Control-Allow-Headers").find("Content-Type"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace chaindyn::api::test
