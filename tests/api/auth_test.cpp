@@ -7,39 +7,10 @@
 namespace chaindyn::api::test {
 namespace {
 
-// A server with non-default Options (TestServer takes limits only).
-class OptionsServer {
- public:
-  explicit OptionsServer(Options o) {
-    o.host = "127.0.0.1";
-    o.robots_dir = TestRobotsDir();
-    o.data_dir = TempDir("data-auth");
-    o.threads = 4;
-    o.access_log = "off";
-    service_ = std::make_unique<Service>(o);
-    service_->Start();
-    service_->Attach(server_);
-    port_ = server_.bind_to_any_port("127.0.0.1");
-    thread_ = std::thread([this] { server_.listen_after_bind(); });
-    for (int i = 0; i < 2000 && !server_.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  ~OptionsServer() {
-    server_.stop();
-    thread_.join();
-  }
-  httplib::Client Client() const { return httplib::Client("127.0.0.1", port_); }
-
- private:
-  std::unique_ptr<Service> service_;
-  httplib::Server server_;
-  int port_ = 0;
-  std::thread thread_;
-};
-
 const char* kBody = R"({"robot":"planar2r","q":[0,0],"qd":[0,0],"qdd":[0,0]})";
 
 TEST(Auth, OffByDefaultAndNoCorsHeaders) {
-  OptionsServer s(Options{});
+  TestServer s(TestServer::MakeOptions(TestRobotsDir(), TempDir("data-auth")));
   auto r = s.Client().Post("/inverse-dynamics", kBody, "application/json");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
@@ -49,7 +20,10 @@ TEST(Auth, OffByDefaultAndNoCorsHeaders) {
 TEST(Auth, ApiKeyRequiredEverywhereButHealthz) {
   Options o;
   o.api_key = "s3cret-key";
-  OptionsServer s(o);
+  Options full = TestServer::MakeOptions(TestRobotsDir(), TempDir("data-auth"));
+  full.api_key = o.api_key;
+  full.cors_origin = o.cors_origin;
+  TestServer s(full);
   auto c = s.Client();
   auto none = c.Post("/inverse-dynamics", kBody, "application/json");
   ASSERT_TRUE(none);
@@ -76,7 +50,10 @@ TEST(Auth, ApiKeyRequiredEverywhereButHealthz) {
 TEST(Auth, CorsOnlyForTheConfiguredOrigin) {
   Options o;
   o.cors_origin = "https://app.example";
-  OptionsServer s(o);
+  Options full = TestServer::MakeOptions(TestRobotsDir(), TempDir("data-auth"));
+  full.api_key = o.api_key;
+  full.cors_origin = o.cors_origin;
+  TestServer s(full);
   auto c = s.Client();
   auto r = c.Post("/inverse-dynamics", {{"Origin", "https://app.example"}}, kBody, "application/json");
   ASSERT_TRUE(r);

@@ -45,14 +45,10 @@ inline std::string Planar2R(const std::string& name = "planar2r") {
 class TestServer {
  public:
   // A server on `robots` (a folder of URDFs) and `data`; both created if missing.
-  TestServer(const std::filesystem::path& robots, const std::filesystem::path& data, Limits limits = {}) {
-    Options o;
-    o.host = "127.0.0.1";
-    o.robots_dir = robots;
-    o.data_dir = data;
-    o.threads = 16;
-    o.access_log = "off";
-    o.limits = limits;
+  TestServer(const std::filesystem::path& robots, const std::filesystem::path& data, Limits limits = {})
+      : TestServer(MakeOptions(robots, data, limits)) {}
+  // A server with any Options (host, robots_dir, data_dir set by the caller).
+  explicit TestServer(const Options& o) {
     service_ = std::make_unique<Service>(o);
     service_->Start();
     service_->Attach(server_);
@@ -63,6 +59,17 @@ class TestServer {
   ~TestServer() {
     server_.stop();
     thread_.join();
+  }
+  static Options MakeOptions(const std::filesystem::path& robots, const std::filesystem::path& data,
+                             Limits limits = {}) {
+    Options o;
+    o.host = "127.0.0.1";
+    o.robots_dir = robots;
+    o.data_dir = data;
+    o.threads = 16;
+    o.access_log = "off";
+    o.limits = limits;
+    return o;
   }
   int port() const { return port_; }
   Service& service() { return *service_; }
