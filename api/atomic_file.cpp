@@ -9,14 +9,61 @@
 #include <fstream>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 namespace chaindyn::api {
 
 namespace {
 [[noreturn]] void Fail(const std::string& what, const std::filesystem::path& p) {
-  throw std::runtime_error(what + " " + p.string() + ": " + std::strerror(errno));
+  const int e = errno;
+  throw FileError(what + " " + p.string() + ": " + std::strerror(e), e);
+}
+
+bool IsTempName(const std::string& name) { return name.rfind(".tmp-", 0) == 0 || name.rfind(".trash-", 0) == 0; }
+
+// The newest modification time of `p` and everything inside it.
+std::filesystem::file_time_type Newest(const std::filesystem::path& p) {
+  std::error_code ec;
+  auto newest = std::filesystem::last_write_time(p, ec);
+  if (std::filesystem::is_directory(std::filesystem::symlink_status(p, ec)))
+    for (auto it = std::filesystem::recursive_directory_iterator(p, ec); !ec && it != std::filesystem::end(it);
+         it.increment(ec)) {
+      std::error_code e2;
+      const auto t = std::filesystem::last_write_time(it->path(), e2);
+      if (!e2 && t > newest) newest = t;
+    }
+  return newest;
+}
+
+void Sweep(const std::filesystem::path& dir, std::filesystem::file_time_type cutoff, int depth_left, std::size_t& n) {
+  std::error_code ec;
+  std::vector<std::filesystem::path> subdirs;
+  for (auto it = std::filesystem::directory_iterator(dir, ec); !ec && it != std::filesystem::end(it); it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    std::error_code e2;
+    if (IsTempName(name)) {
+      if (Newest(it->path()) < cutoff && std::filesystem::remove_all(it->path(), e2) > 0 && !e2) ++n;
+    } else if (depth_left > 0 && it->is_directory(e2) && !it->is_symlink(e2)) {
+      subdirs.push_back(it->path());
+    }
+  }
+  for (const auto& d : subdirs) Sweep(d, cutoff, depth_left - 1, n);
 }
 }  // namespace
+
+bool IsDiskFull(int error) noexcept { return error == ENOSPC || error == EDQUOT; }
+
+std::size_t SweepStaleTemps(const std::filesystem::path& root, std::chrono::seconds min_age, int max_depth) {
+  std::size_t n = 0;
+  // file_time_type's clock is not system_clock in C++17 terms; "now" on its own clock.
+  const auto cutoff = std::filesystem::file_time_type::clock::now() - min_age;
+  try {
+    Sweep(root, cutoff, max_depth, n);
+  } catch (const std::exception&) {
+    // best effort: a leftover that cannot be removed is harmless (never listed)
+  }
+  return n;
+}
 
 void WriteFileSynced(const std::filesystem::path& path, std::string_view content) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);

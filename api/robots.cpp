@@ -2,6 +2,7 @@
 #include "api/robots.hpp"
 
 #include <cctype>
+#include <cstring>
 
 #include <algorithm>
 #include <atomic>
@@ -248,11 +249,25 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
   const fs::path root = uploads_dir();
   std::error_code ec;
   fs::create_directories(root, ec);
-  if (fs::exists(root / name / "robot.urdf"))
+  if (fs::exists(root / name / "robot.urdf", ec))
     throw ApiError(409, "conflict", "conflict", "a robot called \"" + name + "\" exists; DELETE it first");
+  // Written into a temp folder (every file fsynced), validated, then renamed into place: a
+  // crash (kill -9, power loss) at any point leaves the robot complete or absent, never half
+  // written; the temp folder it leaves is never listed and is swept at start-up once it is an
+  // hour old (server/main.cpp). A full disk is a 507, any other write failure a 503, and the
+  // temp folder is removed (tests/deploy/faults.sh cases 1 and 2).
   const fs::path tmp = root / (".tmp-" + RandomHex(8) + "-" + name);
-  fs::create_directories(tmp);
+  // The detail names the errno, not the server's paths.
+  auto storage_failure = [&](int error) {
+    fs::remove_all(tmp, ec);
+    const std::string why = std::strerror(error);
+    if (IsDiskFull(error))
+      throw ApiError(507, "storage", "insufficient storage",
+                     "the upload could not be stored: the data dir is full (" + why + ")");
+    throw ApiError(503, "storage", "storage unavailable", "the upload could not be stored (" + why + ")");
+  };
   try {
+    fs::create_directories(tmp);
     for (const auto& f : files) {
       const fs::path p = tmp / f.path;
       fs::create_directories(p.parent_path());
@@ -264,8 +279,15 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
     // Validate before it becomes visible (mesh paths are re-resolved after the rename).
     (void)urdf::LoadUrdfFile(tmp / "robot.urdf", load_options());
     fs::rename(tmp, root / name, ec);
-    if (ec) throw ApiError(409, "conflict", "conflict", "a robot called \"" + name + "\" exists; DELETE it first");
+    // rename(2) onto a non-empty folder: another upload of the same name won the race.
+    if (ec == std::errc::directory_not_empty || ec == std::errc::file_exists)
+      throw ApiError(409, "conflict", "conflict", "a robot called \"" + name + "\" exists; DELETE it first");
+    if (ec) throw fs::filesystem_error("cannot rename the upload into place", tmp, root / name, ec);
     SyncDir(root);
+  } catch (const FileError& e) {
+    storage_failure(e.error());
+  } catch (const fs::filesystem_error& e) {
+    storage_failure(e.code().value());
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;

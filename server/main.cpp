@@ -9,6 +9,7 @@
 #include <httplib.h>
 #include <signal.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -17,6 +18,7 @@
 #include <string>
 #include <thread>
 
+#include "api/atomic_file.hpp"
 #include "api/limits.hpp"
 #include "api/service.hpp"
 
@@ -88,6 +90,13 @@ int main(int argc, char** argv) {
   try {
     Service service(options);
     for (const auto& problem : service.Start()) std::fprintf(stderr, "chaindyn-server: robot not loaded: %s\n", problem.c_str());
+    // Leftovers of writes a crash cut short (.tmp-* / .trash-* in robots/, simulations/ and
+    // simulations/<id>/frames/): never listed, but they hold disk space. Only those older than
+    // an hour go: a younger one may be another replica's write in progress on the shared dir.
+    if (!options.data_dir.empty()) {
+      const std::size_t swept = SweepStaleTemps(options.data_dir, std::chrono::hours(1), 3);
+      if (swept > 0) std::fprintf(stderr, "chaindyn-server: removed %zu stale temp entries from %s\n", swept, options.data_dir.c_str());
+    }
     httplib::Server server;
     service.Attach(server);
 
