@@ -3,6 +3,8 @@
 
 #include <httplib.h>  // after Eigen: <resolv.h> defines a macro _res that breaks Eigen
 
+#include "api/store.hpp"
+
 namespace chaindyn::api {
 
 namespace {
@@ -95,7 +97,18 @@ void Healthz(Call& call) {
 }
 
 void Metrics(Call& call) {
-  call.ReplyText(call.service.metrics().Text(), "text/plain; version=0.0.4; charset=utf-8");
+  std::string text = call.service.metrics().Text();
+  const ResultStore::Usage u = call.service.store().usage();
+  auto gauge = [&](const char* name, const char* help, const char* type, std::uint64_t v) {
+    text += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n" + name + " " +
+            std::to_string(v) + "\n";
+  };
+  gauge("chaindyn_results_stored", "Simulation results that have not expired.", "gauge", u.results);
+  gauge("chaindyn_results_bytes", "Bytes of the result store (trajectories, metadata, cached frames).", "gauge",
+        u.bytes);
+  gauge("chaindyn_results_expired_total", "Results deleted after their expiry by this process.", "counter",
+        u.expired_total);
+  call.ReplyText(std::move(text), "text/plain; version=0.0.4; charset=utf-8");
 }
 
 void OpenApi(Call& call) {

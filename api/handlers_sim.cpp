@@ -142,6 +142,11 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
   w.Member("dt", s.dt);
   w.MemberInt("steps", s.steps);
   w.MemberInt("record_every", s.record_every);
+  w.Member("created_at", Rfc3339(s.created));
+  // Until then the result, its frames and its plot can be fetched; afterwards 410, then 404.
+  w.Key("expires_at");
+  if (s.expires != 0) w.String(Rfc3339(s.expires));
+  else w.Null();
   w.MemberBool("ok", s.ok);
   if (!s.ok) {
     w.MemberInt("failed_step", s.failed_step);
@@ -181,8 +186,14 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
 
 SimulationPtr LoadSimulation(Call& call) {
   const std::string& id = call.params.at(0);
-  SimulationPtr s = call.service.store().Load(id);
-  if (!s) throw NotFound("no simulation " + id + " (ids come from POST /simulate)");
+  ResultStore::Found found;
+  std::int64_t expired_at = 0;
+  SimulationPtr s = call.service.store().Load(id, &found, &expired_at);
+  if (found == ResultStore::Found::kExpired)
+    throw ApiError(410, "expired", "simulation expired",
+                   "simulation " + id + " expired at " + Rfc3339(expired_at) + " (results are kept --result-ttl " +
+                       std::to_string(call.service.store().options().ttl_s) + " s after they are made)");
+  if (!s) throw NotFound("no simulation " + id + " (ids come from POST /simulate; results are deleted after they expire)");
   return s;
 }
 
@@ -402,6 +413,10 @@ void Simulate(Call& call) {
   s.frame_count = static_cast<int>(std::max(1.0, std::ceil((t_end - t0) * s.fps - 1e-9)));
   try {
     call.service.store().Save(s);
+  } catch (const StorageFull& e) {
+    ApiError full(507, "storage-full", "result store full", e.what());
+    full.retry_after_s = e.retry_after_s;
+    throw full;
   } catch (const std::exception& e) {
     throw ApiError(507, "storage", "result not stored", std::string("the result could not be stored: ") + e.what());
   }

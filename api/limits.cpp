@@ -69,6 +69,12 @@ std::vector<Setting> Settings(const Options& d) {
       {"keep-alive-max", "N", "requests per keep-alive connection", std::to_string(l.keep_alive_max)},
       {"inline-robot-cache", "N", "inline URDFs kept parsed (LRU)", std::to_string(l.inline_robot_cache)},
       {"result-cache", "N", "simulation results kept in memory (LRU)", std::to_string(l.result_cache)},
+      {"result-ttl", "SECONDS",
+       "a simulation result (trajectory, frames, plot) is kept this long after it is made, then deleted (0 = forever)",
+       std::to_string(l.result_ttl_s)},
+      {"max-result-bytes", "BYTES",
+       "bound of the result store; a simulation that would exceed it gets 507, live results are never evicted (0 = none)",
+       std::to_string(l.max_result_bytes)},
   };
 }
 
@@ -107,6 +113,8 @@ void SetOption(Options& o, const std::string& f, const std::string& v) {
   else if (f == "keep-alive-max") l.keep_alive_max = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "inline-robot-cache") l.inline_robot_cache = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "result-cache") l.result_cache = ParseNumber<std::size_t>(f, v, 1);
+  else if (f == "result-ttl") l.result_ttl_s = ParseNumber<std::int64_t>(f, v, 0);
+  else if (f == "max-result-bytes") l.max_result_bytes = ParseNumber<std::uint64_t>(f, v, 0);
   else throw std::invalid_argument("unknown option --" + f);
 }
 

@@ -28,6 +28,8 @@ struct Limits {
   std::size_t keep_alive_max = 100000;         // requests per keep-alive connection
   std::size_t inline_robot_cache = 32;         // parsed inline URDFs kept (LRU)
   std::size_t result_cache = 16;               // simulation results kept in memory (LRU)
+  std::int64_t result_ttl_s = 86400;           // a result is kept this long (0 = forever)
+  std::uint64_t max_result_bytes = 2ull << 30; // bound of the result store (0 = none)
 };
 
 struct Options {

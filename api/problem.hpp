@@ -26,6 +26,8 @@ class ApiError : public std::runtime_error {
   // Name and value of the limit that was exceeded (empty otherwise).
   std::string limit_name;
   double limit_value = 0;
+  // > 0: sent as a Retry-After header (seconds), e.g. a full result store (507).
+  long long retry_after_s = 0;
 
  private:
   int status_;

@@ -158,6 +158,7 @@ std::string ProblemJson(const ApiError& e, std::string_view instance) {
 
 void SetProblem(httplib::Response& res, const ApiError& e, std::string_view instance) {
   res.status = e.status();
+  if (e.retry_after_s > 0) res.set_header("Retry-After", std::to_string(e.retry_after_s));
   res.set_content(ProblemJson(e, instance), "application/problem+json");
 }
 
@@ -202,7 +203,11 @@ void Call::CheckDeadline() const {
 // ------------------------------------------------------------------------- Service ----
 Service::Service(Options options)
     : options_(std::move(options)), robots_(options_), metrics_(RouteLabels()) {
-  store_ = std::make_unique<ResultStore>(options_.data_dir, options_.limits.result_cache);
+  StoreOptions store;
+  store.ttl_s = options_.limits.result_ttl_s;
+  store.max_bytes = options_.limits.max_result_bytes;
+  store.memory_cache = options_.limits.result_cache;
+  store_ = std::make_unique<ResultStore>(options_.data_dir, std::move(store));
   if (options_.access_log == "off") {
     log_enabled_ = false;
   } else if (options_.access_log != "-" && !options_.access_log.empty()) {
@@ -221,6 +226,7 @@ std::vector<std::string> Service::Start() {
     std::filesystem::create_directories(options_.data_dir / "robots", ec);
     std::filesystem::create_directories(options_.data_dir / "simulations", ec);
   }
+  store_->Start();
   return robots_.LoadBundled();
 }
 

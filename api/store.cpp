@@ -1,8 +1,10 @@
 // chaindyn/api/store.cpp
 #include "api/store.hpp"
 
-#include <cstdint>
+#include <algorithm>
+#include <chrono>
 #include <cstring>
+#include <ctime>
 #include <nlohmann/json.hpp>
 
 #include "api/atomic_file.hpp"
@@ -13,14 +15,82 @@ namespace chaindyn::api {
 
 namespace {
 constexpr char kMagic[8] = {'C', 'D', 'T', 'R', 'A', 'J', '1', '\0'};
+// A temp folder older than this is debris of a crash (a live write takes seconds at most),
+// and so is a result folder without meta.json.
+constexpr std::int64_t kStaleTempS = 3600;
 
 void Put(std::string& out, const double* p, std::size_t n) {
   out.append(reinterpret_cast<const char*>(p), n * sizeof(double));
 }
+
+std::int64_t UnixSeconds(fs::file_time_type t) {
+  return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::file_clock::to_sys(t).time_since_epoch())
+      .count();
+}
+
+std::uint64_t FolderBytes(const fs::path& dir) {
+  std::uint64_t sum = 0;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    std::error_code e2;
+    if (it->is_regular_file(e2)) sum += it->file_size(e2);
+  }
+  return sum;
+}
+
+fs::file_time_type MTime(const fs::path& p) {
+  std::error_code ec;
+  const auto t = fs::last_write_time(p, ec);
+  return ec ? fs::file_time_type::min() : t;
+}
+
+// The bytes a result takes in memory (memory mode), roughly: its arrays and texts.
+std::uint64_t MemoryBytes(const StoredSimulation& s) {
+  return sizeof(StoredSimulation) + s.urdf.size() + (s.t.size() + s.energy.size()) * 8 +
+         static_cast<std::uint64_t>(s.q.size() + s.qd.size() + s.qdd.size() + s.tau.size()) * 8;
+}
 }  // namespace
 
-ResultStore::ResultStore(fs::path data_dir, std::size_t cache_size)
-    : dir_(data_dir.empty() ? fs::path() : data_dir / "simulations"), cache_size_(cache_size) {}
+ResultStore::ResultStore(fs::path data_dir, StoreOptions options)
+    : dir_(data_dir.empty() ? fs::path() : data_dir / "simulations"), options_(std::move(options)) {
+  if (!options_.now)
+    options_.now = [] {
+      return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count();
+    };
+}
+
+ResultStore::~ResultStore() {
+  {
+    std::lock_guard lock(sweeper_mutex_);
+    stopping_ = true;
+  }
+  sweeper_cv_.notify_all();
+  if (sweeper_.joinable()) sweeper_.join();
+}
+
+std::int64_t ResultStore::Now() const { return options_.now(); }
+
+void ResultStore::Start() {
+  Sweep();  // the index of what is on disk, and the debris of a crash removed
+  if (sweeper_.joinable()) return;
+  sweeper_ = std::thread([this] { SweeperLoop(); });
+}
+
+void ResultStore::SweeperLoop() {
+  const auto period = std::chrono::seconds(std::clamp<std::int64_t>(options_.ttl_s / 10, 1, 60));
+  std::unique_lock lock(sweeper_mutex_);
+  while (!stopping_) {
+    if (sweeper_cv_.wait_for(lock, period, [this] { return stopping_; })) break;
+    lock.unlock();
+    try {
+      Sweep();
+    } catch (const std::exception&) {
+      // A sweep that fails (e.g. the data dir is unreadable for a moment) is retried next period.
+    }
+    lock.lock();
+  }
+}
 
 bool ResultStore::ValidId(const std::string& id) {
   if (id.size() != 32) return false;
@@ -29,7 +99,37 @@ bool ResultStore::ValidId(const std::string& id) {
   return true;
 }
 
-void ResultStore::Save(const StoredSimulation& s) {
+void ResultStore::Remember(const std::string& id, Entry e) {
+  auto [it, inserted] = index_.try_emplace(id, e);
+  if (!inserted) {
+    bytes_ -= it->second.bytes;
+    it->second = e;
+  }
+  bytes_ += e.bytes;
+}
+
+void ResultStore::Forget(const std::string& id) {
+  if (auto it = index_.find(id); it != index_.end()) {
+    bytes_ -= it->second.bytes;
+    index_.erase(it);
+  }
+  memory_.erase(id);
+  cache_.remove_if([&](const SimulationPtr& s) { return s->id == id; });
+}
+
+bool ResultStore::RemoveFolder(const std::string& id) {
+  // Rename first: readers on other replicas see the whole result or nothing.
+  std::error_code ec;
+  const fs::path trash = dir_ / (".trash-" + id + "-" + RandomHex(4));
+  fs::rename(dir_ / id, trash, ec);
+  if (ec) return false;  // gone already (another replica's sweep)
+  fs::remove_all(trash, ec);
+  return true;
+}
+
+void ResultStore::Save(StoredSimulation& s) {
+  s.created = Now();
+  s.expires = options_.ttl_s > 0 ? s.created + options_.ttl_s : 0;
   nlohmann::json meta = {{"id", s.id},
                          {"robot", s.robot},
                          {"urdf", s.urdf},
@@ -48,47 +148,107 @@ void ResultStore::Save(const StoredSimulation& s) {
                          {"width", s.width},
                          {"height", s.height},
                          {"camera", s.camera_json},
-                         {"frame_count", s.frame_count}};
-  const auto rows = static_cast<std::uint32_t>(s.t.size());
-  const auto n = static_cast<std::uint32_t>(s.q.cols());
+                         {"frame_count", s.frame_count},
+                         {"created", s.created},
+                         {"expires", s.expires}};
+  std::string meta_text;
   std::string bin;
-  bin.reserve(16 + (2 + 4 * static_cast<std::size_t>(n)) * rows * 8);
-  bin.append(kMagic, 8);
-  bin.append(reinterpret_cast<const char*>(&rows), 4);
-  bin.append(reinterpret_cast<const char*>(&n), 4);
-  Put(bin, s.t.data(), rows);
-  Put(bin, s.energy.data(), rows);
-  for (const MatrixXd* m : {&s.q, &s.qd, &s.qdd, &s.tau}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
-
+  std::uint64_t need = 0;
   if (enabled()) {
-    fs::create_directories(dir_);
+    meta_text = meta.dump();
+    const auto rows = static_cast<std::uint32_t>(s.t.size());
+    const auto n = static_cast<std::uint32_t>(s.q.cols());
+    bin.reserve(16 + (2 + 4 * static_cast<std::size_t>(n)) * rows * 8);
+    bin.append(kMagic, 8);
+    bin.append(reinterpret_cast<const char*>(&rows), 4);
+    bin.append(reinterpret_cast<const char*>(&n), 4);
+    Put(bin, s.t.data(), rows);
+    Put(bin, s.energy.data(), rows);
+    for (const MatrixXd* m : {&s.q, &s.qd, &s.qdd, &s.tau}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
+    need = bin.size() + meta_text.size();
+  } else {
+    need = MemoryBytes(s);
+  }
+
+  // Reserve the space first (concurrent saves cannot both take the last bytes), sweeping
+  // expired results once if the bound is reached; never evict a live one.
+  auto reserve = [&] {
+    std::lock_guard lock(mutex_);
+    if (options_.max_bytes != 0 && bytes_ + need > options_.max_bytes) return false;
+    Remember(s.id, Entry{s.expires, need, ++seq_, {}});
+    return true;
+  };
+  if (!reserve()) {
+    Sweep();
+    if (!reserve()) {
+      const std::int64_t now = Now();
+      std::int64_t next = 0;
+      std::uint64_t used = 0;
+      {
+        std::lock_guard lock(mutex_);
+        used = bytes_;
+        for (const auto& [id, e] : index_)
+          if (e.expires != 0 && (next == 0 || e.expires < next)) next = e.expires;
+      }
+      throw StorageFull("the result store holds " + std::to_string(used) + " bytes of results that have not expired; " +
+                            "this one needs " + std::to_string(need) + " more, over the bound of " +
+                            std::to_string(options_.max_bytes) + " bytes (--max-result-bytes; results expire " +
+                            (options_.ttl_s > 0 ? std::to_string(options_.ttl_s) + " s after they are made (--result-ttl))"
+                                                : "never (--result-ttl 0))"),
+                        next == 0 ? 0 : std::max<std::int64_t>(1, next - now));
+    }
+  }
+
+  auto copy = std::make_shared<const StoredSimulation>(s);
+  if (enabled()) {
     const fs::path tmp = dir_ / (".tmp-" + s.id);
-    fs::create_directories(tmp / "frames");
     try {
+      fs::create_directories(tmp / "frames");
       WriteFileSynced(tmp / "trajectory.bin", bin);
-      WriteFileSynced(tmp / "meta.json", meta.dump());
+      WriteFileSynced(tmp / "meta.json", meta_text);
       SyncDir(tmp);
       fs::rename(tmp, dir_ / s.id);
       SyncDir(dir_);
     } catch (...) {
       std::error_code ec;
       fs::remove_all(tmp, ec);
+      std::lock_guard lock(mutex_);
+      Forget(s.id);
       throw;
     }
+    std::lock_guard lock(mutex_);
+    if (auto it = index_.find(s.id); it != index_.end()) it->second.frames_mtime = MTime(dir_ / s.id / "frames");
+    cache_.push_front(copy);
+    while (cache_.size() > options_.memory_cache) cache_.pop_back();
+  } else {
+    std::lock_guard lock(mutex_);
+    memory_[s.id] = copy;
   }
-  auto copy = std::make_shared<const StoredSimulation>(s);
-  std::lock_guard lock(mutex_);
-  cache_.push_front(copy);
-  while (cache_.size() > cache_size_) cache_.pop_back();
 }
 
-SimulationPtr ResultStore::Load(const std::string& id) {
+SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_t* expired_at) {
+  Found dummy;
+  Found& f = found ? *found : dummy;
+  f = Found::kNo;
   if (!ValidId(id)) return nullptr;
+  const std::int64_t now = Now();
+  auto expired = [&](std::int64_t expires) {
+    if (!Expired(expires, now)) return false;
+    f = Found::kExpired;
+    if (expired_at) *expired_at = expires;
+    return true;
+  };
   {
     std::lock_guard lock(mutex_);
+    if (auto it = index_.find(id); it != index_.end() && expired(it->second.expires)) return nullptr;
+    if (auto it = memory_.find(id); it != memory_.end()) {
+      f = Found::kYes;
+      return it->second;
+    }
     for (auto it = cache_.begin(); it != cache_.end(); ++it)
       if ((*it)->id == id) {
         cache_.splice(cache_.begin(), cache_, it);
+        f = Found::kYes;
         return cache_.front();
       }
   }
@@ -117,15 +277,24 @@ SimulationPtr ResultStore::Load(const std::string& id) {
     s->height = m.at("height").get<int>();
     s->camera_json = m.at("camera").get<std::string>();
     s->frame_count = m.at("frame_count").get<int>();
+    if (m.contains("created")) {
+      s->created = m.at("created").get<std::int64_t>();
+      s->expires = m.at("expires").get<std::int64_t>();
+    } else {  // written before results had an expiry: kept for a TTL from when it was written
+      s->created = UnixSeconds(MTime(dir_ / id / "meta.json"));
+      s->expires = options_.ttl_s > 0 ? s->created + options_.ttl_s : 0;
+    }
   } catch (const std::exception&) {
     return nullptr;
   }
+  if (s->id != id) return nullptr;
   if (bin.size() < 16 || std::memcmp(bin.data(), kMagic, 8) != 0) return nullptr;
   std::uint32_t rows, n;
   std::memcpy(&rows, bin.data() + 8, 4);
   std::memcpy(&n, bin.data() + 12, 4);
   const std::size_t expect = 16 + (2 + 4 * static_cast<std::size_t>(n)) * rows * 8;
   if (bin.size() != expect) return nullptr;
+  if (expired(s->expires)) return nullptr;
   const char* p = bin.data() + 16;
   auto take = [&](double* dst, std::size_t count) {
     std::memcpy(dst, p, count * 8);
@@ -140,9 +309,139 @@ SimulationPtr ResultStore::Load(const std::string& id) {
     take(mat->data(), static_cast<std::size_t>(rows) * n);
   }
   std::lock_guard lock(mutex_);
+  if (!index_.count(id)) Remember(id, Entry{s->expires, meta_text.size() + bin.size(), ++seq_, {}});
   cache_.push_front(s);
-  while (cache_.size() > cache_size_) cache_.pop_back();
+  while (cache_.size() > options_.memory_cache) cache_.pop_back();
+  f = Found::kYes;
   return s;
+}
+
+std::size_t ResultStore::Sweep() {
+  const std::int64_t now = Now();
+  std::vector<std::string> doomed;
+  std::uint64_t scan_seq = 0;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, e] : index_)
+      if (Expired(e.expires, now)) doomed.push_back(id);
+    for (const auto& id : doomed) Forget(id);
+    scan_seq = seq_;
+    if (!enabled()) {
+      expired_total_ += doomed.size();
+      return doomed.size();
+    }
+  }
+  std::size_t removed = 0;  // by this process (another replica may have been first)
+  for (const auto& id : doomed) removed += RemoveFolder(id) ? 1 : 0;
+  {
+    std::lock_guard lock(mutex_);
+    expired_total_ += removed;
+  }
+
+  // Rescan the folder: results of other replicas (and of before a restart), results other
+  // replicas deleted, frames added since the last count, and the debris of crashes.
+  struct Seen {
+    std::string id;
+    bool known;
+    Entry entry;
+  };
+  std::vector<Seen> seen;
+  std::map<std::string, Entry> known;
+  {
+    std::lock_guard lock(mutex_);
+    known = index_;
+  }
+  std::error_code ec;
+  for (fs::directory_iterator it(dir_, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(".trash-", 0) == 0) {  // a delete interrupted by a crash
+      std::error_code e2;
+      fs::remove_all(it->path(), e2);
+      continue;
+    }
+    if (name.rfind(".tmp-", 0) == 0) {  // a write in progress (maybe on another replica) or debris
+      if (now - UnixSeconds(MTime(it->path())) > kStaleTempS) {
+        std::error_code e2;
+        fs::remove_all(it->path(), e2);
+      }
+      continue;
+    }
+    if (!ValidId(name)) continue;
+    const fs::path frames = it->path() / "frames";
+    if (auto k = known.find(name); k != known.end()) {
+      Entry e = k->second;
+      const auto mt = MTime(frames);
+      if (mt != e.frames_mtime) {
+        e.bytes = FolderBytes(it->path());
+        e.frames_mtime = mt;
+      }
+      seen.push_back({name, true, e});
+      continue;
+    }
+    std::string meta_text;
+    if (!ReadFile(it->path() / "meta.json", meta_text)) {
+      if (now - UnixSeconds(MTime(it->path())) > kStaleTempS) {
+        std::error_code e2;
+        fs::remove_all(it->path(), e2);
+      }
+      continue;
+    }
+    Entry e;
+    try {
+      const auto m = nlohmann::json::parse(meta_text);
+      e.expires = m.contains("expires") ? m.at("expires").get<std::int64_t>()
+                  : options_.ttl_s > 0  ? UnixSeconds(MTime(it->path() / "meta.json")) + options_.ttl_s
+                                        : 0;
+    } catch (const std::exception&) {
+      continue;  // not ours to judge: Load refuses it, an operator may look at it
+    }
+    if (Expired(e.expires, now)) {
+      if (RemoveFolder(name)) {
+        ++removed;
+        std::lock_guard lock(mutex_);
+        ++expired_total_;
+      }
+      continue;
+    }
+    e.frames_mtime = MTime(frames);
+    e.bytes = FolderBytes(it->path());
+    seen.push_back({name, false, e});
+  }
+  if (ec) return removed;  // the folder could not be listed: keep the index as it is
+
+  std::lock_guard lock(mutex_);
+  std::map<std::string, bool> present;
+  for (auto& s : seen) {
+    present[s.id] = true;
+    auto it = index_.find(s.id);
+    if (it == index_.end()) {
+      if (!s.known) Remember(s.id, Entry{s.entry.expires, s.entry.bytes, ++seq_, s.entry.frames_mtime});
+    } else {
+      bytes_ = bytes_ - it->second.bytes + s.entry.bytes;
+      it->second.bytes = s.entry.bytes;
+      it->second.frames_mtime = s.entry.frames_mtime;
+    }
+  }
+  // Gone from the folder (another replica's sweep) and not saved while we were listing.
+  std::vector<std::string> gone;
+  for (const auto& [id, e] : index_)
+    if (e.seq <= scan_seq && !present.count(id)) gone.push_back(id);
+  for (const auto& id : gone) Forget(id);
+  return removed;
+}
+
+ResultStore::Usage ResultStore::usage() const {
+  std::lock_guard lock(mutex_);
+  return Usage{index_.size(), bytes_, expired_total_};
+}
+
+std::string Rfc3339(std::int64_t unix_seconds) {
+  const std::time_t t = static_cast<std::time_t>(unix_seconds);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
 }
 
 fs::path ResultStore::FramePath(const std::string& id, int k) const {
@@ -153,10 +452,17 @@ bool ResultStore::ReadFrame(const std::string& id, int k, std::string& png) cons
   return enabled() && ReadFile(FramePath(id, k), png);
 }
 
-void ResultStore::WriteFrame(const std::string& id, int k, const std::string& png) const {
+void ResultStore::WriteFrame(const std::string& id, int k, const std::string& png) {
   if (!enabled()) return;
-  std::error_code ec;
-  fs::create_directories(FramePath(id, k).parent_path(), ec);
+  {
+    std::lock_guard lock(mutex_);
+    auto it = index_.find(id);
+    if (it == index_.end()) return;  // deleted meanwhile
+    if (options_.max_bytes != 0 && bytes_ + png.size() > options_.max_bytes) return;  // full: serve, do not cache
+    it->second.bytes += png.size();
+    bytes_ += png.size();
+  }
+  // No create_directories: a result deleted meanwhile must not come back as an empty folder.
   WriteFileAtomic(FramePath(id, k), png);
 }
 

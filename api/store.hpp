@@ -1,19 +1,39 @@
-// chaindyn/api/store.hpp — simulation results in the data dir, shared by every replica.
+// chaindyn/api/store.hpp — simulation results, kept until their documented expiry.
 //
-// Layout: <data>/simulations/<id>/meta.json      (robot, options, status, warnings)
+// Layout: <data>/simulations/<id>/meta.json      (robot, options, status, created, expires)
 //                                 trajectory.bin (t, energy, q, qd, qdd, tau as doubles)
 //                                 frames/<k>.png (rendered on first request)
 // A result is written into a temp folder (files fsynced) and renamed into place, so a
 // reader sees it completely or not at all, and an acknowledged id survives a crash.
-// Ids are 32 hex characters (128 random bits).
+// Ids are 32 hex characters (128 random bits). Without a data dir results live in memory.
+//
+// Retention (docs/api.md, "Result retention"):
+//  - every result gets `expires` = created + --result-ttl when it is saved (0 = never); the
+//    client is told both (created_at, expires_at) and the result, its frames and its plot
+//    stay fetchable until then: nothing unexpired is ever evicted;
+//  - after `expires` a fetch answers 410 (expired) and a sweeper (every ttl/10, 1..60 s)
+//    deletes the folder (rename to .trash-*, then remove), on whichever replica sees it
+//    first: the expiry is in meta.json, so every replica agrees;
+//  - the store is bounded by --max-result-bytes (trajectories + metadata + cached frames):
+//    a Save that would exceed it, after dropping what has expired, is refused with
+//    StorageFull (507 with Retry-After = seconds until the next expiry), never by evicting
+//    a live result. Frames are not cached (but still served) while the store is full.
+//  - Replicas sharing the folder count each other's results at every sweep: between two
+//    sweeps they may together overshoot the cap by what the others wrote meanwhile.
 #pragma once
 
+#include <condition_variable>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <list>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/types.hpp"
@@ -40,32 +60,101 @@ struct StoredSimulation {
   int width = 640, height = 480;
   std::string camera_json;           // the request's camera object, verbatim JSON ("" = auto)
   int frame_count = 0;
+  // retention, Unix seconds (set by ResultStore::Save); expires == 0: kept forever
+  std::int64_t created = 0;
+  std::int64_t expires = 0;
   // trajectory: rows = records
   std::vector<double> t, energy;
   MatrixXd q, qd, qdd, tau;
 };
 using SimulationPtr = std::shared_ptr<const StoredSimulation>;
 
+struct StoreOptions {
+  std::int64_t ttl_s = 86400;        // --result-ttl: seconds a result is kept (0 = forever)
+  std::uint64_t max_bytes = 2ull << 30;  // --max-result-bytes: bound of the whole store (0 = none)
+  std::size_t memory_cache = 16;     // --result-cache: results of the data dir kept parsed (LRU)
+  // The clock (Unix seconds); tests replace it.
+  std::function<std::int64_t()> now;
+};
+
+// Save refused because the store is full of results that have not expired yet.
+class StorageFull : public std::runtime_error {
+ public:
+  StorageFull(const std::string& what, std::int64_t retry_after_s)
+      : std::runtime_error(what), retry_after_s(retry_after_s) {}
+  std::int64_t retry_after_s;  // until the next result expires (0: none will)
+};
+
+// "2026-12-13T08:00:00Z" (UTC).
+std::string Rfc3339(std::int64_t unix_seconds);
+
 class ResultStore {
  public:
-  ResultStore(std::filesystem::path data_dir, std::size_t cache_size);
+  ResultStore(std::filesystem::path data_dir, StoreOptions options);
+  ~ResultStore();  // stops the sweeper
+  ResultStore(const ResultStore&) = delete;
+  ResultStore& operator=(const ResultStore&) = delete;
 
-  bool enabled() const { return !dir_.empty(); }
-  // Writes atomically; throws std::runtime_error (disk full, ...) on failure.
-  void Save(const StoredSimulation& sim);
-  // From memory or disk; nullptr if unknown.
-  SimulationPtr Load(const std::string& id);
+  bool enabled() const { return !dir_.empty(); }  // false: results are kept in memory only
+  const StoreOptions& options() const { return options_; }
+
+  // Reads what the data dir holds (results written before a restart or by other replicas)
+  // and starts the background sweeper.
+  void Start();
+
+  // Stamps sim.created / sim.expires, checks the bound and writes atomically. Throws
+  // StorageFull (bound reached by unexpired results) or std::runtime_error (disk full, ...).
+  void Save(StoredSimulation& sim);
+
+  enum class Found { kYes, kExpired, kNo };
+  // From memory or disk. nullptr with `found` = kExpired (and `expired_at`) for a result
+  // past its expiry that is not deleted yet, kNo for an unknown id.
+  SimulationPtr Load(const std::string& id, Found* found = nullptr, std::int64_t* expired_at = nullptr);
   static bool ValidId(const std::string& id);
+
+  // Deletes expired results and counts what other replicas wrote; returns results deleted.
+  std::size_t Sweep();
+
+  struct Usage {
+    std::size_t results = 0;
+    std::uint64_t bytes = 0;
+    std::uint64_t expired_total = 0;  // deleted by this process's sweeps
+  };
+  Usage usage() const;
 
   std::filesystem::path FramePath(const std::string& id, int k) const;
   bool ReadFrame(const std::string& id, int k, std::string& png) const;
-  void WriteFrame(const std::string& id, int k, const std::string& png) const;
+  // Caches a rendered frame (skipped while the store is at its bound). Throws on I/O errors.
+  void WriteFrame(const std::string& id, int k, const std::string& png);
 
  private:
+  struct Entry {
+    std::int64_t expires = 0;
+    std::uint64_t bytes = 0;
+    std::uint64_t seq = 0;                         // when it was added (see Sweep)
+    std::filesystem::file_time_type frames_mtime;  // frames/ as last counted
+  };
+  std::int64_t Now() const;
+  bool Expired(std::int64_t expires, std::int64_t now) const { return expires != 0 && now >= expires; }
+  void Remember(const std::string& id, Entry e);  // under mutex_
+  void Forget(const std::string& id);             // under mutex_
+  bool RemoveFolder(const std::string& id);       // no lock; false if it was gone
+  void SweeperLoop();
+
   std::filesystem::path dir_;
-  std::size_t cache_size_;
-  std::mutex mutex_;
-  std::list<SimulationPtr> cache_;  // most recent first
+  StoreOptions options_;
+  mutable std::mutex mutex_;
+  std::map<std::string, Entry> index_;            // every live result known (disk or memory)
+  std::uint64_t bytes_ = 0;                       // sum of index_ bytes
+  std::uint64_t seq_ = 0;
+  std::uint64_t expired_total_ = 0;
+  std::map<std::string, SimulationPtr> memory_;   // memory mode: all results
+  std::list<SimulationPtr> cache_;                // disk mode: most recently used first
+
+  std::mutex sweeper_mutex_;
+  std::condition_variable sweeper_cv_;
+  bool stopping_ = false;
+  std::thread sweeper_;
 };
 
 }  // namespace chaindyn::api
