@@ -1,7 +1,9 @@
 // chaindyn/api/handlers_sim.cpp — POST /simulate, the stored results (GET /simulations/{id}),
 // their frames (rendered on first request, cached on disk), plot and viewer page, and
 // POST /render.
+#include <climits>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "api/atomic_file.hpp"
@@ -272,11 +274,19 @@ void Simulate(Call& call) {
     if (duration < 0) throw Invalid("/duration", "duration must be >= 0 (s)");
     steps_d = std::round(duration / opt.dt);
   }
-  if (steps_d * n > static_cast<double>(limits.max_steps_dof))
-    throw LimitExceeded(steps_ptr, "the simulation has " + std::to_string(static_cast<long long>(steps_d)) +
+  // steps_d may be huge or inf (duration / dt overflows a double): compared and printed as a
+  // double, never cast to an integer first (n >= 1: robots without moving joints do not load).
+  if (!(steps_d * n <= static_cast<double>(limits.max_steps_dof))) {
+    char steps_text[32];
+    std::snprintf(steps_text, sizeof steps_text, steps_d < 1e15 ? "%.0f" : "%.3g", steps_d);
+    throw LimitExceeded(steps_ptr, std::string("the simulation has ") + steps_text +
                                        " steps x " + std::to_string(n) + " joints, more than the limit of " +
                                        std::to_string(limits.max_steps_dof),
                         "max-steps-dof", static_cast<double>(limits.max_steps_dof));
+  }
+  if (steps_d > static_cast<double>(INT_MAX))  // only with a --max-steps-dof above 2^31
+    throw LimitExceeded(steps_ptr, "a simulation has at most " + std::to_string(INT_MAX) + " steps", "max-steps-dof",
+                        static_cast<double>(limits.max_steps_dof));
   opt.steps = static_cast<int>(steps_d);
   const std::string integrator = top.String("integrator", std::string("euler"));
   if (integrator != "euler" && integrator != "semi_implicit_euler" && integrator != "rk4")
