@@ -255,6 +255,8 @@ def case_kill(args):
     rounds, t0 = args.rounds, time.time()
     inflight_at_kill = 0
     leftovers_seen = []
+    leftovers_seen_names = set()
+    kills_in_write = []
     rnd = random.Random(args.seed)
     timing = random.Random(args.seed + 1)  # the kill moments: not shared with the worker threads
     for rnd_i in range(1, rounds + 1):
@@ -320,20 +322,49 @@ def case_kill(args):
         threads += [threading.Thread(target=guarded, args=(simulator, w)) for w in range(2)]
         for t in threads:
             t.start()
+        # Round 1 (and every third): a random moment. Round 2: the moment a simulation's temp
+        # folder exists (between its first write and its rename). Round 3: the moment an upload's
+        # temp folder holds a partly written mesh. (If the moment never comes: at 5 s.)
+        when = ["random", "simulation write", "upload write"][(rnd_i - 1) % 3]
         delay = timing.uniform(0.5, 3.0)
-        time.sleep(delay)
+        t_start = time.time()
+        hit = ""
+        if when != "random":
+            sub = "simulations" if when == "simulation write" else "robots"
+            d = os.path.join(data, sub)
+            time.sleep(1.0)  # let some writes be acknowledged first
+            while time.time() - t_start < 6 and not hit:
+                for n in os.listdir(d):
+                    if not n.startswith(".tmp-") or n in leftovers_seen_names:
+                        continue
+                    if sub == "simulations" or os.path.exists(os.path.join(d, n, "meshes", "big.stl")):
+                        hit = os.path.join(sub, n)
+                        break
+                else:
+                    time.sleep(0.0005)
+        else:
+            time.sleep(delay)
+        delay = time.time() - t_start
         with lock:
             inflight_at_kill += inflight[0]
             n_in = inflight[0]
         srv.kill9()
+        if when != "random":
+            check(hit, "round %d: no %s seen in 6 s to kill the server during it" % (rnd_i, when))
+            check(os.path.exists(os.path.join(data, hit)), "the temp %s vanished: the kill came too late" % hit)
+            kills_in_write.append(when)
         dead.set()
         for t in threads:
             t.join()
         check(not errors, "; ".join(errors))
         left = temps(data)
         leftovers_seen += left
-        log("  round %d: kill -9 after %.2f s with %d requests in flight; acknowledged so far: %d uploads, "
-            "%d simulations; temp leftovers on disk: %d" % (rnd_i, delay, n_in, len(acked), len(sims), len(left)))
+        leftovers_seen_names.update(os.path.basename(x) for x in left)
+        log("  round %d: kill -9 at %s after %.2f s%s with %d requests in flight; acknowledged so far: %d uploads, "
+            "%d simulations; temp leftovers on disk: %s" % (rnd_i, "a random moment" if when == "random" else
+                                                            ("the moment of an " if when[0] == "u" else "the moment of a ") + when, delay,
+                                                            " (%s existed)" % hit if hit else "", n_in, len(acked),
+                                                            len(sims), left or "none"))
 
     # Plant stale and fresh temps: start-up sweeps temps older than an hour (another replica
     # may be writing a fresh one), and neither kind is ever listed.
@@ -402,10 +433,10 @@ def case_kill(args):
     srv.stop()
     crashes = crash_lines(srv.log_text())
     check(not crashes, "crash lines in the log: %s" % crashes[:3])
-    return ("%d rounds of kill -9 (%d requests in flight at the kills), %d acknowledged uploads (2 MB meshes) + "
+    return ("%d rounds of kill -9 (%d in the middle of a write: %s; %d requests in flight at the kills), %d acknowledged uploads (2 MB meshes) + "
             "%d acknowledged simulations (%d steps, Panda) all intact after restart; %d listed uploads and %d stored "
             "simulations all load; %d temp leftovers seen, none listed; stale temps swept, fresh kept; %.1f s"
-            % (rounds, inflight_at_kill, len(acked), len(sims), args.sim_steps, len(listed), len(stored),
+            % (rounds, len(kills_in_write), ", ".join(kills_in_write), inflight_at_kill, len(acked), len(sims), args.sim_steps, len(listed), len(stored),
                len(leftovers_seen), time.time() - t0))
 
 
@@ -465,8 +496,14 @@ def case_disk_full(args):
     problem(st, h, body, 507, "storage")
     answers.append("small upload on a full disk: %d" % st)
     st, h, body = request(port, "POST", "/simulate", sim_request(random.Random(3), 2000))
-    problem(st, h, body, 507, "storage")
-    answers.append("simulate on a full disk: %d" % st)
+    doc = problem(st, h, body, 507, "storage")
+    answers.append("simulate on a full disk: %d %s" % (st, doc.get("detail", "")[:100]))
+    check(temps(data) == [], "temp left behind after a failed simulation: %s" % temps(data))
+    # A frame is still drawn and served: its cache file is an optimisation, skipped when full.
+    st, h, body = request(port, "GET", "/simulations/%s/frames/0.png" % sim_id)
+    check(st == 200 and body[:8] == b"\x89PNG\r\n\x1a\n", "frame on a full disk answered %d" % st)
+    check(not os.listdir(os.path.join(data, "simulations", sim_id, "frames")), "a frame temp or a torn frame was left")
+    answers.append("frame on a full disk: 200 PNG (not cached)")
     st, _, body = request(port, "GET", "/robots")
     names = {r["name"] for r in json.loads(body)["robots"]}
     check(st == 200 and "when_full" not in names and "mid_write" not in names, "a failed upload is listed")
@@ -817,7 +854,7 @@ def main():
     ap.add_argument("--tmpfs", default="")
     ap.add_argument("--nginx", default="")
     ap.add_argument("--cases", default="1,2,3,4")
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=4)
     ap.add_argument("--sim-steps", type=int, default=8000)
     ap.add_argument("--disconnects", type=int, default=10)
     ap.add_argument("--seed", type=int, default=int(time.time()))
