@@ -521,8 +521,7 @@ void Render(Call& call) {
   const render::RobotMeshes meshes = render::LoadRobotMeshes(*qr.robot->robot, render::DefaultMeshCache(), false);
   Data& data = ThreadData(*qr.robot);
   const render::Scene scene = render::BuildScene(*qr.robot->robot, data, q, &meshes.local_bounds);
-  render::Renderer& renderer = render::ThreadRenderer();
-  std::string png = renderer.RenderPng(scene, meshes, o);
+  std::string png = render::AcquireRenderer()->RenderPng(scene, meshes, o);
   call.service.metrics().renders.fetch_add(1, std::memory_order_relaxed);
   call.ReplyText(std::move(png), "image/png");
 }

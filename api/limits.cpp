@@ -46,6 +46,9 @@ std::vector<Setting> Settings(const Options& d) {
        d.data_dir.empty() ? "./data" : d.data_dir.string()},
       {"threads", "N", "worker threads; one serves a keep-alive connection, so >= concurrent connections",
        std::to_string(d.threads)},
+      {"renderers", "N",
+       "OpenGL (OSMesa) contexts shared by all requests that draw; more than the cores only costs memory (~14 MB each)",
+       d.renderers > 0 ? std::to_string(d.renderers) : "2 x hardware threads"},
       {"access-log", "FILE", "one line per request: '-' = stderr, 'off', or a file", d.access_log},
       {"api-key", "KEY",
        "require 'Authorization: Bearer KEY' or 'X-API-Key: KEY' on every route but /healthz (401 otherwise)",
@@ -94,6 +97,7 @@ void SetOption(Options& o, const std::string& f, const std::string& v) {
     }
   } else if (f == "data") o.data_dir = v;
   else if (f == "threads") o.threads = ParseNumber<int>(f, v, 1);
+  else if (f == "renderers") o.renderers = ParseNumber<int>(f, v, 1);
   else if (f == "access-log") o.access_log = v;
   else if (f == "api-key") o.api_key = v;
   else if (f == "cors-origin") o.cors_origin = v;

@@ -39,6 +39,7 @@ struct Options {
   std::vector<std::filesystem::path> package_paths;  // extra package:// roots for meshes
   std::filesystem::path data_dir;              // uploads and simulation results (read-write)
   int threads = 64;                            // pool threads (>= concurrent connections)
+  int renderers = 0;                           // shared OSMesa renderers (0 = 2 x hardware threads)
   std::string access_log = "-";                // "-" = stderr, "off", or a file path
   std::string api_key;                         // non-empty: every route but /healthz needs it
   std::string cors_origin;                     // non-empty: CORS for this origin; empty: CORS off

@@ -3,6 +3,7 @@
 #include "api/service.hpp"
 
 #include <fcntl.h>
+#include <strings.h>
 #include <unistd.h>
 
 #include <httplib.h>  // after Eigen (service.hpp): <resolv.h> defines a macro _res
@@ -15,6 +16,7 @@
 #include "api/request.hpp"
 #include "api/store.hpp"
 #include "core/urdf/robot.hpp"
+#include "render/renderer.hpp"
 
 namespace chaindyn::api {
 
@@ -84,6 +86,7 @@ bool MatchTemplate(std::string_view tmpl, std::string_view path, std::vector<std
 }
 
 thread_local int t_route = -1;
+thread_local bool t_streamed_problem = false;  // the answer's problem body is a content provider
 thread_local std::chrono::steady_clock::time_point t_start;
 
 // Quality-ordered media types from an Accept header: the first one we can write wins.
@@ -142,7 +145,7 @@ std::string ProblemJson(const ApiError& e, std::string_view instance) {
   w.Member("type", "urn:chaindyn:problem:" + e.type());
   w.Member("title", e.title());
   w.MemberInt("status", e.status());
-  w.Member("detail", std::string_view(e.what()));
+  w.Member("detail", e.detail());
   if (!e.pointer().empty() || e.status() == 400) w.Member("pointer", e.pointer());
   if (!e.limit_name.empty()) {
     w.Key("limit");
@@ -227,6 +230,7 @@ std::vector<std::string> Service::Start() {
     std::filesystem::create_directories(options_.data_dir / "simulations", ec);
   }
   store_->Start();
+  if (options_.renderers > 0) render::SetSharedRendererCount(options_.renderers);
   return robots_.LoadBundled();
 }
 
@@ -305,7 +309,9 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
     if (!options_.api_key.empty() && req.path != "/healthz") {
       std::string given = req.get_header_value("X-API-Key");
       const std::string auth = req.get_header_value("Authorization");
-      if (given.empty() && auth.rfind("Bearer ", 0) == 0) given = auth.substr(7);
+      // The auth scheme is case-insensitive (RFC 9110 11.1): "Bearer", "bearer", "BEARER".
+      if (given.empty() && auth.size() > 7 && auth[6] == ' ' && strncasecmp(auth.c_str(), "bearer", 6) == 0)
+        given = auth.substr(7);
       if (!ConstantTimeEquals(given, options_.api_key)) {
         res.set_header("WWW-Authenticate", "Bearer realm=\"chaindyn\"");
         throw ApiError(401, "unauthorized", "unauthorized",
@@ -384,14 +390,40 @@ void Service::Attach(httplib::Server& server) {
   server.Patch(".*", dispatch);
   server.Delete(".*", dispatch);
   server.Options(".*", dispatch);
-  server.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+  server.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
     t_start = std::chrono::steady_clock::now();
     t_route = -1;
+    t_streamed_problem = false;
+    // httplib 0.11 applies --max-body-bytes to a Content-Length body only: a chunked body is read
+    // into memory whatever its size (70 MB of chunks were accepted; more would exhaust memory).
+    // This runs before the body is read, so a body without a Content-Length is refused here.
+    if (req.has_header("Transfer-Encoding")) {
+      // The unread body must never be taken for the next request on the connection (request
+      // smuggling: httplib would parse it as one), so the connection must close after this
+      // answer. httplib 0.11 decides keep-alive before routing and offers no way to close; it
+      // does close when a content provider reports failure. So the problem document is sent by
+      // a provider that writes all of it and then returns false: the client gets the complete
+      // answer, then the connection closes (tests/api/bad_input_test.cpp, BadInputChunked).
+      const auto body = std::make_shared<const std::string>(ProblemJson(
+          ApiError(411, "length-required", "length required",
+                   "request bodies need a Content-Length header (Transfer-Encoding " +
+                       req.get_header_value("Transfer-Encoding") + " is not accepted)"),
+          req.path));
+      res.status = 411;
+      res.set_header("Connection", "close");
+      res.set_content_provider(body->size(), "application/problem+json",
+                               [body](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                                 sink.write(body->data() + offset, length);
+                                 return false;  // complete; false = close the connection
+                               });
+      t_streamed_problem = true;
+      return httplib::Server::HandlerResponse::Handled;
+    }
     return httplib::Server::HandlerResponse::Unhandled;
   });
   // httplib's own errors (413 body too large, 400 bad request line, ...) get a problem body too.
   server.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
-    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    if (!res.body.empty() || t_streamed_problem) return httplib::Server::HandlerResponse::Unhandled;
     std::string detail = StatusTitle(res.status);
     if (res.status == 413) detail = "the request body is larger than the limit (--max-body-bytes)";
     SetProblem(res, ApiError(res.status, "http-" + std::to_string(res.status), StatusTitle(res.status), detail),

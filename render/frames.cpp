@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 namespace chaindyn::render {
@@ -133,7 +134,7 @@ std::string RenderFramePng(const urdf::Robot& robot, const RobotMeshes& meshes, 
   const RenderOptions fixed = FixedFraming(robot, meshes, frames, options);
   Data data(robot.model);
   VectorXd q;
-  return RenderOne(ThreadRenderer(), robot, meshes, frames, k, fixed, data, q);
+  return RenderOne(*AcquireRenderer(), robot, meshes, frames, k, fixed, data, q);
 }
 
 void RenderFramesPng(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
@@ -153,10 +154,11 @@ void RenderFramesPng(const urdf::Robot& robot, const RobotMeshes& meshes, const 
   std::mutex error_mutex;
   auto work = [&](bool on_caller) {
     try {
-      // one OSMesa context per worker; the caller's thread reuses its own renderer
+      // one OSMesa context per worker; the caller borrows a shared one
       std::unique_ptr<Renderer> own;
+      std::optional<RendererLease> lease;
       Renderer* renderer = nullptr;
-      if (on_caller) renderer = &ThreadRenderer();
+      if (on_caller) renderer = &*lease.emplace(AcquireRenderer());
       else renderer = (own = std::make_unique<Renderer>()).get();
       Data data(robot.model);
       VectorXd q;

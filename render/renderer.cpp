@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <stdexcept>
 
 #include "render/png.hpp"
@@ -386,6 +389,70 @@ std::string Renderer::RenderPng(const Scene& scene, const RobotMeshes& meshes, c
 Renderer& ThreadRenderer() {
   thread_local Renderer renderer;
   return renderer;
+}
+
+namespace {
+struct SharedRenderers {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::vector<std::unique_ptr<Renderer>> idle;
+  int created = 0;
+  int bound = static_cast<int>(std::max(1u, 2 * std::thread::hardware_concurrency()));
+};
+SharedRenderers& Shared() {
+  static SharedRenderers* s = new SharedRenderers;  // never destroyed: leases may outlive main
+  return *s;
+}
+}  // namespace
+
+void SetSharedRendererCount(int count) {
+  SharedRenderers& s = Shared();
+  std::lock_guard lock(s.mutex);
+  s.bound = std::max(1, count);
+}
+
+int SharedRendererCount() {
+  SharedRenderers& s = Shared();
+  std::lock_guard lock(s.mutex);
+  return s.bound;
+}
+
+RendererLease AcquireRenderer() {
+  SharedRenderers& s = Shared();
+  std::unique_lock lock(s.mutex);
+  s.cv.wait(lock, [&] { return !s.idle.empty() || s.created < s.bound; });
+  if (!s.idle.empty()) {
+    Renderer* r = s.idle.back().release();
+    s.idle.pop_back();
+    return RendererLease(r);
+  }
+  ++s.created;
+  lock.unlock();
+  try {
+    return RendererLease(new Renderer());
+  } catch (...) {
+    lock.lock();
+    --s.created;
+    s.cv.notify_one();
+    throw;
+  }
+}
+
+RendererLease::~RendererLease() {
+  if (!renderer_) return;
+  // Unbind from this thread: the next borrower binds it on its own thread.
+  OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+  SharedRenderers& s = Shared();
+  {
+    std::lock_guard lock(s.mutex);
+    if (s.created > s.bound) {  // the bound was lowered: retire it
+      --s.created;
+      delete renderer_;
+    } else {
+      s.idle.emplace_back(renderer_);
+    }
+  }
+  s.cv.notify_one();
 }
 
 }  // namespace chaindyn::render

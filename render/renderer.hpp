@@ -9,7 +9,8 @@
 //
 // Threads: a Renderer owns one OSMesa context and must be used by one thread at a time;
 // contexts on different threads render concurrently (PLATFORM.md: identical images, ~1.8x
-// frames/s with 2 contexts on 2 cores). ThreadRenderer() gives each thread its own.
+// frames/s with 2 contexts on 2 cores). AcquireRenderer() lends one of a bounded shared set;
+// ThreadRenderer() gives a thread its own.
 #pragma once
 
 #include <cstdint>
@@ -81,8 +82,34 @@ class Renderer {
   std::unique_ptr<Impl> impl_;
 };
 
-// This thread's renderer (created on first use, destroyed at thread exit).
+// This thread's renderer (created on first use, destroyed at thread exit). For threads that
+// do nothing but render (benchmarks, tests, RenderFramesPng's workers): each one costs an
+// OSMesa context and its buffers (~14 MB at 640x480 with supersampling).
 Renderer& ThreadRenderer();
+
+// The process's shared renderers: a bounded set borrowed for one picture at a time, so a
+// server with hundreds of connection threads holds a few contexts, not one per thread
+// (measured: 64 threads that each rendered once held 950 MB; docs/render.md). Rendering is
+// CPU-bound, so more contexts than cores only add memory.
+class RendererLease {
+ public:
+  RendererLease(RendererLease&& other) noexcept : renderer_(other.renderer_) { other.renderer_ = nullptr; }
+  RendererLease& operator=(RendererLease&&) = delete;
+  ~RendererLease();
+  Renderer& operator*() const { return *renderer_; }
+  Renderer* operator->() const { return renderer_; }
+
+ private:
+  friend RendererLease AcquireRenderer();
+  explicit RendererLease(Renderer* r) : renderer_(r) {}
+  Renderer* renderer_;
+};
+// Sets how many shared renderers may exist (>= 1; default 2 x hardware threads). Call before
+// the first AcquireRenderer; later calls only raise or lower the bound for new ones.
+void SetSharedRendererCount(int count);
+int SharedRendererCount();
+// Borrows a shared renderer, waiting while all are in use; created on demand up to the bound.
+RendererLease AcquireRenderer();
 
 // The camera a frame is drawn with when RenderOptions::camera and frame_bounds are not set:
 // AutoCamera of scene.hull at the image's aspect.

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <mutex>
+#include <set>
 #include <thread>
 
 #include "render/png.hpp"
@@ -173,6 +176,43 @@ TEST(Renderer, SameSceneSamePixelsAcrossCallsAndThreads) {
   EXPECT_EQ(w, 640);
   EXPECT_EQ(h, 480);
   EXPECT_EQ(decoded, a.rgba);
+}
+
+// The shared renderers: never more contexts than the bound however many threads draw, each
+// moved between threads (unbound and rebound) and still drawing the same pixels.
+TEST(Renderer, SharedRenderersAreBoundedAndMoveBetweenThreads) {
+  const urdf::Robot robot = test::Arm3();
+  const Scene scene = BuildScene(robot, Eigen::Vector3d(0.2, -0.7, 1.1));
+  RenderOptions o;
+  o.width = 160;
+  o.height = 120;
+  const Image reference = Renderer().Render(scene, {}, o);
+  const int saved = SharedRendererCount();
+  SetSharedRendererCount(2);
+  std::atomic<int> inside{0}, most{0}, mismatches{0};
+  std::set<const Renderer*> seen;
+  std::mutex seen_mutex;
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 6; ++t)
+    threads.emplace_back([&] {
+      for (int i = 0; i < 5; ++i) {
+        RendererLease lease = AcquireRenderer();
+        const int now = ++inside;
+        for (int m = most.load(); now > m && !most.compare_exchange_weak(m, now);) {
+        }
+        {
+          std::lock_guard lock(seen_mutex);
+          seen.insert(&*lease);
+        }
+        if (lease->Render(scene, {}, o).rgba != reference.rgba) ++mismatches;
+        --inside;
+      }
+    });
+  for (auto& t : threads) t.join();
+  SetSharedRendererCount(saved);
+  EXPECT_LE(most.load(), 2);
+  EXPECT_LE(seen.size(), 2u);
+  EXPECT_EQ(mismatches.load(), 0);
 }
 
 TEST(Renderer, ColoursFollowTheUrdfMaterials) {
