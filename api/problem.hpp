@@ -17,12 +17,15 @@ class ApiError : public std::runtime_error {
  public:
   ApiError(int status, std::string type, std::string title, const std::string& detail, std::string pointer = {})
       : std::runtime_error(detail), status_(status), type_(std::move(type)), title_(std::move(title)),
-        pointer_(std::move(pointer)) {}
+        pointer_(std::move(pointer)), detail_(detail) {}
 
   int status() const noexcept { return status_; }
   const std::string& type() const noexcept { return type_; }      // last part of the type URN
   const std::string& title() const noexcept { return title_; }
   const std::string& pointer() const noexcept { return pointer_; }
+  // The whole detail: what() is a C string and would stop at a NUL echoed from the request
+  // ("no robot called \"ur5\0.urdf\"").
+  const std::string& detail() const noexcept { return detail_; }
   // Name and value of the limit that was exceeded (empty otherwise).
   std::string limit_name;
   double limit_value = 0;
@@ -31,7 +34,7 @@ class ApiError : public std::runtime_error {
 
  private:
   int status_;
-  std::string type_, title_, pointer_;
+  std::string type_, title_, pointer_, detail_;
 };
 
 // 400 "invalid request" at `pointer`.
