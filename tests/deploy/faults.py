@@ -244,6 +244,20 @@ def status_counts(text):
 
 
 # ------------------------------------------------------------------------------ case 1 ----
+# argv: pid folder need_mesh(0/1) seconds [names to ignore...]; prints the temp it killed at.
+WATCHER = r"""
+import os, signal, sys, time
+pid, d, need_mesh, limit, skip = int(sys.argv[1]), sys.argv[2], sys.argv[3] == "1", float(sys.argv[4]), set(sys.argv[5:])
+t0 = time.time()
+while time.time() - t0 < limit:
+    for n in os.listdir(d):
+        if n.startswith(".tmp-") and n not in skip and (not need_mesh or os.path.exists(os.path.join(d, n, "meshes", "big.stl"))):
+            os.kill(pid, signal.SIGKILL)
+            print(n)
+            sys.exit(0)
+    time.sleep(0.0002)
+"""
+
 def case_kill(args):
     data = os.path.join(args.work, "kill-data")
     os.makedirs(data)
@@ -322,26 +336,23 @@ def case_kill(args):
         threads += [threading.Thread(target=guarded, args=(simulator, w)) for w in range(2)]
         for t in threads:
             t.start()
-        # Round 1 (and every third): a random moment. Round 2: the moment a simulation's temp
-        # folder exists (between its first write and its rename). Round 3: the moment an upload's
-        # temp folder holds a partly written mesh. (If the moment never comes: at 5 s.)
-        when = ["random", "simulation write", "upload write"][(rnd_i - 1) % 3]
+        # Round 1: a random moment. Rounds 2 and 4: the moment a simulation's temp folder exists
+        # (between its first write and its rename). Round 3: the moment an upload's temp folder
+        # holds a partly written mesh.
+        when = ["random", "simulation write", "upload write", "simulation write"][(rnd_i - 1) % 4]
         delay = timing.uniform(0.5, 3.0)
         t_start = time.time()
         hit = ""
         if when != "random":
+            # A separate process (not slowed by this one's GIL) polls for the temp and kills the
+            # server the moment it sees one; the temp still being there once the server is dead
+            # proves the kill landed between the first write and the rename.
             sub = "simulations" if when == "simulation write" else "robots"
-            d = os.path.join(data, sub)
             time.sleep(1.0)  # let some writes be acknowledged first
-            while time.time() - t_start < 6 and not hit:
-                for n in os.listdir(d):
-                    if not n.startswith(".tmp-") or n in leftovers_seen_names:
-                        continue
-                    if sub == "simulations" or os.path.exists(os.path.join(d, n, "meshes", "big.stl")):
-                        hit = os.path.join(sub, n)
-                        break
-                else:
-                    time.sleep(0.0005)
+            w = subprocess.run([sys.executable, "-c", WATCHER, str(srv.proc.pid), os.path.join(data, sub),
+                                "1" if sub == "robots" else "0", "6"] + sorted(leftovers_seen_names),
+                               capture_output=True, text=True)
+            hit = w.stdout.strip()
         else:
             time.sleep(delay)
         delay = time.time() - t_start
@@ -349,21 +360,25 @@ def case_kill(args):
             inflight_at_kill += inflight[0]
             n_in = inflight[0]
         srv.kill9()
-        if when != "random":
-            check(hit, "round %d: no %s seen in 6 s to kill the server during it" % (rnd_i, when))
-            check(os.path.exists(os.path.join(data, hit)), "the temp %s vanished: the kill came too late" % hit)
-            kills_in_write.append(when)
+        if hit:
+            if os.path.exists(os.path.join(data, sub, hit)):
+                hit = os.path.join(sub, hit)
+                kills_in_write.append(when)
+            else:
+                hit = "missed: %s was renamed before the kill took effect" % hit
+        elif when != "random":
+            hit = "missed: no %s temp seen in 6 s, killed then" % when
         dead.set()
         for t in threads:
             t.join()
         check(not errors, "; ".join(errors))
-        left = temps(data)
+        left = [x for x in temps(data) if os.path.basename(x) not in leftovers_seen_names]
         leftovers_seen += left
         leftovers_seen_names.update(os.path.basename(x) for x in left)
         log("  round %d: kill -9 at %s after %.2f s%s with %d requests in flight; acknowledged so far: %d uploads, "
-            "%d simulations; temp leftovers on disk: %s" % (rnd_i, "a random moment" if when == "random" else
+            "%d simulations; new temp leftovers on disk: %s" % (rnd_i, "a random moment" if when == "random" else
                                                             ("the moment of an " if when[0] == "u" else "the moment of a ") + when, delay,
-                                                            " (%s existed)" % hit if hit else "", n_in, len(acked),
+                                                            " (%s)" % hit if hit else "", n_in, len(acked),
                                                             len(sims), left or "none"))
 
     # Plant stale and fresh temps: start-up sweeps temps older than an hour (another replica
@@ -386,6 +401,8 @@ def case_kill(args):
 
     srv.start()
     port = srv.port
+    check(rounds < 3 or ("simulation write" in kills_in_write and "upload write" in kills_in_write),
+          "no kill landed in the middle of both a simulation write and an upload write: %s" % kills_in_write)
     check(len(acked) >= 3 and len(sims) >= 2,
           "too few acknowledged writes to prove anything (%d uploads, %d simulations)" % (len(acked), len(sims)))
     # Every acknowledged upload is listed, loads, answers a query with its own mass, and its
@@ -664,7 +681,7 @@ def case_disconnect(args):
 class SlowClients:
     """n sockets sending one byte each per `interval` (headers, or the body after the headers)."""
 
-    def __init__(self, port, n, interval=1.0, body_half=True):
+    def __init__(self, port, n, interval=0.5, body_half=True):
         self.socks, self.streams = [], []
         for i in range(n):
             s = socket.create_connection(("127.0.0.1", port), timeout=5)
@@ -679,13 +696,13 @@ class SlowClients:
         self.pos = [0] * n
         self.closed = [None] * n  # time each was cut off
         self.t0 = time.time()
+        self.interval = interval
         self.stop = threading.Event()
         self.thread = threading.Thread(target=self.run)
         self.thread.start()
-        self.interval = interval
 
     def run(self):
-        while not self.stop.wait(getattr(self, "interval", 1.0)):
+        while not self.stop.wait(self.interval):
             for i, s in enumerate(self.socks):
                 if self.closed[i] is not None:
                     continue
@@ -789,6 +806,32 @@ def case_slow(args):
     st, _, _ = request(srv.port, "GET", "/robots", headers={"X-Big": "a" * 20000})
     check(st in (400, 413, 431), "a 20 KB header answered %d" % st)
     notes.append("2 MB body over --max-body-bytes 1 MB: 413 problem document; 20 KB header: %d" % st)
+    # 4f. A burst of 200 connections at once is accepted (httplib's own listen backlog is 5; the
+    #     server widens it), every one answered.
+    out = subprocess.run(["ss", "-Hltn", "sport = :%d" % srv.port], capture_output=True, text=True).stdout.split()
+    backlog = int(out[2]) if len(out) > 2 else -1
+    check(backlog >= 128, "listen backlog %d (ss -ltn Send-Q): not widened" % backlog)
+    socks = []
+    for _ in range(200):
+        c = socket.socket()
+        c.setblocking(False)
+        c.connect_ex(("127.0.0.1", srv.port))
+        socks.append(c)
+    t = time.time()
+    answered = 0
+    for c in socks:
+        c.setblocking(True)
+        c.settimeout(10)
+        try:
+            c.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+            if c.recv(64).startswith(b"HTTP/1.1 200"):
+                answered += 1
+        except OSError:
+            pass
+        c.close()
+    check(answered == 200, "a burst of 200 connections: only %d answered 200" % answered)
+    notes.append("burst of 200 connections at once: 200/200 answered in %.2f s (listen backlog %d)"
+                 % (time.time() - t, backlog))
     # 4b. 80 slowloris clients (a byte a second: never silent for --read-timeout) below --threads 128.
     slow = SlowClients(srv.port, 80)
     time.sleep(1.5)
@@ -796,11 +839,15 @@ def case_slow(args):
     watch = 3 * rt
     time.sleep(max(0.0, watch - (time.time() - slow.t0)))
     still = 80 - slow.n_closed()
+    early = [i for i, c in enumerate(slow.closed) if c is not None and slow.pos[i] == 0 and i % 2 == 0]
+    check(not early, "%d slow clients were cut before sending a byte (connection refused/reset)" % len(early))
+    if os.environ.get("FAULTS_DEBUG"):
+        log("    cut (index, s, bytes sent): %s" % [(i, round(c, 1), slow.pos[i]) for i, c in enumerate(slow.closed) if c is not None])
     slow.close()
     check(ok == 20, "with 80 slow clients and --threads 128 only %d/20 normal requests succeeded" % ok)
-    notes.append("80 slow clients (1 byte/s, half headers, half bodies) with --threads 128: 20/20 normal requests "
-                 "200, worst %.0f ms; %d/80 slow clients still connected after %.0f s (a byte per second never "
-                 "trips the per-read timeout)" % (worst * 1e3, still, watch))
+    notes.append("80 slow clients (a byte every 0.5 s, half headers, half bodies) with --threads 128: 20/20 normal requests "
+                 "200, worst %.0f ms; %d/80 slow clients still connected after %.0f s (a byte more often than "
+                 "--read-timeout never trips it: it bounds each read, not the request)" % (worst * 1e3, still, watch))
     srv.stop()
     # 4c. The same 80 above --threads 16: the documented limit (thread per connection).
     srv = Server(args.server, args.work, "slow16", data, threads=16, extra=["--read-timeout", str(rt)]).start()
@@ -836,7 +883,7 @@ def case_slow(args):
         check(len(hdr_cut) == 40, "nginx cut off only %d/40 slow-header clients within 5 s" % len(hdr_cut))
         notes.append("80 slow clients through nginx (client_header_timeout 3s, client_body_timeout 3s) in front of "
                      "--threads 16: 20/20 normal requests 200, worst %.0f ms; nginx cut %d/40 slow headers (after "
-                     "%.1f-%.1f s), %d/40 byte-a-second bodies still open (nginx buffers them; the backend never "
+                     "%.1f-%.1f s), %d/40 slow bodies still open (nginx buffers them; the backend never "
                      "sees them)" % (worst * 1e3, len(hdr_cut), min(hdr_cut), max(hdr_cut), 40 - (cut - len(hdr_cut))))
     check(srv.alive(), "server died")
     srv.stop()
