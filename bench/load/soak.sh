@@ -3,6 +3,7 @@
 # frame/result/plot fetches) for DURATION seconds at each connection count of CONNS, with a
 # short --result-ttl so the sweeper deletes results while clients fetch recent ones.
 #   bench/load/soak.sh [BUILD_DIR]      env: DURATION=300 CONNS="64 256" TTL=60 THREADS=256
+#                                       RSS_CHECK=1 (0: report memory, do not judge it)
 # Pass/fail: zero non-2xx answers (wrk's count and the server's /metrics), no socket errors
 # other than timeouts reported, resident memory flat after warm-up (the peak of the last half of
 # the run within 10% + 16 MiB of the peak of the first half), the result store bounded (the
@@ -53,7 +54,7 @@ for c in $conns; do
   fi
   # Memory over this run: first half vs last half (samples of this run only).
   tail -n +"$((start_line + 1))" "$tmp/rss.txt" > "$tmp/rss-$c.txt"
-  python3 - "$tmp/rss-$c.txt" "$c" <<'PY' || fail=1
+  python3 - "$tmp/rss-$c.txt" "$c" "${RSS_CHECK:-1}" <<'PY' || fail=1
 import sys
 rows = [l.split() for l in open(sys.argv[1]) if len(l.split()) == 4]
 rss = [int(r[1]) for r in rows]
@@ -66,7 +67,7 @@ ok = last <= first * 1.10 + 16 * 1024
 print(f"RSS at {sys.argv[2]} connections: start {rss[0]/1024:.0f} MiB, peak first half {first/1024:.0f} MiB, "
       f"peak last half {last/1024:.0f} MiB, end {rss[-1]/1024:.0f} MiB -> {'flat' if ok else 'GROWING'}; "
       f"live results sampled: {' '.join(res[::max(1, len(res)//12)])}")
-sys.exit(0 if ok else 1)
+sys.exit(0 if ok or sys.argv[3] == "0" else 1)
 PY
 done
 
@@ -78,5 +79,5 @@ if grep -E '^chaindyn_http_requests_total' "$tmp/metrics.txt" | grep -v 'route="
   echo "FAIL: the server answered non-2xx"; fail=1
 fi
 kill -0 "$pid" 2>/dev/null || { echo "FAIL: the server died"; fail=1; }
-echo "data dir: $(du -sh "$tmp/data" | cut -f1), $(ls "$tmp/data/simulations" | wc -l) result folders"
+echo "data dir: $(du -sh "$tmp/data" 2>/dev/null | cut -f1), $(ls "$tmp/data/simulations" 2>/dev/null | wc -l) result folders (the sweeper runs meanwhile)"
 [[ $fail == 0 ]] && echo "SOAK PASS" || { echo "SOAK FAIL"; tail -20 "$tmp/server.log"; exit 1; }
