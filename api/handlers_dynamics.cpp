@@ -43,6 +43,17 @@ namespace {
 
 int dof(const Query& q) { return q.model->dof(); }
 
+// Finite inputs can still overflow a double (qdd = 1e308 gives tau = M(q) qdd = inf): answer a
+// 422 at the state (its pointer: "" or "/states/k"), never a result with nulls in it.
+template <class Derived>
+void RequireFinite(const Eigen::DenseBase<Derived>& x, const std::string& state, const char* what) {
+  if (!x.allFinite())
+    throw ApiError(422, "numerical-error", "numerical error",
+                   std::string(what) + " is not finite: the inputs overflow a double" +
+                       (state.empty() ? std::string() : " (entry " + state + ")"),
+                   state);
+}
+
 // A state vector field (q, qd, qdd, tau) of n entries.
 void StateVector(ObjectReader& s, const char* key, int n, VectorXd& out) {
   ReadVector(s.Require(key), s.Pointer(key), key, n, out);
@@ -120,7 +131,7 @@ void InverseDynamics(Call& call) {
   InverseDynamicsTerms terms;
   RunStates(
       call, top,
-      [&](ObjectReader& s, const std::string&, Writer& w) {
+      [&](ObjectReader& s, const std::string& at, Writer& w) {
         StateVector(s, "q", n, q);
         StateVector(s, "qd", n, qd);
         StateVector(s, "qdd", n, qdd);
@@ -129,6 +140,7 @@ void InverseDynamics(Call& call) {
         s.Finish();
         const VectorXd& tau =
             chaindyn::InverseDynamics(*qr.model, data, q, qd, qdd, loads, explain ? &terms : nullptr);
+        RequireFinite(tau, at, "tau");
         w.BeginObject(explain ? 2 : 1);
         w.Key("tau");
         w.Vector(tau);
@@ -146,10 +158,11 @@ void MassMatrix(Call& call) {
   VectorXd q;
   RunStates(
       call, top,
-      [&](ObjectReader& s, const std::string&, Writer& w) {
+      [&](ObjectReader& s, const std::string& at, Writer& w) {
         StateVector(s, "q", n, q);
         s.Finish();
         const MatrixXd& M = chaindyn::MassMatrix(*qr.model, data, q);
+        RequireFinite(M, at, "the mass matrix");
         w.BeginObject(1);
         w.Key("mass_matrix");
         w.Rows(M);
@@ -170,7 +183,7 @@ void ForwardDynamics(Call& call) {
   VectorXd q, qd, tau;
   RunStates(
       call, top,
-      [&](ObjectReader& s, const std::string&, Writer& w) {
+      [&](ObjectReader& s, const std::string& at, Writer& w) {
         StateVector(s, "q", n, q);
         StateVector(s, "qd", n, qd);
         StateVector(s, "tau", n, tau);
@@ -178,6 +191,7 @@ void ForwardDynamics(Call& call) {
         loads.f_tip = StateFtip(s, qr);
         s.Finish();
         const VectorXd& qdd = chaindyn::ForwardDynamics(*qr.model, data, q, qd, tau, loads);
+        RequireFinite(qdd, at, "qdd");
         w.BeginObject(1);
         w.Key("qdd");
         w.Vector(qdd);
@@ -194,7 +208,7 @@ void BiasForces(Call& call) {
   VectorXd q, qd, c, g;
   RunStates(
       call, top,
-      [&](ObjectReader& s, const std::string&, Writer& w) {
+      [&](ObjectReader& s, const std::string& at, Writer& w) {
         StateVector(s, "q", n, q);
         StateVector(s, "qd", n, qd);
         const Vector6d f_tip = StateFtip(s, qr);
@@ -202,6 +216,9 @@ void BiasForces(Call& call) {
         c = VelQuadraticForces(*qr.model, data, q, qd);
         g = GravityForces(*qr.model, data, q, qr.loads.gravity);
         const VectorXd& jt_f = EndEffectorForces(*qr.model, data, q, f_tip, qr.loads.tip_frame);
+        RequireFinite(c, at, "c");
+        RequireFinite(g, at, "g");
+        RequireFinite(jt_f, at, "jt_f");
         w.BeginObject(3);
         w.Key("c");
         w.Vector(c);
@@ -222,11 +239,12 @@ void ForwardKinematics(Call& call) {
   VectorXd q;
   const bool batch = top.Has("states");
   const int top_frame = batch ? FrameOf(top, qr) : -1;
-  RunStates(call, top, [&](ObjectReader& s, const std::string&, Writer& w) {
+  RunStates(call, top, [&](ObjectReader& s, const std::string& at, Writer& w) {
     StateVector(s, "q", n, q);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
     const Matrix4d T = FramePose(*qr.model, data, q, frame);
+    RequireFinite(T, at, "the transform");
     w.BeginObject(2);
     w.Member("frame", qr.model->frames[static_cast<std::size_t>(frame)].name);
     w.Key("transform");
@@ -247,11 +265,12 @@ void Jacobian(Call& call) {
   const bool batch = top.Has("states");
   const int top_frame = batch ? FrameOf(top, qr) : -1;
   VectorXd q;
-  RunStates(call, top, [&](ObjectReader& s, const std::string&, Writer& w) {
+  RunStates(call, top, [&](ObjectReader& s, const std::string& at, Writer& w) {
     StateVector(s, "q", n, q);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
     const Matrix6Xd& J = FrameJacobian(*qr.model, data, q, frame, kind);
+    RequireFinite(J, at, "the Jacobian");
     w.BeginObject(3);
     w.Member("frame", qr.model->frames[static_cast<std::size_t>(frame)].name);
     w.Member("kind", kind_name);

@@ -206,6 +206,34 @@ void Writer::Null() {
   else out_ += static_cast<char>(0xc0);
 }
 
+namespace {
+// The length of the well-formed UTF-8 sequence starting at s[i] (a byte >= 0x80), or 0 if it is
+// not one: no overlong forms, no surrogates (U+D800..U+DFFF), nothing above U+10FFFF.
+std::size_t Utf8SequenceLength(std::string_view s, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = b(i);
+  std::size_t len;
+  unsigned char lo = 0x80, hi = 0xBF;  // allowed range of the second byte
+  if (c >= 0xC2 && c <= 0xDF) len = 2;
+  else if (c >= 0xE0 && c <= 0xEF) {
+    len = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    len = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;
+  } else {
+    return 0;
+  }
+  if (i + len > s.size()) return 0;
+  if (b(i + 1) < lo || b(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < len; ++k)
+    if (b(i + k) < 0x80 || b(i + k) > 0xBF) return 0;
+  return len;
+}
+}  // namespace
+
 void Writer::String(std::string_view s) {
   if (!after_key_ || stack_.empty() || !stack_.back().object) BeforeValue();
   else after_key_ = false;
@@ -236,6 +264,20 @@ void Writer::String(std::string_view s) {
   std::size_t run = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c >= 0x80) {
+      // JSON text is UTF-8 (RFC 8259): a well-formed sequence passes as is; any other byte
+      // (a name echoed from the request may carry anything) becomes U+FFFD, so the answer
+      // always parses.
+      const std::size_t len = Utf8SequenceLength(s, i);
+      if (len > 0) {
+        i += len - 1;
+        continue;
+      }
+      out_.append(s.data() + run, i - run);
+      run = i + 1;
+      out_ += "\\ufffd";
+      continue;
+    }
     if (c >= 0x20 && c != '"' && c != '\\') continue;
     out_.append(s.data() + run, i - run);
     run = i + 1;
