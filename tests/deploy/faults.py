@@ -356,7 +356,7 @@ def case_kill(args):
         else:
             time.sleep(delay)
         delay = time.time() - t_start
-        with lock:
+        with lock:  # (after a watcher's kill the clients may already have seen it: a lower bound)
             inflight_at_kill += inflight[0]
             n_in = inflight[0]
         srv.kill9()
@@ -450,7 +450,7 @@ def case_kill(args):
     srv.stop()
     crashes = crash_lines(srv.log_text())
     check(not crashes, "crash lines in the log: %s" % crashes[:3])
-    return ("%d rounds of kill -9 (%d in the middle of a write: %s; %d requests in flight at the kills), %d acknowledged uploads (2 MB meshes) + "
+    return ("%d rounds of kill -9 (%d in the middle of a write: %s; at least %d requests in flight at the kills), %d acknowledged uploads (2 MB meshes) + "
             "%d acknowledged simulations (%d steps, Panda) all intact after restart; %d listed uploads and %d stored "
             "simulations all load; %d temp leftovers seen, none listed; stale temps swept, fresh kept; %.1f s"
             % (rounds, len(kills_in_write), ", ".join(kills_in_write), inflight_at_kill, len(acked), len(sims), args.sim_steps, len(listed), len(stored),
@@ -808,9 +808,11 @@ def case_slow(args):
     notes.append("2 MB body over --max-body-bytes 1 MB: 413 problem document; 20 KB header: %d" % st)
     # 4f. A burst of 200 connections at once is accepted (httplib's own listen backlog is 5; the
     #     server widens it), every one answered.
-    out = subprocess.run(["ss", "-Hltn", "sport = :%d" % srv.port], capture_output=True, text=True).stdout.split()
-    backlog = int(out[2]) if len(out) > 2 else -1
-    check(backlog >= 128, "listen backlog %d (ss -ltn Send-Q): not widened" % backlog)
+    backlog = "unknown: no ss"
+    if shutil.which("ss"):
+        out = subprocess.run(["ss", "-Hltn", "sport = :%d" % srv.port], capture_output=True, text=True).stdout.split()
+        backlog = int(out[2]) if len(out) > 2 else -1
+        check(backlog >= 128, "listen backlog %d (ss -ltn Send-Q): not widened" % backlog)
     socks = []
     for _ in range(200):
         c = socket.socket()
@@ -830,7 +832,7 @@ def case_slow(args):
             pass
         c.close()
     check(answered == 200, "a burst of 200 connections: only %d answered 200" % answered)
-    notes.append("burst of 200 connections at once: 200/200 answered in %.2f s (listen backlog %d)"
+    notes.append("burst of 200 connections at once: 200/200 answered in %.2f s (listen backlog %s)"
                  % (time.time() - t, backlog))
     # 4b. 80 slowloris clients (a byte a second: never silent for --read-timeout) below --threads 128.
     slow = SlowClients(srv.port, 80)
