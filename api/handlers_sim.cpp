@@ -69,6 +69,10 @@ render::Camera ReadCamera(const Value& v, const std::string& ptr) {
   if (const Value* u = c.Get("up")) cam.up = ReadVector3(*u, c.Pointer("up"), "up");
   cam.fov_deg = c.Number("fov_deg", cam.fov_deg);
   c.Finish();
+  // Finite but far apart (1e308 m) overflows the viewing direction to inf/NaN, which the
+  // camera checks would report as "up is parallel to the viewing direction".
+  if (!std::isfinite((cam.target - cam.position).norm()))
+    throw Invalid(c.Pointer("position"), "camera position and target are too far apart (their distance is not a finite number)");
   try {
     render::CheckCamera(cam);
   } catch (const chaindyn::InvalidArgument& e) {
