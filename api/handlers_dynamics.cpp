@@ -303,13 +303,15 @@ void InverseKinematics(Call& call) {
   const bool batch = top.Has("states");
   const int top_frame = batch ? FrameOf(top, qr) : -1;
   VectorXd q0;
-  RunStates(call, top, [&](ObjectReader& s, const std::string&, Writer& w) {
+  RunStates(call, top, [&](ObjectReader& s, const std::string& at, Writer& w) {
     const Matrix4d T = ReadTransform(s.Require("target"), s.Pointer("target"));
     if (const Value* g = s.Get("q0")) ReadVector(*g, s.Pointer("q0"), "q0", n, q0);
     else q0 = VectorXd::Zero(n);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
     const IKResult r = chaindyn::InverseKinematics(*qr.model, data, frame, T, q0, opt);
+    RequireFinite(r.q, at, "q");
+    RequireFinite(Eigen::Vector2d(r.error_omega, r.error_v), at, "the pose error");
     w.BeginObject(6);
     w.Key("q");
     w.Vector(r.q);

@@ -380,6 +380,26 @@ void Service::Log(const httplib::Request& req, const httplib::Response& res) {
   [[maybe_unused]] auto w = ::write(log_fd_, line.data(), line.size());
 }
 
+namespace {
+// Answers `e` and closes the connection after it, for a request whose body is left unread: the
+// unread bytes must never be taken for the next request on the connection (request smuggling).
+// httplib 0.11 decides keep-alive before routing and offers no way to close; it does close when
+// a content provider reports failure. So the problem document is sent by a provider that writes
+// all of it and then returns false: the client gets the complete answer, then the connection
+// closes (tests/api/bad_input_test.cpp, BadInputChunked).
+void RefuseAndClose(httplib::Response& res, const ApiError& e, const std::string& path) {
+  const auto body = std::make_shared<const std::string>(ProblemJson(e, path));
+  res.status = e.status();
+  res.set_header("Connection", "close");
+  res.set_content_provider(body->size(), "application/problem+json",
+                           [body](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                             sink.write(body->data() + offset, length);
+                             return false;  // complete; false = close the connection
+                           });
+  t_streamed_problem = true;
+}
+}  // namespace
+
 void Service::Attach(httplib::Server& server) {
   const Limits& l = options_.limits;
   auto dispatch = [this](const httplib::Request& req, httplib::Response& res) { Dispatch(req, res); };
@@ -398,26 +418,24 @@ void Service::Attach(httplib::Server& server) {
     // into memory whatever its size (70 MB of chunks were accepted; more would exhaust memory).
     // This runs before the body is read, so a body without a Content-Length is refused here.
     if (req.has_header("Transfer-Encoding")) {
-      // The unread body must never be taken for the next request on the connection (request
-      // smuggling: httplib would parse it as one), so the connection must close after this
-      // answer. httplib 0.11 decides keep-alive before routing and offers no way to close; it
-      // does close when a content provider reports failure. So the problem document is sent by
-      // a provider that writes all of it and then returns false: the client gets the complete
-      // answer, then the connection closes (tests/api/bad_input_test.cpp, BadInputChunked).
-      const auto body = std::make_shared<const std::string>(ProblemJson(
-          ApiError(411, "length-required", "length required",
-                   "request bodies need a Content-Length header (Transfer-Encoding " +
-                       req.get_header_value("Transfer-Encoding") + " is not accepted)"),
-          req.path));
-      res.status = 411;
-      res.set_header("Connection", "close");
-      res.set_content_provider(body->size(), "application/problem+json",
-                               [body](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-                                 sink.write(body->data() + offset, length);
-                                 return false;  // complete; false = close the connection
-                               });
-      t_streamed_problem = true;
+      RefuseAndClose(res, ApiError(411, "length-required", "length required",
+                                   "request bodies need a Content-Length header (Transfer-Encoding " +
+                                       req.get_header_value("Transfer-Encoding") + " is not accepted)"),
+                     req.path);
       return httplib::Server::HandlerResponse::Handled;
+    }
+    // httplib reads "Content-Length: abc" as 0 (the body is then parsed as the next request) and
+    // "-1" or 20 digits as 2^64 - 1 (it waits for the read timeout, then answers 413); two
+    // different lengths are the classic smuggling request. All are refused unread.
+    if (req.has_header("Content-Length")) {
+      const std::string cl = req.get_header_value("Content-Length");
+      if (req.get_header_value_count("Content-Length") > 1 || cl.empty() || cl.size() > 19 ||
+          cl.find_first_not_of("0123456789") != std::string::npos) {
+        RefuseAndClose(res, Invalid("", "Content-Length must be given once, as a number of bytes (got \"" + cl + "\"" +
+                                            (req.get_header_value_count("Content-Length") > 1 ? " and more" : "") + ")"),
+                       req.path);
+        return httplib::Server::HandlerResponse::Handled;
+      }
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
