@@ -656,6 +656,24 @@ def case_disconnect(args):
     full_size = len(json.dumps(json.loads(request(port, "POST", "/simulate", body=big_sim,
                                                   headers={"Content-Type": "application/json"})[2])))
     check(max(got) < full_size * 0.9, "a stalled reader received %d of ~%d bytes: not cut off" % (max(got), full_size))
+    # Uploads whose client vanishes half-way through the body: nothing stored, nothing left.
+    half_cut = 0
+    base_stl = make_stl(20000)
+    for i in range(10):
+        body, ctype = multipart([("urdf", "robot.urdf", "application/xml", arm_urdf("halfup%d" % i, 1.0).encode()),
+                                 ("mesh", "meshes/big.stl", "model/stl", base_stl)])
+        s = socket.create_connection(("127.0.0.1", port), timeout=10)
+        s.sendall(("POST /robots?name=halfup%d HTTP/1.1\r\nHost: x\r\nContent-Type: %s\r\nContent-Length: %d\r\n\r\n"
+                   % (i, ctype, len(body))).encode() + body[:len(body) // 2])
+        if i % 2:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+        s.close()
+        half_cut += 1
+    time.sleep(0.5)
+    st, _, body = request(port, "GET", "/robots")
+    check(st == 200 and not [r for r in json.loads(body)["robots"] if r["name"].startswith("halfup")],
+          "an upload whose client vanished half-way is listed")
+    check(temps(data) == [], "temps left by cut uploads: %s" % temps(data))
     check(not bad, "; ".join(bad[:5]))
     check(srv.alive(), "the server died")
     st, _, _ = request(port, "GET", "/healthz")
@@ -673,8 +691,9 @@ def case_disconnect(args):
     return ("%d big answers (12,000-step Panda simulations, ~9 MB; 10,000-state batches) cut after 64 bytes "
             "(half RST, half FIN) + 4 clients that stopped reading (closed by --write-timeout 2 after at most %.1f of %.1f MB, drained "
             "in %.1f s): "
+            "%d uploads cut half-way through the body (nothing stored, no temp); "
             "%d concurrent normal requests all 200, no 5xx in the access log (%s), server up; %.1f s"
-            % (cut[0], max(got) / 1e6, full_size / 1e6, t_drain, ok[0], counts, time.time() - t0))
+            % (cut[0], max(got) / 1e6, full_size / 1e6, t_drain, half_cut, ok[0], counts, time.time() - t0))
 
 
 # ------------------------------------------------------------------------------ case 4 ----
