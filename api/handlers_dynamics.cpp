@@ -125,6 +125,14 @@ void InverseDynamics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, true);
   const bool explain = top.Bool("explain", false);
+  // "explain" writes every term of the recursion, ~1.3 KB per body and state (a 9-joint Panda:
+  // 11.5 KB per state). A 100,000-state batch made a 12.5 MB request answer 1.16 GB after 15 s
+  // of one thread; the terms are for reading, so a batch with them is kept small.
+  constexpr std::uint32_t kMaxExplainStates = 1000;
+  if (const Value* st = top.Get("states"); explain && st && st->is_array() && st->size > kMaxExplainStates)
+    throw Invalid("/explain", "explain is for at most " + std::to_string(kMaxExplainStates) +
+                                  " states (each lists every term of every body); this batch has " +
+                                  std::to_string(st->size) + ": split it, or leave explain out");
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   VectorXd q, qd, qdd;

@@ -31,6 +31,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "api/writer.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -505,6 +506,37 @@ TEST(BadInputChunked, RefusalClosesTheConnection) {
   EXPECT_EQ(rest.find("HTTP/1.1"), std::string::npos) << "a second answer on the connection: " << rest;
   // Closed, not kept open until the keep-alive timeout (5 s; the receive timeout is 30 s).
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+}
+
+// Names echoed from a request may carry any bytes: the JSON writer passes well-formed UTF-8 as
+// is and turns every byte of a malformed sequence into U+FFFD, so the answer always parses.
+TEST(BadInputWriter, InvalidUtf8BecomesReplacementCharacters) {
+  auto json_of = [](std::string_view s) {
+    Writer w(Format::kJson);
+    w.String(s);
+    return w.Take();
+  };
+  // Well-formed: 2-, 3- and 4-byte sequences, the extremes U+0080, U+FFFF, U+10FFFF.
+  for (std::string ok : {"\xc3\xa9", "\xe3\x83\xad\xe3\x83\x9c", "\xf0\x9f\xa4\x96", "\xc2\x80", "\xef\xbf\xbf",
+                         "\xf4\x8f\xbf\xbf"}) {
+    EXPECT_EQ(json_of(ok), "\"" + ok + "\"");
+    EXPECT_EQ(json::parse(json_of(ok)).get<std::string>(), ok);
+  }
+  // Malformed: lone continuation, overlong '/', a UTF-16 surrogate, above U+10FFFF, cut short,
+  // and invalid lead bytes. Each bad byte is one U+FFFD; good bytes around it stay.
+  const std::pair<std::string, std::string> bad[] = {
+      {"\x80", "\\ufffd"},
+      {"\xc0\xaf", "\\ufffd\\ufffd"},
+      {"\xed\xa0\x80", "\\ufffd\\ufffd\\ufffd"},
+      {"\xf4\x90\x80\x80", "\\ufffd\\ufffd\\ufffd\\ufffd"},
+      {"a\xe3\x83", "a\\ufffd\\ufffd"},
+      {"\xff\xfe" "b", "\\ufffd\\ufffdb"},
+      {"\xc3\xa9\xc3", "\xc3\xa9\\ufffd"},
+  };
+  for (const auto& [in, out] : bad) {
+    EXPECT_EQ(json_of(in), "\"" + out + "\"");
+    EXPECT_NO_THROW(json::parse(json_of(in)));
+  }
 }
 
 // The notation itself: repetition, hex, multipart framing.
