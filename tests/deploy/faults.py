@@ -229,7 +229,7 @@ def temps(data):
 
 
 def crash_lines(text):
-    pat = re.compile(r"terminate called|Segmentation|Aborted|AddressSanitizer|core dumped|std::bad_alloc|what\(\)")
+    pat = re.compile(r"terminate called|Segmentation|Aborted|Sanitizer|runtime error:|core dumped|std::bad_alloc|what\(\)")
     return [l for l in text.splitlines() if pat.search(l)]
 
 
@@ -350,7 +350,7 @@ def case_kill(args):
             sub = "simulations" if when == "simulation write" else "robots"
             time.sleep(1.0)  # let some writes be acknowledged first
             w = subprocess.run([sys.executable, "-c", WATCHER, str(srv.proc.pid), os.path.join(data, sub),
-                                "1" if sub == "robots" else "0", "6"] + sorted(leftovers_seen_names),
+                                "1" if sub == "robots" else "0", "20"] + sorted(leftovers_seen_names),
                                capture_output=True, text=True)
             hit = w.stdout.strip()
         else:
@@ -367,7 +367,7 @@ def case_kill(args):
             else:
                 hit = "missed: %s was renamed before the kill took effect" % hit
         elif when != "random":
-            hit = "missed: no %s temp seen in 6 s, killed then" % when
+            hit = "missed: no %s temp seen in 20 s, killed then" % when
         dead.set()
         for t in threads:
             t.join()
@@ -626,7 +626,15 @@ def case_disconnect(args):
         s.connect(("127.0.0.1", port))
         s.sendall(raw("/simulate", big_sim))
         stalled.append(s)
-    time.sleep(5)
+    # Wait until each has its answer started (the simulation computed: headers readable), then
+    # longer than the write timeout, before reading anything.
+    deadline = time.time() + 120
+    pending = list(stalled)
+    while pending and time.time() < deadline:
+        r, _, _ = select.select(pending, [], [], 1)
+        pending = [x for x in pending if x not in r]
+    check(not pending, "%d stalled readers never got an answer started" % len(pending))
+    time.sleep(2 + 3)
     stop.set()
     for t in normals:
         t.join()
