@@ -83,6 +83,17 @@ render::Camera ReadCamera(const Value& v, const std::string& ptr) {
   return cam;
 }
 
+// A picture draws every <visual> with its own draw call (~1.4 ms each with llvmpipe): a 7 MB
+// inline URDF of 130,000 boxes held a thread and both cores for minutes and 1.7 GB. Robots with
+// more visuals than --max-visuals are computed with but not drawn.
+void CheckVisuals(const Limits& l, const urdf::Robot& robot, const std::string& ptr) {
+  if (robot.visuals.size() > l.max_visuals)
+    throw LimitExceeded(ptr, "the robot has " + std::to_string(robot.visuals.size()) +
+                                 " visuals, more than the limit of " + std::to_string(l.max_visuals) +
+                                 " for a picture (each is drawn on its own)",
+                        "max-visuals", static_cast<double>(l.max_visuals));
+}
+
 void CheckImageSize(const Limits& l, int width, int height, const std::string& ptr) {
   for (auto [v, name] : {std::pair{width, "width"}, std::pair{height, "height"}})
     if (v < 1 || v > l.max_image_side)
@@ -351,6 +362,7 @@ void Simulate(Call& call) {
   }
   RenderRequest rr;
   if (const Value* rv = top.Get("render")) rr = ReadRender(*rv, limits, "/render");
+  if (rr.enabled) CheckVisuals(limits, *qr.robot->robot, "/robot");
   top.Finish();
 
   const double duration = opt.steps * opt.dt;
@@ -457,6 +469,7 @@ void GetFrame(Call& call) {
   std::string png;
   if (!call.service.store().ReadFrame(s->id, k, png)) {
     RobotPtr robot = SimulationRobot(call, *s);
+    CheckVisuals(call.service.limits(), *robot->robot, "");
     const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
     png = render::RenderFramePng(*robot->robot, meshes, Sampler(*s), k, FrameOptions(*s));
     call.service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
@@ -512,6 +525,7 @@ void Render(Call& call) {
   const Limits& limits = call.service.limits();
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
+  CheckVisuals(limits, *qr.robot->robot, "/robot");
   VectorXd q;
   ReadVector(top.Require("q"), "/q", "q", qr.model->dof(), q);
   render::RenderOptions o;

@@ -61,6 +61,8 @@ std::vector<Setting> Settings(const Options& d) {
       {"max-frames", "N", "most frames of one simulation (duration * fps)", std::to_string(l.max_frames)},
       {"max-pixels", "N", "largest image: width * height", std::to_string(l.max_pixels)},
       {"max-image-side", "PX", "largest image width or height", std::to_string(l.max_image_side)},
+      {"max-visuals", "N", "most <visual> elements of a robot that is drawn (one draw call each)",
+       std::to_string(l.max_visuals)},
       {"max-urdf-bytes", "BYTES", "largest URDF text", std::to_string(l.max_urdf_bytes)},
       {"max-json-depth", "N", "deepest nesting of a request document", std::to_string(l.max_json_depth)},
       {"max-ik-iterations", "N", "most inverse-kinematics iterations", std::to_string(l.max_ik_iterations)},
@@ -107,6 +109,7 @@ void SetOption(Options& o, const std::string& f, const std::string& v) {
   else if (f == "max-frames") l.max_frames = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "max-pixels") l.max_pixels = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "max-image-side") l.max_image_side = ParseNumber<int>(f, v, 1);
+  else if (f == "max-visuals") l.max_visuals = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "max-urdf-bytes") l.max_urdf_bytes = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "max-json-depth") l.max_json_depth = ParseNumber<int>(f, v, 2);
   else if (f == "max-ik-iterations") l.max_ik_iterations = ParseNumber<int>(f, v, 1);

@@ -18,6 +18,7 @@ struct Limits {
   std::size_t max_frames = 2000;               // frames of one simulation (duration * fps)
   std::size_t max_pixels = 1920u * 1080u;      // width * height of one image
   int max_image_side = 4096;                   // width and height each
+  std::size_t max_visuals = 1024;              // <visual>s of a robot drawn in one picture (~1.4 ms each)
   std::size_t max_urdf_bytes = 8u << 20;       // one URDF text
   int max_json_depth = 64;                     // nesting of a request document
   int max_ik_iterations = 1000;                // inverse kinematics iterations
