@@ -108,6 +108,13 @@ void UploadRobot(Call& call) {
       }
     }
     if (!have) throw Invalid("", "the multipart body has no part named \"urdf\"");
+    // Every file is written and fsynced with its folder (1,000 tiny files took 5 s), so a 64 MB
+    // body of 500,000 empty parts would hold a thread for minutes and use up inodes.
+    const std::size_t max_files = call.service.limits().max_upload_files;
+    if (files.size() > max_files)
+      throw LimitExceeded("", "the upload has " + std::to_string(files.size()) + " mesh files, more than the limit of " +
+                                  std::to_string(max_files),
+                          "max-upload-files", static_cast<double>(max_files));
   } else {
     const std::string ct = req.get_header_value("Content-Type");
     if (!ct.empty() && ct.find("xml") == std::string::npos && ct.find("text/plain") == std::string::npos)

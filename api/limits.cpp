@@ -64,6 +64,7 @@ std::vector<Setting> Settings(const Options& d) {
       {"max-visuals", "N", "most <visual> elements of a robot that is drawn (one draw call each)",
        std::to_string(l.max_visuals)},
       {"max-urdf-bytes", "BYTES", "largest URDF text", std::to_string(l.max_urdf_bytes)},
+      {"max-upload-files", "N", "most mesh files in one robot upload", std::to_string(l.max_upload_files)},
       {"max-json-depth", "N", "deepest nesting of a request document", std::to_string(l.max_json_depth)},
       {"max-ik-iterations", "N", "most inverse-kinematics iterations", std::to_string(l.max_ik_iterations)},
       {"compute-timeout", "SECONDS", "longest single computation (503 above)", Num(l.compute_timeout_s)},
@@ -111,6 +112,7 @@ void SetOption(Options& o, const std::string& f, const std::string& v) {
   else if (f == "max-image-side") l.max_image_side = ParseNumber<int>(f, v, 1);
   else if (f == "max-visuals") l.max_visuals = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "max-urdf-bytes") l.max_urdf_bytes = ParseNumber<std::size_t>(f, v, 1);
+  else if (f == "max-upload-files") l.max_upload_files = ParseNumber<std::size_t>(f, v, 1);
   else if (f == "max-json-depth") l.max_json_depth = ParseNumber<int>(f, v, 2);
   else if (f == "max-ik-iterations") l.max_ik_iterations = ParseNumber<int>(f, v, 1);
   else if (f == "compute-timeout") l.compute_timeout_s = ParseNumber<double>(f, v, 0.001);

@@ -20,6 +20,7 @@ struct Limits {
   int max_image_side = 4096;                   // width and height each
   std::size_t max_visuals = 1024;              // <visual>s of a robot drawn in one picture (~1.4 ms each)
   std::size_t max_urdf_bytes = 8u << 20;       // one URDF text
+  std::size_t max_upload_files = 256;          // mesh files of one upload (each written and fsynced)
   int max_json_depth = 64;                     // nesting of a request document
   int max_ik_iterations = 1000;                // inverse kinematics iterations
   double compute_timeout_s = 30;               // a single computation (simulate, batch, IK)

@@ -444,6 +444,8 @@ void Service::Attach(httplib::Server& server) {
     if (!res.body.empty() || t_streamed_problem) return httplib::Server::HandlerResponse::Unhandled;
     std::string detail = StatusTitle(res.status);
     if (res.status == 413) detail = "the request body is larger than the limit (--max-body-bytes)";
+    if (res.status == 400 && req.is_multipart_form_data())
+      detail = "the multipart body could not be read: malformed, or more than the 1024 parts httplib reads";
     SetProblem(res, ApiError(res.status, "http-" + std::to_string(res.status), StatusTitle(res.status), detail),
                req.path);
     return httplib::Server::HandlerResponse::Handled;
