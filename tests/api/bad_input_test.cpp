@@ -2,8 +2,9 @@
 // to a real server as raw bytes over a socket (so paths, headers and bodies reach the server
 // exactly as written, with no client-side normalisation), and the answer is checked: status,
 // Content-Type application/problem+json, the problem's type, status, title, detail and pointer.
-// One gtest per row, named by the row's id. After all rows the server must still answer
-// /healthz (nothing crashed or hung).
+// One gtest per row, named by the row's id. After each row, and again after the table, the
+// server must still answer /healthz (nothing crashed or wedged); a hang fails the row after the
+// 60 s receive timeout.
 //
 // The notation of the table (also described at the top of docs/bad-input.md):
 //   $(N*TEXT)$   TEXT repeated N times (path, headers and body)
@@ -376,24 +377,38 @@ std::string BuildRequest(const Row& row, const std::string& sim_id, bool& api_ke
 // --------------------------------------------------------------------- the suite ----
 class BadInput : public ::testing::TestWithParam<Row> {
  protected:
-  static void SetUpTestSuite() {
-    server_ = new TestServer(TestServer::MakeOptions(TestRobotsDir(), TempDir("data-bad")));
-    Options keyed = TestServer::MakeOptions(TestRobotsDir(), TempDir("data-bad-key"));
-    keyed.api_key = "bad-input-key";
-    key_server_ = new TestServer(keyed);
-    auto c = server_->Client();
-    auto r = c.Post("/simulate", R"({"robot":"planar2r","q0":[0.1,0.2],"dt":0.01,"steps":10})", "application/json");
-    if (r && r->status == 200) sim_id_ = json::parse(r->body).at("id").get<std::string>();
+  // Servers and the simulation are made on first use: ctest runs every row in its own process.
+  static TestServer& Server() {
+    if (!server_) server_ = new TestServer(TestServer::MakeOptions(TestRobotsDir(), TempDir("data-bad")));
+    return *server_;
+  }
+  static TestServer& KeyServer() {
+    if (!key_server_) {
+      Options keyed = TestServer::MakeOptions(TestRobotsDir(), TempDir("data-bad-key"));
+      keyed.api_key = "bad-input-key";
+      key_server_ = new TestServer(keyed);
+    }
+    return *key_server_;
+  }
+  static const std::string& SimId() {
+    if (sim_id_.empty()) {
+      auto r = Server().Client().Post("/simulate", R"({"robot":"planar2r","q0":[0.1,0.2],"dt":0.01,"steps":10})",
+                                      "application/json");
+      if (r && r->status == 200) sim_id_ = json::parse(r->body).at("id").get<std::string>();
+    }
+    return sim_id_;
   }
   static void TearDownTestSuite() {
-    // After every row: both servers still answer (the rows did not crash or wedge them).
+    // After every row: the servers still answer (the rows did not crash or wedge them).
     for (TestServer* s : {server_, key_server_}) {
+      if (!s) continue;
       auto r = s->Client().Get("/healthz");
       if (!r || r->status != 200) ADD_FAILURE() << "a server no longer answers /healthz after the table";
     }
     delete server_;
     delete key_server_;
     server_ = key_server_ = nullptr;
+    sim_id_.clear();
   }
   static TestServer* server_;
   static TestServer* key_server_;
@@ -406,10 +421,15 @@ std::string BadInput::sim_id_;
 TEST_P(BadInput, Answers) {
   const Row& row = GetParam();
   SCOPED_TRACE("docs/bad-input.md:" + std::to_string(row.line) + " row " + row.id + " (" + row.what + ")");
-  ASSERT_FALSE(sim_id_.empty()) << "the suite could not create its simulation";
+  std::string sim;
+  if (row.path.find("{sim}") != std::string::npos) {
+    sim = SimId();
+    ASSERT_FALSE(sim.empty()) << "the suite could not create its simulation";
+  }
   bool keyed = false;
-  const std::string request = BuildRequest(row, sim_id_, keyed);
-  const Answer a = RawExchange((keyed ? key_server_ : server_)->port(), request);
+  const std::string request = BuildRequest(row, sim, keyed);
+  TestServer& server = keyed ? KeyServer() : Server();
+  const Answer a = RawExchange(server.port(), request);
   ASSERT_TRUE(a.ok) << a.error;
   EXPECT_EQ(a.status, row.status) << a.body.substr(0, 600);
   const auto ct = a.headers.count("content-type") ? a.headers.at("content-type") : std::string();
@@ -448,7 +468,7 @@ TEST_P(BadInput, Answers) {
     }
   }
   // The server still answers after this row (no crash, no wedged worker).
-  const Answer h = RawExchange((keyed ? key_server_ : server_)->port(),
+  const Answer h = RawExchange(server.port(),
                                "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
   ASSERT_TRUE(h.ok) << "no answer to /healthz after the row: " << h.error;
   EXPECT_EQ(h.status, 200) << h.body;
