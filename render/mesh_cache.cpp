@@ -1,5 +1,7 @@
 #include "render/mesh_cache.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -168,25 +170,44 @@ std::shared_ptr<const Mesh> LoadMesh(const fs::path& path, const MeshLimits& lim
   return mesh;
 }
 
+namespace {
+// The identity of the file now: a replaced, rewritten or created file gets a new stamp.
+std::string FileStamp(const fs::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return "";
+  return std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino) + ":" + std::to_string(st.st_size) + ":" +
+         std::to_string(st.st_mtim.tv_sec) + "." + std::to_string(st.st_mtim.tv_nsec);
+}
+
+std::size_t MeshBytes(const Mesh& m) {
+  std::size_t b = sizeof(Mesh);
+  for (const auto& p : m.parts)
+    b += sizeof(MeshPart) + (p.positions.size() + p.normals.size()) * sizeof(float) +
+         p.indices.size() * sizeof(std::uint32_t);
+  return b;
+}
+}  // namespace
+
 std::shared_ptr<const Mesh> MeshCache::Get(const fs::path& path) {
   std::error_code ec;
   fs::path key_path = fs::weakly_canonical(path, ec);
   if (ec) key_path = path;
   const std::string key = key_path.string();
+  const std::string stamp = FileStamp(key_path);
 
   std::shared_future<Entry> future;
   std::promise<Entry> promise;
   bool load = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    auto it = entries_.find(key);
-    if (it == entries_.end()) {
-      future = promise.get_future().share();
-      entries_.emplace(key, future);
+    Slot& slot = entries_[key];
+    if (!slot.future.valid() || slot.stamp != stamp) {  // new, or the file changed since
+      bytes_ -= slot.bytes;
+      slot = Slot{stamp, promise.get_future().share(), 0, 0};
       load = true;
-    } else {
-      future = it->second;
     }
+    slot.used = ++clock_;
+    future = slot.future;
   }
   if (load) {
     Entry e;
@@ -197,11 +218,33 @@ std::shared_ptr<const Mesh> MeshCache::Get(const fs::path& path) {
     } catch (const std::exception& err) {  // e.g. bad_alloc inside assimp
       e.error = err.what();
     }
+    // A failure is cached too (the same message every time) and counted, so that many
+    // different bad paths cannot grow the cache without bound.
+    const std::size_t b = e.mesh ? MeshBytes(*e.mesh) : sizeof(Slot) + 2 * key.size() + e.error.size() + 64;
     promise.set_value(std::move(e));
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = entries_.find(key);
+    if (it != entries_.end() && it->second.stamp == stamp && it->second.bytes == 0) {
+      it->second.bytes = b;
+      bytes_ += b;
+      EvictLocked(key);
+    }
   }
   const Entry& e = future.get();
   if (!e.mesh) throw MeshError(key_path, e.error);
   return e.mesh;
+}
+
+void MeshCache::EvictLocked(const std::string& keep) {
+  while (bytes_ > limits_.max_cache_bytes) {
+    auto victim = entries_.end();
+    for (auto it = entries_.begin(); it != entries_.end(); ++it)
+      if (it->first != keep && it->second.bytes > 0 && (victim == entries_.end() || it->second.used < victim->second.used))
+        victim = it;
+    if (victim == entries_.end()) return;  // only `keep` (or loads in flight) left
+    bytes_ -= victim->second.bytes;
+    entries_.erase(victim);
+  }
 }
 
 std::size_t MeshCache::size() const {
@@ -209,9 +252,15 @@ std::size_t MeshCache::size() const {
   return entries_.size();
 }
 
+std::size_t MeshCache::bytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return bytes_;
+}
+
 void MeshCache::Clear() {
   std::lock_guard<std::mutex> lock(mutex_);
   entries_.clear();
+  bytes_ = 0;
 }
 
 MeshCache& DefaultMeshCache() {

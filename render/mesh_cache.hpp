@@ -38,6 +38,7 @@ namespace chaindyn::render {
 struct MeshLimits {
   std::uintmax_t max_file_bytes = 128u << 20;  // 128 MiB (a 2.5M-triangle binary STL)
   std::size_t max_triangles = 2'000'000;       // per mesh file
+  std::size_t max_cache_bytes = 512u << 20;    // MeshCache: meshes kept (LRU beyond this)
 };
 
 // One part of a mesh file with one material.
@@ -75,6 +76,11 @@ std::shared_ptr<const Mesh> LoadMesh(const std::filesystem::path& path, const Me
 
 // Thread-safe cache: each file is loaded once; concurrent requests for the same file wait for
 // the single load. Failures are cached too (as an error message), so a bad file is parsed once.
+// Keyed by the canonical path and validated by the file's identity (device, inode, size,
+// mtime): a file replaced on disk (a robot deleted and uploaded again under the same name,
+// by this replica or another) is loaded again, and so is a missing or bad file once it is
+// fixed; an unchanged file costs one stat(2) per Get. Bounded: beyond max_cache_bytes the
+// least recently used meshes are dropped (callers holding one keep it alive).
 class MeshCache {
  public:
   explicit MeshCache(MeshLimits limits = {}) : limits_(limits) {}
@@ -84,6 +90,7 @@ class MeshCache {
   // The mesh, or throws MeshError (the same message every time for the same bad file).
   std::shared_ptr<const Mesh> Get(const std::filesystem::path& path);
   std::size_t size() const;
+  std::size_t bytes() const;  // of the meshes held
   void Clear();
   const MeshLimits& limits() const { return limits_; }
 
@@ -92,9 +99,18 @@ class MeshCache {
     std::shared_ptr<const Mesh> mesh;
     std::string error;
   };
+  struct Slot {
+    std::string stamp;                // file identity when loaded ("" = missing)
+    std::shared_future<Entry> future;
+    std::size_t bytes = 0;            // 0 until loaded
+    std::uint64_t used = 0;           // LRU clock
+  };
+  void EvictLocked(const std::string& keep);
   MeshLimits limits_;
   mutable std::mutex mutex_;
-  std::unordered_map<std::string, std::shared_future<Entry>> entries_;
+  std::unordered_map<std::string, Slot> entries_;
+  std::size_t bytes_ = 0;
+  std::uint64_t clock_ = 0;
 };
 
 // The process-wide cache used when none is passed.

@@ -194,12 +194,63 @@ TEST_F(MeshFiles, CacheLoadsOnceAndSharesAcrossThreads) {
   for (const auto& m : got) EXPECT_EQ(m.get(), got[0].get());
   EXPECT_EQ(cache.Get(dir / "." / "box.stl").get(), got[0].get());  // same file, other spelling
   EXPECT_EQ(cache.size(), 1u);
-  // failures are cached: the same message each time, and a later fix needs Clear()
-  EXPECT_THROW(cache.Get(dir / "later.stl"), MeshError);
+  // failures are cached while the file stays as it is, and a file that appears later is loaded
+  std::string first, second;
+  try { cache.Get(dir / "later.stl"); } catch (const MeshError& e) { first = e.what(); }
+  try { cache.Get(dir / "later.stl"); } catch (const MeshError& e) { second = e.what(); }
+  EXPECT_FALSE(first.empty());
+  EXPECT_EQ(first, second);
   test::WriteBinaryStl(dir / "later.stl", test::BoxTriangles(Vector3d::Zero(), Vector3d::Ones()));
-  EXPECT_THROW(cache.Get(dir / "later.stl"), MeshError);
-  cache.Clear();
   EXPECT_EQ(cache.Get(dir / "later.stl")->triangles, 12u);
+  cache.Clear();
+  EXPECT_EQ(cache.size(), 0u);
+  EXPECT_EQ(cache.bytes(), 0u);
+}
+
+// A file replaced on disk (a robot deleted and uploaded again under its name, maybe through
+// another replica) is loaded again; an unchanged one is the same object.
+TEST_F(MeshFiles, CacheReloadsAFileThatWasReplaced) {
+  MeshCache cache;
+  const fs::path p = dir / "part.stl";
+  test::WriteBinaryStl(p, test::BoxTriangles(Vector3d::Zero(), Vector3d::Ones()));
+  const auto a = cache.Get(p);
+  EXPECT_EQ(cache.Get(p).get(), a.get());
+  // New content in a new file renamed over the old one (as uploads are written).
+  test::WriteBinaryStl(dir / "tmp.stl", test::BoxTriangles(Vector3d::Zero(), Vector3d(2, 3, 4)));
+  fs::rename(dir / "tmp.stl", p);
+  const auto b = cache.Get(p);
+  EXPECT_NE(b.get(), a.get());
+  ExpectBox(b->bounds, Vector3d::Zero(), Vector3d(2, 3, 4));
+  ExpectBox(a->bounds, Vector3d::Zero(), Vector3d::Ones());  // a holder of the old mesh keeps it
+  EXPECT_EQ(cache.size(), 1u);
+}
+
+// Bounded: beyond max_cache_bytes the least recently used meshes go; the bytes stay in bounds.
+TEST_F(MeshFiles, CacheIsBoundedLeastRecentlyUsedFirst) {
+  for (int i = 0; i < 6; ++i)
+    test::WriteBinaryStl(dir / (std::to_string(i) + ".stl"), test::BoxTriangles(Vector3d::Zero(), Vector3d::Ones() * (i + 1)));
+  MeshCache probe;
+  probe.Get(dir / "0.stl");
+  const std::size_t one = probe.bytes();
+  ASSERT_GT(one, 12u * 3 * 3 * sizeof(float));
+  MeshLimits limits;
+  limits.max_cache_bytes = 3 * one + one / 2;  // room for three
+  MeshCache cache(limits);
+  const auto m0 = cache.Get(dir / "0.stl");
+  cache.Get(dir / "1.stl");
+  cache.Get(dir / "2.stl");
+  EXPECT_EQ(cache.Get(dir / "0.stl").get(), m0.get());  // 0 is now the most recently used
+  cache.Get(dir / "3.stl");                            // evicts 1, the least recently used
+  EXPECT_EQ(cache.size(), 3u);
+  EXPECT_LE(cache.bytes(), limits.max_cache_bytes);
+  EXPECT_EQ(cache.Get(dir / "0.stl").get(), m0.get());  // still cached
+  for (int i = 4; i < 6; ++i) cache.Get(dir / (std::to_string(i) + ".stl"));
+  EXPECT_EQ(cache.size(), 3u);
+  EXPECT_LE(cache.bytes(), limits.max_cache_bytes);
+  // Many distinct missing files are bounded too.
+  for (int i = 0; i < 5000; ++i) EXPECT_THROW(cache.Get(dir / ("missing-" + std::to_string(i) + ".stl")), MeshError);
+  EXPECT_LE(cache.bytes(), limits.max_cache_bytes);
+  EXPECT_LT(cache.size(), 5000u);
 }
 
 TEST_F(MeshFiles, RobotMeshesUsePlaceholdersUnlessStrict) {
