@@ -368,12 +368,11 @@ fs::path ResolveMeshUri(const std::string& uri, const std::string& link, const f
   const fs::path resolved = Canonical(candidate);
   bool inside = false;
   for (const auto& r : roots) inside = inside || Inside(resolved, r);
-  if (!inside) {
-    std::string list;
-    for (const auto& r : roots) list += (list.empty() ? "'" : ", '") + r.string() + "'";
-    throw UrdfError(owner, "mesh '" + uri + "' resolves to '" + resolved.string() +
-                               "', outside the allowed roots (" + (list.empty() ? "none" : list) + ")");
-  }
+  // The message names neither the resolved path nor the roots: both are the server's folders
+  // (an inline URDF could otherwise map them, e.g. through /proc/self/cwd).
+  if (!inside)
+    throw UrdfError(owner, "mesh '" + uri + "' is outside the allowed roots (the URDF's own folder and the " +
+                               "package:// roots; no '..', absolute paths or symlinks out of them)");
   std::error_code ec;
   found = fs::is_regular_file(resolved, ec);
   return resolved;

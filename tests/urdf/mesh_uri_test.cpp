@@ -51,6 +51,11 @@ class MeshUri : public ::testing::Test {
     } catch (const UrdfError& e) {
       EXPECT_EQ(e.element(), "link 'arm'") << e.what();
       EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+      // The server's folders are not named (the message goes back to whoever sent the URDF);
+      // the URI itself is echoed.
+      std::string rest = e.what();
+      if (const auto at = rest.find(uri); at != std::string::npos) rest.erase(at, uri.size());
+      EXPECT_EQ(rest.find(tmp_.string()), std::string::npos) << e.what();
     }
   }
 
