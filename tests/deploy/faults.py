@@ -85,7 +85,8 @@ class Server:
                "--package-path", ROBOTS, "--data", self.data, "--threads", str(self.threads)] + self.extra
         self.proc = subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT)
         logf.close()
-        for _ in range(200):
+        deadline = time.time() + 30
+        while time.time() < deadline:
             if self.proc.poll() is not None:
                 raise CaseFailed("%s exited with %s at start (log %s)" % (self.name, self.proc.returncode, self.logpath))
             try:
@@ -94,7 +95,7 @@ class Server:
             except OSError:
                 pass
             time.sleep(0.05)
-        raise CaseFailed("%s never answered /healthz" % self.name)
+        raise CaseFailed("%s did not answer /healthz within 30 s" % self.name)
 
     def alive(self):
         return self.proc is not None and self.proc.poll() is None
