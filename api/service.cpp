@@ -410,7 +410,7 @@ void Service::Attach(httplib::Server& server) {
   server.Patch(".*", dispatch);
   server.Delete(".*", dispatch);
   server.Options(".*", dispatch);
-  server.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+  server.set_pre_routing_handler([max_body = l.max_body_bytes](const httplib::Request& req, httplib::Response& res) {
     t_start = std::chrono::steady_clock::now();
     t_route = -1;
     t_streamed_problem = false;
@@ -434,6 +434,20 @@ void Service::Attach(httplib::Server& server) {
         RefuseAndClose(res, Invalid("", "Content-Length must be given once, as a number of bytes (got \"" + cl + "\"" +
                                             (req.get_header_value_count("Content-Length") > 1 ? " and more" : "") + ")"),
                        req.path);
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      // httplib reads (and discards) a body over the limit before its 413, so that the client,
+      // still sending, gets to see the answer: fine for a body somewhat over the limit, but a
+      // client announcing a terabyte held a worker for as long as it kept sending. Beyond twice
+      // the limit the request is refused unread and the connection closed (the client may then
+      // see a reset instead of the 413: it announced an absurd body).
+      if (std::stoull(cl) / 2 > max_body) {
+        ApiError e(413, "http-413", "payload too large",
+                   "the request body (Content-Length " + cl + ") is larger than the limit (--max-body-bytes " +
+                       std::to_string(max_body) + ")");
+        e.limit_name = "max-body-bytes";
+        e.limit_value = static_cast<double>(max_body);
+        RefuseAndClose(res, e, req.path);
         return httplib::Server::HandlerResponse::Handled;
       }
     }
