@@ -27,7 +27,9 @@ for _ in $(seq 100); do curl -sf "$base/healthz" >/dev/null && break; sleep 0.1;
 curl -sf "$base/healthz" >/dev/null || { echo "server did not start"; cat "$tmp/server.log"; exit 1; }
 
 echo "soak: $(date -u +%FT%TZ), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg), server --threads $threads --result-ttl $ttl"
-# RSS (kB) and live results every 2 s: "seconds rss_kb results store_bytes".
+# RSS (kB) and live results every 2 s: "seconds rss_kb results store_bytes" ("?" when the
+# /metrics request itself did not get through within 2 s under the load).
+: > "$tmp/rss.txt"
 (
   t0=$(date +%s)
   while kill -0 "$pid" 2>/dev/null; do
