@@ -351,21 +351,12 @@ std::size_t ResultStore::Sweep() {
     std::lock_guard lock(mutex_);
     known = index_;
   }
+  // Debris of crashes: .tmp-* (a write cut short) and .trash-* (a delete cut short) once they
+  // are an hour old; younger ones may be another replica's write or delete in progress.
+  SweepStaleTemps(dir_, std::chrono::seconds(kStaleTempS), 0);
   std::error_code ec;
   for (fs::directory_iterator it(dir_, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
-    if (name.rfind(".trash-", 0) == 0) {  // a delete interrupted by a crash
-      std::error_code e2;
-      fs::remove_all(it->path(), e2);
-      continue;
-    }
-    if (name.rfind(".tmp-", 0) == 0) {  // a write in progress (maybe on another replica) or debris
-      if (now - UnixSeconds(MTime(it->path())) > kStaleTempS) {
-        std::error_code e2;
-        fs::remove_all(it->path(), e2);
-      }
-      continue;
-    }
     if (!ValidId(name)) continue;
     const fs::path frames = it->path() / "frames";
     if (auto k = known.find(name); k != known.end()) {

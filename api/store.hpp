@@ -98,8 +98,8 @@ class ResultStore {
   bool enabled() const { return !dir_.empty(); }  // false: results are kept in memory only
   const StoreOptions& options() const { return options_; }
 
-  // Reads what the data dir holds (results written before a restart or by other replicas)
-  // and starts the background sweeper.
+  // Reads what the data dir holds (results written before a restart or by other replicas),
+  // removes crash debris an hour old, and starts the background sweeper.
   void Start();
 
   // Stamps sim.created / sim.expires, checks the bound and writes atomically. Throws

@@ -225,6 +225,8 @@ TEST(ResultStore, ResultsWithoutAnExpiryGetOneFromTheirFileTimeAndDebrisIsRemove
   fs::create_directories(sims / orphan / "frames");
   const auto two_hours_ago = fs::file_time_type::clock::now() - std::chrono::hours(2);
   fs::last_write_time(sims / ".tmp-old", two_hours_ago);
+  fs::last_write_time(sims / ".trash-x" / "frames", two_hours_ago);
+  fs::last_write_time(sims / ".trash-x", two_hours_ago);
   fs::last_write_time(sims / orphan, two_hours_ago);
 
   ResultStore st(dir, o);
