@@ -125,7 +125,8 @@ TEST(Faults, CrashLeftoversAreNeverListedAndDoNotBlockTheName) {
   auto c = s.Client();
   auto list = c.Get("/robots");
   ASSERT_EQ(list->status, 200);
-  for (const auto& e : json::parse(list->body)["robots"]) {
+  const json robots = json::parse(list->body);  // named: a range-for over a temporary's member dangles
+  for (const auto& e : robots.at("robots")) {
     EXPECT_NE(e["name"], "arm");
     EXPECT_EQ(e["name"].get<std::string>().find(".tmp-"), std::string::npos);
     EXPECT_EQ(e["name"].get<std::string>().find(".trash-"), std::string::npos);

@@ -29,7 +29,8 @@ TEST(Retention, ResultIsFetchableUntilItsExpiryThenGone) {
   Limits l;
   l.result_ttl_s = 2;
   l.max_frames = 10;
-  TestServer server(TestRobotsDir(), TempDir("data-ttl"), l);
+  const auto data = TempDir("data-ttl");
+  TestServer server(TestRobotsDir(), data, l);
   auto c = server.Client();
   auto r = c.Post("/simulate", Swing(100).dump(), "application/json");
   ASSERT_TRUE(r);
@@ -60,9 +61,12 @@ TEST(Retention, ResultIsFetchableUntilItsExpiryThenGone) {
       EXPECT_NE(g->body.find("expired at " + sim.at("expires_at").get<std::string>()), std::string::npos) << g->body;
     }
   }
-  // The sweeper deletes it from disk within a few of its periods.
-  for (int i = 0; i < 100 && server.service().store().usage().results > 0; ++i)
+  // The sweeper deletes it from disk within a few of its periods (1 s at this TTL); it drops
+  // the index entry first, then the folder, then counts it.
+  const auto folder = data / "simulations" / id;
+  for (int i = 0; i < 200 && (server.service().store().usage().expired_total == 0 || std::filesystem::exists(folder)); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_FALSE(std::filesystem::exists(folder));
   EXPECT_EQ(server.service().store().usage().results, 0u);
   auto m = c.Get("/metrics");
   ASSERT_TRUE(m);
