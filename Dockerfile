@@ -27,7 +27,11 @@ ENV CHAINDYN_HOST=0.0.0.0 \
     CHAINDYN_PORT=8080 \
     CHAINDYN_ROBOTS=/opt/chaindyn/robots \
     CHAINDYN_PACKAGE_PATH=/opt/chaindyn/robots \
-    CHAINDYN_DATA=/var/lib/chaindyn/data
+    CHAINDYN_DATA=/var/lib/chaindyn/data \
+    MALLOC_ARENA_MAX=2
+# MALLOC_ARENA_MAX=2: glibc's per-thread malloc arenas (up to 8 per core) kept growing resident
+# memory under the soak (276 -> 321 MiB over 15 min at 64 connections); with 2 arenas the same
+# mix holds 166 -> 172 MiB at the same throughput (docs/load.md).
 EXPOSE 8080
 VOLUME ["/var/lib/chaindyn/data"]
 HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \

@@ -12,4 +12,6 @@ if [[ ! -x "$bin" ]]; then
   echo "run.sh: $bin not found; build first: cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build -j" >&2
   exit 1
 fi
+# Two malloc arenas instead of glibc's 8 per core: flat resident memory under load (docs/load.md).
+export MALLOC_ARENA_MAX="${MALLOC_ARENA_MAX:-2}"
 exec "$bin" --robots "${CHAINDYN_ROBOTS:-$root/robots}" --data "${CHAINDYN_DATA:-$root/data}" "$@"
