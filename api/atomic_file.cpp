@@ -1,6 +1,8 @@
 // chaindyn/api/atomic_file.cpp
 #include "api/atomic_file.hpp"
 
+#include "api/problem.hpp"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -136,6 +138,13 @@ std::string RandomHex(int bytes) {
     s += hex[b & 15];
   }
   return s;
+}
+
+ApiError StorageError(int error, const std::string& what) {
+  const std::string why = std::strerror(error);
+  if (IsDiskFull(error))
+    return ApiError(507, "storage", "insufficient storage", what + " could not be stored: the data dir is full (" + why + ")");
+  return ApiError(503, "storage", "storage unavailable", what + " could not be stored (" + why + ")");
 }
 
 }  // namespace chaindyn::api

@@ -4,7 +4,6 @@
 #include <climits>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <nlohmann/json.hpp>
 
 #include "api/atomic_file.hpp"
@@ -200,16 +199,6 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
     w.End();
   }
   w.End();
-}
-
-// A result that could not be written: 507 when the data dir is full, 503 for any other I/O
-// failure. The detail names the errno, not the server's paths.
-[[noreturn]] void StorageFailure(int error) {
-  const std::string why = std::strerror(error);
-  if (IsDiskFull(error))
-    throw ApiError(507, "storage", "insufficient storage",
-                   "the result could not be stored: the data dir is full (" + why + ")");
-  throw ApiError(503, "storage", "storage unavailable", "the result could not be stored (" + why + ")");
 }
 
 SimulationPtr LoadSimulation(Call& call) {
@@ -455,9 +444,9 @@ void Simulate(Call& call) {
     full.retry_after_s = e.retry_after_s;
     throw full;
   } catch (const FileError& e) {
-    StorageFailure(e.error());
+    throw StorageError(e.error(), "the result");
   } catch (const std::filesystem::filesystem_error& e) {
-    StorageFailure(e.code().value());
+    throw StorageError(e.code().value(), "the result");
   }
   Writer w = call.MakeWriter(64 * 1024 + s.t.size() * (4 * static_cast<std::size_t>(n) + 2) * 22);
   WriteSimulation(w, s);

@@ -49,6 +49,11 @@ inline ApiError LimitExceeded(const std::string& pointer, const std::string& det
   e.limit_value = value;
   return e;
 }
+// A write to the data dir that failed with `error` (errno): 507 "storage" for a full disk or
+// quota (ENOSPC, EDQUOT), 503 "storage" otherwise. `what` is "the upload", "the result", ...;
+// the detail names the errno text, never the server's paths.
+ApiError StorageError(int error, const std::string& what);
+
 inline ApiError NotFound(const std::string& detail, const std::string& pointer = {}) {
   return ApiError(404, "not-found", "not found", detail, pointer);
 }

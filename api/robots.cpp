@@ -260,11 +260,7 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
   // The detail names the errno, not the server's paths.
   auto storage_failure = [&](int error) {
     fs::remove_all(tmp, ec);
-    const std::string why = std::strerror(error);
-    if (IsDiskFull(error))
-      throw ApiError(507, "storage", "insufficient storage",
-                     "the upload could not be stored: the data dir is full (" + why + ")");
-    throw ApiError(503, "storage", "storage unavailable", "the upload could not be stored (" + why + ")");
+    throw StorageError(error, "the upload");
   };
   try {
     fs::create_directories(tmp);
