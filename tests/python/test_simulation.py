@@ -1,0 +1,95 @@
+"""Client.simulate and Simulation against a real server."""
+import numpy as np
+import pytest
+
+import chaindyn
+
+from test_client import png_size
+
+
+def test_passive_rk4_conserves_energy(any_client):
+    sim = any_client.simulate("mr_example", [0.3, -0.2, 0.5], dt=0.001, steps=500, integrator="rk4",
+                              gravity=[0, 0, -9.8], joint_friction=False)
+    assert isinstance(sim, chaindyn.Simulation) and sim.ok and sim.id
+    K = len(sim.t)
+    assert K == 501 and sim.q.shape == (K, 3) and sim.qd.shape == (K, 3)
+    assert sim.qdd.shape == (K, 3) and sim.tau.shape == (K, 3) and sim.energy.shape == (K,)
+    np.testing.assert_allclose(sim.q[0], [0.3, -0.2, 0.5], atol=0)
+    np.testing.assert_allclose(sim.t[-1], 0.5, rtol=1e-12)
+    # No torque, no friction: kinetic + potential energy stays put (RK4, dt = 1 ms).
+    assert np.ptp(sim.energy) < 1e-6 * max(1.0, abs(sim.energy[0]))
+    assert np.all(sim.tau == 0)
+    assert isinstance(sim.warnings, list) and isinstance(sim.events, list)
+    # qdd[k] is the forward dynamics at the recorded state.
+    k = 200
+    qdd = any_client.forward_dynamics("mr_example", sim.q[k], sim.qd[k], sim.tau[k], gravity=[0, 0, -9.8])
+    np.testing.assert_allclose(sim.qdd[k], qdd, rtol=1e-9, atol=1e-9)
+    again = any_client.simulation(sim.id)
+    assert np.array_equal(again.q, sim.q) and np.array_equal(again.energy, sim.energy)
+
+
+def test_constant_torque_array_and_frames(client, tmp_path):
+    sim = client.simulate("planar_2r", [0.1, 0.2], dt=0.01, duration=0.2, torques=np.array([0.5, -0.1]),
+                          render={"fps": 20, "width": 96, "height": 72})
+    assert sim.ok and np.allclose(sim.tau, [0.5, -0.1])
+    assert len(sim.frame_urls) == 4
+    assert png_size(sim.frame(1)) == (96, 72)
+    paths = sim.save_frames(tmp_path / "frames")
+    assert [p.name for p in paths] == [f"frame_{k:05d}.png" for k in range(4)]
+    assert all(png_size(p.read_bytes()) == (96, 72) for p in paths)
+    svg = sim.plot_svg()
+    assert "<svg" in svg and "</svg>" in svg
+    assert sim.view_url.startswith(client.url + "/simulations/" + sim.id)
+    page = client.request("GET", sim.view_url[len(client.url):], accept="text/html").body
+    assert b"<html" in page.lower()
+
+
+def test_frames_without_render_request(client, tmp_path):
+    sim = client.simulate("planar_2r", [0.1, 0.2], dt=0.01, steps=5)
+    assert sim.frame_urls == []
+    paths = sim.save_frames(tmp_path)  # every frame the server has for it, until its 404
+    assert len(paths) >= 1 and png_size(paths[0].read_bytes())[0] > 0
+
+
+def test_simulate_problem(client):
+    with pytest.raises(chaindyn.ProblemError) as e:
+        client.simulate("mr_example", [0, 0, 0], dt=-1, steps=3)
+    assert e.value.status == 400 and e.value.pointer == "/dt"
+    with pytest.raises(chaindyn.ProblemError) as e:
+        client.simulation("0123456789abcdef")
+    assert e.value.status == 404
+
+
+def test_async_job(client):
+    """Issue 12's jobs: 202 + Location, status/progress, wait, cancel (DELETE) then 404."""
+    sim = client.simulate("panda", [0, -0.5, 0, -2, 0, 1.6, 0.8, 0.02, 0.02], dt=0.001, steps=20000,
+                          integrator="rk4", wait=False)
+    if not sim.asynchronous:
+        assert sim.ok and len(sim.t) == 20001  # the synchronous answer the client fell back to
+        pytest.skip("this server has no asynchronous jobs yet (issue 12): it answered the simulation "
+                    "synchronously, so status/progress/wait/cancel cannot be exercised")
+    assert sim.status() in ("queued", "running", "done")
+    assert 0.0 <= sim.progress <= 1.0
+    sim.wait(timeout=120)
+    assert sim.status() == "done" and sim.progress == 1.0 and len(sim.t) == 20001
+    job = client.simulate("panda", [0, -0.5, 0, -2, 0, 1.6, 0.8, 0.02, 0.02], dt=0.0001, steps=400000,
+                          integrator="rk4", wait=False)
+    job.cancel()
+    with pytest.raises(chaindyn.ProblemError) as e:
+        job.status()
+    assert e.value.status == 404
+
+
+def test_simulation_list_and_delete(client):
+    sim = client.simulate("planar_2r", [0.1, 0.2], dt=0.01, steps=3)
+    try:
+        listed = client.simulations(limit=50)
+    except chaindyn.ProblemError as e:
+        if e.status in (404, 405):
+            pytest.skip(f"this server has no GET /simulations yet (issue 12): {e.status} {e.detail}")
+        raise
+    assert sim.id in [s["id"] for s in listed]
+    client.delete_simulation(sim.id)
+    with pytest.raises(chaindyn.ProblemError) as e:
+        client.simulation(sim.id)
+    assert e.value.status == 404

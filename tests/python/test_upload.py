@@ -1,0 +1,108 @@
+"""upload_robot with a real description package (Kinova Gen3: package:// URIs, STL meshes)."""
+import shutil
+
+import numpy as np
+import pytest
+
+import chaindyn
+from chaindyn import packages
+
+from conftest import ROOT
+from test_client import png_size
+
+KORTEX = ROOT / "tests" / "data" / "realworld" / "kortex_description"
+GEN3 = KORTEX / "arms" / "gen3" / "7dof" / "urdf" / "GEN3-7DOF-NOVISION_FOR_URDF_ARM_V12.urdf"
+
+
+def test_finds_package_meshes_by_package_xml():
+    text, refs = packages.find_meshes(GEN3)
+    assert len(refs) == 8  # distinct visual meshes; the base and the 7 links
+    for r in refs:
+        assert r.uri.startswith("package://kortex_description/arms/gen3/7dof/meshes/")
+        assert r.path is not None and r.path.is_file() and r.package == "kortex_description"
+        assert r.path.resolve() == (KORTEX / r.package_rel).resolve()
+    both = packages.mesh_uris(text, include_collision=True)
+    assert set(both) == {r.uri for r in refs}
+
+
+def test_package_dirs_and_uri_forms(tmp_path):
+    pkg = tmp_path / "src" / "some_folder"
+    (pkg / "meshes").mkdir(parents=True)
+    (pkg / "package.xml").write_text("<package><name>my_pkg</name></package>")
+    (pkg / "meshes" / "a.stl").write_bytes(b"solid a\nendsolid a\n")
+    urdf_dir = tmp_path / "elsewhere"
+    urdf_dir.mkdir()
+    (urdf_dir / "b.stl").write_bytes(b"solid b\nendsolid b\n")
+    for uri in ("package://my_pkg/meshes/a.stl", "package:///my_pkg/meshes/a.stl"):
+        assert packages.resolve(uri, urdf_dir).path is None  # not above the URDF
+        for dirs in ([tmp_path / "src"], [pkg], {"my_pkg": pkg}):
+            assert packages.resolve(uri, urdf_dir, dirs).path == pkg / "meshes" / "a.stl"
+    assert packages.resolve("b.stl", urdf_dir).path == urdf_dir / "b.stl"
+    assert packages.resolve("file://b.stl", urdf_dir).path == urdf_dir / "b.stl"
+    assert packages.resolve(f"file://{urdf_dir}/b.stl", tmp_path).path == urdf_dir / "b.stl"
+    assert packages.resolve("http://x/b.stl", urdf_dir).path is None
+
+
+def test_rewrite_keeps_everything_else():
+    text = GEN3.read_text()
+    _, refs = packages.find_meshes(GEN3)
+    names = packages.relative_names(refs)
+    out = packages.rewrite_uris(text, names)
+    assert "package://" not in out
+    assert out.replace("arms/gen3/7dof/meshes/", "package://kortex_description/arms/gen3/7dof/meshes/") == text
+
+
+def test_upload_gen3_then_compute_render_delete(client):
+    d = client.upload_robot("gen3_py", GEN3)
+    assert d["name"] == "gen3_py" and d["dof"] == 7 and d["source"] == "uploaded"
+    assert not [w for w in d["warnings"] if "not found" in str(w)], d["warnings"]
+    assert len(d["meshes"]) == 8
+    assert "gen3_py" in [r["name"] for r in client.robots()]
+    assert client.robot("gen3_py")["dof"] == 7
+    q = [0, 0.26, 3.14, -2.27, 0, 0.96, 1.57]
+    tau = client.inverse_dynamics("gen3_py", q, np.zeros(7), np.zeros(7))
+    g = client.bias_forces("gen3_py", q, np.zeros(7)).g
+    np.testing.assert_allclose(tau, g, rtol=1e-9, atol=1e-9)
+    png = client.render("gen3_py", q, width=200, height=150)
+    assert png_size(png) == (200, 150)
+    # The meshes are drawn: the picture differs from the same robot without them.
+    bare = GEN3.read_text()
+    without = client.render({"urdf": _strip_meshes(bare)}, q, width=200, height=150)
+    assert without != png
+    with pytest.raises(chaindyn.ProblemError) as e:
+        client.upload_robot("gen3_py", GEN3)
+    assert e.value.status == 409
+    client.delete_robot("gen3_py")
+    assert "gen3_py" not in [r["name"] for r in client.robots()]
+    with pytest.raises(chaindyn.ProblemError) as e:
+        client.robot("gen3_py")
+    assert e.value.status == 404
+
+
+def _strip_meshes(text):
+    import re
+    return re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
+
+
+def test_upload_copied_package_with_package_dirs(client, tmp_path):
+    """The URDF outside its package (package_dirs finds the package by its package.xml)."""
+    pkg = tmp_path / "ws" / "kinova"  # folder name differs from the package name
+    shutil.copytree(KORTEX / "arms", pkg / "arms")
+    shutil.copy(KORTEX / "package.xml", pkg / "package.xml")
+    urdf = tmp_path / "gen3.urdf"
+    shutil.copy(GEN3, urdf)
+    with pytest.raises(FileNotFoundError) as e:
+        client.upload_robot("gen3_dirs", urdf)
+    assert "package_dirs" in str(e.value)
+    d = client.upload_robot("gen3_dirs", urdf, package_dirs=[tmp_path / "ws"])
+    assert len(d["meshes"]) == 8 and not [w for w in d["warnings"] if "not found" in str(w)]
+    client.delete_robot("gen3_dirs")
+
+
+def test_upload_bad_urdf_is_a_problem(client, tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text('<robot name="x"><link name="a"/><joint name="j" type="revolute"><parent link="a"/>'
+                   '<child link="b"/></joint></robot>')
+    with pytest.raises(chaindyn.ProblemError) as e:
+        client.upload_robot("bad_py", bad)
+    assert e.value.status == 400 and "URDF" in e.value.detail
