@@ -136,8 +136,10 @@ def test_problem_error_fields(any_client):
         any_client.mass_matrix("no_such_robot", [0])
     assert e.value.status == 404 and e.value.pointer == "/robot"
     with pytest.raises(chaindyn.ProblemError) as e:
-        any_client.inverse_dynamics("ur5", np.zeros((2, 6)), np.zeros((2, 6)), np.array([[0] * 6, [0] * 5]))
-    assert e.value.status == 400 and e.value.pointer == "/states/1/qdd"
+        any_client.inverse_kinematics("ur5", np.array([np.eye(4), 2 * np.eye(4)]))  # not a rigid transform
+    assert e.value.status == 400 and e.value.pointer == "/states/1/target/3"
+    with pytest.raises(ValueError):  # caught here: 2 states of q, 3 of qd
+        any_client.inverse_dynamics("ur5", np.zeros((2, 6)), np.zeros((3, 6)), np.zeros(6))
 
 
 def test_method_choice(client):

@@ -1,4 +1,6 @@
 """upload_robot with a real description package (Kinova Gen3: package:// URIs, STL meshes)."""
+import email.parser
+import email.policy
 import shutil
 
 import numpy as np
@@ -65,10 +67,6 @@ def test_upload_gen3_then_compute_render_delete(client):
     np.testing.assert_allclose(tau, g, rtol=1e-9, atol=1e-9)
     png = client.render("gen3_py", q, width=200, height=150)
     assert png_size(png) == (200, 150)
-    # The meshes are drawn: the picture differs from the same robot without them.
-    bare = GEN3.read_text()
-    without = client.render({"urdf": _strip_meshes(bare)}, q, width=200, height=150)
-    assert without != png
     with pytest.raises(chaindyn.ProblemError) as e:
         client.upload_robot("gen3_py", GEN3)
     assert e.value.status == 409
@@ -79,9 +77,57 @@ def test_upload_gen3_then_compute_render_delete(client):
     assert e.value.status == 404
 
 
-def _strip_meshes(text):
-    import re
-    return re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
+def parts(body, content_type):
+    """The multipart body's parts as [(name, filename, bytes)], read by the standard library's parser."""
+    msg = email.parser.BytesParser(policy=email.policy.HTTP).parsebytes(
+        b"Content-Type: " + content_type.encode() + b"\r\n\r\n" + body)
+    return [(p.get_param("name", header="content-disposition"), p.get_filename(), p.get_payload(decode=True))
+            for p in msg.iter_parts()]
+
+
+def test_upload_sends_the_urdf_strings_then_what_the_server_takes(client, monkeypatch):
+    """Issue 11's contract: parts named exactly as the URDF writes; today's server: relative paths."""
+    sent = []
+    real = client._t.request
+
+    def spy(method, path, body=None, content_type=None, **kw):
+        try:
+            r = real(method, path, body=body, content_type=content_type, **kw)
+            sent.append((method, path, body, content_type, r.status))
+            return r
+        except chaindyn.ProblemError as e:
+            sent.append((method, path, body, content_type, e))
+            raise
+    monkeypatch.setattr(client._t, "request", spy)
+    _, refs = packages.find_meshes(GEN3)
+    d = client.upload_robot("gen3_spy", GEN3)
+    first = parts(sent[0][2], sent[0][3])
+    assert first[0][0] == "urdf" and first[0][2] == GEN3.read_bytes()  # the URDF untouched
+    assert [(n, f) for n, f, _ in first[1:]] == [("mesh", r.uri) for r in refs]
+    assert all(data == r.path.read_bytes() for (_, _, data), r in zip(first[1:], refs))
+    if isinstance(sent[0][4], chaindyn.ProblemError):  # a server before issue 11's URI-named parts
+        assert sent[0][4].status == 400 and "safe relative path" in sent[0][4].detail
+        second = parts(sent[1][2], sent[1][3])
+        assert [f for _, f, _ in second[1:]] == [r.package_rel for r in refs]
+        assert second[0][2].decode() == GEN3.read_bytes().decode().replace("package://kortex_description/", "")
+        assert len(sent) == 2 and sent[1][4] == 201
+    else:
+        assert len(sent) == 1 and sent[0][4] == 201
+    assert len(d["meshes"]) == 8 and not [w for w in d["warnings"] if "not found" in str(w)]
+    client.delete_robot("gen3_spy")
+
+
+def test_upload_allow_missing_meshes(client, tmp_path):
+    urdf = tmp_path / "gen3.urdf"  # no package.xml around it: the meshes cannot be found
+    shutil.copy(GEN3, urdf)
+    d = client.upload_robot("gen3_bare", urdf, allow_missing=True)
+    assert d["dof"] == 7 and len([w for w in d["warnings"] if "not found" in str(w)]) == 8
+    q = [0, 0.26, 3.14, -2.27, 0, 0.96, 1.57]
+    client.upload_robot("gen3_full", GEN3)
+    # The meshes are drawn: the picture differs from the same robot without them.
+    assert client.render("gen3_bare", q, width=120, height=90) != client.render("gen3_full", q, width=120, height=90)
+    client.delete_robot("gen3_bare")
+    client.delete_robot("gen3_full")
 
 
 def test_upload_copied_package_with_package_dirs(client, tmp_path):

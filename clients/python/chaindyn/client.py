@@ -1,7 +1,6 @@
 """chaindyn.Client: one method per route of the chaindyn HTTP API, numpy in and out."""
 from __future__ import annotations
 
-import json
 from collections import namedtuple
 from pathlib import Path
 
@@ -78,7 +77,7 @@ class Client:
     def _doc(self, method, path, doc=None, query=None):
         return self.request(method, path, doc, query).document()
 
-    def _query(self, path, top, states, per_state_keys):
+    def _query(self, path, top, states):
         """POST one state (states is a dict) or a batch (a list of dicts): the answer(s)."""
         if isinstance(states, dict):
             return self._doc("POST", path, _drop_none({**top, **states}))
@@ -87,7 +86,7 @@ class Client:
         return self._doc("POST", path, body)["results"]
 
     @staticmethod
-    def _states(arrays, n_fields=None):
+    def _states(arrays):
         """{name: array}: one dict (all 1-D) or a list of dicts (2-D rows; 1-D broadcast)."""
         arrays = {k: (None if v is None else _vec(v, k)) for k, v in arrays.items()}
         batch = [a.shape[0] for a in arrays.values() if a is not None and a.ndim == 2]
@@ -119,7 +118,7 @@ class Client:
         st = self._states({"q": q, "qd": qd, "qdd": qdd, **({"f_tip": f} if per_state else {})})
         top = {"robot": _robot(robot), "gravity": _list(gravity), "tip_frame": tip_frame,
                "f_tip": None if per_state else _list(f), "explain": True if explain else None}
-        ans = self._query("/inverse-dynamics", top, st, None)
+        ans = self._query("/inverse-dynamics", top, st)
         if isinstance(ans, dict):
             tau = np.asarray(ans["tau"], dtype=float)
             return (tau, _links(ans.get("links", []))) if explain else tau
@@ -130,7 +129,7 @@ class Client:
         """M(q), (n, n) or (N, n, n). method: "crba" (the server's default) or "newton_euler"."""
         st = self._states({"q": q})
         top = {"robot": _robot(robot), "method": None if method == "crba" else method}
-        ans = self._query("/mass-matrix", top, st, None)
+        ans = self._query("/mass-matrix", top, st)
         return _stack(ans, "mass_matrix")
 
     def forward_dynamics(self, robot, q, qd, tau, f_tip=None, gravity=None, tip_frame=None, method="aba"):
@@ -140,7 +139,7 @@ class Client:
         st = self._states({"q": q, "qd": qd, "tau": tau, **({"f_tip": f} if per_state else {})})
         top = {"robot": _robot(robot), "gravity": _list(gravity), "tip_frame": tip_frame,
                "f_tip": None if per_state else _list(f), "method": None if method == "aba" else method}
-        return _stack(self._query("/forward-dynamics", top, st, None), "qdd")
+        return _stack(self._query("/forward-dynamics", top, st), "qdd")
 
     def bias_forces(self, robot, q, qd, f_tip=None, gravity=None, tip_frame=None):
         """BiasForces(c, g, jt_f), each (n,) or (N, n)."""
@@ -149,19 +148,19 @@ class Client:
         st = self._states({"q": q, "qd": qd, **({"f_tip": f} if per_state else {})})
         top = {"robot": _robot(robot), "gravity": _list(gravity), "tip_frame": tip_frame,
                "f_tip": None if per_state else _list(f)}
-        ans = self._query("/bias-forces", top, st, None)
+        ans = self._query("/bias-forces", top, st)
         return BiasForces(_stack(ans, "c"), _stack(ans, "g"), _stack(ans, "jt_f"))
 
     # ---- kinematics -----------------------------------------------------------------------
     def forward_kinematics(self, robot, q, frame=None):
         """T_{0,frame}(q): (4, 4) or (N, 4, 4). frame: default the robot's tip."""
         top = {"robot": _robot(robot), "frame": frame}
-        return _stack(self._query("/forward-kinematics", top, self._states({"q": q}), None), "transform")
+        return _stack(self._query("/forward-kinematics", top, self._states({"q": q})), "transform")
 
     def jacobian(self, robot, q, frame=None, kind="space"):
         """J (6, n) or (N, 6, n), rows angular first. kind: "space" (V_s = J_s qd) or "body"."""
         top = {"robot": _robot(robot), "frame": frame, "kind": kind}
-        return _stack(self._query("/jacobian", top, self._states({"q": q}), None), "jacobian")
+        return _stack(self._query("/jacobian", top, self._states({"q": q})), "jacobian")
 
     def inverse_kinematics(self, robot, target, q0=None, frame=None, kind=None, eomg=None, ev=None,
                            max_iterations=None, damping=None, clamp_to_limits=None):
@@ -179,7 +178,7 @@ class Client:
             st = [{"target": T[k].tolist(), "q0": None if q0a is None else q0a[k].tolist()} for k in range(T.shape[0])]
         else:
             raise ValueError("target must be (4, 4) or (N, 4, 4)")
-        ans = self._query("/inverse-kinematics", top, st, None)
+        ans = self._query("/inverse-kinematics", top, st)
         if isinstance(ans, dict):
             return IKResult(np.asarray(ans["q"], dtype=float), bool(ans["success"]), int(ans["iterations"]),
                             float(ans["error_omega"]), float(ans["error_v"]), ans.get("frame"))

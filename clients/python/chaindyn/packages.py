@@ -117,7 +117,7 @@ def resolve(uri, urdf_dir, package_dirs=None):
 def find_meshes(urdf_path, package_dirs=None, include_collision=False):
     """(urdf text, [MeshRef]) for the URDF file at urdf_path."""
     urdf_path = Path(urdf_path)
-    text = urdf_path.read_text(encoding="utf-8")
+    text = urdf_path.read_bytes().decode("utf-8")  # as it is: no newline translation
     refs = [resolve(u, urdf_path.resolve().parent, package_dirs) for u in mesh_uris(text, include_collision)]
     return text, refs
 
