@@ -21,6 +21,7 @@ BUILD_PKGS=(
   clang libclang-rt-14-dev
   wrk
   nginx debootstrap python3
+  python3-numpy python3-pytest python3-cbor2 python3-setuptools python3-pip python3-venv
 )
 # What the chaindyn-server binary needs at run time (the Dockerfile's runtime stage; proven
 # by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm). curl: HEALTHCHECK.
