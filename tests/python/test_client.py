@@ -180,3 +180,19 @@ def test_connection_survives_server_idle_close(tmp_path):
         c.close()
     finally:
         s.stop()
+
+
+def test_api_key(tmp_path):
+    from conftest import Server
+    s = Server(tmp_path, "--api-key", "s3cret-key")
+    try:
+        with chaindyn.Client(s.url, api_key="s3cret-key") as c:
+            np.testing.assert_allclose(c.inverse_dynamics("mr_example", **MR), MR_TAU, atol=5e-8)
+        with chaindyn.Client(s.url) as c, pytest.raises(chaindyn.ProblemError) as e:
+            c.robots()
+        assert e.value.status == 401
+        with chaindyn.Client(s.url, api_key="wrong") as c, pytest.raises(chaindyn.ProblemError) as e:
+            c.robots()
+        assert e.value.status == 401
+    finally:
+        s.stop()

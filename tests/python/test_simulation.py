@@ -93,3 +93,12 @@ def test_simulation_list_and_delete(client):
     with pytest.raises(chaindyn.ProblemError) as e:
         client.simulation(sim.id)
     assert e.value.status == 404
+
+
+def test_fields_selects_arrays(client):
+    sim = client.simulate("planar_2r", [0.1, 0.2], dt=0.01, steps=4)
+    part = client.simulation(sim.id, fields=["t", "q"])
+    assert np.array_equal(part.t, sim.t) and np.array_equal(part.q, sim.q)
+    if part.qd is not None:
+        pytest.skip("this server sends every array whatever ?fields= says (issue 12 adds the selection)")
+    assert part.tau is None and part.energy is None

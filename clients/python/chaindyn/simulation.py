@@ -30,7 +30,9 @@ class Simulation:
         self._client = client
         self.asynchronous = asynchronous
         self.id = doc.get("id")
-        self.url = doc.get("url") or location or f"/simulations/{self.id}"
+        url = doc.get("url") or location or f"/simulations/{self.id}"
+        # The server gives paths; an absolute URL (a proxy's Location) is taken as its path.
+        self.url = "/" + url.split("://", 1)[1].split("/", 1)[1] if "://" in url else url
         self.progress = 1.0 if not asynchronous else float(doc.get("progress", 0.0) or 0.0)
         self._status = doc.get("status", "done" if not asynchronous else "queued")
         self._load(doc)
@@ -59,6 +61,7 @@ class Simulation:
         """Asks the server; when the job is done, the result is loaded. Returns the status."""
         doc = self._client._doc("GET", self.url)
         self._status = doc.get("status", "done")
+        self.reason = doc.get("reason") or doc.get("message")
         if "progress" in doc:
             self.progress = float(doc["progress"])
         if self._status == "done":
@@ -75,7 +78,8 @@ class Simulation:
             time.sleep(poll)
             self.status()
         if self._status in ("failed", "cancelled"):
-            raise RuntimeError(f"simulation {self.id} {self._status}")
+            why = f": {self.reason}" if getattr(self, "reason", None) else ""
+            raise RuntimeError(f"simulation {self.id} {self._status}{why}")
         return self
 
     def cancel(self):
