@@ -152,3 +152,48 @@ def test_upload_bad_urdf_is_a_problem(client, tmp_path):
     with pytest.raises(chaindyn.ProblemError) as e:
         client.upload_robot("bad_py", bad)
     assert e.value.status == 400 and "URDF" in e.value.detail
+
+
+def test_relative_names_for_servers_before_uri_parts(tmp_path):
+    refs = [packages.MeshRef("package://a/m/x.stl", tmp_path, "a", "m/x.stl"),
+            packages.MeshRef("package://b/m/x.stl", tmp_path, "b", "m/x.stl"),
+            packages.MeshRef("meshes/y.obj", tmp_path, None, None),
+            packages.MeshRef("../meshes/z.stl", tmp_path, None, None),
+            packages.MeshRef("file:///abs/w.STL", tmp_path, None, None)]
+    assert packages.relative_names(refs) == {
+        "package://a/m/x.stl": "a/m/x.stl", "package://b/m/x.stl": "b/m/x.stl", "meshes/y.obj": "meshes/y.obj",
+        "../meshes/z.stl": "_files/3/z.stl", "file:///abs/w.STL": "_files/4/w.STL"}
+    assert packages.relative_names(refs[:1]) == {"package://a/m/x.stl": "m/x.stl"}
+    text = '<robot><link name="l"><visual><geometry><mesh filename=\'../meshes/z.stl\' scale="1 1 1"/>' \
+           '</geometry></visual></link></robot>'
+    assert packages.rewrite_uris(text, {"../meshes/z.stl": "_files/3/z.stl"}) == text.replace("../meshes", "_files/3")
+
+
+STL = b"""solid t
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 0.1 0 0
+vertex 0 0.1 0
+endloop
+endfacet
+endsolid t
+"""
+
+
+def test_upload_relative_meshes_one_request(client, tmp_path, monkeypatch):
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "tri.stl").write_bytes(STL)
+    urdf = tmp_path / "one.urdf"
+    urdf.write_text('<robot name="one"><link name="base"/><link name="arm"><inertial><mass value="1"/>'
+                    '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>'
+                    '<visual><geometry><mesh filename="meshes/tri.stl"/></geometry></visual></link>'
+                    '<joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>'
+                    '<limit lower="-3" upper="3" effort="10" velocity="1"/></joint></robot>')
+    calls = []
+    real = client._t.request
+    monkeypatch.setattr(client._t, "request", lambda *a, **k: calls.append(a) or real(*a, **k))
+    d = client.upload_robot("one_py", urdf)
+    assert len(calls) == 1 and d["dof"] == 1 and d["meshes"] == ["tri.stl"] and d["warnings"] == []
+    assert client.robot_urdf("one_py") == urdf.read_text()
+    client.delete_robot("one_py")
