@@ -196,3 +196,16 @@ def test_api_key(tmp_path):
         assert e.value.status == 401
     finally:
         s.stop()
+
+
+def test_every_route_has_a_method(client):
+    ops = {f"{m.upper()} {p}" for p, item in client.openapi()["paths"].items() for m in item
+           if m in ("get", "post", "put", "delete", "patch")}
+    from chaindyn.client import ROUTES
+    assert ops, "the server's openapi lists no operations"
+    missing = sorted(ops - ROUTES.keys())
+    assert not missing, f"routes of the server without a client method: {missing}"
+    for op, name in ROUTES.items():
+        if name:
+            owner, _, attr = name.rpartition(".")
+            assert hasattr(chaindyn.Simulation if owner else chaindyn.Client, attr) or attr == "view_url", op

@@ -324,3 +324,33 @@ def _stack(ans, key):
 
 def _links(links):
     return [{k: (np.asarray(v, dtype=float) if isinstance(v, list) else v) for k, v in l.items()} for l in links]
+
+
+# Every route of the API and the method that calls it (tests/python check this against the
+# server's /openapi.json, so a route the server adds fails the tests until the client has it).
+ROUTES = {
+    "GET /": None,  # the HTML index of the endpoints, for people
+    "GET /healthz": "healthz",
+    "GET /metrics": None,  # Prometheus text, for the scraper
+    "GET /openapi.json": "openapi",
+    "GET /robots": "robots",
+    "POST /robots": "upload_robot",
+    "GET /robots/{name}": "robot",
+    "DELETE /robots/{name}": "delete_robot",
+    "GET /robots/{name}/urdf": "robot_urdf",
+    "POST /inverse-dynamics": "inverse_dynamics",
+    "POST /mass-matrix": "mass_matrix",
+    "POST /forward-dynamics": "forward_dynamics",
+    "POST /bias-forces": "bias_forces",
+    "POST /forward-kinematics": "forward_kinematics",
+    "POST /jacobian": "jacobian",
+    "POST /inverse-kinematics": "inverse_kinematics",
+    "POST /simulate": "simulate",
+    "GET /simulations": "simulations",
+    "GET /simulations/{id}": "simulation",
+    "DELETE /simulations/{id}": "delete_simulation",
+    "GET /simulations/{id}/frames/{k}.png": "Simulation.frame",
+    "GET /simulations/{id}/plot.svg": "Simulation.plot_svg",
+    "GET /simulations/{id}/view": "Simulation.view_url",
+    "POST /render": "render",
+}
