@@ -73,6 +73,9 @@ def main(argv=None):
     except ProblemError as e:
         print(f"chaindyn: {e}", file=sys.stderr)
         return 1
+    except ConnectionError as e:
+        print(f"chaindyn: cannot reach {client.url}: {e}", file=sys.stderr)
+        return 2
     except (OSError, ValueError) as e:
         print(f"chaindyn: {e}", file=sys.stderr)
         return 2
