@@ -3,7 +3,7 @@
 find_package(nlohmann_json 3.11 REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
-file(GLOB API_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+file(GLOB API_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/endpoints/*.cpp)
 add_library(chaindyn_api ${API_SOURCES})
 add_library(chaindyn::api ALIAS chaindyn_api)
 target_include_directories(chaindyn_api PUBLIC ${PROJECT_SOURCE_DIR})

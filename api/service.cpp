@@ -1,4 +1,4 @@
-// chaindyn/api/service.cpp — route table, dispatcher, content negotiation, error mapping,
+// chaindyn/api/service.cpp — dispatcher, content negotiation, error mapping,
 // access log and metrics.
 #include "api/service.hpp"
 
@@ -6,12 +6,11 @@
 #include <strings.h>
 #include <unistd.h>
 
-#include <httplib.h>  // after Eigen (service.hpp): <resolv.h> defines a macro _res
-
 #include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "api/http.hpp"
 #include "api/problem.hpp"
 #include "api/request.hpp"
 #include "api/store.hpp"
@@ -19,34 +18,6 @@
 #include "render/renderer.hpp"
 
 namespace chaindyn::api {
-
-const std::vector<Route>& Routes() {
-  static const std::vector<Route> routes = {
-      {"GET", "/", handlers::Index, "this page: the endpoints with a curl example each"},
-      {"GET", "/healthz", handlers::Healthz, "liveness and readiness"},
-      {"GET", "/metrics", handlers::Metrics, "Prometheus metrics"},
-      {"GET", "/openapi.json", handlers::OpenApi, "the OpenAPI 3.1 document of this API"},
-      {"GET", "/robots", handlers::ListRobots, "list the robots"},
-      {"POST", "/robots", handlers::UploadRobot, "upload a URDF (?name=NAME), with meshes as multipart parts"},
-      {"GET", "/robots/{name}", handlers::GetRobot, "describe a robot: joints, links, frames, mass, meshes"},
-      {"DELETE", "/robots/{name}", handlers::DeleteRobot, "delete an uploaded robot"},
-      {"GET", "/robots/{name}/urdf", handlers::GetRobotUrdf, "the robot's URDF text"},
-      {"POST", "/inverse-dynamics", handlers::InverseDynamics, "tau = M(q) qdd + c(q, qd) + g(q) + J^T F_tip"},
-      {"POST", "/mass-matrix", handlers::MassMatrix, "the mass matrix M(q)"},
-      {"POST", "/forward-dynamics", handlers::ForwardDynamics, "qdd = M(q)^-1 (tau - c - g - J^T F_tip)"},
-      {"POST", "/bias-forces", handlers::BiasForces, "c(q, qd), g(q) and J^T(q) F_tip separately"},
-      {"POST", "/forward-kinematics", handlers::ForwardKinematics, "the 4x4 pose of a frame in the base frame"},
-      {"POST", "/jacobian", handlers::Jacobian, "the space or body Jacobian (6 x n, angular rows first)"},
-      {"POST", "/inverse-kinematics", handlers::InverseKinematics, "joint angles that reach a target pose"},
-      {"POST", "/simulate", handlers::Simulate, "integrate the forward dynamics in time"},
-      {"GET", "/simulations/{id}", handlers::GetSimulation, "a stored simulation result"},
-      {"GET", "/simulations/{id}/frames/{k}.png", handlers::GetFrame, "frame k of a simulation (PNG)"},
-      {"GET", "/simulations/{id}/plot.svg", handlers::GetPlot, "joint angles, torques and energy against time"},
-      {"GET", "/simulations/{id}/view", handlers::GetView, "an HTML page playing the frames beside the plot"},
-      {"POST", "/render", handlers::Render, "render the robot at q (PNG)"},
-  };
-  return routes;
-}
 
 namespace {
 

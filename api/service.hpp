@@ -2,14 +2,13 @@
 //
 // Service owns the robots, the result store and the metrics; Attach() installs it on an
 // httplib::Server (limits, timeouts, TCP_NODELAY, keep-alive, logger, exception handler).
-// Every route is one row of Routes(): the dispatcher, the OpenAPI document and its test all
-// read that table. Handlers are thin: read the request (api/request.hpp), call core,
+// Every route is one Route of Routes() (api/route.hpp, defined by family in api/endpoints/):
+// the dispatcher, the OpenAPI document, the index page and their tests all read that table.
+// Handlers are thin: read the request into a typed struct (api/request.hpp), call core,
 // write the answer (api/writer.hpp).
 #pragma once
 
-#include <chrono>
 #include <memory>
-#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -17,55 +16,15 @@
 #include "api/limits.hpp"
 #include "api/metrics.hpp"
 #include "api/robots.hpp"
-#include "api/value.hpp"
-#include "api/writer.hpp"
+#include "api/route.hpp"
 
 namespace httplib {
 class Server;
-struct Request;
-struct Response;
 }  // namespace httplib
 
 namespace chaindyn::api {
 
-class Service;
 class ResultStore;
-
-// One request being answered.
-struct Call {
-  Call(const httplib::Request& rq, httplib::Response& rs, Service& sv) : req(rq), res(rs), service(sv) {}
-  const httplib::Request& req;
-  httplib::Response& res;
-  Service& service;
-  std::vector<std::string> params;  // path parameters, in template order
-  Format out = Format::kJson;       // from Accept
-  std::chrono::steady_clock::time_point deadline;
-
-  // The decoded body (JSON, CBOR or MessagePack by Content-Type). Throws 400/415.
-  const Value& Body();
-  // Sends what the writer holds (its content type) with `status`.
-  void Reply(Writer& w, int status = 200);
-  void ReplyText(std::string body, const char* content_type, int status = 200);
-  // A writer in the negotiated format, with room reserved.
-  Writer MakeWriter(std::size_t reserve = 512) const { return Writer(out, reserve); }
-  // Throws 503 "timeout" once the compute deadline has passed.
-  void CheckDeadline() const;
-
- private:
-  std::optional<Document> doc_;
-};
-
-using Handler = void (*)(Call&);
-
-struct Route {
-  const char* method;   // "GET", "POST", "DELETE"
-  const char* path;     // OpenAPI path template, e.g. "/simulations/{id}/frames/{k}.png"
-  Handler handler;
-  const char* summary;  // one line, also on GET /
-};
-
-// Every route of the API (the one place that registers them).
-const std::vector<Route>& Routes();
 
 class Service {
  public:
@@ -101,34 +60,5 @@ class Service {
 // The problem document for an ApiError, written into res.
 class ApiError;
 void SetProblem(httplib::Response& res, const ApiError& e, std::string_view instance = {});
-
-// Route handlers (each in its own handlers_*.cpp).
-namespace handlers {
-void Index(Call&);
-void Healthz(Call&);
-void Metrics(Call&);
-void OpenApi(Call&);
-void ListRobots(Call&);
-void GetRobot(Call&);
-void GetRobotUrdf(Call&);
-void UploadRobot(Call&);
-void DeleteRobot(Call&);
-void InverseDynamics(Call&);
-void MassMatrix(Call&);
-void ForwardDynamics(Call&);
-void BiasForces(Call&);
-void ForwardKinematics(Call&);
-void Jacobian(Call&);
-void InverseKinematics(Call&);
-void Simulate(Call&);
-void GetSimulation(Call&);
-void GetFrame(Call&);
-void GetPlot(Call&);
-void GetView(Call&);
-void Render(Call&);
-}  // namespace handlers
-
-// The OpenAPI 3.1 document (api/openapi.cpp).
-std::string OpenApiJson(const Options& options);
 
 }  // namespace chaindyn::api

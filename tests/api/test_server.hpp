@@ -1,9 +1,7 @@
 // A real chaindyn server on a free loopback port, for the integration tests.
 #pragma once
 
-#include "api/service.hpp"  // first: Eigen before httplib (<resolv.h> defines _res)
-
-#include <httplib.h>
+#include "api/http.hpp"
 
 #include <chrono>
 #include <filesystem>

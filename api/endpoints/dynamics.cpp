@@ -1,7 +1,10 @@
-// chaindyn/api/handlers_dynamics.cpp — the query endpoints: thin glue from request fields to
-// the book's algorithms in core/ and back.
+// chaindyn/api/endpoints/dynamics.cpp — the query endpoints: thin glue from request fields to
+// the book's algorithms in core/ and back. Each takes one state at the top level or a batch
+// under "states" (RunStates, api/query.hpp).
 #include <cmath>
 
+#include "api/endpoints/families.hpp"
+#include "api/openapi.hpp"
 #include "api/query.hpp"
 #include "core/bias_forces.hpp"
 #include "core/forward_dynamics.hpp"
@@ -11,35 +14,11 @@
 #include "core/jacobian.hpp"
 #include "core/mass_matrix.hpp"
 
-namespace chaindyn::api {
-
-std::string ArgumentPointer(const std::string& prefix, const std::string& argument) {
-  std::string field = argument;
-  if (field == "T_target" || field == "T") field = "target";
-  else if (field == "thetalist") field = "q";
-  return prefix + "/" + PointerToken(field);
-}
-
-Query ReadQuery(Call& call, ObjectReader& top, bool with_loads) {
-  Query qr;
-  qr.robot = call.service.ResolveRobot(top.Get("robot"), "/robot");
-  qr.model = &qr.robot->robot->model;
-  qr.loads = Loads::Of(*qr.model);
-  if (!with_loads) return qr;
-  if (const Value* g = top.Get("gravity")) qr.loads.gravity = ReadVector3(*g, "/gravity", "gravity");
-  if (const Value* f = top.Get("f_tip")) qr.loads.f_tip = ReadVector6(*f, "/f_tip", "f_tip");
-  if (const Value* t = top.Get("tip_frame")) {
-    if (!t->is_string()) throw Invalid("/tip_frame", "tip_frame must be a frame name (string)");
-    const int idx = qr.model->FindFrame(std::string(t->str()));
-    if (idx < 0)
-      throw Invalid("/tip_frame", "no frame called \"" + std::string(t->str()) + "\" (GET /robots/" +
-                                      qr.robot->name + " lists the frames)");
-    qr.loads.tip_frame = idx;
-  }
-  return qr;
-}
+namespace chaindyn::api::endpoints {
 
 namespace {
+
+using namespace openapi;
 
 int dof(const Query& q) { return q.model->dof(); }
 
@@ -117,17 +96,12 @@ Matrix4d ReadTransform(const Value& v, const std::string& pointer) {
   return T;
 }
 
-}  // namespace
-
-namespace handlers {
-
 void InverseDynamics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, true);
   const bool explain = top.Bool("explain", false);
   // "explain" writes every term of the recursion, ~1.3 KB per body and state (a 9-joint Panda:
-  // 11.5 KB per state). A 100,000-state batch made a 12.5 MB request answer 1.16 GB after 15 s
-  // of one thread; the terms are for reading, so a batch with them is kept small.
+  // 11.5 KB per state); the terms are for reading, so a batch with them is kept small.
   constexpr std::uint32_t kMaxExplainStates = 1000;
   if (const Value* st = top.Get("states"); explain && st && st->is_array() && st->size > kMaxExplainStates)
     throw Invalid("/explain", "explain is for at most " + std::to_string(kMaxExplainStates) +
@@ -332,5 +306,132 @@ void InverseKinematics(Call& call) {
   });
 }
 
-}  // namespace handlers
-}  // namespace chaindyn::api
+json InverseDynamicsOperation(const Limits&) {
+  json common = LoadFields();
+  common["explain"] = {{"type", "boolean"}, {"description", "also return every term of the recursion per link"}};
+  const json q = JointVector("joint positions (rad | m)"), qd = JointVector("joint velocities (rad/s | m/s)");
+  const json qdd = JointVector("joint accelerations (rad/s^2 | m/s^2)");
+  const json tau = JointVector("joint torques/forces (N m | N)");
+  return {{"requestBody",
+           JsonRequestBody(QueryBody(common, {{"q", q}, {"qd", qd}, {"qdd", qdd}, {"f_tip", LoadFields()["f_tip"]}},
+                                     {"q", "qd", "qdd"}))},
+          {"responses",
+           {{"200", JsonOk(QueryAnswer(
+                        Obj({{"tau", tau}, {"links", {{"type", "array"}, {"items", Ref("LinkTerms")}}}}, {"tau"})))}}}};
+}
+
+json MassMatrixOperation(const Limits&) {
+  return {{"requestBody",
+           JsonRequestBody(QueryBody({{"robot", RobotField()}}, {{"q", JointVector("joint positions (rad | m)")}}, {"q"}))},
+          {"responses",
+           {{"200", JsonOk(QueryAnswer(Obj({{"mass_matrix", Rows("M(q), n x n, row-major")}}, {"mass_matrix"})))}}}};
+}
+
+json ForwardDynamicsOperation(const Limits&) {
+  const json q = JointVector("joint positions (rad | m)"), qd = JointVector("joint velocities (rad/s | m/s)");
+  const json tau = JointVector("joint torques/forces (N m | N)");
+  return {{"requestBody", JsonRequestBody(QueryBody(LoadFields(),
+                                                    {{"q", q}, {"qd", qd}, {"tau", tau}, {"f_tip", LoadFields()["f_tip"]}},
+                                                    {"q", "qd", "tau"}))},
+          {"responses",
+           {{"200", JsonOk(QueryAnswer(Obj({{"qdd", JointVector("joint accelerations (rad/s^2 | m/s^2)")}}, {"qdd"})))}}}};
+}
+
+json BiasForcesOperation(const Limits&) {
+  const json q = JointVector("joint positions (rad | m)"), qd = JointVector("joint velocities (rad/s | m/s)");
+  return {{"requestBody",
+           JsonRequestBody(QueryBody(LoadFields(), {{"q", q}, {"qd", qd}, {"f_tip", LoadFields()["f_tip"]}}, {"q", "qd"}))},
+          {"responses",
+           {{"200", JsonOk(QueryAnswer(Obj({{"c", Vec("c(q, qd): VelQuadraticForces")},
+                                            {"g", Vec("g(q): GravityForces")},
+                                            {"jt_f", Vec("J^T(q) F_tip: EndEffectorForces")}},
+                                           {"c", "g", "jt_f"})))}}}};
+}
+
+json ForwardKinematicsOperation(const Limits&) {
+  const json common = {{"robot", RobotField()}, {"frame", FrameField()}};
+  return {{"requestBody", JsonRequestBody(QueryBody(
+                              common, {{"q", JointVector("joint positions (rad | m)")}, {"frame", FrameField()}}, {"q"}))},
+          {"responses",
+           {{"200", JsonOk(QueryAnswer(Obj({{"frame", {{"type", "string"}}},
+                                            {"transform", Rows("4 x 4 pose T_{0,frame} in the base frame")}},
+                                           {"frame", "transform"})))}}}};
+}
+
+json JacobianOperation(const Limits&) {
+  json common = {{"robot", RobotField()}, {"frame", FrameField()}};
+  common["kind"] = {{"enum", {"space", "body"}}, {"default", "space"}};
+  return {{"requestBody", JsonRequestBody(QueryBody(
+                              common, {{"q", JointVector("joint positions (rad | m)")}, {"frame", FrameField()}}, {"q"}))},
+          {"responses",
+           {{"200", JsonOk(QueryAnswer(Obj({{"frame", {{"type", "string"}}},
+                                            {"kind", {{"type", "string"}}},
+                                            {"jacobian", Rows("6 x n; rows 0-2 angular, 3-5 linear")}},
+                                           {"jacobian"})))}}}};
+}
+
+json InverseKinematicsOperation(const Limits& l) {
+  const json q = JointVector("joint positions (rad | m)");
+  json common = {{"robot", RobotField()}, {"frame", FrameField()}};
+  common["kind"] = {{"enum", {"space", "body"}}, {"default", "body"}};
+  common["eomg"] = {{"type", "number"}, {"default", 1e-6}, {"description", "angular tolerance (rad)"}};
+  common["ev"] = {{"type", "number"}, {"default", 1e-6}, {"description", "linear tolerance (m)"}};
+  common["max_iterations"] = {{"type", "integer"}, {"default", 100}, {"maximum", l.max_ik_iterations}};
+  common["damping"] = {{"type", "number"}, {"default", 0}};
+  common["clamp_to_limits"] = {{"type", "boolean"}, {"default", false}};
+  return {{"requestBody",
+           JsonRequestBody(QueryBody(
+               common, {{"target", Rows("4 x 4 target pose of the frame")}, {"q0", q}, {"frame", FrameField()}},
+               {"target"}))},
+          {"responses",
+           {{"200", JsonOk(QueryAnswer(Obj({{"q", q},
+                                            {"success", {{"type", "boolean"}}},
+                                            {"iterations", {{"type", "integer"}}},
+                                            {"error_omega", {{"type", "number"}}},
+                                            {"error_v", {{"type", "number"}}},
+                                            {"frame", {{"type", "string"}}}},
+                                           {"q", "success"})))}}}};
+}
+
+#define CHAINDYN_JSON_POST "-H 'Content-Type: application/json' -d "
+
+const std::vector<Route>& DynamicsRoutes() {
+  static const std::vector<Route> routes = {
+      {"POST", "/inverse-dynamics", InverseDynamics, "tau = M(q) qdd + c(q, qd) + g(q) + J^T F_tip",
+       "curl BASE/inverse-dynamics " CHAINDYN_JSON_POST
+       "'{\"robot\":\"ur5\",\"q\":[0,0,0,0,0,0],\"qd\":[0,0,0,0,0,0],\"qdd\":[0,0,0,0,0,0]}'",
+       InverseDynamicsOperation},
+      {"POST", "/mass-matrix", MassMatrix, "the mass matrix M(q)",
+       "curl BASE/mass-matrix " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0.5,0,0,0,0]}'", MassMatrixOperation},
+      {"POST", "/forward-dynamics", ForwardDynamics, "qdd = M(q)^-1 (tau - c - g - J^T F_tip)",
+       "curl BASE/forward-dynamics " CHAINDYN_JSON_POST
+       "'{\"robot\":\"ur5\",\"q\":[0,0,0,0,0,0],\"qd\":[0,0,0,0,0,0],\"tau\":[0,0,0,0,0,0]}'",
+       ForwardDynamicsOperation},
+      {"POST", "/bias-forces", BiasForces, "c(q, qd), g(q) and J^T(q) F_tip separately",
+       "curl BASE/bias-forces " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0.5,0,0,0,0],\"qd\":[1,0,0,0,0,0]}'",
+       BiasForcesOperation},
+      {"POST", "/forward-kinematics", ForwardKinematics, "the 4x4 pose of a frame in the base frame",
+       "curl BASE/forward-kinematics " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0,0,0,0,0]}'",
+       ForwardKinematicsOperation},
+      {"POST", "/jacobian", Jacobian, "the space or body Jacobian (6 x n, angular rows first)",
+       "curl BASE/jacobian " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0,0,0,0,0],\"kind\":\"space\"}'",
+       JacobianOperation},
+      {"POST", "/inverse-kinematics", InverseKinematics, "joint angles that reach a target pose",
+       "curl BASE/inverse-kinematics " CHAINDYN_JSON_POST
+       "'{\"robot\":\"ur5\",\"target\":[[1,0,0,0.4],[0,1,0,0.1],[0,0,1,0.4],[0,0,0,1]],\"q0\":[0,-1,1,0,1,0]}'",
+       InverseKinematicsOperation},
+  };
+  return routes;
+}
+
+void DynamicsSchemas(json& schemas, const Limits&) {
+  schemas["LinkTerms"] = {
+      {"type", "object"},
+      {"description", "every 6-vector angular part first: twists (omega, v), wrenches (m, f)"}};
+}
+
+}  // namespace
+
+const EndpointFamily kDynamics = {"dynamics", DynamicsRoutes, DynamicsSchemas};
+
+}  // namespace chaindyn::api::endpoints

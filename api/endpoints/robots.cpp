@@ -1,17 +1,18 @@
-// chaindyn/api/handlers_robots.cpp — listing, describing, uploading and deleting robots.
+// chaindyn/api/endpoints/robots.cpp — listing, describing, uploading and deleting robots.
+#include "api/endpoints/families.hpp"
+#include "api/http.hpp"
+#include "api/openapi.hpp"
 #include "api/query.hpp"
 
-#include <httplib.h>  // after Eigen: <resolv.h> defines a macro _res that breaks Eigen
-
-#include <nlohmann/json.hpp>
-
-namespace chaindyn::api {
+namespace chaindyn::api::endpoints {
 
 namespace {
 
-nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+using namespace openapi;
 
-nlohmann::json Summary(const RobotEntry& e) {
+json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json Summary(const RobotEntry& e) {
   const Model& m = e.robot->model;
   return {{"name", e.name},
           {"dof", m.dof()},
@@ -21,10 +22,10 @@ nlohmann::json Summary(const RobotEntry& e) {
           {"url", "/robots/" + e.name}};
 }
 
-nlohmann::json Describe(const RobotEntry& e) {
+json Describe(const RobotEntry& e) {
   const urdf::Robot& r = *e.robot;
   const Model& m = r.model;
-  nlohmann::json joints = nlohmann::json::array();
+  json joints = json::array();
   for (int i = 0; i < m.dof(); ++i) {
     const Joint& j = m.joints[static_cast<std::size_t>(i)];
     const int p = m.parent[static_cast<std::size_t>(i)];
@@ -42,14 +43,14 @@ nlohmann::json Describe(const RobotEntry& e) {
                       {"damping", j.damping},
                       {"friction", j.friction}});
   }
-  nlohmann::json links = nlohmann::json::array({m.base_name});
+  json links = json::array({m.base_name});
   for (const auto& b : m.body_names) links.push_back(b);
-  nlohmann::json frames = nlohmann::json::array();
+  json frames = json::array();
   for (const auto& f : m.frames)
     frames.push_back({{"name", f.name}, {"body", f.body < 0 ? m.base_name : m.body_names[static_cast<std::size_t>(f.body)]}});
-  nlohmann::json meshes = nlohmann::json::array();
+  json meshes = json::array();
   for (const auto& p : r.meshes) meshes.push_back(p.filename().string());
-  nlohmann::json d = Summary(e);
+  json d = Summary(e);
   d["base"] = m.base_name;
   d["joints"] = joints;
   d["links"] = links;
@@ -68,12 +69,8 @@ RobotPtr Named(Call& call) {
   return r;
 }
 
-}  // namespace
-
-namespace handlers {
-
 void ListRobots(Call& call) {
-  nlohmann::json list = nlohmann::json::array();
+  json list = json::array();
   for (const RobotPtr& r : call.service.robots().List()) list.push_back(Summary(*r));
   Writer w = call.MakeWriter();
   w.Json({{"robots", list}});
@@ -141,5 +138,63 @@ void DeleteRobot(Call& call) {
   call.res.status = 204;
 }
 
-}  // namespace handlers
-}  // namespace chaindyn::api
+json RobotSchemaRef(const Limits&) { return {{"responses", {{"200", JsonOk(Ref("Robot"))}}}}; }
+
+json UploadOperation(const Limits&) {
+  return {{"parameters",
+           {{{"name", "name"},
+             {"in", "query"},
+             {"required", true},
+             {"schema", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,63}$"}}}}}},
+          {"requestBody",
+           {{"required", true},
+            {"content",
+             {{"application/xml", {{"schema", {{"type", "string"}}}}},
+              {"multipart/form-data",
+               {{"schema",
+                 {{"type", "object"}, {"properties", {{"urdf", {{"type", "string"}}}}}, {"required", {"urdf"}}}}}}}}}},
+          {"responses",
+           {{"201", {{"description", "stored"}, {"content", Content(Ref("Robot"), false)}}},
+            {"409", ProblemResponse("the name exists (or is a bundled robot)")}}}};
+}
+
+const std::vector<Route>& RobotRoutes() {
+  static const std::vector<Route> routes = {
+      {"GET", "/robots", ListRobots, "list the robots", "curl BASE/robots",
+       [](const Limits&) -> json {
+         return {{"responses",
+                  {{"200", JsonOk(Obj({{"robots", {{"type", "array"}, {"items", Ref("RobotSummary")}}}}))}}}};
+       }},
+      {"POST", "/robots", UploadRobot, "upload a URDF (?name=NAME), with meshes as multipart parts",
+       "curl -X POST 'BASE/robots?name=my_arm' -H 'Content-Type: application/xml' --data-binary @my_arm.urdf",
+       UploadOperation},
+      {"GET", "/robots/{name}", GetRobot, "describe a robot: joints, links, frames, mass, meshes",
+       "curl BASE/robots/ur5", RobotSchemaRef},
+      {"DELETE", "/robots/{name}", DeleteRobot, "delete an uploaded robot", "curl -X DELETE BASE/robots/my_arm",
+       [](const Limits&) -> json {
+         return {{"responses",
+                  {{"204", {{"description", "deleted"}}},
+                   {"409", ProblemResponse("bundled robots cannot be deleted")}}}};
+       }},
+      {"GET", "/robots/{name}/urdf", GetRobotUrdf, "the robot's URDF text", "curl BASE/robots/ur5/urdf",
+       [](const Limits&) -> json { return {{"responses", {{"200", MediaOk("URDF", "application/xml")}}}}; }},
+  };
+  return routes;
+}
+
+void RobotSchemas(json& schemas, const Limits&) {
+  schemas["RobotSummary"] = {{"type", "object"},
+                             {"properties", {{"name", {{"type", "string"}}}, {"dof", {{"type", "integer"}}}}}};
+  schemas["Robot"] = {
+      {"type", "object"},
+      {"properties",
+       {{"name", {{"type", "string"}}}, {"dof", {{"type", "integer"}}}, {"joints", {{"type", "array"}}},
+        {"links", {{"type", "array"}}}, {"frames", {{"type", "array"}}}, {"tip_frame", {{"type", "string"}}},
+        {"mass", {{"type", "number"}}}, {"meshes", {{"type", "array"}}}, {"warnings", {{"type", "array"}}}}}};
+}
+
+}  // namespace
+
+const EndpointFamily kRobots = {"robots", RobotRoutes, RobotSchemas};
+
+}  // namespace chaindyn::api::endpoints

@@ -1,12 +1,21 @@
-// chaindyn/api/handlers_sim.cpp — POST /simulate, the stored results (GET /simulations/{id}),
-// their frames (rendered on first request, cached on disk), plot and viewer page, and
-// POST /render.
+// chaindyn/api/endpoints/simulations.cpp — POST /simulate and the stored results:
+// GET /simulations/{id}, its frames (drawn on first request, cached in the store), its plot
+// and its viewer page.
+//
+// POST /simulate: ReadSimulateRequest (the body, to a SimulateRequest) -> RunSimulation (core
+// Simulate / SimulateControl) -> ToStored + StoreSimulation (the ResultStore) -> WriteSimulation
+// (200 with a Location header). The torque source is one piece: TorqueSource, ReadTorques,
+// RunWithTorques.
 #include <climits>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "api/atomic_file.hpp"
+#include "api/endpoints/families.hpp"
+#include "api/endpoints/picture.hpp"
+#include "api/http.hpp"
+#include "api/openapi.hpp"
 #include "api/plot_svg.hpp"
 #include "api/query.hpp"
 #include "api/store.hpp"
@@ -15,17 +24,14 @@
 #include "core/trajectory.hpp"
 #include "render/frames.hpp"
 #include "render/mesh_cache.hpp"
-#include "render/renderer.hpp"
-#include "render/scene.hpp"
 #include "render/viewer_page.hpp"
 
-#include <httplib.h>  // after Eigen: <resolv.h> defines a macro _res that breaks Eigen
-
-namespace chaindyn::api {
+namespace chaindyn::api::endpoints {
 
 namespace {
 
-// ------------------------------------------------------------------ request pieces ----
+using namespace openapi;
+
 struct RenderRequest {
   bool enabled = false;
   double fps = 30;
@@ -33,78 +39,6 @@ struct RenderRequest {
   std::optional<render::Camera> camera;
   std::string camera_json;  // verbatim, stored with the result
 };
-
-std::string ValueToJson(const Value& v) {
-  Writer w(Format::kJson);
-  std::function<void(const Value&)> emit = [&](const Value& x) {
-    switch (x.kind) {
-      case Kind::kNull: w.Null(); break;
-      case Kind::kBool: w.Bool(x.boolean); break;
-      case Kind::kNumber: w.Number(x.number); break;
-      case Kind::kString: w.String(x.str()); break;
-      case Kind::kArray:
-        w.BeginArray();
-        for (std::uint32_t i = 0; i < x.size; ++i) emit(x[i]);
-        w.End();
-        break;
-      case Kind::kObject:
-        w.BeginObject();
-        for (std::uint32_t i = 0; i < x.size; ++i) {
-          w.Key(x.members()[i].key);
-          emit(x.members()[i].value);
-        }
-        w.End();
-        break;
-    }
-  };
-  emit(v);
-  return w.Take();
-}
-
-render::Camera ReadCamera(const Value& v, const std::string& ptr) {
-  ObjectReader c(v, ptr);
-  render::Camera cam;
-  if (const Value* p = c.Get("position")) cam.position = ReadVector3(*p, c.Pointer("position"), "position");
-  if (const Value* t = c.Get("target")) cam.target = ReadVector3(*t, c.Pointer("target"), "target");
-  if (const Value* u = c.Get("up")) cam.up = ReadVector3(*u, c.Pointer("up"), "up");
-  cam.fov_deg = c.Number("fov_deg", cam.fov_deg);
-  c.Finish();
-  // Finite but far apart (1e308 m) overflows the viewing direction to inf/NaN, which the
-  // camera checks would report as "up is parallel to the viewing direction".
-  if (!std::isfinite((cam.target - cam.position).norm()))
-    throw Invalid(c.Pointer("position"), "camera position and target are too far apart (their distance is not a finite number)");
-  try {
-    render::CheckCamera(cam);
-  } catch (const chaindyn::InvalidArgument& e) {
-    std::string arg = e.argument();
-    if (arg.rfind("camera/", 0) == 0) arg = arg.substr(7);
-    throw Invalid(ptr + "/" + arg, e.what());
-  }
-  return cam;
-}
-
-// A picture draws every <visual> with its own draw call (~1.4 ms each with llvmpipe): a 7 MB
-// inline URDF of 130,000 boxes held a thread and both cores for minutes and 1.7 GB. Robots with
-// more visuals than --max-visuals are computed with but not drawn.
-void CheckVisuals(const Limits& l, const urdf::Robot& robot, const std::string& ptr) {
-  if (robot.visuals.size() > l.max_visuals)
-    throw LimitExceeded(ptr, "the robot has " + std::to_string(robot.visuals.size()) +
-                                 " visuals, more than the limit of " + std::to_string(l.max_visuals) +
-                                 " for a picture (each is drawn on its own)",
-                        "max-visuals", static_cast<double>(l.max_visuals));
-}
-
-void CheckImageSize(const Limits& l, int width, int height, const std::string& ptr) {
-  for (auto [v, name] : {std::pair{width, "width"}, std::pair{height, "height"}})
-    if (v < 1 || v > l.max_image_side)
-      throw LimitExceeded(ptr + "/" + name, std::string(name) + " must be between 1 and " +
-                                                std::to_string(l.max_image_side) + " pixels",
-                          "max-image-side", l.max_image_side);
-  if (static_cast<std::size_t>(width) * static_cast<std::size_t>(height) > l.max_pixels)
-    throw LimitExceeded(ptr + "/width", std::to_string(width) + " x " + std::to_string(height) +
-                                            " pixels is more than the limit of " + std::to_string(l.max_pixels),
-                        "max-pixels", static_cast<double>(l.max_pixels));
-}
 
 RenderRequest ReadRender(const Value& v, const Limits& l, const std::string& ptr) {
   ObjectReader r(v, ptr);
@@ -144,7 +78,6 @@ struct TorqueTable {
   }
 };
 
-// --------------------------------------------------------------- response writing ----
 void WriteSimulation(Writer& w, const StoredSimulation& s) {
   const std::string base = "/simulations/" + s.id;
   w.BeginObject();
@@ -256,28 +189,105 @@ render::FrameSampler Sampler(const StoredSimulation& s) {
   return render::FrameSampler(s.t, s.q, s.fps, render::Sampling::kInterpolate, fl);
 }
 
-}  // namespace
+// The joint torques of a simulation, from "torques":
+//   {"constant": [...]} | {"table": {"t": [...], "tau": [[...], ...]}} | {"controller": {...}}
+// (absent: zero torques).
+struct TorqueSource {
+  enum Mode { kConstant, kTable, kController } mode = kConstant;
+  VectorXd constant;
+  TorqueTable table;
+  ControlOptions control;
+  std::optional<QuinticJointTrajectory> reference;  // the controller's goal trajectory from q0
+};
 
-namespace handlers {
+TorqueSource ReadTorqueController(const Value& cv, const VectorXd& q0) {
+  TorqueSource src;
+  src.mode = TorqueSource::kController;
+  ControlOptions& copt = src.control;
+  ObjectReader c(cv, "/torques/controller");
+  const std::string kind = c.String("kind", std::string("computed_torque"));
+  if (kind != "computed_torque" && kind != "pd" && kind != "pid")
+    throw Invalid("/torques/controller/kind", "kind must be \"computed_torque\", \"pd\" or \"pid\"");
+  copt.controller = ParseControllerKind(kind);
+  VectorXd goal;
+  ReadVector(c.Require("goal"), "/torques/controller/goal", "goal", static_cast<int>(q0.size()), goal);
+  const double Tf = c.Number("duration", 1.0);
+  if (!(Tf > 0)) throw Invalid("/torques/controller/duration", "duration must be > 0 (s)");
+  copt.Kp = c.Number("kp", copt.Kp);
+  copt.Ki = c.Number("ki", 0.0);
+  copt.Kd = c.Number("kd", copt.Kd);
+  for (auto [g, name] : {std::pair{copt.Kp, "kp"}, std::pair{copt.Ki, "ki"}, std::pair{copt.Kd, "kd"}})
+    if (g < 0) throw Invalid("/torques/controller/" + std::string(name), std::string(name) + " must be >= 0");
+  copt.gravity_compensation = c.Bool("gravity_compensation", true);
+  c.Finish();
+  src.reference.emplace(q0, goal, Tf);
+  return src;
+}
 
-void Simulate(Call& call) {
-  const Limits& limits = call.service.limits();
-  ObjectReader top(call.Body(), "");
-  const Query qr = ReadQuery(call, top, true);
-  const Model& model = *qr.model;
-  const int n = model.dof();
-  if (qr.robot->robot->mass_matrix_singular)
-    throw ApiError(422, "singular-mass-matrix", "singular mass matrix",
-                   "robot \"" + qr.robot->name + "\" has a massless moving body: M(q) is singular, so it cannot "
-                   "be simulated (GET /robots/" + qr.robot->name + " shows the warnings)", "/robot");
-  VectorXd q0, qd0 = VectorXd::Zero(n);
-  ReadVector(top.Require("q0"), "/q0", "q0", n, q0);
-  if (const Value* v = top.Get("qd0")) ReadVector(*v, "/qd0", "qd0", n, qd0);
+TorqueSource ReadTorques(const Value* tv, const VectorXd& q0) {
+  const int n = static_cast<int>(q0.size());
+  TorqueSource src;
+  src.constant = VectorXd::Zero(n);
+  if (!tv) return src;
+  ObjectReader t(*tv, "/torques");
+  int kinds = t.Has("constant") + t.Has("table") + t.Has("controller");
+  if (kinds != 1) throw Invalid("/torques", "torques needs exactly one of \"constant\", \"table\", \"controller\"");
+  if (const Value* c = t.Get("constant")) {
+    ReadVector(*c, "/torques/constant", "constant", n, src.constant);
+  } else if (const Value* tb = t.Get("table")) {
+    src.mode = TorqueSource::kTable;
+    ObjectReader r(*tb, "/torques/table");
+    const Value& times = r.Require("t");
+    if (!times.is_array() || times.size < 1) throw Invalid("/torques/table/t", "t must be a non-empty array of times (s)");
+    for (std::uint32_t i = 0; i < times.size; ++i) {
+      const double ti = ReadNumber(times[i], "/torques/table/t/" + std::to_string(i));
+      if (i && ti <= src.table.t.back())
+        throw Invalid("/torques/table/t/" + std::to_string(i), "times must be strictly increasing");
+      src.table.t.push_back(ti);
+    }
+    ReadMatrix(r.Require("tau"), "/torques/table/tau", static_cast<int>(times.size), n, src.table.tau);
+    r.Finish();
+  } else {
+    src = ReadTorqueController(*t.Get("controller"), q0);
+  }
+  t.Finish();
+  return src;
+}
 
-  SimulationOptions opt;
-  opt.loads = qr.loads;
-  opt.dt = top.Number("dt");
-  if (!(opt.dt > 0)) throw Invalid("/dt", "dt must be > 0 (s)");
+// Integrates with the torque source; `check` runs at every torque evaluation.
+SimulationResult RunWithTorques(TorqueSource& src, const Model& model, Data& data, const VectorXd& q0,
+                                const VectorXd& qd0, const SimulationOptions& opt, const std::function<void()>& check) {
+  if (src.mode == TorqueSource::kController) {
+    src.control.simulation = opt;
+    ControlResult cr = SimulateControl(
+        model, data, q0, qd0,
+        [&](double t, Eigen::Ref<VectorXd> qd_, Eigen::Ref<VectorXd> qdd_, Eigen::Ref<VectorXd> qddd_) {
+          check();
+          src.reference->Evaluate(t, qd_, qdd_, qddd_);
+        },
+        src.control);
+    return std::move(cr.simulation);
+  }
+  TorqueFunction fn = [&](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
+    check();
+    if (src.mode == TorqueSource::kTable) src.table.Eval(t, tau);
+    else tau = src.constant;
+  };
+  return chaindyn::Simulate(model, data, q0, qd0, opt, fn);
+}
+
+// ---------------------------------------------------------------- POST /simulate ----
+struct SimulateRequest {
+  Query query;
+  VectorXd q0, qd0;
+  SimulationOptions options;
+  std::string integrator;  // as given: "euler", "semi_implicit_euler" or "rk4"
+  TorqueSource torques;
+  RenderRequest render;
+};
+
+// "steps" or "duration" (exactly one) into opt.steps, within --max-steps-dof.
+void ReadSteps(ObjectReader& top, int n, const Limits& limits, SimulationOptions& opt) {
   const bool has_steps = top.Has("steps"), has_duration = top.Has("duration");
   if (has_steps == has_duration) throw Invalid(has_steps ? "/duration" : "/steps", "give exactly one of \"steps\" and \"duration\"");
   double steps_d;
@@ -303,101 +313,60 @@ void Simulate(Call& call) {
     throw LimitExceeded(steps_ptr, "a simulation has at most " + std::to_string(INT_MAX) + " steps", "max-steps-dof",
                         static_cast<double>(limits.max_steps_dof));
   opt.steps = static_cast<int>(steps_d);
-  const std::string integrator = top.String("integrator", std::string("euler"));
-  if (integrator != "euler" && integrator != "semi_implicit_euler" && integrator != "rk4")
+}
+
+// The body of POST /simulate, checked field by field in the order the problems are reported.
+SimulateRequest ReadSimulateRequest(Call& call) {
+  const Limits& limits = call.service.limits();
+  ObjectReader top(call.Body(), "");
+  SimulateRequest rq;
+  rq.query = ReadQuery(call, top, true);
+  const Query& qr = rq.query;
+  const int n = qr.model->dof();
+  if (qr.robot->robot->mass_matrix_singular)
+    throw ApiError(422, "singular-mass-matrix", "singular mass matrix",
+                   "robot \"" + qr.robot->name + "\" has a massless moving body: M(q) is singular, so it cannot "
+                   "be simulated (GET /robots/" + qr.robot->name + " shows the warnings)", "/robot");
+  rq.qd0 = VectorXd::Zero(n);
+  ReadVector(top.Require("q0"), "/q0", "q0", n, rq.q0);
+  if (const Value* v = top.Get("qd0")) ReadVector(*v, "/qd0", "qd0", n, rq.qd0);
+
+  SimulationOptions& opt = rq.options;
+  opt.loads = qr.loads;
+  opt.dt = top.Number("dt");
+  if (!(opt.dt > 0)) throw Invalid("/dt", "dt must be > 0 (s)");
+  ReadSteps(top, n, limits, opt);
+  rq.integrator = top.String("integrator", std::string("euler"));
+  if (rq.integrator != "euler" && rq.integrator != "semi_implicit_euler" && rq.integrator != "rk4")
     throw Invalid("/integrator", "integrator must be \"euler\", \"semi_implicit_euler\" or \"rk4\", not \"" +
-                                     integrator + "\"");
-  opt.integrator = ParseIntegrator(integrator);
+                                     rq.integrator + "\"");
+  opt.integrator = ParseIntegrator(rq.integrator);
   opt.record_every = static_cast<int>(top.Integer("record_every", 1, 1 << 30, 1));
   opt.joint_friction = top.Bool("joint_friction", true);
-
-  // torques: {"constant": [...]} | {"table": {"t": [...], "tau": [[...], ...]}} | {"controller": {...}}
-  VectorXd tau_const = VectorXd::Zero(n);
-  TorqueTable table;
-  enum { kConstant, kTable, kController } mode = kConstant;
-  ControlOptions copt;
-  std::optional<QuinticJointTrajectory> reference;
-  if (const Value* tv = top.Get("torques")) {
-    ObjectReader t(*tv, "/torques");
-    int kinds = t.Has("constant") + t.Has("table") + t.Has("controller");
-    if (kinds != 1)
-      throw Invalid("/torques", "torques needs exactly one of \"constant\", \"table\", \"controller\"");
-    if (const Value* c = t.Get("constant")) {
-      ReadVector(*c, "/torques/constant", "constant", n, tau_const);
-    } else if (const Value* tb = t.Get("table")) {
-      mode = kTable;
-      ObjectReader r(*tb, "/torques/table");
-      const Value& times = r.Require("t");
-      if (!times.is_array() || times.size < 1) throw Invalid("/torques/table/t", "t must be a non-empty array of times (s)");
-      for (std::uint32_t i = 0; i < times.size; ++i) {
-        const double ti = ReadNumber(times[i], "/torques/table/t/" + std::to_string(i));
-        if (i && ti <= table.t.back())
-          throw Invalid("/torques/table/t/" + std::to_string(i), "times must be strictly increasing");
-        table.t.push_back(ti);
-      }
-      ReadMatrix(r.Require("tau"), "/torques/table/tau", static_cast<int>(times.size), n, table.tau);
-      r.Finish();
-    } else {
-      mode = kController;
-      const Value& cv = *t.Get("controller");
-      ObjectReader c(cv, "/torques/controller");
-      const std::string kind = c.String("kind", std::string("computed_torque"));
-      if (kind != "computed_torque" && kind != "pd" && kind != "pid")
-        throw Invalid("/torques/controller/kind", "kind must be \"computed_torque\", \"pd\" or \"pid\"");
-      copt.controller = ParseControllerKind(kind);
-      VectorXd goal;
-      ReadVector(c.Require("goal"), "/torques/controller/goal", "goal", n, goal);
-      const double Tf = c.Number("duration", 1.0);
-      if (!(Tf > 0)) throw Invalid("/torques/controller/duration", "duration must be > 0 (s)");
-      copt.Kp = c.Number("kp", copt.Kp);
-      copt.Ki = c.Number("ki", 0.0);
-      copt.Kd = c.Number("kd", copt.Kd);
-      for (auto [g, name] : {std::pair{copt.Kp, "kp"}, std::pair{copt.Ki, "ki"}, std::pair{copt.Kd, "kd"}})
-        if (g < 0) throw Invalid("/torques/controller/" + std::string(name), std::string(name) + " must be >= 0");
-      copt.gravity_compensation = c.Bool("gravity_compensation", true);
-      c.Finish();
-      reference.emplace(q0, goal, Tf);
-    }
-    t.Finish();
-  }
-  RenderRequest rr;
-  if (const Value* rv = top.Get("render")) rr = ReadRender(*rv, limits, "/render");
-  if (rr.enabled) CheckVisuals(limits, *qr.robot->robot, "/robot");
+  rq.torques = ReadTorques(top.Get("torques"), rq.q0);
+  if (const Value* rv = top.Get("render")) rq.render = ReadRender(*rv, limits, "/render");
+  if (rq.render.enabled) CheckVisuals(limits, *qr.robot->robot, "/robot");
   top.Finish();
 
   const double duration = opt.steps * opt.dt;
-  const double frames_d = std::max(1.0, std::ceil(duration * rr.fps - 1e-9));
-  if (rr.enabled && frames_d > static_cast<double>(limits.max_frames))
+  const double frames_d = std::max(1.0, std::ceil(duration * rq.render.fps - 1e-9));
+  if (rq.render.enabled && frames_d > static_cast<double>(limits.max_frames))
     throw LimitExceeded("/render/fps", "duration x fps = " + std::to_string(static_cast<long long>(frames_d)) +
                                            " frames, more than the limit of " + std::to_string(limits.max_frames),
                         "max-frames", static_cast<double>(limits.max_frames));
+  return rq;
+}
 
-  // Run, with the compute deadline checked every 1024 torque evaluations.
-  Data& data = ThreadData(*qr.robot);
+// Runs the simulation, with the compute deadline checked every 1024 torque evaluations.
+SimulationResult RunSimulation(Call& call, SimulateRequest& rq) {
+  Data& data = ThreadData(*rq.query.robot);
   std::uint64_t calls = 0;
-  auto check = [&]() {
+  const std::function<void()> check = [&]() {
     if ((++calls & 1023) == 0) call.CheckDeadline();
   };
   SimulationResult res;
   try {
-    if (mode == kController) {
-      copt.simulation = opt;
-      ControlResult cr = SimulateControl(
-          model, data, q0, qd0,
-          [&](double t, Eigen::Ref<VectorXd> qd_, Eigen::Ref<VectorXd> qdd_, Eigen::Ref<VectorXd> qddd_) {
-            check();
-            reference->Evaluate(t, qd_, qdd_, qddd_);
-          },
-          copt);
-      res = std::move(cr.simulation);
-    } else {
-      TorqueFunction fn = [&](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
-        check();
-        if (mode == kTable) table.Eval(t, tau);
-        else tau = tau_const;
-      };
-      res = chaindyn::Simulate(model, data, q0, qd0, opt, fn);
-    }
+    res = RunWithTorques(rq.torques, *rq.query.model, data, rq.q0, rq.qd0, rq.options, check);
   } catch (const chaindyn::InvalidArgument& e) {
     std::string a = e.argument();
     if (a == "q") a = "q0";
@@ -405,18 +374,24 @@ void Simulate(Call& call) {
     throw Invalid("/" + PointerToken(a), e.what());
   }
   call.service.metrics().simulations.fetch_add(1, std::memory_order_relaxed);
-  call.service.metrics().simulation_steps.fetch_add(static_cast<std::uint64_t>(opt.steps), std::memory_order_relaxed);
+  call.service.metrics().simulation_steps.fetch_add(static_cast<std::uint64_t>(rq.options.steps),
+                                                    std::memory_order_relaxed);
+  return res;
+}
 
+// The result as stored: the request's robot and options, the trajectory, the frames' fps.
+StoredSimulation ToStored(const SimulateRequest& rq, SimulationResult res, const Limits& limits) {
+  const Query& qr = rq.query;
   StoredSimulation s;
   s.id = RandomHex(16);
   s.robot = qr.robot->name;
   s.urdf = qr.robot->robot->urdf;
   s.urdf_path = qr.robot->urdf_path.string();
-  for (const auto& j : model.joints) s.joints.push_back(j.name);
-  s.dt = opt.dt;
-  s.steps = opt.steps;
-  s.record_every = opt.record_every;
-  s.integrator = integrator;
+  for (const auto& j : qr.model->joints) s.joints.push_back(j.name);
+  s.dt = rq.options.dt;
+  s.steps = rq.options.steps;
+  s.record_every = rq.options.record_every;
+  s.integrator = rq.integrator;
   s.ok = res.ok;
   s.failed_step = res.failed_step;
   s.message = res.message;
@@ -430,6 +405,7 @@ void Simulate(Call& call) {
   s.tau = std::move(res.tau);
   // Frames: the requested fps, or (for /view and the frame URLs of any simulation) 30 fps,
   // fewer if that would exceed --max-frames.
+  const RenderRequest& rr = rq.render;
   const double t0 = s.t.empty() ? 0 : s.t.front(), t_end = s.t.empty() ? 0 : s.t.back();
   s.render = rr.enabled;
   s.fps = rr.enabled ? rr.fps : (t_end > t0 ? std::min(30.0, limits.max_frames / (t_end - t0)) : 30.0);
@@ -437,6 +413,11 @@ void Simulate(Call& call) {
   s.height = rr.height;
   s.camera_json = rr.camera_json;
   s.frame_count = static_cast<int>(std::max(1.0, std::ceil((t_end - t0) * s.fps - 1e-9)));
+  return s;
+}
+
+// Saves into the result store: 507 when it is full (with Retry-After), 503/507 when the disk fails.
+void StoreSimulation(Call& call, StoredSimulation& s) {
   try {
     call.service.store().Save(s);
   } catch (const StorageFull& e) {
@@ -448,15 +429,27 @@ void Simulate(Call& call) {
   } catch (const std::filesystem::filesystem_error& e) {
     throw StorageError(e.code().value(), "the result");
   }
-  Writer w = call.MakeWriter(64 * 1024 + s.t.size() * (4 * static_cast<std::size_t>(n) + 2) * 22);
+}
+
+// Room for the answer: the fixed part plus ~22 bytes per number of t and the four n-column tables.
+std::size_t SimulationReserve(const StoredSimulation& s) {
+  return 64 * 1024 + s.t.size() * (4 * static_cast<std::size_t>(s.q.cols()) + 2) * 22;
+}
+
+void Simulate(Call& call) {
+  SimulateRequest rq = ReadSimulateRequest(call);
+  StoredSimulation s = ToStored(rq, RunSimulation(call, rq), call.service.limits());
+  StoreSimulation(call, s);
+  Writer w = call.MakeWriter(SimulationReserve(s));
   WriteSimulation(w, s);
   call.res.set_header("Location", "/simulations/" + s.id);
   call.Reply(w);
 }
 
+// --------------------------------------------------------- GET /simulations/{id}... ----
 void GetSimulation(Call& call) {
   SimulationPtr s = LoadSimulation(call);
-  Writer w = call.MakeWriter(64 * 1024 + s->t.size() * (4 * static_cast<std::size_t>(s->q.cols()) + 2) * 22);
+  Writer w = call.MakeWriter(SimulationReserve(*s));
   WriteSimulation(w, *s);
   call.Reply(w);
 }
@@ -523,28 +516,93 @@ void GetView(Call& call) {
   call.ReplyText(render::ViewerPage(o), "text/html; charset=utf-8");
 }
 
-void Render(Call& call) {
-  const Limits& limits = call.service.limits();
-  ObjectReader top(call.Body(), "");
-  const Query qr = ReadQuery(call, top, false);
-  CheckVisuals(limits, *qr.robot->robot, "/robot");
-  VectorXd q;
-  ReadVector(top.Require("q"), "/q", "q", qr.model->dof(), q);
-  render::RenderOptions o;
-  o.width = static_cast<int>(top.Integer("width", 1, 1 << 20, 640));
-  o.height = static_cast<int>(top.Integer("height", 1, 1 << 20, 480));
-  CheckImageSize(limits, o.width, o.height, "");
-  if (const Value* c = top.Get("camera")) o.camera = ReadCamera(*c, "/camera");
-  o.grid = top.Bool("grid", true);
-  o.triads = top.Bool("triads", false);
-  top.Finish();
-  const render::RobotMeshes meshes = render::LoadRobotMeshes(*qr.robot->robot, render::DefaultMeshCache(), false);
-  Data& data = ThreadData(*qr.robot);
-  const render::Scene scene = render::BuildScene(*qr.robot->robot, data, q, &meshes.local_bounds);
-  std::string png = render::AcquireRenderer()->RenderPng(scene, meshes, o);
-  call.service.metrics().renders.fetch_add(1, std::memory_order_relaxed);
-  call.ReplyText(std::move(png), "image/png");
+json SimulateOperation(const Limits& l) {
+  json sim = LoadFields();
+  sim["q0"] = JointVector("joint positions (rad | m)");
+  sim["qd0"] = Vec("initial joint velocities; default 0");
+  sim["dt"] = {{"type", "number"}, {"exclusiveMinimum", 0}, {"description", "time step (s)"}};
+  sim["steps"] = {{"type", "integer"},
+                  {"minimum", 0},
+                  {"description", "steps (or give duration); steps * dof <= " + std::to_string(l.max_steps_dof)}};
+  sim["duration"] = {{"type", "number"}, {"minimum", 0}, {"description", "seconds (or give steps)"}};
+  sim["integrator"] = {{"enum", {"euler", "semi_implicit_euler", "rk4"}}, {"default", "euler"}};
+  sim["record_every"] = {{"type", "integer"}, {"minimum", 1}, {"default", 1}};
+  sim["joint_friction"] = {{"type", "boolean"}, {"default", true}};
+  sim["torques"] = Ref("Torques");
+  sim["render"] = Ref("RenderRequest");
+  return {{"requestBody", JsonRequestBody(Obj(sim, {"robot", "q0", "dt"}))},
+          {"responses", {{"200", JsonOk(Ref("Simulation"))}}}};
 }
 
-}  // namespace handlers
-}  // namespace chaindyn::api
+const std::vector<Route>& SimulationRoutes() {
+  static const std::vector<Route> routes = {
+      {"POST", "/simulate", Simulate, "integrate the forward dynamics in time",
+       "curl BASE/simulate -H 'Content-Type: application/json' -d "
+       "'{\"robot\":\"ur5\",\"q0\":[0,0,0,0,0,0],\"qd0\":[0,0,0,0,0,0],\"dt\":0.001,\"duration\":1,"
+       "\"integrator\":\"rk4\",\"render\":{\"fps\":30}}'",
+       SimulateOperation},
+      {"GET", "/simulations/{id}", GetSimulation, "a stored simulation result", "curl BASE/simulations/ID",
+       [](const Limits&) -> json { return {{"responses", {{"200", JsonOk(Ref("Simulation"))}}}}; }},
+      {"GET", "/simulations/{id}/frames/{k}.png", GetFrame, "frame k of a simulation (PNG)",
+       "curl BASE/simulations/ID/frames/0.png -o frame0.png",
+       [](const Limits&) -> json { return {{"responses", {{"200", MediaOk("PNG image", "image/png")}}}}; }},
+      {"GET", "/simulations/{id}/plot.svg", GetPlot, "joint angles, torques and energy against time",
+       "curl BASE/simulations/ID/plot.svg -o plot.svg",
+       [](const Limits&) -> json { return {{"responses", {{"200", MediaOk("SVG", "image/svg+xml")}}}}; }},
+      {"GET", "/simulations/{id}/view", GetView, "an HTML page playing the frames beside the plot",
+       "open BASE/simulations/ID/view in a browser",
+       [](const Limits&) -> json { return {{"responses", {{"200", MediaOk("HTML", "text/html")}}}}; }},
+  };
+  return routes;
+}
+
+json TorquesSchema() {
+  const json tau = JointVector("joint torques/forces (N m | N)");
+  const json table = Obj({{"t", Vec("times (s), increasing")}, {"tau", Rows("torques at those times")}}, {"t", "tau"});
+  const json controller = Obj({{"kind", {{"enum", {"computed_torque", "pd", "pid"}}}},
+                               {"goal", JointVector("joint positions (rad | m)")},
+                               {"duration", {{"type", "number"}, {"default", 1}}},
+                               {"kp", {{"type", "number"}}},
+                               {"ki", {{"type", "number"}}},
+                               {"kd", {{"type", "number"}}},
+                               {"gravity_compensation", {{"type", "boolean"}}}},
+                              {"goal"});
+  return {{"oneOf", {Obj({{"constant", tau}}, {"constant"}), Obj({{"table", table}}, {"table"}),
+                     Obj({{"controller", controller}}, {"controller"})}}};
+}
+
+json SimulationSchema() {
+  return {{"type", "object"},
+          {"properties",
+           {{"id", {{"type", "string"}}},
+            {"created_at", {{"type", "string"}, {"format", "date-time"}}},
+            {"expires_at",
+             {{"type", {"string", "null"}},
+              {"format", "date-time"},
+              {"description", "fetchable until then (410 after); null: kept forever (--result-ttl 0)"}}},
+            {"t", Vec("s")},
+            {"q", Rows("q[k]: state after k recorded steps; q[0] = q0")},
+            {"qd", Rows("")},
+            {"qdd", Rows("")},
+            {"tau", Rows("")},
+            {"energy", Vec("J")},
+            {"ok", {{"type", "boolean"}}},
+            {"failed_step", {{"type", "integer"}}},
+            {"frames", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+            {"warnings", {{"type", "array"}, {"items", {{"type", "string"}}}}}}}};
+}
+
+void SimulationSchemas(json& schemas, const Limits&) {
+  schemas["Torques"] = TorquesSchema();
+  schemas["RenderRequest"] = Obj({{"fps", {{"type", "number"}, {"default", 30}}},
+                                  {"width", {{"type", "integer"}, {"default", 640}}},
+                                  {"height", {{"type", "integer"}, {"default", 480}}},
+                                  {"camera", Ref("Camera")}});
+  schemas["Simulation"] = SimulationSchema();
+}
+
+}  // namespace
+
+const EndpointFamily kSimulations = {"simulations", SimulationRoutes, SimulationSchemas};
+
+}  // namespace chaindyn::api::endpoints
