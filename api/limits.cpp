@@ -1,4 +1,7 @@
-// chaindyn/api/limits.cpp — the settings table (flags, env vars, defaults).
+// chaindyn/api/limits.cpp — the settings table: one row per flag, from which the flag parser,
+// the environment variables, `--help` and `--help-markdown` (the README's table) are derived.
+// The defaults are the member initializers of Limits and Options (limits.hpp), printed from
+// there; a row names its member and its lower bound.
 #include "api/limits.hpp"
 
 #include <charconv>
@@ -7,11 +10,18 @@
 namespace chaindyn::api {
 
 namespace {
+
 std::string Num(double v) {
   char buf[32];
   auto r = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, r.ptr);
 }
+template <class T>
+std::string Text(T v) {
+  if constexpr (std::is_floating_point_v<T>) return Num(v);
+  else return std::to_string(v);
+}
+
 template <class T>
 T ParseNumber(const std::string& flag, const std::string& text, T lo) {
   T v{};
@@ -21,7 +31,142 @@ T ParseNumber(const std::string& flag, const std::string& text, T lo) {
   if (v < lo) throw std::invalid_argument("--" + flag + ": must be >= " + Num(static_cast<double>(lo)));
   return v;
 }
+
+// The member a row sets: in Limits (a request limit) or in Options (the server).
+template <auto Member>
+auto& Field(Options& o) {
+  if constexpr (requires { o.limits.*Member; }) return o.limits.*Member;
+  else return o.*Member;
+}
+template <auto Member>
+const auto& Field(const Options& o) {
+  if constexpr (requires { o.limits.*Member; }) return o.limits.*Member;
+  else return o.*Member;
+}
+
+// A number >= Lo; `zero` describes the value 0 when 0 means "the default of the layer below".
+template <auto Member, auto Lo>
+Setting NumberRow(const char* flag, const char* value_name, const char* help, const char* zero = nullptr) {
+  Setting s{flag, value_name, help};
+  s.unset = zero;
+  s.show = [](const Options& o) { return Text(Field<Member>(o)); };
+  s.set = [](Options& o, const std::string& f, const std::string& v) {
+    auto& field = Field<Member>(o);
+    field = ParseNumber<std::remove_reference_t<decltype(field)>>(f, v, Lo);
+  };
+  return s;
+}
+
+// A string (or path) member; `unset` describes the empty value.
+template <auto Member>
+Setting TextRow(const char* flag, const char* value_name, const char* help, const char* unset) {
+  Setting s{flag, value_name, help};
+  s.unset = unset;
+  s.show = [](const Options& o) {
+    const auto& v = Field<Member>(o);
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::filesystem::path>) return v.string();
+    else return std::string(v);
+  };
+  s.set = [](Options& o, const std::string&, const std::string& v) { Field<Member>(o) = v; };
+  return s;
+}
+
+// --help prints "(set)" for a secret, never its value.
+Setting Secret(Setting s) {
+  s.secret = true;
+  return s;
+}
+
+std::vector<Setting> Table() {
+  using L = Limits;
+  using O = Options;
+  std::vector<Setting> t = {
+      TextRow<&O::host>("host", "ADDR", "address to listen on (0.0.0.0 in a container)", ""),
+      NumberRow<&O::port, 0>("port", "PORT", "TCP port (0: any free port)"),
+      TextRow<&O::robots_dir>("robots", "DIR", "folder of bundled robots (<dir>/<name>.urdf or <dir>/<name>/<name>.urdf)",
+                              "robots/ next to the binary's source tree"),
+      Setting{"package-path", "DIRS", "extra roots for package:// mesh URIs, ':'-separated", "(none)",
+              [](const Options& o) {
+                std::string pp;
+                for (const auto& p : o.package_paths) pp += (pp.empty() ? "" : ":") + p.string();
+                return pp;
+              },
+              [](Options& o, const std::string&, const std::string& v) {
+                for (std::size_t start = 0; start <= v.size();) {
+                  const std::size_t end = v.find(':', start);
+                  const std::string part = v.substr(start, end == std::string::npos ? std::string::npos : end - start);
+                  if (!part.empty()) o.package_paths.emplace_back(part);
+                  if (end == std::string::npos) break;
+                  start = end + 1;
+                }
+              }},
+      TextRow<&O::data_dir>("data", "DIR", "uploaded robots and simulation results (shared by replicas)",
+                            "(none: results in memory)"),
+      NumberRow<&O::threads, 1>("threads", "N",
+                                "worker threads; one serves a keep-alive connection, so >= concurrent connections"),
+      NumberRow<&O::renderers, 1>(
+          "renderers", "N",
+          "OpenGL (OSMesa) contexts shared by all requests that draw; more than the cores only costs memory (~14 MB each)",
+          "2 x hardware threads"),
+      TextRow<&O::access_log>("access-log", "FILE", "one line per request: '-' = stderr, 'off', or a file", ""),
+      Secret(TextRow<&O::api_key>(
+          "api-key", "KEY",
+          "require 'Authorization: Bearer KEY' or 'X-API-Key: KEY' on every route but /healthz (401 otherwise)",
+          "(none: no authentication)")),
+      TextRow<&O::cors_origin>("cors-origin", "ORIGIN",
+                               "answer CORS requests from this origin ('*' for any); CORS is off when empty", "(off)"),
+  };
+  const std::vector<Setting> limits = {
+      NumberRow<&L::max_body_bytes, std::size_t{1}>("max-body-bytes", "BYTES", "largest request body (413 above)"),
+      NumberRow<&L::max_batch, std::size_t{1}>("max-batch", "N", "largest \"states\" batch"),
+      NumberRow<&L::max_steps_dof, std::size_t{1}>("max-steps-dof", "N", "largest simulation: steps * dof"),
+      NumberRow<&L::max_frames, std::size_t{1}>("max-frames", "N", "most frames of one simulation (duration * fps)"),
+      NumberRow<&L::max_pixels, std::size_t{1}>("max-pixels", "N", "largest image: width * height"),
+      NumberRow<&L::max_image_side, 1>("max-image-side", "PX", "largest image width or height"),
+      NumberRow<&L::max_visuals, std::size_t{1}>("max-visuals", "N",
+                                                 "most <visual> elements of a robot that is drawn (one draw call each)"),
+      NumberRow<&L::max_urdf_bytes, std::size_t{1}>("max-urdf-bytes", "BYTES", "largest URDF text"),
+      NumberRow<&L::max_upload_files, std::size_t{1}>("max-upload-files", "N", "most mesh files in one robot upload"),
+      NumberRow<&L::max_json_depth, 2>("max-json-depth", "N", "deepest nesting of a request document"),
+      NumberRow<&L::max_ik_iterations, 1>("max-ik-iterations", "N", "most inverse-kinematics iterations"),
+      NumberRow<&L::compute_timeout_s, 0.001>("compute-timeout", "SECONDS", "longest single computation (503 above)"),
+      NumberRow<&L::read_timeout_s, 1>("read-timeout", "SECONDS", "a client sending slower than this is cut off"),
+      NumberRow<&L::write_timeout_s, 1>("write-timeout", "SECONDS", "a client reading slower than this is cut off"),
+      NumberRow<&L::keep_alive_timeout_s, 1>("keep-alive-timeout", "SECONDS", "idle keep-alive connections close after this"),
+      NumberRow<&L::keep_alive_max, std::size_t{1}>("keep-alive-max", "N", "requests per keep-alive connection"),
+      NumberRow<&L::inline_robot_cache, std::size_t{1}>("inline-robot-cache", "N", "inline URDFs kept parsed (LRU)"),
+      NumberRow<&L::result_cache, std::size_t{1}>("result-cache", "N", "simulation results kept in memory (LRU)"),
+      NumberRow<&L::result_ttl_s, std::int64_t{0}>(
+          "result-ttl", "SECONDS",
+          "a simulation result (trajectory, frames, plot) is kept this long after it is made, then deleted (0 = forever)"),
+      NumberRow<&L::max_result_bytes, std::uint64_t{0}>(
+          "max-result-bytes", "BYTES",
+          "bound of the result store; a simulation that would exceed it gets 507, live results are never evicted (0 = none)"),
+  };
+  t.insert(t.end(), limits.begin(), limits.end());
+  return t;
+}
+
 }  // namespace
+
+const std::vector<Setting>& SettingsTable() {
+  static const std::vector<Setting> table = Table();
+  return table;
+}
+
+std::string Setting::DefaultText(const Options& d) const {
+  const std::string v = show(d);
+  if (secret && !v.empty()) return "(set)";
+  const bool described = unset && *unset;
+  if (described && (v.empty() || v == "0")) return unset;
+  return v;
+}
+
+Options ServerDefaults() {
+  Options o;
+  o.data_dir = "data";
+  return o;
+}
 
 std::string EnvName(const std::string& flag) {
   std::string e = "CHAINDYN_";
@@ -29,102 +174,32 @@ std::string EnvName(const std::string& flag) {
   return e;
 }
 
-std::vector<Setting> Settings(const Options& d) {
-  const Limits& l = d.limits;
-  std::string pp;
-  for (const auto& p : d.package_paths) {
-    if (!pp.empty()) pp += ':';
-    pp += p.string();
-  }
-  return {
-      {"host", "ADDR", "address to listen on (0.0.0.0 in a container)", d.host},
-      {"port", "PORT", "TCP port (0: any free port)", std::to_string(d.port)},
-      {"robots", "DIR", "folder of bundled robots (<dir>/<name>.urdf or <dir>/<name>/<name>.urdf)",
-       d.robots_dir.empty() ? "robots/ next to the binary's source tree" : d.robots_dir.string()},
-      {"package-path", "DIRS", "extra roots for package:// mesh URIs, ':'-separated", pp.empty() ? "(none)" : pp},
-      {"data", "DIR", "uploaded robots and simulation results (shared by replicas)",
-       d.data_dir.empty() ? "./data" : d.data_dir.string()},
-      {"threads", "N", "worker threads; one serves a keep-alive connection, so >= concurrent connections",
-       std::to_string(d.threads)},
-      {"renderers", "N",
-       "OpenGL (OSMesa) contexts shared by all requests that draw; more than the cores only costs memory (~14 MB each)",
-       d.renderers > 0 ? std::to_string(d.renderers) : "2 x hardware threads"},
-      {"access-log", "FILE", "one line per request: '-' = stderr, 'off', or a file", d.access_log},
-      {"api-key", "KEY",
-       "require 'Authorization: Bearer KEY' or 'X-API-Key: KEY' on every route but /healthz (401 otherwise)",
-       d.api_key.empty() ? "(none: no authentication)" : "(set)"},
-      {"cors-origin", "ORIGIN", "answer CORS requests from this origin ('*' for any); CORS is off when empty",
-       d.cors_origin.empty() ? "(off)" : d.cors_origin},
-      {"max-body-bytes", "BYTES", "largest request body (413 above)", std::to_string(l.max_body_bytes)},
-      {"max-batch", "N", "largest \"states\" batch", std::to_string(l.max_batch)},
-      {"max-steps-dof", "N", "largest simulation: steps * dof", std::to_string(l.max_steps_dof)},
-      {"max-frames", "N", "most frames of one simulation (duration * fps)", std::to_string(l.max_frames)},
-      {"max-pixels", "N", "largest image: width * height", std::to_string(l.max_pixels)},
-      {"max-image-side", "PX", "largest image width or height", std::to_string(l.max_image_side)},
-      {"max-visuals", "N", "most <visual> elements of a robot that is drawn (one draw call each)",
-       std::to_string(l.max_visuals)},
-      {"max-urdf-bytes", "BYTES", "largest URDF text", std::to_string(l.max_urdf_bytes)},
-      {"max-upload-files", "N", "most mesh files in one robot upload", std::to_string(l.max_upload_files)},
-      {"max-json-depth", "N", "deepest nesting of a request document", std::to_string(l.max_json_depth)},
-      {"max-ik-iterations", "N", "most inverse-kinematics iterations", std::to_string(l.max_ik_iterations)},
-      {"compute-timeout", "SECONDS", "longest single computation (503 above)", Num(l.compute_timeout_s)},
-      {"read-timeout", "SECONDS", "a client sending slower than this is cut off", std::to_string(l.read_timeout_s)},
-      {"write-timeout", "SECONDS", "a client reading slower than this is cut off", std::to_string(l.write_timeout_s)},
-      {"keep-alive-timeout", "SECONDS", "idle keep-alive connections close after this",
-       std::to_string(l.keep_alive_timeout_s)},
-      {"keep-alive-max", "N", "requests per keep-alive connection", std::to_string(l.keep_alive_max)},
-      {"inline-robot-cache", "N", "inline URDFs kept parsed (LRU)", std::to_string(l.inline_robot_cache)},
-      {"result-cache", "N", "simulation results kept in memory (LRU)", std::to_string(l.result_cache)},
-      {"result-ttl", "SECONDS",
-       "a simulation result (trajectory, frames, plot) is kept this long after it is made, then deleted (0 = forever)",
-       std::to_string(l.result_ttl_s)},
-      {"max-result-bytes", "BYTES",
-       "bound of the result store; a simulation that would exceed it gets 507, live results are never evicted (0 = none)",
-       std::to_string(l.max_result_bytes)},
-  };
+void SetOption(Options& o, const std::string& flag, const std::string& value) {
+  for (const Setting& s : SettingsTable())
+    if (flag == s.flag) return s.set(o, flag, value);
+  throw std::invalid_argument("unknown option --" + flag);
 }
 
-void SetOption(Options& o, const std::string& f, const std::string& v) {
-  Limits& l = o.limits;
-  if (f == "host") o.host = v;
-  else if (f == "port") o.port = ParseNumber<int>(f, v, 0);
-  else if (f == "robots") o.robots_dir = v;
-  else if (f == "package-path") {
-    std::size_t start = 0;
-    while (start <= v.size()) {
-      const std::size_t end = v.find(':', start);
-      const std::string part = v.substr(start, end == std::string::npos ? std::string::npos : end - start);
-      if (!part.empty()) o.package_paths.emplace_back(part);
-      if (end == std::string::npos) break;
-      start = end + 1;
-    }
-  } else if (f == "data") o.data_dir = v;
-  else if (f == "threads") o.threads = ParseNumber<int>(f, v, 1);
-  else if (f == "renderers") o.renderers = ParseNumber<int>(f, v, 1);
-  else if (f == "access-log") o.access_log = v;
-  else if (f == "api-key") o.api_key = v;
-  else if (f == "cors-origin") o.cors_origin = v;
-  else if (f == "max-body-bytes") l.max_body_bytes = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "max-batch") l.max_batch = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "max-steps-dof") l.max_steps_dof = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "max-frames") l.max_frames = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "max-pixels") l.max_pixels = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "max-image-side") l.max_image_side = ParseNumber<int>(f, v, 1);
-  else if (f == "max-visuals") l.max_visuals = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "max-urdf-bytes") l.max_urdf_bytes = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "max-upload-files") l.max_upload_files = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "max-json-depth") l.max_json_depth = ParseNumber<int>(f, v, 2);
-  else if (f == "max-ik-iterations") l.max_ik_iterations = ParseNumber<int>(f, v, 1);
-  else if (f == "compute-timeout") l.compute_timeout_s = ParseNumber<double>(f, v, 0.001);
-  else if (f == "read-timeout") l.read_timeout_s = ParseNumber<int>(f, v, 1);
-  else if (f == "write-timeout") l.write_timeout_s = ParseNumber<int>(f, v, 1);
-  else if (f == "keep-alive-timeout") l.keep_alive_timeout_s = ParseNumber<int>(f, v, 1);
-  else if (f == "keep-alive-max") l.keep_alive_max = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "inline-robot-cache") l.inline_robot_cache = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "result-cache") l.result_cache = ParseNumber<std::size_t>(f, v, 1);
-  else if (f == "result-ttl") l.result_ttl_s = ParseNumber<std::int64_t>(f, v, 0);
-  else if (f == "max-result-bytes") l.max_result_bytes = ParseNumber<std::uint64_t>(f, v, 0);
-  else throw std::invalid_argument("unknown option --" + f);
+std::string HelpText(const Options& d) {
+  std::string out = "usage: chaindyn-server [--flag VALUE]...\n\n";
+  char line[1024];
+  for (const Setting& s : SettingsTable()) {
+    std::snprintf(line, sizeof line, "  --%-20s %-8s %s\n  %-31s env %s, default %s\n", s.flag, s.value_name, s.help, "",
+                  EnvName(s.flag).c_str(), s.DefaultText(d).c_str());
+    out += line;
+  }
+  return out;
+}
+
+std::string SettingsMarkdown(const Options& d) {
+  std::string out = "| flag | env | default | meaning |\n|---|---|---|---|\n";
+  for (const Setting& s : SettingsTable()) {
+    std::string help = s.help;
+    for (std::size_t at = 0; (at = help.find('|', at)) != std::string::npos; at += 2) help.replace(at, 1, "\\|");
+    out += "| `--" + std::string(s.flag) + " " + s.value_name + "` | `" + EnvName(s.flag) + "` | " + s.DefaultText(d) +
+           " | " + help + " |\n";
+  }
+  return out;
 }
 
 }  // namespace chaindyn::api

@@ -1,6 +1,7 @@
-// chaindyn/api/limits.hpp — every limit and setting of the service, with its flag, its
-// environment variable and its default. The server's flag parser, docs/api.md and the
-// OpenAPI document all read this one table.
+// chaindyn/api/limits.hpp — every limit and setting of the service. Each member's initializer
+// is its default, written only here; the settings table (limits.cpp) adds its flag, its
+// environment variable, its help and its bounds, and from it come the flag parser, `--help`,
+// `--help-markdown` (the README's table) and the limits quoted in /openapi.json.
 #pragma once
 
 #include <cstddef>
@@ -48,17 +49,33 @@ struct Options {
   Limits limits;
 };
 
-// One entry per flag: --name VALUE or env CHAINDYN_NAME (upper case, '-' -> '_').
+// One row of the settings table per flag: --name VALUE, or the environment variable
+// CHAINDYN_NAME (upper case, '-' -> '_'; flags win). The default is the member's initializer
+// above (ServerDefaults() for the server), printed by show().
 struct Setting {
   const char* flag;        // without the leading "--"
   const char* value_name;  // e.g. "N", "DIR", "BYTES"
   const char* help;
-  std::string default_text;
+  const char* unset = nullptr;  // printed instead of an empty value (or of 0 for a number)
+  std::string (*show)(const Options&) = nullptr;  // the member's value as text
+  // Parses `value` into the member, within the row's bounds; throws std::invalid_argument.
+  void (*set)(Options&, const std::string& flag, const std::string& value) = nullptr;
+  bool secret = false;  // printed as "(set)"
+
+  std::string DefaultText(const Options& defaults) const;
 };
-std::vector<Setting> Settings(const Options& defaults = {});
+// Every setting, in the order --help lists them.
+const std::vector<Setting>& SettingsTable();
+// The defaults of chaindyn-server: Options{} with the data dir ./data (robots_dir is found from
+// the binary's location by the server).
+Options ServerDefaults();
 // Sets the option named `flag` from its text; throws std::invalid_argument with a message.
 void SetOption(Options& options, const std::string& flag, const std::string& value);
 // The environment variable for a flag: "max-body-bytes" -> "CHAINDYN_MAX_BODY_BYTES".
 std::string EnvName(const std::string& flag);
+// `chaindyn-server --help`: every flag, its env variable and its default in `defaults`.
+std::string HelpText(const Options& defaults);
+// `chaindyn-server --help-markdown`: the same as a Markdown table (the README's settings).
+std::string SettingsMarkdown(const Options& defaults);
 
 }  // namespace chaindyn::api

@@ -386,8 +386,8 @@ void Service::Attach(httplib::Server& server) {
     t_route = -1;
     t_streamed_problem = false;
     // httplib 0.11 applies --max-body-bytes to a Content-Length body only: a chunked body is read
-    // into memory whatever its size (70 MB of chunks were accepted; more would exhaust memory).
-    // This runs before the body is read, so a body without a Content-Length is refused here.
+    // into memory whatever its size. This runs before the body is read, so a body without a
+    // Content-Length is refused here.
     if (req.has_header("Transfer-Encoding")) {
       RefuseAndClose(res, ApiError(411, "length-required", "length required",
                                    "request bodies need a Content-Length header (Transfer-Encoding " +
@@ -408,10 +408,9 @@ void Service::Attach(httplib::Server& server) {
         return httplib::Server::HandlerResponse::Handled;
       }
       // httplib reads (and discards) a body over the limit before its 413, so that the client,
-      // still sending, gets to see the answer: fine for a body somewhat over the limit, but a
-      // client announcing a terabyte held a worker for as long as it kept sending. Beyond twice
-      // the limit the request is refused unread and the connection closed (the client may then
-      // see a reset instead of the 413: it announced an absurd body).
+      // still sending, gets to see the answer; that holds a worker for as long as the client
+      // sends. Beyond twice the limit the request is refused unread and the connection closed
+      // (the client may then see a reset instead of the 413: it announced an absurd body).
       if (std::stoull(cl) / 2 > max_body) {
         ApiError e(413, "http-413", "payload too large",
                    "the request body (Content-Length " + cl + ") is larger than the limit (--max-body-bytes " +

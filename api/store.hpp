@@ -36,6 +36,7 @@
 #include <thread>
 #include <vector>
 
+#include "api/limits.hpp"
 #include "core/types.hpp"
 
 namespace chaindyn::api {
@@ -70,9 +71,9 @@ struct StoredSimulation {
 using SimulationPtr = std::shared_ptr<const StoredSimulation>;
 
 struct StoreOptions {
-  std::int64_t ttl_s = 86400;        // --result-ttl: seconds a result is kept (0 = forever)
-  std::uint64_t max_bytes = 2ull << 30;  // --max-result-bytes: bound of the whole store (0 = none)
-  std::size_t memory_cache = 16;     // --result-cache: results of the data dir kept parsed (LRU)
+  std::int64_t ttl_s = Limits{}.result_ttl_s;            // --result-ttl: seconds a result is kept (0 = forever)
+  std::uint64_t max_bytes = Limits{}.max_result_bytes;   // --max-result-bytes: bound of the whole store (0 = none)
+  std::size_t memory_cache = Limits{}.result_cache;      // --result-cache: results of the data dir kept parsed (LRU)
   // The clock (Unix seconds); tests replace it.
   std::function<std::int64_t()> now;
 };

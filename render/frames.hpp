@@ -10,6 +10,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,9 +20,11 @@ namespace chaindyn::render {
 
 enum class Sampling { kInterpolate, kNearest };
 
+// max_frames is the caller's bound (the API passes each simulation's frame count, itself
+// bounded by its --max-frames); unbounded by default.
 struct FrameLimits {
   double max_fps = 240;
-  int max_frames = 20000;
+  int max_frames = std::numeric_limits<int>::max();
 };
 
 class FrameSampler {

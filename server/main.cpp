@@ -2,11 +2,9 @@
 //
 //   chaindyn-server [--host ADDR] [--port N] [--robots DIR] [--data DIR] [--threads N] ...
 // Every flag also reads CHAINDYN_<FLAG> from the environment (flags win); `--help` lists
-// them all with their defaults. SIGTERM/SIGINT: stop accepting, finish the requests in
+// them all with their defaults, `--help-markdown` prints them as the README's table. SIGTERM/SIGINT: stop accepting, finish the requests in
 // flight, exit 0.
-#include "api/service.hpp"  // first: Eigen before httplib (<resolv.h> defines _res)
-
-#include <httplib.h>
+#include "api/http.hpp"
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -26,13 +24,6 @@
 
 namespace {
 
-void Usage(const chaindyn::api::Options& d) {
-  std::printf("usage: chaindyn-server [--flag VALUE]...\n\n");
-  for (const auto& s : chaindyn::api::Settings(d))
-    std::printf("  --%-20s %-8s %s\n  %-31s env %s, default %s\n", s.flag, s.value_name, s.help, "",
-                chaindyn::api::EnvName(s.flag).c_str(), s.default_text.c_str());
-}
-
 // The robots/ folder of the source tree, found from the binary's location (build/server/..).
 std::filesystem::path DefaultRobotsDir(const char* argv0) {
   std::error_code ec;
@@ -46,8 +37,8 @@ std::filesystem::path DefaultRobotsDir(const char* argv0) {
 }
 
 // cpp-httplib 0.11 listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG, compiled into
-// Debian's library): a burst of new connections (80 clients connecting at once, a load balancer
-// reopening its pool) overflows the accept queue and some are reset or stall on SYN retries.
+// Debian's library): a burst of new connections (a load balancer reopening its pool) overflows
+// the accept queue and some are reset or stall on SYN retries.
 // Linux lets listen(2) be called again on a listening socket to change its backlog, so find
 // our listening socket among the open descriptors (SO_ACCEPTCONN, bound to `port`) and widen
 // it (the kernel caps it at net.core.somaxconn). Returns the backlog set, or 0 if not found.
@@ -75,18 +66,21 @@ int WidenListenBacklog(int port, int backlog) {
 
 int main(int argc, char** argv) {
   using namespace chaindyn::api;
-  Options options;
+  Options options = ServerDefaults();
   options.robots_dir = DefaultRobotsDir(argv[0]);
-  options.data_dir = "data";
   const Options defaults = options;
   try {
     // Environment first, flags override.
-    for (const auto& s : Settings(defaults))
+    for (const Setting& s : SettingsTable())
       if (const char* v = std::getenv(EnvName(s.flag).c_str())) SetOption(options, s.flag, v);
     for (int i = 1; i < argc; ++i) {
       std::string a = argv[i];
       if (a == "--help" || a == "-h") {
-        Usage(defaults);
+        std::fputs(HelpText(defaults).c_str(), stdout);
+        return 0;
+      }
+      if (a == "--help-markdown") {  // the README's settings table, from ServerDefaults()
+        std::fputs(SettingsMarkdown(ServerDefaults()).c_str(), stdout);
         return 0;
       }
       if (a.rfind("--", 0) != 0) throw std::invalid_argument("unexpected argument " + a);

@@ -105,8 +105,8 @@ void UploadRobot(Call& call) {
       }
     }
     if (!have) throw Invalid("", "the multipart body has no part named \"urdf\"");
-    // Every file is written and fsynced with its folder (1,000 tiny files took 5 s), so a 64 MB
-    // body of 500,000 empty parts would hold a thread for minutes and use up inodes.
+    // Every file is written and fsynced with its folder (~5 ms each), so the number of files is
+    // bounded: a body of many empty parts would otherwise hold a thread and use up inodes.
     const std::size_t max_files = call.service.limits().max_upload_files;
     if (files.size() > max_files)
       throw LimitExceeded("", "the upload has " + std::to_string(files.size()) + " mesh files, more than the limit of " +
