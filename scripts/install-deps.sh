@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package chaindyn needs to build, test and run.
 # Idempotent: apt-get skips what is already installed. No other downloads.
-#   scripts/install-deps.sh           build + test + runtime packages
-#   scripts/install-deps.sh --runtime only what the server binary needs at run time
+#   scripts/install-deps.sh           BUILD_PKGS + TOOL_PKGS: everything the README and CI use
+#   scripts/install-deps.sh --build   BUILD_PKGS only: compile with -DCHAINDYN_BUILD_BENCH=OFF and
+#                                     run ctest (the Dockerfile's build stage)
+#   scripts/install-deps.sh --runtime RUNTIME_PKGS: what the server binary needs at run time
 set -euo pipefail
 
+# Compiling the library, server and tests, and everything ctest runs.
+# locales: the de_DE source the locale test compiles with localedef.
 BUILD_PKGS=(
   build-essential cmake pkg-config git ca-certificates
   libeigen3-dev
@@ -13,23 +17,35 @@ BUILD_PKGS=(
   libosmesa6-dev libgl-dev
   libassimp-dev
   libpng-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev
+  locales
+)
+# Benchmarks (Google Benchmark, DART), the viewer-page test (chromium, python3), fuzzing (clang),
+# load and deploy tests (wrk, nginx, debootstrap, curl, python3). Tests needing them skip
+# without them.
+TOOL_PKGS=(
+  libbenchmark-dev
   libdart-dev libdart-utils-urdf-dev libdart-external-ikfast-dev
   curl
   chromium
-  locales
   clang libclang-rt-14-dev
   wrk
   nginx debootstrap python3
 )
 # What the chaindyn-server binary needs at run time (the Dockerfile's runtime stage; proven
-# by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm). curl: HEALTHCHECK.
+# by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm and by
+# tests/deploy/image.sh). tini: PID 1 of the image (forwards SIGTERM, reaps children).
 RUNTIME_PKGS=(
   liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16
-  ca-certificates curl
+  tini
 )
 
-if [[ "${1:-}" == "--runtime" ]]; then PKGS=("${RUNTIME_PKGS[@]}"); else PKGS=("${BUILD_PKGS[@]}"); fi
+case "${1:-}" in
+  --runtime) PKGS=("${RUNTIME_PKGS[@]}") ;;
+  --build) PKGS=("${BUILD_PKGS[@]}") ;;
+  "") PKGS=("${BUILD_PKGS[@]}" "${TOOL_PKGS[@]}") ;;
+  *) echo "usage: $0 [--build|--runtime]" >&2; exit 2 ;;
+esac
 
 SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
