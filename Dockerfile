@@ -1,40 +1,62 @@
-# chaindyn — multi-stage image on debian:bookworm-slim.
-#   docker build -t chaindyn .
+# chaindyn — multi-stage image on debian:bookworm-slim (BuildKit: Docker >= 23, or
+# DOCKER_BUILDKIT=1 with Debian's docker.io 20.10).
+#   DOCKER_BUILDKIT=1 docker build -t chaindyn .
 #   docker run --rm -p 8080:8080 -v chaindyn-data:/var/lib/chaindyn/data chaindyn
+#   docker run --rm -e CHAINDYN_PORT=9000 -e CHAINDYN_THREADS=16 -p 9000:9000 chaindyn
 #
-# The build stage uses the same scripts/install-deps.sh as the README and CI, builds for a
-# portable x86-64 level (CHAINDYN_NATIVE=OFF: no -march=native) and runs the test suite.
-# The runtime stage carries only the server binary, its runtime libraries and robots/.
+# Configuration is by environment (CHAINDYN_<FLAG>, see `chaindyn-server --help`); arguments
+# after the image name are flags and win over the environment. The health check follows
+# CHAINDYN_PORT. docs/deploy.md: what tests/deploy/image.sh proves, the size breakdown.
 
+# ---- build: compile and run the unit tests (no benchmarks, DART, chromium, clang) ----------
 FROM debian:bookworm-slim AS build
 WORKDIR /src
 COPY scripts/install-deps.sh scripts/install-deps.sh
-RUN scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
+RUN scripts/install-deps.sh --build \
+ && apt-get install -y -qq --no-install-recommends ccache \
+ && rm -rf /var/lib/apt/lists/*
 COPY . .
-RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCHAINDYN_NATIVE=OFF -DCHAINDYN_WITH_DART=OFF \
+# The ccache directory is a BuildKit cache mount: it outlives the build, so a rebuild after a
+# source change recompiles only what changed. CHAINDYN_NATIVE=OFF: portable x86-64-v2 code.
+RUN --mount=type=cache,id=chaindyn-ccache,target=/root/.cache/ccache \
+    export CCACHE_DIR=/root/.cache/ccache CCACHE_MAXSIZE=2G \
+ && cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCHAINDYN_NATIVE=OFF \
+          -DCHAINDYN_BUILD_BENCH=OFF -DCHAINDYN_WITH_DART=OFF \
+          -DCMAKE_CXX_COMPILER_LAUNCHER=ccache > /dev/null \
  && cmake --build build -j"$(nproc)" \
- && ctest --test-dir build --output-on-failure -j"$(nproc)"
+ && ctest --test-dir build --output-on-failure -j"$(nproc)" \
+ && ccache --show-stats
 
+# ---- runtime: the server binary, its shared libraries, tini and robots/ ----------------------
 FROM debian:bookworm-slim AS runtime
 COPY scripts/install-deps.sh /tmp/install-deps.sh
-RUN /tmp/install-deps.sh --runtime && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh \
+# No documentation, manual pages or translations from the packages (the copyright files stay).
+RUN printf '%s\n' 'path-exclude=/usr/share/doc/*' 'path-include=/usr/share/doc/*/copyright' \
+      'path-exclude=/usr/share/man/*' 'path-exclude=/usr/share/info/*' \
+      'path-exclude=/usr/share/locale/*' 'path-exclude=/usr/share/lintian/*' \
+      > /etc/dpkg/dpkg.cfg.d/chaindyn-slim \
+ && /tmp/install-deps.sh --runtime \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/log/apt /var/log/dpkg.log /tmp/install-deps.sh \
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/chaindyn --no-create-home chaindyn \
  && mkdir -p /var/lib/chaindyn/data && chown -R chaindyn:chaindyn /var/lib/chaindyn
 COPY --from=build /src/build/server/chaindyn-server /usr/local/bin/chaindyn-server
+COPY deploy/healthcheck.sh /usr/local/bin/chaindyn-healthcheck
 COPY robots /opt/chaindyn/robots
 USER chaindyn
+# MALLOC_ARENA_MAX=2: glibc's per-thread malloc arenas (up to 8 per core) keep growing resident
+# memory under sustained load; two arenas hold it flat at the same throughput (docs/load.md).
 ENV CHAINDYN_HOST=0.0.0.0 \
     CHAINDYN_PORT=8080 \
     CHAINDYN_ROBOTS=/opt/chaindyn/robots \
     CHAINDYN_PACKAGE_PATH=/opt/chaindyn/robots \
     CHAINDYN_DATA=/var/lib/chaindyn/data \
     MALLOC_ARENA_MAX=2
-# MALLOC_ARENA_MAX=2: glibc's per-thread malloc arenas (up to 8 per core) kept growing resident
-# memory under the soak (276 -> 321 MiB over 15 min at 64 connections); with 2 arenas the same
-# mix holds 166 -> 172 MiB at the same throughput (docs/load.md).
 EXPOSE 8080
 VOLUME ["/var/lib/chaindyn/data"]
-HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
-  CMD ["curl", "-fsS", "-o", "/dev/null", "http://127.0.0.1:8080/healthz"]
-ENTRYPOINT ["/usr/local/bin/chaindyn-server"]
-CMD ["--host", "0.0.0.0", "--port", "8080"]
+# GET /healthz on $CHAINDYN_PORT (bash's /dev/tcp: no curl and its libraries in the image).
+HEALTHCHECK --interval=10s --timeout=3s --start-period=10s --retries=3 \
+  CMD ["/usr/local/bin/chaindyn-healthcheck"]
+# tini is PID 1: it forwards docker stop's SIGTERM to the server and reaps any child process.
+# No CMD: flags given to `docker run IMAGE --flag value` are appended and win over ENV.
+STOPSIGNAL SIGTERM
+ENTRYPOINT ["/usr/bin/tini", "--", "/usr/local/bin/chaindyn-server"]
