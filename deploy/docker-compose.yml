@@ -1,5 +1,5 @@
 # N chaindyn replicas behind nginx, sharing one data volume.
-#   docker compose -f deploy/docker-compose.yml up --build --scale chaindyn=4
+#   DOCKER_BUILDKIT=1 docker compose -f deploy/docker-compose.yml up --build --scale chaindyn=4
 # Any replica can serve any simulation's frames and any uploaded robot: all durable state is
 # in the shared data volume (atomic writes), nothing is kept only in a replica's memory.
 services:
@@ -8,7 +8,10 @@ services:
       context: ..
       dockerfile: Dockerfile
     image: chaindyn:latest
-    command: ["--host", "0.0.0.0", "--port", "8080", "--threads", "64"]
+    environment:   # configuration by environment: CHAINDYN_<FLAG> (chaindyn-server --help)
+      CHAINDYN_PORT: "8080"
+      CHAINDYN_THREADS: "64"
+    stop_grace_period: 15s   # the server's 10 s shutdown grace + margin
     volumes:
       - chaindyn-data:/var/lib/chaindyn/data
     deploy:

@@ -29,15 +29,21 @@ spec:
         runAsNonRoot: true
         runAsUser: 10001
         fsGroup: 10001
-      terminationGracePeriodSeconds: 30
+      # SIGTERM: the server stops accepting and finishes in-flight requests for up to its
+      # shutdown grace (10 s by default), then exits; 15 s leaves 5 s of margin before SIGKILL.
+      # Raise both together (CHAINDYN_SHUTDOWN_GRACE + this) for long renders.
+      terminationGracePeriodSeconds: 15
       containers:
         - name: chaindyn
           image: chaindyn:latest
-          args: ["--host", "0.0.0.0", "--port", "8080", "--threads", "64"]
+          # Configured by environment (the image has no CMD; args would be flags and win).
+          # CHAINDYN_PORT must match containerPort: the image's HEALTHCHECK and the probes use it.
+          env:
+            - {name: CHAINDYN_PORT, value: "8080"}
+            - {name: CHAINDYN_THREADS, value: "64"}
+            - {name: LP_NUM_THREADS, value: "1"}
           ports:
             - {name: http, containerPort: 8080}
-          env:
-            - {name: LP_NUM_THREADS, value: "1"}
           resources:
             requests: {cpu: "1", memory: 512Mi}
             limits: {cpu: "2", memory: 2Gi}
