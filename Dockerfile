@@ -18,13 +18,15 @@ RUN scripts/install-deps.sh --build \
 COPY . .
 # The ccache directory is a BuildKit cache mount: it outlives the build, so a rebuild after a
 # source change recompiles only what changed. CHAINDYN_NATIVE=OFF: portable x86-64-v2 code.
+# --build-arg CHAINDYN_TESTS=0 skips ctest (for a CI that has just run the same suite).
+ARG CHAINDYN_TESTS=1
 RUN --mount=type=cache,id=chaindyn-ccache,target=/root/.cache/ccache \
     export CCACHE_DIR=/root/.cache/ccache CCACHE_MAXSIZE=2G \
  && cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCHAINDYN_NATIVE=OFF \
           -DCHAINDYN_BUILD_BENCH=OFF -DCHAINDYN_WITH_DART=OFF \
           -DCMAKE_CXX_COMPILER_LAUNCHER=ccache > /dev/null \
  && cmake --build build -j"$(nproc)" \
- && ctest --test-dir build --output-on-failure -j"$(nproc)" \
+ && if [ "$CHAINDYN_TESTS" != 0 ]; then ctest --test-dir build --output-on-failure -j"$(nproc)"; fi \
  && ccache --show-stats
 
 # ---- runtime: the server binary, its shared libraries, tini and robots/ ----------------------

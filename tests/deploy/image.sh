@@ -13,7 +13,8 @@
 # Exits 0 with a "SKIP image: <reason>" line when no engine can run here.
 #   sudo tests/deploy/image.sh
 # Env: CHAINDYN_IMAGE (tag, default chaindyn:ci), CHAINDYN_IMAGE_LOGS (default /tmp/chaindyn-image),
-#      CHAINDYN_KEEP_DOCKERD=1 (leave a dockerd this script started running).
+#      CHAINDYN_KEEP_DOCKERD=1 (leave a dockerd this script started running),
+#      CHAINDYN_IMAGE_TESTS=0 (skip the build stage's ctest: for a CI that has just run it).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 IMAGE=${CHAINDYN_IMAGE:-chaindyn:ci}
@@ -114,10 +115,10 @@ say "base $BASE: $(( $($DOCKER image inspect -f '{{.Size}}' "$BASE") / 1000000 )
 # ---- 3. build -------------------------------------------------------------------------------
 say "building $IMAGE (log $LOGS/build.log)"
 b0=$(date +%s)
-$DOCKER build --progress=plain -t "$IMAGE" . > "$LOGS/build.log" 2>&1 \
+$DOCKER build --progress=plain --build-arg CHAINDYN_TESTS="${CHAINDYN_IMAGE_TESTS:-1}" -t "$IMAGE" . > "$LOGS/build.log" 2>&1 \
   || { tail -40 "$LOGS/build.log"; fail "docker build failed ($LOGS/build.log)"; }
 tests=$(grep -oE '[0-9]+% tests passed, [0-9]+ tests failed out of [0-9]+' "$LOGS/build.log" | tail -1 || true)
-say "built in $(( $(date +%s) - b0 ))s; build-stage ctest: ${tests:-cached (no source change)}"
+say "built in $(( $(date +%s) - b0 ))s; build-stage ctest: ${tests:-not run (cached layer or CHAINDYN_IMAGE_TESTS=0)}"
 size=$($DOCKER image inspect -f '{{.Size}}' "$IMAGE")
 say "image $IMAGE: $(( size / 1000000 )) MB"
 $DOCKER history --format '{{.Size}}\t{{.CreatedBy}}' "$IMAGE" | cut -c1-120 | head -12
