@@ -148,7 +148,7 @@ wait_healthy() {  # the image's HEALTHCHECK (interval 10 s) must report healthy 
 }
 wait_healthy
 say "healthy on CHAINDYN_PORT=$INNER_PORT: $($DOCKER logs "$NAME" 2>&1 | grep -m1 'listening on')"
-$DOCKER logs "$NAME" 2>&1 | grep -q "listening on .*:$INNER_PORT\b" || fail "the server does not say it listens on $INNER_PORT"
+[[ $($DOCKER logs "$NAME" 2>&1) =~ listening\ on\ [^[:space:]]*:$INNER_PORT[^0-9] ]] || fail "the server does not say it listens on $INNER_PORT"
 [[ $(curl -fsS "$U/healthz" | json 'd["status"]') == ok ]] || fail "/healthz"
 [[ $($DOCKER exec "$NAME" id -u) == 10001 ]] || fail "the server does not run as uid 10001"
 
