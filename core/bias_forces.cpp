@@ -5,17 +5,13 @@
 
 namespace chaindyn {
 
-namespace {
-int DefaultTip(const Model& model) { return model.tip_frame < 0 ? 0 : model.tip_frame; }
-}  // namespace
-
 const VectorXd& VelQuadraticForces(const Model& model, Data& data, VecIn q, VecIn qd) {
   const int n = model.dof();
   CheckJointVector("q", q, n);
   CheckJointVector("qd", qd, n);
   // c(q, qd) = ID(q, qd, 0) with g = 0, F_tip = 0
   data.zeros.setZero();
-  detail::Rnea(model, data, q, qd, data.zeros, Vector3d::Zero(), Vector6d::Zero(), DefaultTip(model), nullptr);
+  detail::Rnea(model, data, q, qd, data.zeros, Vector3d::Zero(), Vector6d::Zero(), ResolveTipFrame(model, -1), nullptr);
   return data.tau;
 }
 
@@ -24,15 +20,14 @@ const VectorXd& GravityForces(const Model& model, Data& data, VecIn q, const Vec
   CheckFinite3("gravity", gravity);
   // g(q) = ID(q, 0, 0) with gravity, F_tip = 0
   data.zeros.setZero();
-  detail::Rnea(model, data, q, data.zeros, data.zeros, gravity, Vector6d::Zero(), DefaultTip(model), nullptr);
+  detail::Rnea(model, data, q, data.zeros, data.zeros, gravity, Vector6d::Zero(), ResolveTipFrame(model, -1), nullptr);
   return data.tau;
 }
 
 const VectorXd& EndEffectorForces(const Model& model, Data& data, VecIn q, const Vector6d& f_tip, int tip_frame) {
   CheckJointVector("q", q, model.dof());
   CheckFinite6("f_tip", f_tip);
-  const int tip = tip_frame < 0 ? model.tip_frame : tip_frame;
-  CheckFrameIndex("tip_frame", model, tip);
+  const int tip = ResolveTipFrame(model, tip_frame);
   // J^T F_tip = ID(q, 0, 0) with g = 0 and F_tip
   data.zeros.setZero();
   detail::Rnea(model, data, q, data.zeros, data.zeros, Vector3d::Zero(), f_tip, tip, nullptr);

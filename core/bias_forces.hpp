@@ -19,7 +19,7 @@ namespace chaindyn {
 const VectorXd& VelQuadraticForces(const Model& model, Data& data, VecIn q, VecIn qd);
 // gravity: g in the base frame (m/s^2).
 const VectorXd& GravityForces(const Model& model, Data& data, VecIn q, const Vector3d& gravity);
-// tip_frame: index into model.frames of {n+1}; -1 = the model's tip frame.
+// tip_frame: index into model.frames of {n+1}; -1 = the model's tip frame (ResolveTipFrame).
 const VectorXd& EndEffectorForces(const Model& model, Data& data, VecIn q, const Vector6d& f_tip,
                                   int tip_frame = -1);
 

@@ -103,6 +103,15 @@ void ModelBuilder::AddFixedInertia(int body, const SE3& placement, const Spatial
   model_.inertia[body] = model_.inertia[body] + I.Transformed(placement);
 }
 
+int ResolveTipFrame(const Model& model, int tip_frame) {
+  const int tip = tip_frame >= 0 ? tip_frame : (model.tip_frame >= 0 ? model.tip_frame : 0);
+  if (tip >= static_cast<int>(model.frames.size()) || tip_frame < -1)
+    throw InvalidArgument("tip_frame", "tip_frame index " + std::to_string(tip_frame) +
+                                           " is out of range (the robot has " + std::to_string(model.frames.size()) +
+                                           " frames)");
+  return tip;
+}
+
 void ModelBuilder::SetTipFrame(const std::string& name) {
   model_.tip_frame = model_.FrameIndex(name, "tip_frame");
   tip_set_ = true;

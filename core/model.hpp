@@ -60,6 +60,13 @@ class Model {
   bool InSubtree(int i, int j) const;
 };
 
+// The tip frame {n+1} a tip wrench F_tip acts at, by one rule used by every algorithm:
+//   tip_frame >= 0: that frame (InvalidArgument("tip_frame") if it is not an index of model.frames);
+//   tip_frame = -1: the model's default tip, model.tip_frame (ModelBuilder::Build always sets
+//                   one); a model without one (tip_frame < 0) resolves to the base frame {0},
+//                   frames[0], on which a tip wrench acts on no body.
+int ResolveTipFrame(const Model& model, int tip_frame);
+
 // What a joint contributes when a body is added: the joint and the fixed transform before it.
 struct JointSpec {
   std::string name;
