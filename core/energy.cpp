@@ -49,7 +49,8 @@ double PotentialEnergy(const Model& model, Data& data, VecIn q, const Vector3d& 
 
 namespace detail {
 
-double EnergyAfterAba(const Model& model, const Data& data, const Vector3d& gravity) {
+void EnergyTermsAfterAba(const Model& model, const Data& data, const Vector3d& gravity, double& kinetic,
+                         double& potential) {
   double K = 0;
   Vector3d mc = Vector3d::Zero();
   for (int i = 0; i < model.dof(); ++i) {
@@ -57,7 +58,14 @@ double EnergyAfterAba(const Model& model, const Data& data, const Vector3d& grav
     K += data.oV[i].dot(Y * data.oV[i]);  // V^T G V is the same in every frame
     mc += Y.h;                            // m c in {0}
   }
-  return 0.5 * K - gravity.dot(mc);
+  kinetic = 0.5 * K;
+  potential = -gravity.dot(mc);
+}
+
+double EnergyAfterAba(const Model& model, const Data& data, const Vector3d& gravity) {
+  double K, P;
+  EnergyTermsAfterAba(model, data, gravity, K, P);
+  return K + P;  // 1/2 K' + (-g . mc) == 1/2 K' - g . mc exactly
 }
 
 }  // namespace detail

@@ -9,9 +9,31 @@
 // The total E = K + P of an unactuated, undamped robot is constant in time.
 #pragma once
 
+#include <cmath>
+
 #include "core/data.hpp"
 
 namespace chaindyn {
+
+// The energy account of a simulated run (core/simulate.hpp), in J. With the powers at each
+// step's state k (t_k = k dt), integrated by the trapezoid rule over the steps,
+//   W = sum_k dt/2 (P_k + P_{k+1}):
+//   work_applied  W of tau . qd            (tau: the applied torque, after effort saturation)
+//   work_tip      W of F_tip . V_tip       (the work the tip does on the environment; V_tip the
+//                                           twist of the tip frame in the tip frame)
+//   loss_friction W of damping qd^2 + friction |qd|  (>= 0; 0 without joint_friction)
+//   loss_impacts  sum over the stops of E(state the step produced) - E(state after the stop)
+// the balance is
+//   E_end - E_start = work_applied - work_tip - loss_friction - loss_impacts + mismatch,
+// and mismatch is what the integrator (and the quadrature) got wrong. scale is the energy that
+// moved in the run: max_k K_k + (max_k P_k - min_k P_k) + |work_applied| + |work_tip| +
+// loss_friction + loss_impacts; drift() flags |mismatch| > 1% of it.
+struct EnergyBalance {
+  double start = 0, end = 0;
+  double work_applied = 0, work_tip = 0, loss_friction = 0, loss_impacts = 0;
+  double mismatch = 0, scale = 0;
+  bool drift(double fraction = 0.01) const { return std::abs(mismatch) > fraction * scale; }
+};
 
 double KineticEnergy(const Model& model, Data& data, VecIn q, VecIn qd);
 double PotentialEnergy(const Model& model, Data& data, VecIn q, const Vector3d& gravity);
@@ -20,6 +42,10 @@ namespace detail {
 // K + P from what detail::Aba left in data (twists data.oV and inertias data.Ycrb = G_i^0, both
 // in {0}):  K = sum_i 1/2 V_i^T G_i^0 V_i,  P = -g . sum_i h_i^0  (h^0 = m c in {0}). Unchecked.
 double EnergyAfterAba(const Model& model, const Data& data, const Vector3d& gravity);
+// The same two terms apart: kinetic = 1/2 sum V^T G V, potential = -g . sum h (their sum is
+// EnergyAfterAba to the last bit).
+void EnergyTermsAfterAba(const Model& model, const Data& data, const Vector3d& gravity, double& kinetic,
+                         double& potential);
 }  // namespace detail
 
 }  // namespace chaindyn
