@@ -146,6 +146,14 @@ ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd
         break;
     }
     tau = cdata.tau;
+    if (kind == ControllerKind::kComputedTorque && options.simulation.joint_friction) {
+      // + damping~ qd + friction~ sign(qd): cancels the joint friction the plant applies
+      for (int i = 0; i < n; ++i) {
+        const Joint& j = cmodel.joints[i];
+        if (j.damping == 0 && j.friction == 0) continue;
+        tau[i] += j.damping * qd[i] + j.friction * (qd[i] > 0 ? 1.0 : (qd[i] < 0 ? -1.0 : 0.0));
+      }
+    }
     if (!started || t >= t_prev) {
       e_prev = q_d - q;
       t_prev = t;
@@ -160,10 +168,12 @@ ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd
   const SimulationResult& sim = result.simulation;
   const int records = static_cast<int>(sim.t.size());
   result.q_ref.resize(records, n);
+  result.qd_ref.resize(records, n);
   result.error.resize(records, n);
   for (int k = 0; k < records; ++k) {
     reference(sim.t[k], q_d, qd_d, qdd_d);
     result.q_ref.row(k) = q_d.transpose();
+    result.qd_ref.row(k) = qd_d.transpose();
     result.error.row(k) = q_d.transpose() - sim.q.row(k);
   }
   result.max_error = records > 0 ? result.error.cwiseAbs().maxCoeff() : 0.0;

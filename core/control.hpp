@@ -12,6 +12,10 @@
 // is linear in qdd, this is ONE Newton-Euler call:
 //   tau = InverseDynamics~(q, qd, qdd_d + Kp e + Ki (eint + e) + Kd edot)
 // Gains (scalars, the same for every joint): Kp (1/s^2), Ki (1/s^3), Kd (1/s).
+// In SimulateControl (with the plant's joint_friction on) computed torque also cancels the
+// controller model's joint friction, as it models it:
+//   tau += damping~ .* qd + friction~ .* sign(qd)
+// (PD / PID do not: they have no model of the dynamics beyond g~.)
 //
 // PID / PD control (book 11.3.1, with gravity compensation 11.3.1.4 / eq. 11.33):
 //   tau = Kp e + Ki eint + Kd edot [+ g~(q)]        (PD: Ki = 0)
@@ -68,8 +72,10 @@ struct ControlOptions {
 };
 
 struct ControlResult {
-  SimulationResult simulation;  // the simulated motion (tau rows = the controller's torques)
+  SimulationResult simulation;  // the simulated motion (tau rows = the controller's torques,
+                                // after effort saturation under joint_limits = enforce)
   MatrixXd q_ref;               // reference q_d at each record (records x n)
+  MatrixXd qd_ref;              // reference qd_d at each record (records x n)
   MatrixXd error;               // e = q_d - q at each record (records x n)
   double max_error = 0;         // max |e| over the records and joints (rad | m)
   VectorXd eint;                // the integral of e at the end of the run (n x 1)

@@ -1,41 +1,126 @@
 #include "core/simulate.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "core/checks.hpp"
 #include "core/energy.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/inverse_dynamics.hpp"
+#include "core/mass_matrix.hpp"
 
 namespace chaindyn {
 
+DynamicsMethod ParseDynamicsMethod(const std::string& name) {
+  if (name == "aba") return DynamicsMethod::kAba;
+  if (name == "newton_euler") return DynamicsMethod::kNewtonEuler;
+  throw InvalidArgument("dynamics", "dynamics must be \"aba\" or \"newton_euler\", got \"" + name + "\"");
+}
+
+const char* DynamicsMethodName(DynamicsMethod method) {
+  return method == DynamicsMethod::kAba ? "aba" : "newton_euler";
+}
+
+const char* LimitEventKindName(LimitEventKind kind) {
+  switch (kind) {
+    case LimitEventKind::kPosition: return "position_limit";
+    case LimitEventKind::kEffort: return "effort_limit";
+    case LimitEventKind::kVelocity: return "velocity_limit";
+  }
+  return "unknown";
+}
+
+const char* SimulationStatusName(SimulationStatus status) {
+  switch (status) {
+    case SimulationStatus::kDone: return "done";
+    case SimulationStatus::kDiverged: return "diverged";
+    case SimulationStatus::kSingular: return "singular_mass_matrix";
+    case SimulationStatus::kNonFiniteTorque: return "non_finite_torque";
+    case SimulationStatus::kCancelled: return "cancelled";
+  }
+  return "unknown";
+}
+
 namespace {
 
-// One evaluation of the simulated dynamics at (t, q, qd):
-//   tau = torque(t, q, qd);  tau_applied = tau - damping qd - friction sign(qd);
-//   data.qdd = ABA(q, qd, tau_applied).
-// Returns false (and sets `why`) if tau or qdd is not finite or M(q) is singular.
-class Dynamics {
+// The joint-space dynamics a run integrates: the one place where qdd, M(q) and E(q, qd) are
+// computed (a joint coupling q_full = G q + o would map q, qd and tau here, and nowhere else).
+//   Acceleration:  qdd = FD(q, qd, tau) under the run's loads, by ABA or by the book's
+//                  Newton-Euler way (M by n ID calls, b by one, qdd = M^-1 (tau - b))
+//   Energy:        E = K + P (core/energy.hpp);  TipPower: F_tip . V_tip;  MassMatrix: CRBA
+class Plant {
  public:
-  Dynamics(const Model& model, Data& data, const SimulationOptions& opt, const TorqueFunction& torque, int tip)
-      : model_(model), data_(data), opt_(opt), torque_(torque), tip_(tip) {}
+  Plant(const Model& model, Data& data, const SimulationOptions& opt, int tip)
+      : model_(model), data_(data), loads_(opt.loads), method_(opt.dynamics), tip_(tip) {
+    loads_.tip_frame = tip;
+  }
 
-  bool Eval(double t, const VectorXd& q, const VectorXd& qd, std::string& why) {
+  // Throws NumericalError if M(q) is singular (at the precision of the method).
+  void Acceleration(const VectorXd& q, const VectorXd& qd, const VectorXd& tau, VectorXd& qdd) {
+    if (method_ == DynamicsMethod::kAba) {
+      detail::Aba(model_, data_, q, qd, tau, loads_.gravity, loads_.f_tip, tip_);
+      qdd = data_.qdd;
+    } else {
+      qdd = ForwardDynamicsNaive(model_, data_, q, qd, tau, loads_);
+    }
+  }
+  // K and P at the state (q, qd) of the last Acceleration() (ABA: from its twists and inertias).
+  void EnergyTermsAtLast(const VectorXd& q, const VectorXd& qd, double& K, double& P) {
+    if (method_ == DynamicsMethod::kAba) return detail::EnergyTermsAfterAba(model_, data_, loads_.gravity, K, P);
+    K = Kinetic(q, qd);
+    P = Potential(q);
+  }
+  double Kinetic(const VectorXd& q, const VectorXd& qd) { return KineticEnergy(model_, data_, q, qd); }
+  double Potential(const VectorXd& q) { return PotentialEnergy(model_, data_, q, loads_.gravity); }
+  // F_tip . V_tip: the power the tip delivers to the environment (V_tip, F_tip in the tip frame,
+  // here both carried to the body b that holds it: F_b = [Ad_{T_{tip,b}}]^T F_tip).
+  double TipPower(const VectorXd& q, const VectorXd& qd) {
+    const Frame& tip = model_.frames[tip_];
+    if (tip.body < 0 || loads_.f_tip.isZero(0)) return 0;
+    KineticEnergy(model_, data_, q, qd);  // fills the body twists data.V (in {i})
+    return tip.placement.AdInvT(loads_.f_tip).dot(data_.V[tip.body]);
+  }
+  const MatrixXd& MassMatrix(const VectorXd& q) { return chaindyn::MassMatrix(model_, data_, q); }
+  // M(q) numerically singular: an LDL^T pivot <= 1e-12 of the largest (as ForwardDynamicsNaive).
+  bool Singular(const VectorXd& q) {
+    if (!q.allFinite()) return false;
+    data_.ldlt.compute(MassMatrix(q));
+    const auto& D = data_.ldlt.vectorD();
+    return data_.ldlt.info() != Eigen::Success || !(D.minCoeff() > 1e-12 * D.cwiseAbs().maxCoeff());
+  }
+
+ private:
+  const Model& model_;
+  Data& data_;
+  Loads loads_;
+  DynamicsMethod method_;
+  int tip_;
+};
+
+// qdd(t, q, qd) of the simulated system (the StateDerivative the integrators call):
+//   tau = torque(t, q, qd), saturated under enforce;  tau_applied = tau - damping qd - friction sign(qd);
+//   qdd = plant.Acceleration(q, qd, tau_applied).
+// On failure it returns false with `status` and `why` set.
+class Evaluator : public StateDerivative {
+ public:
+  Evaluator(const Model& model, Plant& plant, const SimulationOptions& opt, const TorqueFunction& torque)
+      : model_(model), plant_(plant), opt_(opt), torque_(torque), tau(model.dof()), tau_applied(model.dof()),
+        effort_hit(model.dof(), 0) {}
+
+  bool Acceleration(double t, const VectorXd& q, const VectorXd& qd, VectorXd& qdd) override {
     const int n = model_.dof();
-    VectorXd& tau = data_.sim_tau;
-    if (tau.size() != n) tau.resize(n);
     tau.setZero();
     if (torque_) torque_(t, q, qd, tau);
     if (tau.size() != n)
       throw InvalidArgument("tau", "the torque function returned " + std::to_string(tau.size()) +
                                        " entries, the robot has " + std::to_string(n) + " joints");
-    if (!tau.allFinite()) {
-      why = "tau is not finite at t = " + std::to_string(t) + " s";
-      return false;
-    }
+    if (!tau.allFinite()) return Fail(SimulationStatus::kNonFiniteTorque, "tau is not finite at t = " + Seconds(t));
+    if (opt_.joint_limits == JointLimitMode::kEnforce)
+      for (int i = 0; i < n; ++i)
+        if (SaturateEffort(model_.joints[i].limits, tau[i])) effort_hit[i] = 1;
     // tau_applied = tau - damping qd - friction sign(qd)   (sign(0) = 0)
-    VectorXd& tau_applied = data_.tau_total;
     tau_applied = tau;
     if (opt_.joint_friction) {
       for (int i = 0; i < n; ++i) {
@@ -45,24 +130,32 @@ class Dynamics {
       }
     }
     try {
-      detail::Aba(model_, data_, q, qd, tau_applied, opt_.loads.gravity, opt_.loads.f_tip, tip_);
+      plant_.Acceleration(q, qd, tau_applied, qdd);
     } catch (const NumericalError& e) {
-      why = e.what();
-      return false;
+      // a singular M at a finite state is the model's; anything else is the run blowing up
+      if (plant_.Singular(q)) return Fail(SimulationStatus::kSingular, e.what());
+      return Fail(SimulationStatus::kDiverged, std::string("the dynamics failed at t = ") + Seconds(t) + " (" +
+                                                   e.what() + ", but M(q) is regular there)");
     }
-    if (!data_.qdd.allFinite()) {
-      why = "qdd is not finite at t = " + std::to_string(t) + " s";
-      return false;
-    }
+    if (!qdd.allFinite()) return Fail(SimulationStatus::kDiverged, "qdd is not finite at t = " + Seconds(t));
     return true;
   }
 
- private:
+  bool Fail(SimulationStatus s, std::string text) {
+    status = s;
+    why = std::move(text);
+    return false;
+  }
+  static std::string Seconds(double t) { return std::to_string(t) + " s"; }
+
   const Model& model_;
-  Data& data_;
+  Plant& plant_;
   const SimulationOptions& opt_;
   const TorqueFunction& torque_;
-  int tip_;
+  VectorXd tau, tau_applied;      // the last evaluation's torque (saturated) and applied torque
+  std::vector<char> effort_hit;   // joints saturated since the last reset
+  SimulationStatus status = SimulationStatus::kDone;
+  std::string why;
 };
 
 void CheckSimulationOptions(const SimulationOptions& opt) {
@@ -70,6 +163,240 @@ void CheckSimulationOptions(const SimulationOptions& opt) {
   if (opt.steps < 0) throw InvalidArgument("steps", "steps must be >= 0 (got " + std::to_string(opt.steps) + ")");
   if (opt.record_every < 1)
     throw InvalidArgument("record_every", "record_every must be >= 1 (got " + std::to_string(opt.record_every) + ")");
+  if (!(opt.restitution >= 0 && opt.restitution <= 1))
+    throw InvalidArgument("restitution", "restitution must be in [0, 1]");
+  if (opt.max_events < 0) throw InvalidArgument("max_events", "max_events must be >= 0");
+  if (opt.progress_every < 1) throw InvalidArgument("progress_every", "progress_every must be >= 1");
+}
+
+// One run: the step loop, the records, the stops, the events and the energy account.
+class Run {
+ public:
+  Run(const Model& model, Data& data, const SimulationOptions& opt, const TorqueFunction& torque, int tip)
+      : model_(model), opt_(opt), n_(model.dof()), plant_(model, data, opt, tip), eval_(model, plant_, opt, torque),
+        rk4_(n_), stops_(n_), q_(n_), qd_(n_), qdd_(n_), active_(3 * static_cast<std::size_t>(n_), 0),
+        now_(3 * static_cast<std::size_t>(n_), 0) {}
+
+  SimulationResult Execute(VecIn q0, VecIn qd0);
+
+ private:
+  void Allocate();
+  void Account(int k);
+  void Record(double t);
+  bool Advance(int k, double t);
+  bool ApplyStops();
+  void NoteEvents(int step, LimitEventKind kind);
+  void Stop(int k, SimulationStatus status, const std::string& why);
+  void Finish();
+
+  const Model& model_;
+  const SimulationOptions& opt_;
+  const int n_;
+  Plant plant_;
+  Evaluator eval_;
+  Rk4Workspace rk4_;
+  JointStopWorkspace stops_;
+  VectorXd q_, qd_, qdd_;
+  std::vector<char> active_, now_;  // per kind and joint: the condition at the previous / this step
+  SimulationResult res_;
+  int rec_ = 0;
+  double E_k_ = 0, power_prev_[3] = {0, 0, 0}, K_max_ = 0, P_min_ = 0, P_max_ = 0;
+};
+
+void Run::Allocate() {
+  const int records = opt_.steps / opt_.record_every + 1;
+  res_.t.reserve(records);
+  res_.energy.reserve(records);
+  res_.q.resize(records, n_);
+  res_.qd.resize(records, n_);
+  res_.qdd.resize(records, n_);
+  res_.tau.resize(records, n_);
+  res_.events.reserve(static_cast<std::size_t>(std::min(opt_.max_events, 4096)));
+}
+
+SimulationResult Run::Execute(VecIn q0, VecIn qd0) {
+  if (opt_.joint_limits == JointLimitMode::kEnforce) {
+    const std::vector<LimitViolation> outside = JointsOutsideLimits(model_, q0);
+    if (!outside.empty()) throw InvalidArgument("q", "q0: " + DescribeViolation(model_, outside.front()));
+  } else {
+    res_.initial_violations = JointsOutsideLimits(model_, q0);
+  }
+  Allocate();
+  q_ = q0;
+  qd_ = qd0;
+  for (int k = 0;; ++k) {
+    const double t = k * opt_.dt;
+    std::fill(eval_.effort_hit.begin(), eval_.effort_hit.end(), 0);
+    // derivative at the start of step k: qdd_k = FD(q_k, qd_k, tau(t_k, q_k, qd_k))
+    if (!eval_.Acceleration(t, q_, qd_, qdd_)) {
+      Stop(k, eval_.status, eval_.why);
+      break;
+    }
+    Account(k);
+    for (int i = 0; i < n_; ++i)
+      now_[2 * n_ + i] = HasVelocityLimit(model_.joints[i].limits) && std::abs(qd_[i]) > model_.joints[i].limits.velocity;
+    NoteEvents(k, LimitEventKind::kVelocity);
+    if (k % opt_.record_every == 0) Record(t);
+    if (k == opt_.steps) {
+      for (int i = 0; i < n_; ++i) now_[n_ + i] = eval_.effort_hit[i];
+      NoteEvents(k, LimitEventKind::kEffort);
+      break;
+    }
+    if (opt_.progress && k > 0 && k % opt_.progress_every == 0 && !opt_.progress(k)) {
+      Stop(k, SimulationStatus::kCancelled, "cancelled after " + std::to_string(k) + " steps");
+      break;
+    }
+    if (!Advance(k, t)) {
+      Stop(k, eval_.status, eval_.why);
+      break;
+    }
+  }
+  Finish();
+  return std::move(res_);
+}
+
+// The energy terms and powers at state k (after its Acceleration), trapezoid-integrated.
+void Run::Account(int k) {
+  double K, P;
+  plant_.EnergyTermsAtLast(q_, qd_, K, P);
+  E_k_ = K + P;
+  // P_applied = tau . qd;  P_tip = F_tip . V_tip;  P_loss = sum damping qd^2 + friction |qd|
+  double power[3] = {eval_.tau.dot(qd_), plant_.TipPower(q_, qd_), 0};
+  if (opt_.joint_friction)
+    for (int i = 0; i < n_; ++i)
+      power[2] += model_.joints[i].damping * qd_[i] * qd_[i] + model_.joints[i].friction * std::abs(qd_[i]);
+  EnergyBalance& b = res_.energy_balance;
+  if (k == 0) {
+    b.start = E_k_;
+    K_max_ = K;
+    P_min_ = P_max_ = P;
+  } else {
+    // W += dt/2 (P_{k-1} + P_k)
+    const double h = 0.5 * opt_.dt;
+    b.work_applied += h * (power_prev_[0] + power[0]);
+    b.work_tip += h * (power_prev_[1] + power[1]);
+    b.loss_friction += h * (power_prev_[2] + power[2]);
+    K_max_ = std::max(K_max_, K);
+    P_min_ = std::min(P_min_, P);
+    P_max_ = std::max(P_max_, P);
+  }
+  for (int j = 0; j < 3; ++j) power_prev_[j] = power[j];
+  b.end = E_k_;
+  res_.energy_before_failure = E_k_;
+}
+
+void Run::Record(double t) {
+  res_.t.push_back(t);
+  res_.q.row(rec_) = q_.transpose();
+  res_.qd.row(rec_) = qd_.transpose();
+  res_.qdd.row(rec_) = qdd_.transpose();
+  res_.tau.row(rec_) = eval_.tau.transpose();
+  res_.energy.push_back(E_k_);  // E = K + P at (q_k, qd_k)
+  ++rec_;
+}
+
+// Step k: the integrator, the finiteness of the new state, then the stops (or, under ignore,
+// the report of joints past their limits).
+bool Run::Advance(int k, double t) {
+  if (!Step(opt_.integrator, q_, qd_, qdd_, t, opt_.dt, eval_, rk4_)) return false;
+  for (int i = 0; i < n_; ++i) now_[n_ + i] = eval_.effort_hit[i];
+  NoteEvents(k, LimitEventKind::kEffort);
+  if (!(q_.allFinite() && qd_.allFinite()))
+    return eval_.Fail(SimulationStatus::kDiverged, "the state is not finite after the step");
+  if (opt_.joint_limits == JointLimitMode::kEnforce) {
+    if (!ApplyStops()) return false;
+  } else {
+    for (int i = 0; i < n_; ++i) {
+      const JointLimits& l = model_.joints[i].limits;
+      now_[i] = (HasLowerLimit(l) && q_[i] < l.lower) || (HasUpperLimit(l) && q_[i] > l.upper);
+    }
+  }
+  NoteEvents(k + 1, LimitEventKind::kPosition);
+  return true;
+}
+
+// The hard stops (core/joint_limits.hpp): clamp, the LCP impulse through M^-1 at the clamped q,
+// and the energy guard  E_after <= E_before  (velocity scaled by alpha, alpha^2 = (E_before - P) / K).
+bool Run::ApplyStops() {
+  bool outside = false;
+  for (int i = 0; i < n_; ++i) {
+    const JointLimits& l = model_.joints[i].limits;
+    const bool below = HasLowerLimit(l) && q_[i] < l.lower, above = HasUpperLimit(l) && q_[i] > l.upper;
+    outside = outside || below || above;
+    // on the stop: clamped now, or resting on it (within 1e-9 of the limit)
+    now_[i] = below || above || (HasLowerLimit(l) && q_[i] - l.lower <= 1e-9) ||
+              (HasUpperLimit(l) && l.upper - q_[i] <= 1e-9);
+  }
+  if (!outside) return true;
+  const double E_before = plant_.Kinetic(q_, qd_) + plant_.Potential(q_);
+  const int m = ClampToLimits(model_, q_, stops_);
+  // An impact slower than what the acceleration adds in two steps is inelastic: its bounce would
+  // not leave the stop for a step (the discrete bouncing ball comes to rest instead of chattering).
+  double approach = 0, settle = 0;
+  for (int r = 0; r < m; ++r) {
+    const int i = stops_.joint[r];
+    approach = std::max(approach, std::abs(qd_[i]));
+    settle = std::max(settle, 2 * opt_.dt * std::abs(qdd_[i]));
+  }
+  const double e = approach > settle ? opt_.restitution : 0.0;
+  try {
+    StopImpulse(plant_.MassMatrix(q_), qd_, e, stops_);
+  } catch (const NumericalError& e) {
+    return eval_.Fail(SimulationStatus::kSingular, e.what());
+  }
+  const double P = plant_.Potential(q_);
+  double K = plant_.Kinetic(q_, qd_);
+  if (K + P > E_before && K > 0) {
+    const double alpha2 = std::max(0.0, E_before - P) / K;
+    qd_ *= std::sqrt(alpha2);
+    K *= alpha2;
+  }
+  res_.energy_balance.loss_impacts += E_before - (K + P);
+  return true;
+}
+
+// Emits an event for each joint whose condition `kind` holds now and did not at the step before.
+void Run::NoteEvents(int step, LimitEventKind kind) {
+  const std::size_t base = static_cast<std::size_t>(kind) * static_cast<std::size_t>(n_);
+  for (int i = 0; i < n_; ++i) {
+    const std::size_t j = base + static_cast<std::size_t>(i);
+    if (now_[j] && !active_[j]) {
+      if (static_cast<int>(res_.events.size()) < opt_.max_events)
+        res_.events.push_back({step, step * opt_.dt, i, kind});
+      else
+        ++res_.events_dropped;
+    }
+    active_[j] = now_[j];
+  }
+}
+
+void Run::Stop(int k, SimulationStatus status, const std::string& why) {
+  res_.ok = false;
+  res_.status = status;
+  res_.failed_step = k;
+  if (status == SimulationStatus::kDiverged) {
+    char energy[96];
+    std::snprintf(energy, sizeof energy, "the energy was %.6g J before (%.6g J at the start)",
+                  res_.energy_before_failure, res_.energy_balance.start);
+    res_.message = "the simulation diverged at step " + std::to_string(k) + " (t = " + std::to_string(k * opt_.dt) +
+                   " s): " + why + "; " + energy + "; try a smaller dt or the rk4 integrator";
+  } else {
+    res_.message = "step " + std::to_string(k) + ": " + why;
+  }
+}
+
+void Run::Finish() {
+  if (rec_ < res_.q.rows()) {  // stopped early: keep the records computed so far
+    res_.q.conservativeResize(rec_, n_);
+    res_.qd.conservativeResize(rec_, n_);
+    res_.qdd.conservativeResize(rec_, n_);
+    res_.tau.conservativeResize(rec_, n_);
+  }
+  // E_end - E_start = W_applied - W_tip - losses + mismatch
+  EnergyBalance& b = res_.energy_balance;
+  b.mismatch = (b.end - b.start) - (b.work_applied - b.work_tip - b.loss_friction - b.loss_impacts);
+  b.scale = K_max_ + (P_max_ - P_min_) + std::abs(b.work_applied) + std::abs(b.work_tip) + b.loss_friction +
+            std::abs(b.loss_impacts);
 }
 
 }  // namespace
@@ -81,111 +408,8 @@ SimulationResult Simulate(const Model& model, Data& data, VecIn q0, VecIn qd0, c
   CheckJointVector("qd", qd0, n);
   CheckSimulationOptions(opt);
   const int tip = detail::CheckLoads(model, opt.loads);
-
-  SimulationResult res;
-  const int records = opt.steps / opt.record_every + 1;
-  res.t.reserve(records);
-  res.energy.reserve(records);
-  res.q.resize(records, n);
-  res.qd.resize(records, n);
-  res.qdd.resize(records, n);
-  res.tau.resize(records, n);
-
-  VectorXd& q = data.sim_q;
-  VectorXd& qd = data.sim_qd;
-  q = q0;
-  qd = qd0;
-  Dynamics dyn(model, data, opt, torque, tip);
-  const double dt = opt.dt;
-  int rec = 0;
-  std::string why;
-
-  for (int k = 0;; ++k) {
-    const bool record = k % opt.record_every == 0;
-    if (k == opt.steps && !record) break;
-    const double t = k * dt;
-    // derivative at the start of step k: qdd_k = FD(q_k, qd_k, tau(t_k, q_k, qd_k))
-    if (!dyn.Eval(t, q, qd, why)) {
-      res.ok = false;
-      res.failed_step = k;
-      res.message = "step " + std::to_string(k) + ": " + why;
-      break;
-    }
-    if (record) {
-      res.t.push_back(t);
-      res.q.row(rec) = q.transpose();
-      res.qd.row(rec) = qd.transpose();
-      res.qdd.row(rec) = data.qdd.transpose();
-      res.tau.row(rec) = data.sim_tau.transpose();
-      // E = K + P from the twists and inertias the ABA just computed for (q_k, qd_k)
-      res.energy.push_back(detail::EnergyAfterAba(model, data, opt.loads.gravity));
-      ++rec;
-    }
-    if (k == opt.steps) break;
-
-    bool ok = true;
-    switch (opt.integrator) {
-      case Integrator::kEuler:
-        // q += qd dt + 1/2 qdd dt^2;  qd += qdd dt
-        q += dt * qd + (0.5 * dt * dt) * data.qdd;
-        qd += dt * data.qdd;
-        break;
-      case Integrator::kSemiImplicitEuler:
-        // qd += qdd dt;  q += qd dt
-        qd += dt * data.qdd;
-        q += dt * qd;
-        break;
-      case Integrator::kRK4: {
-        // x = (q, qd), xdot = (qd, qdd(t, q, qd)); classic Runge-Kutta:
-        //   k1 = f(t, x), k2 = f(t + dt/2, x + dt/2 k1), k3 = f(t + dt/2, x + dt/2 k2),
-        //   k4 = f(t + dt, x + dt k3),  x += dt/6 (k1 + 2 k2 + 2 k3 + k4)
-        data.k1q = qd;
-        data.k1v = data.qdd;
-        data.qtmp = q + (0.5 * dt) * data.k1q;
-        data.vtmp = qd + (0.5 * dt) * data.k1v;
-        ok = dyn.Eval(t + 0.5 * dt, data.qtmp, data.vtmp, why);
-        if (ok) {
-          data.k2q = data.vtmp;
-          data.k2v = data.qdd;
-          data.qtmp = q + (0.5 * dt) * data.k2q;
-          data.vtmp = qd + (0.5 * dt) * data.k2v;
-          ok = dyn.Eval(t + 0.5 * dt, data.qtmp, data.vtmp, why);
-        }
-        if (ok) {
-          data.k3q = data.vtmp;
-          data.k3v = data.qdd;
-          data.qtmp = q + dt * data.k3q;
-          data.vtmp = qd + dt * data.k3v;
-          ok = dyn.Eval(t + dt, data.qtmp, data.vtmp, why);
-        }
-        if (ok) {
-          data.k4q = data.vtmp;
-          data.k4v = data.qdd;
-          q += (dt / 6) * (data.k1q + 2 * data.k2q + 2 * data.k3q + data.k4q);
-          qd += (dt / 6) * (data.k1v + 2 * data.k2v + 2 * data.k3v + data.k4v);
-        }
-        break;
-      }
-    }
-    if (ok && !(q.allFinite() && qd.allFinite())) {
-      ok = false;
-      why = "the state is not finite after the step";
-    }
-    if (!ok) {
-      res.ok = false;
-      res.failed_step = k;
-      res.message = "step " + std::to_string(k) + ": " + why;
-      break;
-    }
-  }
-
-  if (rec < records) {  // stopped early: keep the records computed so far
-    res.q.conservativeResize(rec, n);
-    res.qd.conservativeResize(rec, n);
-    res.qdd.conservativeResize(rec, n);
-    res.tau.conservativeResize(rec, n);
-  }
-  return res;
+  Run run(model, data, opt, torque, tip);
+  return run.Execute(q0, qd0);
 }
 
 namespace {
@@ -208,7 +432,7 @@ MatrixXd InverseDynamicsTrajectory(const Model& model, Data& data, const MatrixX
   CheckTrajectoryMatrix("ddthetamat", ddthetamat, N, n);
   CheckTrajectoryMatrix("Ftipmat", Ftipmat, N, 6);
   CheckFinite3("g", g);
-  const int tip = model.tip_frame < 0 ? 0 : model.tip_frame;
+  const int tip = ResolveTipFrame(model, -1);
   MatrixXd taumat(N, n);
   VectorXd th(n), dth(n), ddth(n);
   for (Eigen::Index k = 0; k < N; ++k) {
@@ -235,7 +459,7 @@ void ForwardDynamicsTrajectory(const Model& model, Data& data, VecIn q0, VecIn q
   CheckFinite3("g", g);
   CheckTimeStep(dt);
   if (intRes < 1) throw InvalidArgument("intRes", "intRes must be >= 1 (got " + std::to_string(intRes) + ")");
-  const int tip = model.tip_frame < 0 ? 0 : model.tip_frame;
+  const int tip = ResolveTipFrame(model, -1);
 
   thetamat.resize(N, n);
   dthetamat.resize(N, n);

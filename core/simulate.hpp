@@ -1,13 +1,18 @@
 // chaindyn/core/simulate.hpp — simulation of the forward dynamics in time
 // (Modern Robotics 8.5 and its code library: ForwardDynamicsTrajectory /
-// InverseDynamicsTrajectory), on kinematic trees.
+// InverseDynamicsTrajectory; 11 SimulateControl is core/control.hpp), on kinematic trees.
 //
 // The simulated dynamics per step (t, q, qd):
-//   tau          = torque(t, q, qd)                                  (user function, n x 1)
+//   tau          = torque(t, q, qd)                                  (user function, n x 1;
+//                                                                     core/torque_source.hpp)
+//   tau          = clamp(tau, -effort, effort)                       (joint_limits = enforce)
 //   tau_applied  = tau - damping .* qd - friction .* sign(qd)        (joint_friction; sign(0) = 0)
-//   qdd          = ForwardDynamics(q, qd, tau_applied, loads)        (articulated body algorithm)
-//   (q, qd)     <- integrator step of length dt                     (core/integrators.hpp)
-// Damping and Coulomb friction act only here, never in InverseDynamics.
+//   qdd          = ForwardDynamics(q, qd, tau_applied, loads)        (dynamics: aba | newton_euler)
+//   (q, qd)     <- integrator step of length dt                     (core/integrators.hpp: Step)
+//   (q, qd)     <- hard stops at the position limits                 (joint_limits = enforce;
+//                                                                     core/joint_limits.hpp)
+// Damping and Coulomb friction act only here, never in InverseDynamics. Every run keeps an
+// energy account (core/energy.hpp: EnergyBalance) and reports limit events.
 // Units: q (rad | m), qd (rad/s | m/s), qdd (rad/s^2 | m/s^2), tau (N m | N), t and dt (s),
 // energy (J).
 #pragma once
@@ -17,7 +22,9 @@
 #include <vector>
 
 #include "core/data.hpp"
+#include "core/energy.hpp"
 #include "core/integrators.hpp"
+#include "core/joint_limits.hpp"
 #include "core/loads.hpp"
 
 namespace chaindyn {
@@ -26,6 +33,17 @@ namespace chaindyn {
 // step (and once per RK4 stage, with the stage's time and state).
 using TorqueFunction = std::function<void(double t, const VectorXd& q, const VectorXd& qd, VectorXd& tau)>;
 
+// How qdd is computed: aba (ForwardDynamics, O(n)) | newton_euler (ForwardDynamicsNaive: the
+// book's n + 1 inverse-dynamics calls and a Cholesky solve, O(n^3)). They agree to rounding.
+enum class DynamicsMethod { kAba, kNewtonEuler };
+// "aba" | "newton_euler"; anything else throws InvalidArgument("dynamics", ...).
+DynamicsMethod ParseDynamicsMethod(const std::string& name);
+const char* DynamicsMethodName(DynamicsMethod method);
+
+// Called every progress_every steps with the number of steps done; returning false cancels
+// the run (it stops there, keeping its records).
+using ProgressFunction = std::function<bool(int steps_done)>;
+
 struct SimulationOptions {
   double dt = 1e-3;            // step (s), > 0
   int steps = 1000;            // number of steps, >= 0
@@ -33,26 +51,70 @@ struct SimulationOptions {
   Loads loads;                 // gravity, f_tip, tip_frame (f_tip constant over the run)
   int record_every = 1;        // record stride, >= 1
   bool joint_friction = true;  // apply the model's viscous damping and Coulomb friction
+  DynamicsMethod dynamics = DynamicsMethod::kAba;
+  // enforce: stops at the position limits, tau saturated at the effort limits; q0 must be within
+  // the limits. ignore: the equations above without limits (position and velocity events are
+  // still reported; effort events are not, nothing is saturated). The core's default is ignore,
+  // the seed's equations; the API's default is enforce.
+  JointLimitMode joint_limits = JointLimitMode::kIgnore;
+  double restitution = 0;      // stop restitution e in [0, 1]: 0 inelastic, 1 elastic
+  int max_events = 1000;       // events kept (>= 0); the rest are counted in events_dropped
+  ProgressFunction progress;   // optional
+  int progress_every = 1000;   // >= 1
 };
+
+enum class LimitEventKind { kPosition, kEffort, kVelocity };
+// "position_limit" | "effort_limit" | "velocity_limit"
+const char* LimitEventKindName(LimitEventKind kind);
+
+// A joint meets a limit: the first step of each run of consecutive steps it does so.
+//   position_limit: the state `step` (t = step dt) is on a stop: the step before it crossed the
+//                   limit (enforce: it was clamped and the impulse applied; ignore: it is past).
+//   effort_limit:   the torque of step `step` exceeded the effort limit (enforce: saturated).
+//   velocity_limit: |qd| at state `step` exceeds the velocity limit.
+struct LimitEvent {
+  int step = 0;
+  double t = 0;
+  int joint = 0;
+  LimitEventKind kind = LimitEventKind::kPosition;
+};
+
+enum class SimulationStatus {
+  kDone,              // every step taken
+  kDiverged,          // the state, qdd or E became non-finite (or the dynamics failed at an extreme state)
+  kSingular,          // M(q) is singular at a finite state (a moving subtree without mass)
+  kNonFiniteTorque,   // the torque function returned a non-finite value
+  kCancelled,         // the progress function returned false
+};
+// "done" | "diverged" | "singular_mass_matrix" | "non_finite_torque" | "cancelled"
+const char* SimulationStatusName(SimulationStatus status);
 
 struct SimulationResult {
   std::vector<double> t;       // recorded times (s), t[0] = 0
   // rows = records, cols = n; q.row(0) = q0; row k = state after k * record_every steps.
-  // qdd.row(k) and tau.row(k) are the acceleration and the user torque at that state
-  // (tau = the torque function's value, before damping/friction).
+  // qdd.row(k) and tau.row(k) are the acceleration and the applied torque at that state
+  // (tau = the torque function's value after effort saturation, before damping/friction).
   MatrixXd q, qd, qdd, tau;
   std::vector<double> energy;  // kinetic + potential (J) at each record
-  // A non-finite state or torque (or a singular mass matrix) stops the run: ok = false,
-  // failed_step = the step (0-based) that failed, message says why; the records computed
-  // until then are kept.
+  // ok = (status == kDone). Otherwise the run stopped at step failed_step (0-based) and message
+  // says why (diverged: with the step, the time and the energy before); the records computed
+  // until then are kept. energy_before_failure: E at the last finite state (J).
   bool ok = true;
+  SimulationStatus status = SimulationStatus::kDone;
   int failed_step = -1;
   std::string message;
+  double energy_before_failure = 0;
+  std::vector<LimitEvent> events;  // in step order, at most max_events
+  int events_dropped = 0;          // events beyond max_events
+  // joint_limits = ignore: the joints of q0 outside their position limits (enforce rejects them)
+  std::vector<LimitViolation> initial_violations;
+  EnergyBalance energy_balance;    // over the steps taken
 };
 
 // Simulates `options.steps` steps from (q0, qd0). An empty `torque` means tau = 0.
-// Throws InvalidArgument naming q0 ("q"), qd0 ("qd"), "dt", "steps", "record_every",
-// "gravity", "f_tip", "tip_frame".
+// Throws InvalidArgument naming q0 ("q"; also a joint of q0 outside its limits under enforce,
+// naming the joint), qd0 ("qd"), "dt", "steps", "record_every", "gravity", "f_tip", "tip_frame",
+// "restitution", "max_events", "progress_every", and "tau" (a torque of the wrong size).
 SimulationResult Simulate(const Model& model, Data& data, VecIn q0, VecIn qd0, const SimulationOptions& options,
                           const TorqueFunction& torque);
 

@@ -11,7 +11,7 @@
 // test::RandomTree (GCC bug 105329).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wrestrict"
-#include "test_robots.hpp"
+#include "dyn_robots.hpp"  // includes test_robots.hpp
 #pragma GCC diagnostic pop
 
 namespace chaindyn {
@@ -123,6 +123,67 @@ TEST(SimulateControl, ComputedTorqueWithPerfectModelTracksQuintic) {
                                         q_d, qd_d, qdd_d, 100, 0, 20);
     EXPECT_LT((euler.simulation.tau.row(k).transpose() - tau).cwiseAbs().maxCoeff(), 1e-9);
   }
+}
+
+// Computed torque cancels the (modelled) joint friction: a damped, rubbing Panda with a perfect
+// model tracks as well as a frictionless one; records carry q_ref, qd_ref and error.
+TEST(SimulateControl, ComputedTorqueCompensatesJointFriction) {
+  const Model rough = test::PandaLike(2.0, 0.5);
+  Data data(rough);
+  std::mt19937 rng(14);
+  const VectorXd qs = test::RandomVector(7, rng, 0.5), qe = test::RandomVector(7, rng, 1.0);
+  const QuinticJointTrajectory ref(qs, qe, 1.0);
+  ControlOptions opt;
+  opt.simulation.dt = 1e-3;
+  opt.simulation.steps = 1200;
+  opt.simulation.integrator = Integrator::kRK4;
+  opt.simulation.loads = Loads::Of(rough);
+  const ControlResult r = SimulateControl(rough, data, qs, VectorXd::Zero(7), ref, opt);
+  ASSERT_TRUE(r.simulation.ok);
+  EXPECT_LT(r.max_error, 1e-6);
+  // the controller's model without friction: the plant's friction is felt
+  const Model smooth = test::PandaLike(0.0, 0.0);
+  opt.controller_model = &smooth;
+  const ControlResult blind = SimulateControl(rough, data, qs, VectorXd::Zero(7), ref, opt);
+  EXPECT_GT(blind.max_error, 100 * r.max_error);
+  ASSERT_EQ(r.qd_ref.rows(), r.simulation.q.rows());
+  VectorXd q_d(7), qd_d(7), qdd_d(7);
+  for (int k = 0; k < r.qd_ref.rows(); k += 300) {
+    ref.Evaluate(r.simulation.t[k], q_d, qd_d, qdd_d);
+    EXPECT_EQ(r.q_ref.row(k), q_d.transpose());
+    EXPECT_EQ(r.qd_ref.row(k), qd_d.transpose());
+    EXPECT_EQ(r.error.row(k), q_d.transpose() - r.simulation.q.row(k));
+  }
+}
+
+// Under enforce the recorded controller torque is the saturated one (|tau| <= effort).
+TEST(SimulateControl, TorqueSaturatedAtEffortLimits) {
+  const Model model = test::PandaWithLimits();
+  Data data(model);
+  VectorXd qs(9), qe(9);
+  qs << 0, 0, 0, -1.5, 0, 1.5, 0, 0.02, 0.02;
+  qe << 1.5, 1.0, -1.0, -0.5, 1.0, 2.5, 1.0, 0.03, 0.03;
+  const QuinticJointTrajectory ref(qs, qe, 0.3);  // fast: asks more than the motors give
+  ControlOptions opt;
+  opt.Kp = 400;
+  opt.Kd = 40;
+  opt.simulation.dt = 1e-3;
+  opt.simulation.steps = 500;
+  opt.simulation.loads = Loads::Of(model);
+  opt.simulation.joint_limits = JointLimitMode::kEnforce;
+  const ControlResult r = SimulateControl(model, data, qs, VectorXd::Zero(9), ref, opt);
+  ASSERT_TRUE(r.simulation.ok) << r.simulation.message;
+  int saturated = 0;
+  for (int i = 0; i < 9; ++i) {
+    const double effort = model.joints[i].limits.effort;
+    const double peak = r.simulation.tau.col(i).cwiseAbs().maxCoeff();
+    EXPECT_LE(peak, effort) << i;
+    saturated += peak == effort;
+  }
+  EXPECT_GT(saturated, 0);
+  int effort_events = 0;
+  for (const LimitEvent& e : r.simulation.events) effort_events += e.kind == LimitEventKind::kEffort;
+  EXPECT_GT(effort_events, 0);
 }
 
 // PD + gravity compensation drives a set-point error to zero (book 11.3.1.4); without the

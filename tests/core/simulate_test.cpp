@@ -233,6 +233,7 @@ TEST(Simulate, NonFiniteTorqueStopsWithFailedStep) {
                                           if (t > 0.0495) tau[2] = NAN;  // from step 50 on
                                         });
     EXPECT_FALSE(r.ok);
+    EXPECT_EQ(r.status, SimulationStatus::kNonFiniteTorque);
     EXPECT_EQ(r.failed_step, 50);
     EXPECT_NE(r.message.find("tau"), std::string::npos) << r.message;
     ASSERT_EQ(r.t.size(), 50u);
@@ -273,6 +274,7 @@ TEST(Simulate, SingularMassMatrixIsReportedNotOk) {
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.failed_step, 0);
   EXPECT_NE(r.message.find("singular"), std::string::npos) << r.message;
+  EXPECT_EQ(r.status, SimulationStatus::kSingular);
   EXPECT_EQ(r.q.rows(), 0);
 }
 
@@ -317,6 +319,186 @@ TEST(Simulate, RejectsBadArguments) {
   }(), kNoTorque);
   EXPECT_TRUE(r0.ok);
   EXPECT_EQ(r0.q.rows(), 1);
+}
+
+// ignore is the seed's equations bit for bit: a hand-written loop of ForwardDynamics and the
+// integrator formulas (RK4 written out) gives exactly the recorded states, with a tip wrench.
+TEST(Simulate, IgnoreIsTheEquationsBitForBit) {
+  const Model model = test::AxisTree(6, 21, true);
+  Data data(model), ref(model);
+  std::mt19937 rng(8);
+  const VectorXd q0 = test::RandomVector(6, rng, 1.0), qd0 = test::RandomVector(6, rng, 0.5);
+  auto torque = [](double t, const VectorXd& q, const VectorXd& qd, VectorXd& tau) {
+    tau = -3.0 * q - 0.2 * qd;
+    tau[1] += std::cos(7 * t);
+  };
+  for (Integrator integ : {Integrator::kEuler, Integrator::kSemiImplicitEuler, Integrator::kRK4}) {
+    SimulationOptions opt;
+    opt.dt = 2e-3;
+    opt.steps = 60;
+    opt.integrator = integ;
+    opt.joint_limits = JointLimitMode::kIgnore;
+    opt.loads = Loads::Of(model);
+    opt.loads.f_tip << 0.3, -0.1, 0.2, 2.0, -1.0, 0.5;
+    const SimulationResult r = Simulate(model, data, q0, qd0, opt, torque);
+    ASSERT_TRUE(r.ok);
+    VectorXd q = q0, qd = qd0, tau(6);
+    auto f = [&](double t, const VectorXd& x, const VectorXd& v) -> VectorXd {
+      torque(t, x, v, tau);
+      return ForwardDynamics(model, ref, x, v, tau, opt.loads);
+    };
+    for (int k = 0; k <= opt.steps; ++k) {
+      ASSERT_EQ((r.q.row(k).transpose() - q).cwiseAbs().maxCoeff(), 0.0) << IntegratorName(integ) << " " << k;
+      ASSERT_EQ((r.qd.row(k).transpose() - qd).cwiseAbs().maxCoeff(), 0.0) << k;
+      const double t = k * opt.dt, dt = opt.dt;
+      const VectorXd a = f(t, q, qd);
+      ASSERT_EQ((r.qdd.row(k).transpose() - a).cwiseAbs().maxCoeff(), 0.0) << k;
+      if (integ == Integrator::kEuler) {
+        q += dt * qd + (0.5 * dt * dt) * a;
+        qd += dt * a;
+      } else if (integ == Integrator::kSemiImplicitEuler) {
+        qd += dt * a;
+        q += dt * qd;
+      } else {
+        const VectorXd k1q = qd, k1v = a;
+        const VectorXd k2q = qd + (0.5 * dt) * k1v, k2v = f(t + 0.5 * dt, q + (0.5 * dt) * k1q, k2q);
+        const VectorXd k3q = qd + (0.5 * dt) * k2v, k3v = f(t + 0.5 * dt, q + (0.5 * dt) * k2q, k3q);
+        const VectorXd k4q = qd + dt * k3v, k4v = f(t + dt, q + dt * k3q, k4q);
+        q += (dt / 6) * (k1q + 2 * k2q + 2 * k3q + k4q);
+        qd += (dt / 6) * (k1v + 2 * k2v + 2 * k3v + k4v);
+      }
+    }
+  }
+}
+
+// dynamics: aba and newton_euler (the book's n + 1 ID calls and a Cholesky solve) agree to
+// 1e-10 over a run, records and energies.
+TEST(Simulate, DynamicsMethodsAgree) {
+  const Model model = test::PandaWithLimits(0.1);
+  Data data(model);
+  VectorXd q0(9);
+  q0 << 0.3, 0.5, -0.4, -1.2, 0.2, 1.6, 0.8, 0.02, 0.02;
+  SimulationOptions opt;
+  opt.dt = 1e-3;
+  opt.steps = 1500;
+  opt.integrator = Integrator::kRK4;
+  opt.loads = Loads::Of(model);
+  opt.loads.f_tip << 0.1, 0, 0, 0, 0, 2.0;
+  opt.joint_limits = JointLimitMode::kEnforce;  // through the stops too
+  const SimulationResult a = Simulate(model, data, q0, VectorXd::Zero(9), opt, {});
+  opt.dynamics = DynamicsMethod::kNewtonEuler;
+  const SimulationResult b = Simulate(model, data, q0, VectorXd::Zero(9), opt, {});
+  ASSERT_TRUE(a.ok && b.ok);
+  ASSERT_EQ(a.q.rows(), b.q.rows());
+  EXPECT_LT((a.q - b.q).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_LT((a.qd - b.qd).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_LT((a.qdd - b.qdd).cwiseAbs().maxCoeff(), 1e-10 * std::max(1.0, a.qdd.cwiseAbs().maxCoeff()));
+  for (size_t k = 0; k < a.energy.size(); ++k) EXPECT_NEAR(a.energy[k], b.energy[k], 1e-10) << k;
+  EXPECT_EQ(a.events.size(), b.events.size());
+  EXPECT_EQ(ParseDynamicsMethod("newton_euler"), DynamicsMethod::kNewtonEuler);
+  EXPECT_THROW(ParseDynamicsMethod("crba"), InvalidArgument);
+}
+
+// The energy account: mr_example (the book's chain) at dt = 0.05 with Euler gains energy from
+// nothing and is flagged; the same 5 s with RK4 at dt = 1e-3 is not, and its mismatch is tiny.
+TEST(Simulate, EnergyBalanceFlagsEulerDrift) {
+  const Model model = test::BookChain();
+  Data data(model);
+  SimulationOptions opt;
+  opt.loads = Loads::Of(model);
+  opt.dt = 0.05;
+  opt.steps = 100;
+  const SimulationResult euler = Simulate(model, data, VectorXd::Zero(3), VectorXd::Zero(3), opt, {});
+  ASSERT_TRUE(euler.ok);
+  const EnergyBalance& e = euler.energy_balance;
+  EXPECT_GT(e.end - e.start, 10.0);  // gained energy without any work
+  EXPECT_EQ(e.work_applied, 0.0);
+  EXPECT_NEAR(e.mismatch, e.end - e.start, 1e-12);
+  EXPECT_TRUE(e.drift()) << e.mismatch << " of " << e.scale;
+  opt.dt = 1e-3;
+  opt.steps = 5000;
+  opt.integrator = Integrator::kRK4;
+  const SimulationResult rk4 = Simulate(model, data, VectorXd::Zero(3), VectorXd::Zero(3), opt, {});
+  EXPECT_FALSE(rk4.energy_balance.drift());
+  EXPECT_LT(std::abs(rk4.energy_balance.mismatch), 1e-6 * rk4.energy_balance.scale);
+  EXPECT_GT(rk4.energy_balance.scale, 1.0);
+}
+
+// Work in, losses out: a driven, damped, Coulomb-rubbing Panda with a tip wrench (RK4, fine
+// step): E_end - E_start = W_applied - W_tip - losses to 1e-5 of the energy moved; the losses
+// are positive and the tip does work.
+TEST(Simulate, EnergyBalanceAccountsWorkAndLosses) {
+  const Model model = test::PandaLike(0.6, 0.2);
+  Data data(model);
+  SimulationOptions opt;
+  opt.dt = 5e-4;
+  opt.steps = 3000;
+  opt.integrator = Integrator::kRK4;
+  opt.loads = Loads::Of(model);
+  opt.loads.f_tip << 0.2, -0.1, 0.3, 3.0, -2.0, 1.0;
+  std::mt19937 rng(9);
+  const VectorXd q0 = test::RandomVector(7, rng, 1.0), qd0 = test::RandomVector(7, rng, 1.0);
+  auto torque = [](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
+    for (int i = 0; i < 7; ++i) tau[i] = 2.0 * std::sin(3 * t + i);
+  };
+  const SimulationResult r = Simulate(model, data, q0, qd0, opt, torque);
+  ASSERT_TRUE(r.ok) << r.message;
+  const EnergyBalance& b = r.energy_balance;
+  EXPECT_GT(b.loss_friction, 0.1);
+  EXPECT_GT(std::abs(b.work_tip), 0.01);
+  EXPECT_GT(std::abs(b.work_applied), 0.1);
+  EXPECT_EQ(b.loss_impacts, 0.0);
+  EXPECT_LT(std::abs(b.mismatch), 1e-5 * b.scale) << b.mismatch << " of " << b.scale;
+  // a wrong sign of the tip work would not balance
+  EXPECT_GT(std::abs((b.end - b.start) - (b.work_applied + b.work_tip - b.loss_friction)), 100 * std::abs(b.mismatch));
+  // a passive damped run: the energy lost is the friction loss
+  const SimulationResult p = Simulate(model, data, q0, qd0, opt, {});
+  EXPECT_NEAR(p.energy_balance.start - p.energy_balance.end - p.energy_balance.work_tip, p.energy_balance.loss_friction,
+              1e-5 * p.energy_balance.scale);
+}
+
+// A blow-up is a divergence (with the step and the energy before), not a singular mass matrix.
+TEST(Simulate, BlowUpIsReportedAsDivergence) {
+  const Model model = test::BookChain();
+  Data data(model);
+  SimulationOptions opt;
+  opt.loads = Loads::Of(model);
+  opt.dt = 0.5;
+  opt.steps = 40;
+  const SimulationResult r = Simulate(model, data, VectorXd::Zero(3), VectorXd::Zero(3), opt, {});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.status, SimulationStatus::kDiverged);
+  EXPECT_STREQ(SimulationStatusName(r.status), "diverged");
+  EXPECT_GT(r.failed_step, 0);
+  EXPECT_NE(r.message.find("diverged at step " + std::to_string(r.failed_step)), std::string::npos) << r.message;
+  EXPECT_EQ(r.message.find("singular"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("rk4"), std::string::npos) << r.message;
+  EXPECT_TRUE(std::isfinite(r.energy_before_failure));
+  EXPECT_EQ(r.energy_before_failure, r.energy.back());  // every step is recorded here
+}
+
+// The progress callback sees the steps done; returning false cancels and keeps the records.
+TEST(Simulate, ProgressAndCancel) {
+  const Model model = test::BookChain();
+  Data data(model);
+  SimulationOptions opt;
+  opt.loads = Loads::Of(model);
+  opt.steps = 1000;
+  opt.progress_every = 100;
+  std::vector<int> seen;
+  opt.progress = [&](int done) {
+    seen.push_back(done);
+    return done < 300;
+  };
+  const SimulationResult r = Simulate(model, data, VectorXd::Zero(3), VectorXd::Zero(3), opt, {});
+  EXPECT_EQ(seen, (std::vector<int>{100, 200, 300}));
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.status, SimulationStatus::kCancelled);
+  EXPECT_EQ(r.failed_step, 300);
+  EXPECT_EQ(r.q.rows(), 301);  // states 0..300
+  EXPECT_NE(r.message.find("cancelled"), std::string::npos);
+  opt.progress = [](int) { return true; };
+  EXPECT_TRUE(Simulate(model, data, VectorXd::Zero(3), VectorXd::Zero(3), opt, {}).ok);
 }
 
 // InverseDynamicsTrajectory row k == InverseDynamics(row k).

@@ -120,8 +120,34 @@ TEST_F(NoAllocation, SimulateStepsDoNotAllocate) {
     };
     const long short_run = count(10), long_run = count(2000);
     EXPECT_EQ(short_run, long_run) << IntegratorName(integ);
-    EXPECT_LE(long_run, 8) << IntegratorName(integ);  // the result's vectors and matrices
+    // the result's vectors and matrices and the run's workspace (stage vectors, stop buffers)
+    EXPECT_LE(long_run, 40) << IntegratorName(integ);
   }
+}
+
+// The same with the joint limits enforced on a robot that hits its stops and saturates: the
+// stops (clamp, LCP, impulse) and the events allocate nothing per step either.
+TEST_F(NoAllocation, SimulateStopsDoNotAllocate) {
+  const Model model = test::PandaWithLimits(0.05);
+  Data data(model);
+  VectorXd q0(9);
+  q0 << 0.3, 0.5, -0.4, -1.2, 0.2, 1.6, 0.8, 0.02, 0.02;
+  const TorqueFunction push = [](double, const VectorXd&, const VectorXd&, VectorXd& tau) { tau.setConstant(30.0); };
+  SimulationOptions opt;
+  opt.loads = Loads::Of(model);
+  opt.joint_limits = JointLimitMode::kEnforce;
+  auto count = [&](int steps, int* events) {
+    opt.steps = steps;
+    SimulationResult r;
+    const long a = Allocations([&] { r = Simulate(model, data, q0, VectorXd::Zero(9), opt, push); });
+    EXPECT_TRUE(r.ok) << r.message;
+    *events = static_cast<int>(r.events.size());
+    return a;
+  };
+  int few = 0, many = 0;
+  const long short_run = count(10, &few), long_run = count(2000, &many);
+  EXPECT_GT(many, few);  // stops and saturation happened in the long run
+  EXPECT_EQ(short_run, long_run);
 }
 
 }  // namespace
