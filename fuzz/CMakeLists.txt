@@ -27,10 +27,12 @@ if(TARGET chaindyn::urdf)
   chaindyn_fuzzer(fuzz_urdf SOURCES fuzz_urdf.cpp LIBS chaindyn::urdf chaindyn::core tinyxml)
 endif()
 
-if(TARGET chaindyn::render)
-  foreach(fmt stl obj dae)
-    chaindyn_fuzzer(fuzz_mesh_${fmt} SOURCES fuzz_mesh.cpp LIBS chaindyn::render DEFS CHAINDYN_FUZZ_MESH_EXT=".${fmt}")
+if(TARGET chaindyn::meshimport)
+  # the converter's code in process (chaindyn-meshconv runs it confined); the corpus of _ply is new
+  foreach(fmt stl obj dae ply)
+    chaindyn_fuzzer(fuzz_mesh_${fmt} SOURCES fuzz_mesh.cpp LIBS chaindyn::meshimport DEFS CHAINDYN_FUZZ_MESH_EXT=".${fmt}")
   endforeach()
+  chaindyn_fuzzer(fuzz_meshformat SOURCES fuzz_meshformat.cpp LIBS chaindyn::meshformat)
 endif()
 
 if(TARGET chaindyn::api AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_api_request.cpp)

@@ -1,50 +1,42 @@
-// chaindyn/fuzz/fuzz_mesh.cpp — libFuzzer targets fuzz_mesh_stl / fuzz_mesh_obj / fuzz_mesh_dae:
-// chaindyn::render::LoadMesh on arbitrary bytes written to a file with the target's extension
-// (CHAINDYN_FUZZ_MESH_EXT, set by fuzz/CMakeLists.txt). LoadMesh takes a path and picks the
-// assimp importer by extension, so the bytes go through a file in a private tmpfs folder.
+// chaindyn/fuzz/fuzz_mesh.cpp — libFuzzer targets fuzz_mesh_stl / _obj / _dae / _ply: the code
+// chaindyn-meshconv runs, in process: meshconv::ImportMesh on arbitrary bytes named with the
+// target's extension (CHAINDYN_FUZZ_MESH_EXT, set by fuzz/CMakeLists.txt), then the converted
+// mesh through WriteTriMesh and ReadTriMesh (what the renderer reads).
 //
-// Contract under test (render/mesh_cache.hpp): a bad file throws MeshError, never anything
-// else, never a crash, hang or leak. A mesh that loads must be safe to draw: every index
-// inside its part's vertices, positions finite, normals unit length, the triangle count within
-// the limit and equal to the parts' sum.
+// Contract under test (meshconv/import.hpp, meshconv/format.hpp): a bad file throws ImportError,
+// never anything else. A mesh that imports must be writable and read back equal: every index
+// inside its submesh's vertices, positions finite, normals unit length, colours and opacity in
+// range, the triangle count within the limit. Crashes and memory exhaustion inside assimp are
+// findings here even though the server is safe from them (the converter runs confined: a crash
+// there is a clean 422); fuzz/known/ keeps the reproducers, and tests/meshconv converts each.
 //
 // Coverage note: assimp is Debian's uninstrumented shared library, so libFuzzer's coverage
-// feedback comes from mesh_cache.cpp (and the C++ runtime) only, and ASan sees assimp's heap
-// through malloc/free interception but not its out-of-bounds reads. See docs/fuzzing.md.
+// feedback comes from meshconv's code (and the C++ runtime) only. See docs/fuzzing.md.
 #include <cmath>
 #include <cstdint>
 #include <string>
 
 #include "fuzz/fuzz_util.hpp"
-#include "render/mesh_cache.hpp"
+#include "meshconv/format.hpp"
+#include "meshconv/import.hpp"
 
 #ifndef CHAINDYN_FUZZ_MESH_EXT
-#error "define CHAINDYN_FUZZ_MESH_EXT (\".stl\", \".obj\" or \".dae\")"
+#error "define CHAINDYN_FUZZ_MESH_EXT (\".stl\", \".obj\", \".dae\" or \".ply\")"
 #endif
 
 namespace {
 
 using chaindyn::fuzz::Fail;
+namespace mc = chaindyn::meshconv;
 
-struct Setup {
-  chaindyn::fuzz::TempDir dir;
-  std::filesystem::path file = dir.path() / (std::string("input") + CHAINDYN_FUZZ_MESH_EXT);
-  chaindyn::render::MeshLimits limits;
-  Setup() {
-    limits.max_file_bytes = 1u << 20;
-    limits.max_triangles = 200'000;
-  }
-};
-
-void CheckMesh(const chaindyn::render::Mesh& mesh, const chaindyn::render::MeshLimits& limits) {
-  std::size_t triangles = 0, vertices = 0;
-  if (mesh.parts.empty()) Fail("a loaded mesh has no parts");
-  for (const auto& part : mesh.parts) {
+void CheckMesh(const mc::TriMesh& mesh, const mc::ImportLimits& limits) {
+  if (mesh.submeshes.empty()) Fail("an imported mesh has no submeshes");
+  for (const auto& part : mesh.submeshes) {
     if (part.positions.size() % 3 != 0 || part.normals.size() != part.positions.size()) Fail("position/normal sizes");
     if (part.indices.size() % 3 != 0) Fail("index count not a multiple of 3");
-    const std::size_t nv = part.positions.size() / 3;
+    const std::size_t nv = part.vertex_count();
     for (std::uint32_t i : part.indices)
-      if (i >= nv) Fail("index outside the part's vertices");
+      if (i >= nv) Fail("index outside the submesh's vertices");
     for (float p : part.positions)
       if (!std::isfinite(p)) Fail("position not finite");
     for (std::size_t v = 0; v < nv; ++v) {
@@ -52,27 +44,28 @@ void CheckMesh(const chaindyn::render::Mesh& mesh, const chaindyn::render::MeshL
       const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
       if (!(std::fabs(len - 1.0f) < 1e-3f)) Fail("normal not unit length");
     }
-    for (float c : {part.color.r, part.color.g, part.color.b, part.color.a})
+    for (float c : part.color)
       if (!(c >= 0.0f && c <= 1.0f)) Fail("colour outside [0, 1]");
-    triangles += part.indices.size() / 3;
-    vertices += nv;
+    if (!(part.opacity > 0.0f && part.opacity <= 1.0f)) Fail("opacity outside (0, 1]");
   }
-  if (triangles == 0 || triangles != mesh.triangles) Fail("triangle count");
-  if (triangles > limits.max_triangles) Fail("triangle limit not enforced");
-  if (vertices != mesh.vertices) Fail("vertex count");
+  if (mesh.triangles() == 0 || mesh.triangles() > limits.max_triangles) Fail("triangle count");
+  const mc::TriMesh back = mc::ReadTriMesh(mc::WriteTriMesh(mesh));
+  if (back.triangles() != mesh.triangles() || back.vertices() != mesh.vertices()) Fail("round trip");
 }
 
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static Setup setup;
-  chaindyn::fuzz::WriteFile(setup.file, data, size);
+  mc::ImportLimits limits;
+  limits.max_triangles = 200'000;
+  const std::string name = std::string("input") + CHAINDYN_FUZZ_MESH_EXT;
+  std::vector<mc::InputFile> files{{name, std::string(reinterpret_cast<const char*>(data), size)}};
   try {
-    const auto mesh = chaindyn::render::LoadMesh(setup.file, setup.limits);
-    if (!mesh) Fail("LoadMesh returned null");
-    CheckMesh(*mesh, setup.limits);
-  } catch (const chaindyn::render::MeshError&) {
-    // rejected with a message: fine
+    CheckMesh(mc::ImportMesh(files, name, limits).mesh, limits);
+  } catch (const mc::ImportError&) {
+    // refused with a message: fine
+  } catch (const mc::FormatError& e) {
+    Fail((std::string("an imported mesh breaks the format: ") + e.what()).c_str());
   }
   return 0;
 }

@@ -12,6 +12,7 @@ BUILD_PKGS=(
   libcpp-httplib-dev nlohmann-json3-dev
   libosmesa6-dev libgl-dev
   libassimp-dev
+  libseccomp-dev
   libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libdart-dev libdart-utils-urdf-dev libdart-external-ikfast-dev
@@ -25,7 +26,7 @@ BUILD_PKGS=(
 # What the chaindyn-server binary needs at run time (the Dockerfile's runtime stage; proven
 # by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm). curl: HEALTHCHECK.
 RUNTIME_PKGS=(
-  liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16
+  liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16 libseccomp2
   ca-certificates curl
 )
 
