@@ -1,8 +1,8 @@
 # chaindyn_render: scene from (robot, q) -> OSMesa pixels -> PNG (DESIGN.md, render/).
 # Links the core and the URDF Robot interface (core/urdf/robot.hpp: header only for this part),
-# OSMesa (llvmpipe, the CPU rasteriser), assimp for meshes and libpng.
+# OSMesa (llvmpipe, the CPU rasteriser), libpng, and meshconv's format + client: meshes are
+# converted by the chaindyn-meshconv process (assimp runs only there).
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
-find_package(assimp REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
 
@@ -18,8 +18,8 @@ add_library(chaindyn_render
 add_library(chaindyn::render ALIAS chaindyn_render)
 target_include_directories(chaindyn_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(chaindyn_render
-  PUBLIC chaindyn::core Threads::Threads
-  PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG)
+  PUBLIC chaindyn::core chaindyn::meshformat Threads::Threads
+  PRIVATE PkgConfig::OSMESA PNG::PNG)
 # OSMesa exports the GL entry points itself (PLATFORM.md): prototypes, no loader.
 target_compile_definitions(chaindyn_render PRIVATE GL_GLEXT_PROTOTYPES)
 set_target_properties(chaindyn_render PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,176 +1,20 @@
 #include "render/mesh_cache.hpp"
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
-#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <system_error>
 
-#include <assimp/BaseImporter.h>
-#include <assimp/Importer.hpp>
-#include <assimp/config.h>
-#include <assimp/material.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
+#include "meshconv/format.hpp"
 
 namespace chaindyn::render {
 namespace fs = std::filesystem;
 
 namespace {
 
-enum class Format { kStl, kObj, kDae, kUnsupported };
-
-Format FormatOf(const fs::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".stl") return Format::kStl;
-  if (ext == ".obj") return Format::kObj;
-  if (ext == ".dae") return Format::kDae;
-  return Format::kUnsupported;
-}
-
-// Binary STL: 80-byte header, uint32 triangle count n, then n records of 50 bytes. An ASCII STL
-// starts with "solid" (some binary exporters write "solid" into the header too, hence the size
-// test first). Refuses a binary file whose size does not match its count before assimp parses it.
-void PrecheckStl(const fs::path& path, std::uintmax_t size, const MeshLimits& limits) {
-  std::ifstream in(path, std::ios::binary);
-  char head[84] = {};
-  in.read(head, sizeof head);
-  const auto got = static_cast<std::uintmax_t>(in.gcount());
-  if (got >= 84) {
-    std::uint32_t n = 0;
-    std::memcpy(&n, head + 80, 4);  // little-endian on every platform we build for
-    if (84 + 50 * static_cast<std::uintmax_t>(n) == size) {
-      if (n == 0) throw MeshError(path, "empty binary STL (0 triangles)");
-      if (n > limits.max_triangles)
-        throw MeshError(path, "has " + std::to_string(n) + " triangles, the limit is " +
-                                  std::to_string(limits.max_triangles));
-      return;
-    }
-  }
-  const bool ascii = got >= 5 && std::strncmp(head, "solid", 5) == 0;
-  if (!ascii) {
-    if (got < 84) throw MeshError(path, "corrupt STL: " + std::to_string(size) + " bytes is too short for a binary STL");
-    std::uint32_t n = 0;
-    std::memcpy(&n, head + 80, 4);
-    throw MeshError(path, "corrupt binary STL: declares " + std::to_string(n) + " triangles (" +
-                              std::to_string(84 + 50 * static_cast<std::uintmax_t>(n)) + " bytes) but the file has " +
-                              std::to_string(size) + " bytes");
-  }
-}
-
-// An importer that only knows STL, OBJ and COLLADA.
-void KeepOnlySupportedImporters(Assimp::Importer& importer) {
-  const Assimp::BaseImporter* keep[] = {importer.GetImporter("stl"), importer.GetImporter("obj"),
-                                        importer.GetImporter("dae")};
-  std::vector<Assimp::BaseImporter*> drop;
-  for (size_t i = 0; i < importer.GetImporterCount(); ++i) {
-    Assimp::BaseImporter* imp = importer.GetImporter(i);
-    if (imp && std::find(std::begin(keep), std::end(keep), imp) == std::end(keep)) drop.push_back(imp);
-  }
-  for (Assimp::BaseImporter* imp : drop)
-    if (importer.UnregisterLoader(imp) == aiReturn_SUCCESS) delete imp;  // ownership returns to us
-}
-
-urdf::Color ToColor(const aiColor4D& c) {
-  urdf::Color out;
-  out.r = std::clamp(c.r, 0.0f, 1.0f);
-  out.g = std::clamp(c.g, 0.0f, 1.0f);
-  out.b = std::clamp(c.b, 0.0f, 1.0f);
-  out.a = std::clamp(c.a, 0.0f, 1.0f);
-  return out;
-}
-
-}  // namespace
-
-std::shared_ptr<const Mesh> LoadMesh(const fs::path& path, const MeshLimits& limits) {
-  const Format format = FormatOf(path);
-  if (format == Format::kUnsupported)
-    throw MeshError(path, "unsupported mesh format '" + path.extension().string() + "' (STL, OBJ and DAE are supported)");
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw MeshError(path, "file does not exist or is not a regular file");
-  const std::uintmax_t size = fs::file_size(path, ec);
-  if (ec) throw MeshError(path, "cannot read: " + ec.message());
-  if (size == 0) throw MeshError(path, "empty file");
-  if (size > limits.max_file_bytes)
-    throw MeshError(path, "file has " + std::to_string(size) + " bytes, the limit is " +
-                              std::to_string(limits.max_file_bytes));
-  if (format == Format::kStl) PrecheckStl(path, size, limits);
-
-  Assimp::Importer importer;
-  KeepOnlySupportedImporters(importer);
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
-  // vertices as authored, in the link frame (rviz semantics; see the header)
-  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
-                   aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
-  if (format == Format::kStl) flags |= aiProcess_DropNormals;  // per-face normals: regenerate smooth ones
-  const aiScene* ai = importer.ReadFile(path.string(), flags);
-  if (!ai) throw MeshError(path, std::string("cannot parse: ") + importer.GetErrorString());
-  if (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE) throw MeshError(path, "incomplete scene (no meshes)");
-
-  auto mesh = std::make_shared<Mesh>();
-  mesh->path = path;
-  std::size_t triangles = 0;
-  for (unsigned m = 0; m < ai->mNumMeshes; ++m) triangles += ai->mMeshes[m]->mNumFaces;
-  if (triangles == 0) throw MeshError(path, "has no triangles");
-  if (triangles > limits.max_triangles)
-    throw MeshError(path, "has " + std::to_string(triangles) + " triangles, the limit is " +
-                              std::to_string(limits.max_triangles));
-
-  for (unsigned m = 0; m < ai->mNumMeshes; ++m) {
-    const aiMesh* am = ai->mMeshes[m];
-    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || am->mNumFaces == 0 || !am->mNormals) continue;
-    MeshPart part;
-    part.positions.resize(3 * static_cast<size_t>(am->mNumVertices));
-    part.normals.resize(3 * static_cast<size_t>(am->mNumVertices));
-    for (unsigned v = 0; v < am->mNumVertices; ++v) {
-      const aiVector3D p = am->mVertices[v];
-      aiVector3D n = am->mNormals[v];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-        throw MeshError(path, "vertex " + std::to_string(v) + " is not finite");
-      const float len = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
-      if (!(len > 0) || !std::isfinite(len)) n = aiVector3D(0, 0, 1);
-      else n /= len;
-      float* P = &part.positions[3 * v];
-      float* N = &part.normals[3 * v];
-      P[0] = p.x, P[1] = p.y, P[2] = p.z;
-      N[0] = n.x, N[1] = n.y, N[2] = n.z;
-      mesh->bounds.extend(Vector3d(p.x, p.y, p.z));
-    }
-    part.indices.reserve(3 * static_cast<size_t>(am->mNumFaces));
-    for (unsigned f = 0; f < am->mNumFaces; ++f) {
-      const aiFace& face = am->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      for (int k = 0; k < 3; ++k) part.indices.push_back(face.mIndices[k]);  // validated by assimp
-    }
-    if (am->mMaterialIndex < ai->mNumMaterials) {
-      const aiMaterial* mat = ai->mMaterials[am->mMaterialIndex];
-      aiString name;
-      aiColor4D diffuse;
-      const bool is_default = mat->Get(AI_MATKEY_NAME, name) == aiReturn_SUCCESS &&
-                              std::strcmp(name.C_Str(), AI_DEFAULT_MATERIAL_NAME) == 0;
-      if (format != Format::kStl && !is_default && mat->Get(AI_MATKEY_COLOR_DIFFUSE, diffuse) == aiReturn_SUCCESS) {
-        part.color = ToColor(diffuse);
-        float opacity = 1;
-        if (mat->Get(AI_MATKEY_OPACITY, opacity) == aiReturn_SUCCESS && opacity < part.color.a)
-          part.color.a = std::clamp(opacity, 0.0f, 1.0f);
-        part.has_color = true;
-      }
-    }
-    mesh->triangles += part.indices.size() / 3;
-    mesh->vertices += am->mNumVertices;
-    mesh->parts.push_back(std::move(part));
-  }
-  if (mesh->triangles == 0) throw MeshError(path, "has no triangles");
-  return mesh;
-}
-
-namespace {
 // The identity of the file now: a replaced, rewritten or created file gets a new stamp.
 std::string FileStamp(const fs::path& path) {
   struct stat st {};
@@ -179,6 +23,133 @@ std::string FileStamp(const fs::path& path) {
          std::to_string(st.st_mtim.tv_sec) + "." + std::to_string(st.st_mtim.tv_nsec);
 }
 
+// 64-bit FNV-1a: names the cache files; the .key file beside each settles collisions.
+std::uint64_t Fnv1a(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+std::string ReadFile(const fs::path& path, std::uintmax_t max_bytes) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::string bytes;
+  char buf[1 << 16];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    bytes.append(buf, static_cast<std::size_t>(in.gcount()));
+    if (bytes.size() > max_bytes) return "";
+  }
+  return bytes;
+}
+
+// Writes `bytes` to `path` whole: a temporary file renamed over it.
+bool WriteFileAtomically(const fs::path& path, const std::string& bytes) {
+  const fs::path tmp = path.string() + ".tmp" + std::to_string(::getpid()) + "." + std::to_string(Fnv1a(bytes) & 0xffff);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()))) return false;
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) fs::remove(tmp, ec);
+  return !ec;
+}
+
+meshconv::ConvertLimits ConverterLimits(const MeshLimits& limits) {
+  meshconv::ConvertLimits c = limits.convert;
+  c.max_input_bytes = limits.max_file_bytes;
+  c.max_triangles = limits.max_triangles;
+  return c;
+}
+
+std::uint64_t OutputCap(const MeshLimits& limits) {
+  return 40 + 32ull * 4096 + (24ull * 3 + 12) * limits.max_triangles;  // .cdm bytes of max_triangles
+}
+
+// Mesh (renderer's view) of a validated TriMesh.
+std::shared_ptr<Mesh> ToMesh(meshconv::TriMesh&& tm, const fs::path& source) {
+  auto mesh = std::make_shared<Mesh>();
+  mesh->path = source;
+  for (auto& sm : tm.submeshes) {
+    MeshPart part;
+    part.positions = std::move(sm.positions);
+    part.normals = std::move(sm.normals);
+    part.indices = std::move(sm.indices);
+    part.color = urdf::Color{sm.color[0], sm.color[1], sm.color[2], sm.opacity};
+    part.has_color = sm.has_color;
+    mesh->triangles += part.indices.size() / 3;
+    mesh->vertices += part.positions.size() / 3;
+    mesh->parts.push_back(std::move(part));
+  }
+  mesh->bounds = AlignedBox3d(Vector3d(tm.bounds_min[0], tm.bounds_min[1], tm.bounds_min[2]),
+                              Vector3d(tm.bounds_max[0], tm.bounds_max[1], tm.bounds_max[2]));
+  return mesh;
+}
+
+std::vector<std::string> SplitLines(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t a = 0;
+  for (std::size_t b; (b = text.find('\n', a)) != std::string::npos; a = b + 1)
+    if (b > a) out.push_back(text.substr(a, b - a));
+  if (a < text.size()) out.push_back(text.substr(a));
+  return out;
+}
+
+}  // namespace
+
+fs::path DefaultMeshCacheDir() {
+  std::error_code ec;
+  fs::path tmp = fs::temp_directory_path(ec);
+  if (ec) tmp = "/tmp";
+  return tmp / ("chaindyn-mesh-cache-" + std::to_string(::getuid()));
+}
+
+std::shared_ptr<const Mesh> ReadConvertedMesh(const fs::path& path, const MeshLimits& limits) {
+  const std::string bytes = ReadFile(path, OutputCap(limits));
+  if (bytes.empty()) throw MeshError(path, "cannot read the converted mesh (missing or over the size limit)");
+  meshconv::FormatLimits fl;
+  fl.max_triangles = limits.max_triangles;
+  try {
+    return ToMesh(meshconv::ReadTriMesh(bytes, fl), path);
+  } catch (const meshconv::FormatError& e) {
+    throw MeshError(path, std::string("invalid converted mesh: ") + e.what());
+  }
+}
+
+std::shared_ptr<const Mesh> LoadMesh(const fs::path& path, const MeshLimits& limits) {
+  std::error_code ec;
+  if (!meshconv::IsSupportedMeshExtension(path.extension().string()))
+    throw MeshError(path, "unsupported mesh format '" + path.extension().string() + "' (STL, OBJ, DAE and PLY are supported)");
+  if (!fs::is_regular_file(path, ec)) throw MeshError(path, "file does not exist or is not a regular file");
+  const fs::path canonical = fs::weakly_canonical(path, ec);
+  const fs::path dir = limits.cache_dir.empty() ? DefaultMeshCacheDir() : limits.cache_dir;
+  fs::create_directories(dir, ec);
+  if (ec) throw MeshError(path, "cannot create the mesh cache folder " + dir.string() + ": " + ec.message());
+  // identity key: see the header
+  const std::string key = canonical.string() + "\n" + FileStamp(path) + "\nformat " +
+                          std::to_string(meshconv::kFormatVersion) + "\ntriangles " + std::to_string(limits.max_triangles) + "\n";
+  char name[17];
+  std::snprintf(name, sizeof name, "%016llx", static_cast<unsigned long long>(Fnv1a(key)));
+  const fs::path cdm = dir / (std::string(name) + ".cdm"), key_file = dir / (std::string(name) + ".key");
+  const std::string stored = ReadFile(key_file, 1 << 20);
+  std::vector<std::string> warnings;
+  if (stored.rfind(key, 0) != 0 || !fs::exists(cdm, ec)) {  // miss: convert
+    const meshconv::ConvertResult r = meshconv::ConvertMesh(path, cdm, ConverterLimits(limits));
+    if (!r.ok) throw MeshError(path, r.reason);
+    warnings = r.warnings;
+    std::string text = key;
+    for (const std::string& w : warnings) text += w + "\n";
+    WriteFileAtomically(key_file, text);  // the key, then the conversion's warnings
+  } else {
+    warnings = SplitLines(stored.substr(key.size()));
+  }
+  auto mesh = std::const_pointer_cast<Mesh>(ReadConvertedMesh(cdm, limits));
+  mesh->path = path;
+  mesh->warnings = std::move(warnings);
+  return mesh;
+}
+
+namespace {
 std::size_t MeshBytes(const Mesh& m) {
   std::size_t b = sizeof(Mesh);
   for (const auto& p : m.parts)
@@ -268,6 +239,10 @@ MeshCache& DefaultMeshCache() {
   return cache;
 }
 
+std::string MeshWarning::message() const {
+  return "visual of link '" + link + "' (" + uri + "): " + reason + (failed ? "; drawn as a placeholder cube" : "");
+}
+
 RobotMeshes LoadRobotMeshes(const urdf::Robot& robot, MeshCache& cache, bool strict) {
   RobotMeshes out;
   const size_t n = robot.visuals.size();
@@ -285,10 +260,10 @@ RobotMeshes LoadRobotMeshes(const urdf::Robot& robot, MeshCache& cache, bool str
         out.local_bounds[v].extend(
             b.corner(static_cast<AlignedBox3d::CornerType>(c)).cwiseProduct(vis.scale).eval());
       out.triangles += out.meshes[v]->triangles;
+      for (const std::string& w : out.meshes[v]->warnings) out.warnings.push_back({vis.link, vis.mesh_uri, w, false});
     } catch (const MeshError& err) {
       if (strict) throw;
-      out.warnings.push_back(std::string("visual of link '") + vis.link + "': " + err.what() +
-                             "; drawn as a placeholder cube");
+      out.warnings.push_back({vis.link, vis.mesh_uri.empty() ? err.path().string() : vis.mesh_uri, err.detail(), true});
       out.local_bounds[v] = PrimitiveBounds(Shape::kBox, Vector3d::Constant(kPlaceholderEdge));
     }
   }

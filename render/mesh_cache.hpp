@@ -1,24 +1,24 @@
-// chaindyn/render/mesh_cache.hpp — triangle meshes for URDF <mesh> visuals, loaded once per
-// file through assimp and shared read-only by every render thread.
+// chaindyn/render/mesh_cache.hpp — triangle meshes for URDF <mesh> visuals, converted once per
+// file out of process and shared read-only by every render thread.
 //
-// Formats: binary/ASCII STL, OBJ, COLLADA (.dae). Only these three assimp importers are
-// registered (assimp has a long list of importer CVEs: PLATFORM.md), and the format is chosen
-// by the file extension, never by sniffing. Post-processing: Triangulate, JoinIdenticalVertices,
-// GenSmoothNormals with a 60 degree crease angle (hard CAD edges stay hard; STL's per-face
-// normals are dropped first), PreTransformVertices (node transforms baked in), and the
-// structure validated.
+// The renderer never parses a mesh format itself: a source mesh (STL, OBJ with its MTL, COLLADA
+// .dae, PLY) is converted by the confined chaindyn-meshconv process (meshconv/client.hpp) into
+// the project's triangle format (meshconv/format.hpp), stored in a cache folder, and only that
+// validated file is read here. What the conversion does (COLLADA unit and up-axis, node
+// transforms baked, submeshes with their materials' colour and opacity, smooth normals) is
+// stated in meshconv/import.hpp.
 //
-// COLLADA: <unit meter> is applied (vertices in metres). <up_axis> is ignored, as rviz does
-// (its mesh loader skips assimp's root-node Y-up conversion): URDF meshes in the wild are made
-// to look right in rviz, so their vertices are taken in the link frame as authored. chaindyn's
-// own generated meshes rely on the same (tools/meshgen).
+// The converted-file cache (MeshLimits::cache_dir, default <tmp>/chaindyn-mesh-cache-<uid>): the
+// file <h>.cdm holds the conversion of the source whose identity key (canonical path, device,
+// inode, size, mtime, format version, triangle limit) hashes to h, and <h>.key holds that key; a
+// hit needs both and an equal key, so a replaced source is converted again and a hash collision
+// is a miss. Several processes may share the folder: files are written whole and renamed.
 //
-// Colours: a COLLADA/OBJ material's diffuse colour is kept per part (used when the URDF gives
-// no colour); STL has no colour.
+// Colours: a submesh's material diffuse colour (used when the URDF gives no colour; a URDF
+// <material> on the visual wins, as in rviz) and its opacity as the alpha; STL has no colour.
 //
-// Limits: files over MeshLimits::max_file_bytes or meshes over max_triangles are refused before
-// or right after parsing; a binary STL whose declared triangle count does not match its size is
-// refused as corrupt before assimp sees it.
+// Limits: files over MeshLimits::max_file_bytes or meshes over max_triangles are refused by
+// the converter; the conversion's memory, CPU time and wall-clock time are capped (convert).
 #pragma once
 
 #include <cstdint>
@@ -31,6 +31,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "meshconv/client.hpp"
 #include "render/scene.hpp"
 
 namespace chaindyn::render {
@@ -38,20 +39,28 @@ namespace chaindyn::render {
 struct MeshLimits {
   std::uintmax_t max_file_bytes = 128u << 20;  // 128 MiB (a 2.5M-triangle binary STL)
   std::size_t max_triangles = 2'000'000;       // per mesh file
-  std::size_t max_cache_bytes = 512u << 20;    // MeshCache: meshes kept (LRU beyond this)
+  std::size_t max_cache_bytes = 512u << 20;    // MeshCache: meshes kept in memory (LRU beyond this)
+  // The converter's memory, CPU and wall-clock caps (its max_input_bytes and max_triangles are
+  // taken from the two fields above).
+  meshconv::ConvertLimits convert;
+  std::filesystem::path cache_dir;             // converted files; empty: DefaultMeshCacheDir()
 };
+
+// <temp dir>/chaindyn-mesh-cache-<uid>.
+std::filesystem::path DefaultMeshCacheDir();
 
 // One part of a mesh file with one material.
 struct MeshPart {
-  std::vector<float> positions;   // x y z per vertex, metres, in the mesh file's frame (Z-up)
+  std::vector<float> positions;   // x y z per vertex, metres, in the link frame (Z-up)
   std::vector<float> normals;     // unit normals, one per vertex
   std::vector<std::uint32_t> indices;  // 3 per triangle
-  urdf::Color color;              // material diffuse colour
+  urdf::Color color;              // material diffuse colour; a = the material's opacity
   bool has_color = false;         // false: no material colour in the file
 };
 
 struct Mesh {
-  std::filesystem::path path;
+  std::filesystem::path path;     // the source mesh
+  std::vector<std::string> warnings;  // the conversion's (e.g. an opacity 0 taken as opaque)
   std::vector<MeshPart> parts;
   AlignedBox3d bounds;            // of all vertices, unscaled
   std::size_t triangles = 0;
@@ -71,8 +80,11 @@ class MeshError : public std::runtime_error {
   std::string detail_;
 };
 
-// Loads one mesh file (no caching). Throws MeshError; never crashes on a bad file.
+// Converts (through the converted-file cache) and reads one source mesh file, without the
+// in-memory cache. Throws MeshError; a crash or hang of the converter is a MeshError too.
 std::shared_ptr<const Mesh> LoadMesh(const std::filesystem::path& path, const MeshLimits& limits = {});
+// Reads and validates one converted (.cdm) file. Throws MeshError naming `path`.
+std::shared_ptr<const Mesh> ReadConvertedMesh(const std::filesystem::path& path, const MeshLimits& limits = {});
 
 // Thread-safe cache: each file is loaded once; concurrent requests for the same file wait for
 // the single load. Failures are cached too (as an error message), so a bad file is parsed once.
@@ -116,16 +128,27 @@ class MeshCache {
 // The process-wide cache used when none is passed.
 MeshCache& DefaultMeshCache();
 
+// A mesh the picture does not show as the file has it: it failed to convert or load (drawn as
+// a placeholder), or its conversion warned (drawn).
+struct MeshWarning {
+  std::string link;    // the link whose <visual> names the mesh
+  std::string uri;     // the URDF's <mesh filename>
+  std::string reason;  // e.g. "the mesh importer crashed on this file (SIGSEGV)"
+  bool failed = true;  // true: not drawn from the file (a placeholder is); false: a conversion warning
+  std::string message() const;  // "visual of link 'L' (URI): REASON[; drawn as a placeholder cube]"
+};
+
 // The meshes of one robot, per visual: what the renderer draws for each drawable.
 struct RobotMeshes {
   std::vector<std::shared_ptr<const Mesh>> meshes;  // per visual; null for primitives and failures
   std::vector<AlignedBox3d> local_bounds;           // per visual, mesh scale applied (BuildScene)
-  std::vector<std::string> warnings;                // one per mesh that failed to load
+  std::vector<MeshWarning> warnings;                // every failed mesh, every conversion warning
   std::size_t triangles = 0;                        // sum over visuals
 };
 
 // Placeholder drawn for a mesh that failed to load (strict = false): a magenta cube of this edge
-// (metres) at the visual origin, so the robot still renders and the failure is visible.
+// (metres) at the visual origin, so the robot still renders and the failure shows where; it is
+// always listed in RobotMeshes::warnings.
 inline constexpr double kPlaceholderEdge = 0.05;
 
 // Loads (through `cache`) every mesh of `robot`. strict = true: the first failure throws

@@ -110,12 +110,15 @@ TEST_F(MeshFiles, ColladaZUpInMillimetresKeepsItsCoordinatesInMetres) {
   EXPECT_NEAR(mesh->parts[0].color.r, 0.8f, 1e-6);
 }
 
-TEST_F(MeshFiles, ColladaUpAxisIsIgnoredAsRvizDoes) {
-  // Y_UP and X_UP files keep their vertices as authored (in the link frame), only the unit applies
+TEST_F(MeshFiles, ColladaUpAxisTurnsTheFileUpOntoZ) {
+  // Y_UP: the file's +y is up, so it becomes the link's +z (x stays, y -> z, z -> -y)
   test::WriteText(dir / "y.dae", Dae("1", "Y_UP", "0 0 0 0.1 0 0 0 0.2 0"));
-  ExpectBox(LoadMesh(dir / "y.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0.2, 0));
-  test::WriteText(dir / "x.dae", Dae("0.01", "X_UP", "0 0 0 10 0 0 0 0 30"));
-  ExpectBox(LoadMesh(dir / "x.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0, 0.3));
+  ExpectBox(LoadMesh(dir / "y.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0, 0.2));
+  test::WriteText(dir / "y2.dae", Dae("1", "Y_UP", "0 0 0 0.1 0 0 0 0 0.3"));
+  ExpectBox(LoadMesh(dir / "y2.dae")->bounds, Vector3d(0, -0.3, 0), Vector3d(0.1, 0, 0));
+  // X_UP: the file's +x is up (and its +y points along the link's -x), unit 1 cm
+  test::WriteText(dir / "x.dae", Dae("0.01", "X_UP", "0 0 0 10 0 0 0 20 0"));
+  ExpectBox(LoadMesh(dir / "x.dae")->bounds, Vector3d(-0.2, 0, 0), Vector3d(0, 0, 0.1));
 }
 
 TEST_F(MeshFiles, MissingEmptyAndUnsupportedFilesAreClearErrors) {
@@ -124,8 +127,10 @@ TEST_F(MeshFiles, MissingEmptyAndUnsupportedFilesAreClearErrors) {
   EXPECT_NE(LoadError(dir / "empty.stl").find("empty file"), std::string::npos);
   test::WriteBinaryStl(dir / "zero.stl", {});
   EXPECT_NE(LoadError(dir / "zero.stl").find("0 triangles"), std::string::npos);
-  test::WriteText(dir / "m.ply", "ply\nformat ascii 1.0\nend_header\n");
-  EXPECT_NE(LoadError(dir / "m.ply").find("unsupported mesh format"), std::string::npos);
+  test::WriteText(dir / "m.3ds", "MM");
+  EXPECT_NE(LoadError(dir / "m.3ds").find("unsupported mesh format"), std::string::npos);
+  test::WriteText(dir / "m.ply", "ply\nformat ascii 1.0\nend_header\n");  // supported, but no faces
+  EXPECT_FALSE(LoadError(dir / "m.ply").empty());
   EXPECT_NE(LoadError(dir).find("unsupported"), std::string::npos);  // a directory, no extension
   fs::create_directories(dir / "d.stl");
   EXPECT_NE(LoadError(dir / "d.stl").find("not a regular file"), std::string::npos);
@@ -275,8 +280,11 @@ TEST_F(MeshFiles, RobotMeshesUsePlaceholdersUnlessStrict) {
   ExpectBox(rm.local_bounds[5], Vector3d(0, -0.2, 0), Vector3d(0.1, 0, 0.6));
   ExpectBox(rm.local_bounds[6], Vector3d::Constant(-kPlaceholderEdge / 2), Vector3d::Constant(kPlaceholderEdge / 2));
   ASSERT_EQ(rm.warnings.size(), 1u);
-  EXPECT_NE(rm.warnings[0].find("link3"), std::string::npos);
-  EXPECT_NE(rm.warnings[0].find("missing.stl"), std::string::npos);
+  EXPECT_EQ(rm.warnings[0].link, "link3");
+  EXPECT_TRUE(rm.warnings[0].failed);
+  EXPECT_NE(rm.warnings[0].message().find("link3"), std::string::npos);
+  EXPECT_NE(rm.warnings[0].message().find("missing.stl"), std::string::npos);
+  EXPECT_NE(rm.warnings[0].reason.find("does not exist"), std::string::npos);
   EXPECT_THROW(LoadRobotMeshes(robot, cache, /*strict=*/true), MeshError);
 }
 

@@ -155,8 +155,8 @@ std::string ToObj(const Mesh& m, const std::string& name) {
   return s;
 }
 
-// COLLADA 1.4.1 with one triangle mesh. up_axis Y_UP is declared on purpose: the coordinates
-// are the link frame's, and with Y_UP assimp applies no axis conversion to them.
+// COLLADA 1.4.1 with one triangle mesh. The coordinates are the link frame's, which is Z up, so
+// the file declares Z_UP (a Y_UP file's +y would be turned onto the link's +z).
 std::string ToCollada(const Mesh& m, const std::string& name) {
   std::string pos, idx;
   for (const auto& p : m.v) pos += Fmt(p.x()) + " " + Fmt(p.y()) + " " + Fmt(p.z()) + " ";
@@ -169,7 +169,7 @@ std::string ToCollada(const Mesh& m, const std::string& name) {
   s += "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n";
   s += "  <asset>\n    <contributor><authoring_tool>chaindyn_meshgen</authoring_tool></contributor>\n";
   s += "    <created>2026-01-01T00:00:00</created>\n    <modified>2026-01-01T00:00:00</modified>\n";
-  s += "    <unit name=\"meter\" meter=\"1\"/>\n    <up_axis>Y_UP</up_axis>\n  </asset>\n";
+  s += "    <unit name=\"meter\" meter=\"1\"/>\n    <up_axis>Z_UP</up_axis>\n  </asset>\n";
   s += "  <library_geometries>\n    <geometry id=\"" + name + "-mesh\" name=\"" + name + "\">\n      <mesh>\n";
   s += "        <source id=\"" + name + "-positions\">\n";
   s += "          <float_array id=\"" + name + "-positions-array\" count=\"" + std::to_string(3 * m.v.size()) + "\">" + pos + "</float_array>\n";
