@@ -1,4 +1,4 @@
-# chaindyn_render: scene from (robot, q) -> OSMesa pixels -> PNG (DESIGN.md, render/).
+# chaindyn_render: scene from (robot, q) -> OSMesa pixels -> PNG (docs/render.md).
 # Links the core and the URDF Robot interface (core/urdf/robot.hpp: header only for this part),
 # OSMesa (llvmpipe, the CPU rasteriser), libpng, and meshconv's format + client: meshes are
 # converted by the chaindyn-meshconv process (assimp runs only there).
@@ -14,12 +14,13 @@ add_library(chaindyn_render
   png.cpp
   frames.cpp
   viewer_page.cpp
+  caption.cpp
 )
 add_library(chaindyn::render ALIAS chaindyn_render)
 target_include_directories(chaindyn_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(chaindyn_render
   PUBLIC chaindyn::core chaindyn::meshformat Threads::Threads
   PRIVATE PkgConfig::OSMESA PNG::PNG)
-# OSMesa exports the GL entry points itself (PLATFORM.md): prototypes, no loader.
+# OSMesa exports the GL entry points itself (docs/render.md): prototypes, no loader.
 target_compile_definitions(chaindyn_render PRIVATE GL_GLEXT_PROTOTYPES)
 set_target_properties(chaindyn_render PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -8,6 +8,8 @@
 #include <optional>
 #include <thread>
 
+#include "render/caption.hpp"
+
 namespace chaindyn::render {
 
 FrameSampler::FrameSampler(std::vector<double> times, MatrixXd q, double fps, Sampling sampling,
@@ -67,7 +69,10 @@ VectorXd FrameSampler::StateAt(int k) const {
 }
 
 namespace {
-// Hull points and bounds of every frame's scene.
+// Hull points and bounds of the frames, for framing (frames.hpp): all of frame 0, and of the
+// other frames the points within kReachFactor R0 of the base origin, R0 the largest distance of
+// a frame-0 point from it. Base-fixed links are in every frame; a part that flies away (a
+// diverged run) is left out of the camera and the grid instead of shrinking the robot.
 void Sweep(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames, AlignedBox3d* box,
            std::vector<Vector3d>* hull) {
   if (frames.dof() != robot.model.dof())
@@ -76,11 +81,19 @@ void Sweep(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampl
   const std::vector<AlignedBox3d>* mb = meshes.local_bounds.size() == robot.visuals.size() ? &meshes.local_bounds : nullptr;
   Data data(robot.model);
   VectorXd q;
+  double reach = 0;
   for (int k = 0; k < frames.frame_count(); ++k) {
     frames.StateAt(k, q);
     const Scene s = BuildScene(robot, data, q, mb);
-    if (box) box->extend(s.bounds);
-    if (hull) hull->insert(hull->end(), s.hull.begin(), s.hull.end());
+    if (k == 0) {
+      for (const Vector3d& p : s.hull) reach = std::max(reach, p.norm());
+      reach = kReachFactor * std::max(reach, 0.1);
+    }
+    for (const Vector3d& p : s.hull) {
+      if (!(p.norm() <= reach)) continue;
+      if (box) box->extend(p);
+      if (hull) hull->push_back(p);
+    }
   }
 }
 }  // namespace
@@ -123,6 +136,11 @@ std::string RenderOne(Renderer& renderer, const urdf::Robot& robot, const RobotM
   frames.StateAt(k, q);
   const std::vector<AlignedBox3d>* mb = meshes.local_bounds.size() == robot.visuals.size() ? &meshes.local_bounds : nullptr;
   const Scene scene = BuildScene(robot, data, q, mb);
+  if (fixed.caption.empty() && fixed.time_caption) {
+    RenderOptions o = fixed;
+    o.caption = TimeCaption(frames.frame_time(k));
+    return renderer.RenderPng(scene, meshes, o);
+  }
   return renderer.RenderPng(scene, meshes, fixed);
 }
 }  // namespace

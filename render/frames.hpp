@@ -48,11 +48,21 @@ class FrameSampler {
   int frames_;
 };
 
-// The union of the scene bounds over every frame: the box the grid of every frame covers.
+// Framing a trajectory: the camera and the grid cover the whole robot at frame 0 (q0) and, of
+// every other frame, what lies within kReachFactor R0 of the base origin, R0 the largest
+// distance of a frame-0 point from it (at least 0.1 m). A chain's reach changes with its pose,
+// but not by this much; what goes beyond (a part flying away in a diverged run) leaves the
+// picture rather than shrinking the robot to a speck.
+inline constexpr double kReachFactor = 3.0;
+
+// Frames carry their time as a caption (TimeCaption(t_k), "t = 1.20 s") unless
+// options.caption is set or options.time_caption is false.
+
+// The box the grid of every frame covers (the framed points above).
 AlignedBox3d TrajectoryBounds(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames);
 
 // The camera every frame of this simulation is drawn with when options.camera is unset: the
-// auto-framed 3/4 view of the hull points of every frame (of options.frame_bounds if set).
+// auto-framed 3/4 view of the framed hull points (of options.frame_bounds if set).
 // Cheap enough to recompute per frame request (one FK per frame), or cache it with the
 // simulation and pass it as options.camera.
 Camera TrajectoryCamera(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,

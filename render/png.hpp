@@ -2,7 +2,7 @@
 //
 // Writes 8-bit RGB (the alpha byte of each RGBA input pixel is dropped: frames are opaque) with
 // zlib level 1 and only the SUB row filter: on 640x480 frames ~3 ms and 60-90 KB, against
-// ~14 ms at libpng's default level 6 (PLATFORM.md). Lossless at every level.
+// ~14 ms at libpng's default level 6 (docs/render.md). Lossless at every level.
 #pragma once
 
 #include <cstdint>

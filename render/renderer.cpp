@@ -10,6 +10,7 @@
 #include <thread>
 #include <stdexcept>
 
+#include "render/caption.hpp"
 #include "render/png.hpp"
 
 namespace chaindyn::render {
@@ -176,57 +177,41 @@ struct Renderer::Impl {
   void Resolve(int s, int width, int height, std::uint8_t* dst) const;
 };
 
-int Renderer::Impl::Draw(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& o) {
-  const int s = (o.supersample == 2 && static_cast<long>(o.width) * o.height <= kMaxSupersampledPixels) ? 2 : 1;
-  const int W = o.width * s, H = o.height * s;
-  if (W != buf_w || H != buf_h) {
-    buffer.assign(static_cast<size_t>(W) * H * 4, 0);
-    buf_w = W, buf_h = H;
-  }
-  // Bind every call: the renderer may move between threads of a pool (one at a time).
-  if (!OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, W, H))
-    throw std::runtime_error("OSMesa: cannot bind the context to a " + std::to_string(W) + "x" + std::to_string(H) + " buffer");
+namespace {
 
-  const AlignedBox3d frame = o.frame_bounds && !o.frame_bounds->isEmpty() ? *o.frame_bounds : scene.bounds;
-  camera = o.camera                             ? *o.camera
-           : o.frame_bounds && !o.frame_bounds->isEmpty() ? DefaultCamera(*o.frame_bounds, o.width, o.height)
-                                                          : DefaultCamera(scene, o.width, o.height);
-  const double aspect = static_cast<double>(o.width) / o.height;
+// What a frame spans: the ground grid (a square about the base covering the framed box, at
+// z = min(0, lowest point)) and the near and far planes around everything drawn.
+struct Framing {
+  double spacing = 1, G = 1, zg = 0;  // grid cell, half extent, height (metres)
+  int half_cells = 1;
+  double near_plane = 0.1, far_plane = 10;
+  AlignedBox3d box;                   // the framed box
+};
 
-  // ---- ground grid extent: a square about the base covering the framed box -----------------
-  AlignedBox3d fb = frame.isEmpty() ? AlignedBox3d(Vector3d::Zero(), Vector3d::Zero()) : frame;
+Framing FrameExtents(const Scene& scene, const AlignedBox3d& frame, const Camera& camera, bool grid) {
+  Framing f;
+  f.box = frame.isEmpty() ? AlignedBox3d(Vector3d::Zero(), Vector3d::Zero()) : frame;
+  const AlignedBox3d& fb = f.box;
   const double reach = std::max({std::abs(fb.min().x()), std::abs(fb.max().x()), std::abs(fb.min().y()),
                                  std::abs(fb.max().y()), 0.5 * fb.sizes().z(), 0.05});
-  const double spacing = GridSpacing(2.4 * reach, 12);
-  const int half_cells = static_cast<int>(std::ceil(1.2 * reach / spacing));
-  const double G = half_cells * spacing;
-  const double zg = std::min(0.0, fb.min().z());
-
-  // ---- near and far planes from the distance to everything drawn ---------------------------
+  f.spacing = GridSpacing(2.4 * reach, 12);
+  f.half_cells = static_cast<int>(std::ceil(1.2 * reach / f.spacing));
+  f.G = f.half_cells * f.spacing;
+  f.zg = std::min(0.0, fb.min().z());
+  // near and far planes from the distance to everything drawn
   AlignedBox3d all = fb;
-  if (o.grid) all.extend(Vector3d(-G, -G, zg)).extend(Vector3d(G, G, zg));
+  if (grid) all.extend(Vector3d(-f.G, -f.G, f.zg)).extend(Vector3d(f.G, f.G, f.zg));
   all.extend(scene.bounds);
-  const Vector3d centre = all.center();
   const double R = 0.5 * all.diagonal().norm() + 1e-3;
-  const double L = (centre - camera.position).norm();
-  const double far_plane = L + R;
-  const double near_plane = std::max(L - R, 1e-3 * far_plane);
+  const double L = (all.center() - camera.position).norm();
+  f.far_plane = L + R;
+  f.near_plane = std::max(L - R, 1e-3 * f.far_plane);
+  return f;
+}
 
-  glViewport(0, 0, W, H);
-  glClearColor(o.background.r, o.background.g, o.background.b, 1.0f);
-  glClearDepth(1.0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LEQUAL);
-  glDisable(GL_CULL_FACE);
-  glDisable(GL_DITHER);
-
-  glMatrixMode(GL_PROJECTION);
-  const Eigen::Matrix4d P = ProjectionMatrix(camera.fov_deg, aspect, near_plane, far_plane);
-  glLoadMatrixd(P.data());  // Eigen is column-major, as OpenGL
-  glMatrixMode(GL_MODELVIEW);
-
-  // ---- lights in eye space (fixed to the camera): key upper left, fill right, ambient --------
+// Lights in eye space (fixed to the camera): key upper left, fill right, ambient; materials
+// from glColor (ambient and diffuse) with a fixed specular.
+void SetUpLights() {
   glLoadIdentity();
   glEnable(GL_LIGHTING);
   const GLfloat key_dir[] = {-0.45f, 0.75f, 0.55f, 0.0f}, fill_dir[] = {0.7f, -0.15f, 0.45f, 0.0f};
@@ -252,28 +237,60 @@ int Renderer::Impl::Draw(const Scene& scene, const RobotMeshes& meshes, const Re
   glEnable(GL_COLOR_MATERIAL);
   glEnable(GL_NORMALIZE);  // scaled unit shapes and <mesh scale>
   glShadeModel(GL_SMOOTH);
+}
 
-  const Eigen::Matrix4d V = ViewMatrix(camera);
-  glLoadMatrixd(V.data());
-
-  // ---- ground grid -------------------------------------------------------------------------
-  if (o.grid) {
-    glDisable(GL_LIGHTING);
-    glLineWidth(static_cast<float>(s));
-    const urdf::Color line{o.background.r * 0.80f, o.background.g * 0.80f, o.background.b * 0.82f, 1};
-    const urdf::Color axis{o.background.r * 0.62f, o.background.g * 0.62f, o.background.b * 0.66f, 1};
-    glBegin(GL_LINES);
-    for (int i = -half_cells; i <= half_cells; ++i) {
-      SetColor(i == 0 ? axis : line);
-      const double c = i * spacing;
-      glVertex3d(c, -G, zg), glVertex3d(c, G, zg);
-      glVertex3d(-G, c, zg), glVertex3d(G, c, zg);
-    }
-    glEnd();
-    glEnable(GL_LIGHTING);
+void DrawGrid(const Framing& f, const urdf::Color& background, int s) {
+  glDisable(GL_LIGHTING);
+  glLineWidth(static_cast<float>(s));
+  const urdf::Color line{background.r * 0.80f, background.g * 0.80f, background.b * 0.82f, 1};
+  const urdf::Color axis{background.r * 0.62f, background.g * 0.62f, background.b * 0.66f, 1};
+  glBegin(GL_LINES);
+  for (int i = -f.half_cells; i <= f.half_cells; ++i) {
+    SetColor(i == 0 ? axis : line);
+    const double c = i * f.spacing;
+    glVertex3d(c, -f.G, f.zg), glVertex3d(c, f.G, f.zg);
+    glVertex3d(-f.G, c, f.zg), glVertex3d(f.G, c, f.zg);
   }
+  glEnd();
+  glEnable(GL_LIGHTING);
+}
 
-  // ---- drawables: opaque first, then translucent (blended, no depth writes) ------------------
+const Mesh* MeshOf(const Drawable& d, const RobotMeshes& meshes) {
+  if (d.shape == Shape::kMesh && d.visual >= 0 && static_cast<size_t>(d.visual) < meshes.meshes.size())
+    return meshes.meshes[d.visual].get();
+  return nullptr;
+}
+
+// One drawable's parts whose opacity belongs to this pass (0: opaque, 1: translucent). Colour:
+// the URDF <material> of the visual if it has one, else the mesh part's material, else grey.
+void DrawDrawable(const Drawable& d, const Mesh* mesh, int pass) {
+  // T_{0,geom} diag(scale): the unit shape or the mesh's vertices to the world
+  Eigen::Matrix4d M = d.pose.matrix();
+  Vector3d scale = d.scale;
+  if (d.shape == Shape::kMesh && !mesh) scale = Vector3d::Constant(kPlaceholderEdge);  // placeholder cube
+  M.topLeftCorner<3, 3>() = M.topLeftCorner<3, 3>() * scale.asDiagonal();
+  if (!M.allFinite()) return;
+  glPushMatrix();
+  glMultMatrixd(M.data());
+  if (mesh) {
+    for (const MeshPart& part : mesh->parts) {
+      const urdf::Color c = d.has_color ? d.color : part.has_color ? part.color : kDefaultColor;
+      if ((c.a < 1.0f) != (pass == 1)) continue;
+      SetColor(c);
+      DrawArrays(part.positions.data(), part.normals.data(), part.indices.data(), part.indices.size());
+    }
+  } else {
+    const urdf::Color c = d.shape == Shape::kMesh ? kPlaceholderColor : d.has_color ? d.color : kDefaultColor;
+    if ((c.a < 1.0f) == (pass == 1)) {
+      SetColor(c);
+      DrawShape(d.shape == Shape::kSphere ? Sphere() : d.shape == Shape::kCylinder ? Cylinder() : Box());
+    }
+  }
+  glPopMatrix();
+}
+
+// Opaque first, then translucent (blended, no depth writes).
+void DrawDrawables(const Scene& scene, const RobotMeshes& meshes) {
   glEnableClientState(GL_VERTEX_ARRAY);
   glEnableClientState(GL_NORMAL_ARRAY);
   for (int pass = 0; pass < 2; ++pass) {
@@ -282,58 +299,80 @@ int Renderer::Impl::Draw(const Scene& scene, const RobotMeshes& meshes, const Re
       glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
       glDepthMask(GL_FALSE);
     }
-    for (const Drawable& d : scene.drawables) {
-      const Mesh* mesh = nullptr;
-      if (d.shape == Shape::kMesh && d.visual >= 0 && static_cast<size_t>(d.visual) < meshes.meshes.size())
-        mesh = meshes.meshes[d.visual].get();
-      // T_{0,geom} diag(scale): the unit shape or the mesh's vertices to the world
-      Eigen::Matrix4d M = d.pose.matrix();
-      Vector3d scale = d.scale;
-      if (d.shape == Shape::kMesh && !mesh) scale = Vector3d::Constant(kPlaceholderEdge);  // placeholder cube
-      M.topLeftCorner<3, 3>() = M.topLeftCorner<3, 3>() * scale.asDiagonal();
-      if (!M.allFinite()) continue;
-      glPushMatrix();
-      glMultMatrixd(M.data());
-      if (d.shape == Shape::kMesh && mesh) {
-        for (const MeshPart& part : mesh->parts) {
-          const urdf::Color c = d.has_color ? d.color : part.has_color ? part.color : kDefaultColor;
-          if ((c.a < 1.0f) != (pass == 1)) continue;
-          SetColor(c);
-          DrawArrays(part.positions.data(), part.normals.data(), part.indices.data(), part.indices.size());
-        }
-      } else {
-        const urdf::Color c = d.shape == Shape::kMesh ? kPlaceholderColor : d.has_color ? d.color : kDefaultColor;
-        if ((c.a < 1.0f) == (pass == 1)) {
-          SetColor(c);
-          DrawShape(d.shape == Shape::kSphere ? Sphere() : d.shape == Shape::kCylinder ? Cylinder() : Box());
-        }
-      }
-      glPopMatrix();
-    }
+    for (const Drawable& d : scene.drawables) DrawDrawable(d, MeshOf(d, meshes), pass);
   }
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
   glDisableClientState(GL_NORMAL_ARRAY);
   glDisableClientState(GL_VERTEX_ARRAY);
+}
 
-  // ---- triads on top: x red, y green, z blue -------------------------------------------------
-  if (o.triads) {
-    const double len = 0.12 * std::max(fb.diagonal().norm(), 0.1);
-    glDisable(GL_LIGHTING);
-    glDisable(GL_DEPTH_TEST);
-    glLineWidth(3.0f * s);
-    glBegin(GL_LINES);
-    for (const SE3* T : {&scene.base, &scene.tip})
-      for (int k = 0; k < 3; ++k) {
-        glColor3f(k == 0 ? 0.85f : 0.1f, k == 1 ? 0.7f : 0.1f, k == 2 ? 0.9f : 0.1f);
-        const Vector3d a = T->p, b = T->p + len * T->R.col(k);
-        glVertex3d(a.x(), a.y(), a.z()), glVertex3d(b.x(), b.y(), b.z());
-      }
-    glEnd();
-    glEnable(GL_DEPTH_TEST);
-    glEnable(GL_LIGHTING);
+// On top of everything: x red, y green, z blue at the base and tip frames.
+void DrawTriads(const Scene& scene, const AlignedBox3d& fb, int s) {
+  const double len = 0.12 * std::max(fb.diagonal().norm(), 0.1);
+  glDisable(GL_LIGHTING);
+  glDisable(GL_DEPTH_TEST);
+  glLineWidth(3.0f * s);
+  glBegin(GL_LINES);
+  for (const SE3* T : {&scene.base, &scene.tip})
+    for (int k = 0; k < 3; ++k) {
+      glColor3f(k == 0 ? 0.85f : 0.1f, k == 1 ? 0.7f : 0.1f, k == 2 ? 0.9f : 0.1f);
+      const Vector3d a = T->p, b = T->p + len * T->R.col(k);
+      glVertex3d(a.x(), a.y(), a.z()), glVertex3d(b.x(), b.y(), b.z());
+    }
+  glEnd();
+  glEnable(GL_DEPTH_TEST);
+  glEnable(GL_LIGHTING);
+}
+
+// The caption at the top-left corner, scaled with the image (2 font pixels per 480 rows).
+void DrawCaptionInto(std::vector<std::uint8_t>& buffer, int W, int H, int s, const RenderOptions& o) {
+  if (o.caption.empty()) return;
+  const int scale = s * std::max(1, (o.height + 240) / 480 * 2);
+  const std::uint8_t ink[3] = {40, 42, 48};
+  const std::uint8_t plate[3] = {static_cast<std::uint8_t>(255 * o.background.r), static_cast<std::uint8_t>(255 * o.background.g),
+                                 static_cast<std::uint8_t>(255 * o.background.b)};
+  DrawCaption(buffer.data(), W, H, /*bottom_up=*/true, 4 * scale, 4 * scale, scale, o.caption, ink, plate);
+}
+
+}  // namespace
+
+int Renderer::Impl::Draw(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& o) {
+  const int s = (o.supersample == 2 && static_cast<long>(o.width) * o.height <= kMaxSupersampledPixels) ? 2 : 1;
+  const int W = o.width * s, H = o.height * s;
+  if (W != buf_w || H != buf_h) {
+    buffer.assign(static_cast<size_t>(W) * H * 4, 0);
+    buf_w = W, buf_h = H;
   }
-  glFinish();  // the colour buffer now holds the frame (PLATFORM.md: same bytes as glReadPixels)
+  // Bind every call: the renderer may move between threads of a pool (one at a time).
+  if (!OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, W, H))
+    throw std::runtime_error("OSMesa: cannot bind the context to a " + std::to_string(W) + "x" + std::to_string(H) + " buffer");
+
+  const bool framed = o.frame_bounds && !o.frame_bounds->isEmpty();
+  camera = o.camera ? *o.camera : framed ? DefaultCamera(*o.frame_bounds, o.width, o.height) : DefaultCamera(scene, o.width, o.height);
+  const Framing f = FrameExtents(scene, framed ? *o.frame_bounds : scene.bounds, camera, o.grid);
+
+  glViewport(0, 0, W, H);
+  glClearColor(o.background.r, o.background.g, o.background.b, 1.0f);
+  glClearDepth(1.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_DITHER);
+  glMatrixMode(GL_PROJECTION);
+  const Eigen::Matrix4d P = ProjectionMatrix(camera.fov_deg, static_cast<double>(o.width) / o.height, f.near_plane, f.far_plane);
+  glLoadMatrixd(P.data());  // Eigen is column-major, as OpenGL
+  glMatrixMode(GL_MODELVIEW);
+  SetUpLights();
+  const Eigen::Matrix4d V = ViewMatrix(camera);
+  glLoadMatrixd(V.data());
+
+  if (o.grid) DrawGrid(f, o.background, s);
+  DrawDrawables(scene, meshes);
+  if (o.triads) DrawTriads(scene, f.box, s);
+  glFinish();  // the colour buffer now holds the frame (OSMesa: the same bytes as glReadPixels)
+  DrawCaptionInto(buffer, W, H, s, o);
   return s;
 }
 
@@ -363,8 +402,25 @@ Renderer::~Renderer() = default;
 
 const Camera& Renderer::last_camera() const { return impl_->camera; }
 
+std::size_t SceneTriangles(const Scene& scene, const RobotMeshes& meshes) {
+  std::size_t n = 0;
+  for (const Drawable& d : scene.drawables) {
+    const Mesh* mesh = MeshOf(d, meshes);
+    if (mesh) n += mesh->triangles;
+    else n += (d.shape == Shape::kSphere ? Sphere() : d.shape == Shape::kCylinder ? Cylinder() : Box()).indices.size() / 3;
+  }
+  return n;
+}
+
+void CheckTriangles(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
+  if (options.max_triangles == 0) return;
+  const std::size_t n = SceneTriangles(scene, meshes);
+  if (n > options.max_triangles) throw TooManyTriangles(n, options.max_triangles);
+}
+
 Image Renderer::Render(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
   CheckRenderOptions(options, limits_);
+  CheckTriangles(scene, meshes, options);
   const int s = impl_->Draw(scene, meshes, options);
   Image img;
   img.width = options.width;
@@ -376,6 +432,7 @@ Image Renderer::Render(const Scene& scene, const RobotMeshes& meshes, const Rend
 
 std::string Renderer::RenderPng(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
   CheckRenderOptions(options, limits_);
+  CheckTriangles(scene, meshes, options);
   const int s = impl_->Draw(scene, meshes, options);
   if (s == 1) return EncodePng(impl_->buffer.data(), options.width, options.height, /*bottom_up=*/true);
   Image& img = impl_->out;

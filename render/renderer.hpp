@@ -8,7 +8,7 @@
 // Optional RGB = xyz coordinate triads at the base and tip frames.
 //
 // Threads: a Renderer owns one OSMesa context and must be used by one thread at a time;
-// contexts on different threads render concurrently (PLATFORM.md: identical images, ~1.8x
+// contexts on different threads render concurrently (docs/render.md: identical images, ~1.8x
 // frames/s with 2 contexts on 2 cores). AcquireRenderer() lends one of a bounded shared set;
 // ThreadRenderer() gives a thread its own.
 #pragma once
@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -44,7 +45,30 @@ struct RenderOptions {
   bool triads = false;  // xyz triads (red, green, blue) at the base and tip frames
   urdf::Color background{0.94f, 0.95f, 0.97f, 1.0f};
   int supersample = 2;  // 1 (off) or 2 (2x2); images over 2048 x 2048 are drawn without it
+  // Text in the top-left corner (render/caption.hpp), e.g. TimeCaption(t); empty: none.
+  std::string caption;
+  bool time_caption = true;  // frames.hpp: a frame without a caption shows its time
+  // The most triangles one picture may draw (meshes plus primitives; 0: no cap), checked before
+  // anything is drawn: over it, Render throws TooManyTriangles.
+  std::size_t max_triangles = 0;
 };
+
+// A picture over RenderOptions::max_triangles; the message names both numbers.
+class TooManyTriangles : public std::runtime_error {
+ public:
+  TooManyTriangles(std::size_t triangles, std::size_t limit)
+      : std::runtime_error("the picture has " + std::to_string(triangles) + " triangles, the limit is " +
+                           std::to_string(limit) + " (max_triangles)"),
+        triangles_(triangles), limit_(limit) {}
+  std::size_t triangles() const noexcept { return triangles_; }
+  std::size_t limit() const noexcept { return limit_; }
+
+ private:
+  std::size_t triangles_, limit_;
+};
+
+// Triangles Render would draw for this scene (mesh parts and primitive shapes).
+std::size_t SceneTriangles(const Scene& scene, const RobotMeshes& meshes);
 
 // Throws InvalidArgument naming the field ("width", "height", "supersample", "camera/...").
 void CheckRenderOptions(const RenderOptions& options, const RenderLimits& limits = {});

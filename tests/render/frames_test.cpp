@@ -132,3 +132,78 @@ TEST(RenderFrames, ErrorsComeBackToTheCaller) {
 
 }  // namespace
 }  // namespace chaindyn::render
+
+namespace chaindyn::render {
+namespace {
+
+// A base box and a slider box on a prismatic joint along x: a diverged run throws the slider
+// 1000 m away in the last samples.
+urdf::Robot Slider() {
+  ModelBuilder b("slider", "base");
+  JointSpec j;
+  j.name = "slide";
+  j.parent = -1;
+  j.origin = SE3(Matrix3d::Identity(), Vector3d(0, 0, 0.3));
+  j.type = JointType::kPrismatic;
+  j.A = JointSpec::PrismaticAxis(Vector3d::UnitX());
+  b.AddBody(j, SpatialInertia(1.0, Vector3d::Zero(), Matrix3d::Identity() * 0.01), "cart");
+  urdf::Robot r;
+  r.model = b.Build();
+  using G = urdf::GeometryType;
+  r.visuals.push_back(test::MakeVisual(r.model, "base", G::kBox, Vector3d(0.4, 0.4, 0.2),
+                                       SE3(Matrix3d::Identity(), Vector3d(0, 0, 0.1)), {0.4f, 0.4f, 0.45f, 1}));
+  r.visuals.push_back(test::MakeVisual(r.model, "cart", G::kBox, Vector3d(0.2, 0.2, 0.2), SE3::Identity(),
+                                       {0.9f, 0.3f, 0.1f, 1}));
+  return r;
+}
+
+TEST(RenderFrames, APartFlyingAwayDoesNotShrinkTheRobot) {
+  const urdf::Robot robot = Slider();
+  std::vector<double> t;
+  MatrixXd q(11, 1);
+  for (int j = 0; j <= 10; ++j) t.push_back(0.1 * j), q(j, 0) = j < 9 ? 0.02 * j : 1000.0 * (j - 8);
+  const FrameSampler f(t, q, 10, Sampling::kNearest);
+  RenderOptions o;
+  o.width = 160;
+  o.height = 120;
+  const Camera calm = TrajectoryCamera(robot, {}, FrameSampler({0, 0.8}, q.topRows(2), 10), o);
+  const Camera c = TrajectoryCamera(robot, {}, f, o);
+  // the camera stays as close as for the calm part of the run (not 1000 m away)
+  EXPECT_LT((c.position - c.target).norm(), 2 * (calm.position - calm.target).norm());
+  // the base box fills a good part of the picture: its corners span over 20% of the width
+  const Scene s0 = BuildScene(robot, f.StateAt(0));
+  double lo = 1e9, hi = -1e9;
+  for (int k = 0; k < 8; ++k) {
+    const auto px = ProjectToPixel(c, o.width, o.height, s0.hull[k]);
+    lo = std::min(lo, px.x()), hi = std::max(hi, px.x());
+  }
+  EXPECT_GT(hi - lo, 0.2 * o.width);
+  // the grid's box keeps to the robot too
+  EXPECT_LT(TrajectoryBounds(robot, {}, f).sizes().maxCoeff(), 10.0);
+}
+
+TEST(RenderFrames, EachFrameShowsItsTime) {
+  const urdf::Robot robot = test::Arm3();
+  const MatrixXd q = MatrixXd::Zero(2, 3);  // the robot stands still: only the caption changes
+  const FrameSampler f({0, 1}, q, 10);
+  RenderOptions o;
+  o.width = 320;
+  o.height = 240;
+  int w = 0, h = 0;
+  const auto a = DecodePng(RenderFramePng(robot, {}, f, 0, o), w, h);
+  const auto b = DecodePng(RenderFramePng(robot, {}, f, 7, o), w, h);
+  long corner = 0, rest = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = 4 * (static_cast<std::size_t>(y) * w + x);
+      const bool differ = std::abs(a[i] - b[i]) + std::abs(a[i + 1] - b[i + 1]) + std::abs(a[i + 2] - b[i + 2]) > 30;
+      (x < w / 2 && y < h / 5 ? corner : rest) += differ;
+    }
+  EXPECT_GT(corner, 10);  // "t = 0.00 s" vs "t = 0.70 s"
+  EXPECT_EQ(rest, 0);
+  o.time_caption = false;
+  EXPECT_EQ(RenderFramePng(robot, {}, f, 0, o), RenderFramePng(robot, {}, f, 7, o));
+}
+
+}  // namespace
+}  // namespace chaindyn::render

@@ -356,3 +356,83 @@ TEST(Renderer, EmptySceneIsJustTheBackgroundAndGrid) {
 
 }  // namespace
 }  // namespace chaindyn::render
+
+namespace chaindyn::render {
+namespace {
+
+TEST(Renderer, TriangleCapIsCheckedBeforeDrawing) {
+  const urdf::Robot robot = test::Arm3();
+  const Scene scene = BuildScene(robot, Eigen::Vector3d(0, 0, 0));
+  const std::size_t n = SceneTriangles(scene, {});
+  EXPECT_GT(n, 12u * 3);  // boxes, a cylinder and a sphere
+  RenderOptions o = NoGrid();
+  o.max_triangles = n;
+  Renderer r;
+  EXPECT_NO_THROW(r.Render(scene, {}, o));
+  o.max_triangles = n - 1;
+  try {
+    r.RenderPng(scene, {}, o);
+    ADD_FAILURE() << "no TooManyTriangles";
+  } catch (const TooManyTriangles& e) {
+    EXPECT_EQ(e.triangles(), n);
+    EXPECT_NE(std::string(e.what()).find("triangles, the limit is " + std::to_string(n - 1)), std::string::npos);
+  }
+}
+
+// A URDF <material> on the visual wins over the mesh's own material (URDF rules); without one,
+// the mesh's colour is drawn, and a translucent submesh lets what is behind it show.
+TEST(Renderer, UrdfMaterialOverridesTheMeshColour) {
+  const fs::path dir = test::TempDir("meshcolour");
+  test::WriteText(dir / "c.mtl", "newmtl green\nKd 0.1 0.9 0.2\n");
+  std::string obj = "mtllib c.mtl\nusemtl green\n";
+  for (int i = 0; i < 8; ++i)
+    obj += "v " + std::to_string((i & 1) - 0.5) + " " + std::to_string(((i >> 1) & 1) - 0.5) + " " +
+           std::to_string(((i >> 2) & 1) - 0.5) + "\n";
+  obj += "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+  test::WriteText(dir / "c.obj", obj);
+  urdf::Robot robot = test::Arm3();
+  urdf::Visual& v = robot.visuals[2];  // link2's orange box as a green mesh
+  v.type = urdf::GeometryType::kMesh;
+  v.mesh_path = dir / "c.obj";
+  v.scale = v.size;
+  MeshCache cache;
+  const RobotMeshes rm = LoadRobotMeshes(robot, cache, true);
+  Renderer r;
+  auto centre_of_link2 = [&](const urdf::Robot& rb) {
+    const Scene scene = BuildScene(rb, Eigen::Vector3d(0, 0, 0), &rm.local_bounds);
+    const Image img = r.Render(scene, rm, NoGrid());
+    const auto c = ProjectToPixel(r.last_camera(), img.width, img.height, scene.drawables[2].pose.p);
+    const std::uint8_t* p = img.at(static_cast<int>(c.x()), static_cast<int>(c.y()));
+    return std::array<int, 3>{p[0], p[1], p[2]};
+  };
+  const auto urdf_colour = centre_of_link2(robot);  // has_color: the URDF's orange
+  EXPECT_GT(urdf_colour[0], urdf_colour[1]);
+  EXPECT_GT(urdf_colour[1], urdf_colour[2] + 40);
+  urdf::Robot plain = robot;
+  plain.visuals[2].has_color = false;  // no <material>: the mesh's green
+  const auto mesh_colour = centre_of_link2(plain);
+  EXPECT_GT(mesh_colour[1], mesh_colour[0] + 60);
+  EXPECT_GT(mesh_colour[1], mesh_colour[2] + 40);
+  fs::remove_all(dir);
+}
+
+TEST(Renderer, CaptionIsDrawnInTheTopLeftCornerOnly) {
+  const urdf::Robot robot = test::Arm3();
+  const Scene scene = BuildScene(robot, Eigen::Vector3d(0, 0, 0));
+  Renderer r;
+  RenderOptions o = NoGrid();
+  const Image plain = r.Render(scene, {}, o);
+  o.caption = "t = 1.20 s";
+  const Image captioned = r.Render(scene, {}, o);
+  long inside = 0, outside = 0;
+  for (int y = 0; y < plain.height; ++y)
+    for (int x = 0; x < plain.width; ++x) {
+      const bool differ = Diff(plain.at(x, y), captioned.at(x, y)) > 30;
+      (x < 160 && y < 40 ? inside : outside) += differ;
+    }
+  EXPECT_GT(inside, 100);
+  EXPECT_EQ(outside, 0);
+}
+
+}  // namespace
+}  // namespace chaindyn::render
