@@ -48,6 +48,12 @@ std::string Num(double x) {
 }
 }  // namespace
 
+std::vector<std::string> SimulationFrameUrls(int frame_count) {
+  std::vector<std::string> urls;
+  for (int k = 0; k < frame_count; ++k) urls.push_back("frames/" + std::to_string(k) + ".png");
+  return urls;
+}
+
 std::string ViewerPage(const ViewerPageOptions& o) {
   if (o.frame_urls.empty()) throw InvalidArgument("frame_urls", "the page needs at least one frame");
   if (!std::isfinite(o.fps) || o.fps <= 0) throw InvalidArgument("fps", "fps must be positive");

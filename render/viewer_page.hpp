@@ -14,13 +14,21 @@ namespace chaindyn::render {
 
 struct ViewerPageOptions {
   std::string title = "chaindyn simulation";
-  std::vector<std::string> frame_urls;  // frame k's URL, e.g. "frames/0.png"
+  std::vector<std::string> frame_urls;  // frame k's URL, e.g. SimulationFrameUrls(K)[k]
   double fps = 30;                      // playback rate; frame k is at t0 + k / fps
   double t0 = 0;                        // time of frame 0 (s)
   std::string plot_url;                 // image beside the animation (empty: none)
   int width = 640, height = 480;        // the frames' size in pixels (layout before they load)
   bool autoplay = true;
 };
+
+// The URLs of a simulation's frames and plot as the page served at /simulations/{id}/view
+// writes them: relative to that route, so "frames/k.png" resolves to
+// /simulations/{id}/frames/k.png and "plot.svg" to /simulations/{id}/plot.svg, under any path
+// prefix a reverse proxy adds. (A URL starting with the id would resolve to
+// /simulations/{id}/{id}/...: the view's last path segment "view" is what gets replaced.)
+std::vector<std::string> SimulationFrameUrls(int frame_count);
+inline constexpr const char* kSimulationPlotUrl = "plot.svg";
 
 // Throws InvalidArgument("frame_urls" / "fps") for no frames or a non-positive fps.
 std::string ViewerPage(const ViewerPageOptions& options);
