@@ -132,3 +132,95 @@ TEST(Golden, EveryBundledRobot) {
 
 }  // namespace
 }  // namespace chaindyn::render
+
+namespace chaindyn::render {
+namespace {
+
+#ifdef CHAINDYN_HAVE_URDF
+// Kinova Gen3 as Kinova publishes it (package://kortex_description/... STL meshes, CAD
+// inertias), every mesh through the converter.
+TEST(Golden, KinovaGen3AsPublished) {
+  urdf::LoadOptions lo;
+  lo.package_paths = {kSource / "tests/data/realworld"};
+  const urdf::Robot robot = urdf::LoadUrdfFile(
+      kSource / "tests/data/realworld/kortex_description/arms/gen3/7dof/urdf/GEN3-7DOF-NOVISION_FOR_URDF_ARM_V12.urdf", lo);
+  MeshCache cache;
+  const RobotMeshes meshes = LoadRobotMeshes(robot, cache, /*strict=*/true);
+  EXPECT_GE(robot.visuals.size(), 8u);
+  EXPECT_TRUE(meshes.warnings.empty());
+  CheckGolden("kinova_gen3", robot, meshes);
+}
+#endif
+
+// One L-shaped part (a long bar up, a short foot along +x, a red and a blue material) written
+// twice: as COLLADA Z_UP in metres and as COLLADA Y_UP in millimetres (its coordinates turned
+// so that the file's +y is up). Drawn side by side they are the same shape: after the up-axis
+// and unit are applied both stand upright along the link's +z.
+std::string LDae(bool y_up) {
+  // bar: 0.04 x 0.04 x 0.4 box from z = 0; foot: 0.2 x 0.04 x 0.04 along +x at the bottom
+  auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1) {
+    std::string pos;
+    const double s = y_up ? 1000 : 1;  // millimetres in the Y_UP file
+    for (int i = 0; i < 8; ++i) {
+      const double x = (i & 1) ? x1 : x0, y = (i & 2) ? y1 : y0, z = (i & 4) ? z1 : z0;
+      // link (x, y, z) -> Y_UP file (x, z, -y): the inverse of (x, -z, y)
+      const double fx = x, fy = y_up ? z : y, fz = y_up ? -y : z;
+      pos += std::to_string(s * fx) + " " + std::to_string(s * fy) + " " + std::to_string(s * fz) + " ";
+    }
+    return pos;
+  };
+  const std::string quads = "0 2 3 0 3 1 4 5 7 4 7 6 0 1 5 0 5 4 2 6 7 2 7 3 0 4 6 0 6 2 1 3 7 1 7 5";
+  auto geometry = [&](const std::string& id, const std::string& pos) {
+    return "<geometry id=\"" + id + "\"><mesh><source id=\"" + id + "-p\"><float_array id=\"" + id + "-a\" count=\"24\">" + pos +
+           "</float_array><technique_common><accessor source=\"#" + id + "-a\" count=\"8\" stride=\"3\"><param name=\"X\" "
+           "type=\"float\"/><param name=\"Y\" type=\"float\"/><param name=\"Z\" type=\"float\"/></accessor></technique_common>"
+           "</source><vertices id=\"" + id + "-v\"><input semantic=\"POSITION\" source=\"#" + id + "-p\"/></vertices>"
+           "<triangles material=\"m\" count=\"12\"><input semantic=\"VERTEX\" source=\"#" + id + "-v\" offset=\"0\"/><p>" + quads +
+           "</p></triangles></mesh></geometry>";
+  };
+  auto effect = [](const std::string& id, const std::string& rgb) {
+    return "<effect id=\"" + id + "\"><profile_COMMON><technique sid=\"c\"><phong><diffuse><color>" + rgb +
+           " 1</color></diffuse></phong></technique></profile_COMMON></effect>";
+  };
+  auto node = [](const std::string& g, const std::string& m) {
+    return "<node id=\"n" + g + "\"><instance_geometry url=\"#" + g + "\"><bind_material><technique_common><instance_material "
+           "symbol=\"m\" target=\"#" + m + "\"/></technique_common></bind_material></instance_geometry></node>";
+  };
+  return "<?xml version=\"1.0\"?>\n<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">"
+         "<asset><unit name=\"" + std::string(y_up ? "millimeter" : "meter") + "\" meter=\"" + (y_up ? "0.001" : "1") +
+         "\"/><up_axis>" + (y_up ? "Y_UP" : "Z_UP") + "</up_axis></asset><library_effects>" + effect("r", "0.85 0.15 0.1") +
+         effect("b", "0.1 0.3 0.85") + "</library_effects><library_materials><material id=\"R\"><instance_effect url=\"#r\"/>"
+         "</material><material id=\"B\"><instance_effect url=\"#b\"/></material></library_materials><library_geometries>" +
+         geometry("bar", box(-0.02, -0.02, 0, 0.02, 0.02, 0.4)) + geometry("foot", box(0.02, -0.02, 0, 0.2, 0.02, 0.04)) +
+         "</library_geometries><library_visual_scenes><visual_scene id=\"s\">" + node("bar", "R") + node("foot", "B") +
+         "</visual_scene></library_visual_scenes><scene><instance_visual_scene url=\"#s\"/></scene></COLLADA>\n";
+}
+
+TEST(Golden, ColladaYUpAndZUpStandTheSameWay) {
+  const fs::path dir = test::TempDir("updown");
+  test::WriteText(dir / "l_zup.dae", LDae(false));
+  test::WriteText(dir / "l_yup.dae", LDae(true));
+  urdf::Robot robot = test::Arm3();
+  robot.visuals.clear();
+  using G = urdf::GeometryType;
+  for (const char* f : {"l_zup.dae", "l_yup.dae"}) {
+    urdf::Visual v = test::MakeVisual(robot.model, "base", G::kMesh, Vector3d::Ones(),
+                                      SE3(Matrix3d::Identity(), Vector3d(0, f[2] == 'z' ? -0.2 : 0.2, 0)), {}, false);
+    v.mesh_path = dir / f;
+    v.mesh_uri = f;
+    robot.visuals.push_back(v);
+  }
+  MeshCache cache;
+  const RobotMeshes meshes = LoadRobotMeshes(robot, cache, /*strict=*/true);
+  ASSERT_EQ(meshes.meshes[0]->parts.size(), 2u);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(meshes.meshes[0]->bounds.min()[k], meshes.meshes[1]->bounds.min()[k], 1e-5);
+    EXPECT_NEAR(meshes.meshes[0]->bounds.max()[k], meshes.meshes[1]->bounds.max()[k], 1e-5);
+  }
+  EXPECT_NEAR(meshes.meshes[1]->bounds.max().z(), 0.4, 1e-5);  // upright
+  CheckGolden("collada_up_axis", robot, meshes);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace chaindyn::render
