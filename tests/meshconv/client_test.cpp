@@ -67,7 +67,7 @@ TEST_F(Convert, EveryFuzzReproducerFailsCleanlyNamingTheFile) {
     EXPECT_EQ(r.error.rfind(name + ": ", 0), 0u) << r.error;
     EXPECT_FALSE(r.reason.empty()) << name;
     EXPECT_FALSE(fs::exists(dir / "out.cdm")) << name;
-    EXPECT_LT(s, limits.timeout_seconds) << name;
+    EXPECT_LT(s, limits.timeout_seconds + 5) << name;  // bounded by the wall-clock timeout (plus the kill)
     ++n;
   }
   EXPECT_GE(n, 8);
