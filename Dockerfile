@@ -42,6 +42,8 @@ RUN printf '%s\n' 'path-exclude=/usr/share/doc/*' 'path-include=/usr/share/doc/*
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/chaindyn --no-create-home chaindyn \
  && mkdir -p /var/lib/chaindyn/data && chown -R chaindyn:chaindyn /var/lib/chaindyn
 COPY --from=build /src/build/server/chaindyn-server /usr/local/bin/chaindyn-server
+# The mesh converter sits next to the server, where ConvertMesh looks for it.
+COPY --from=build /src/build/meshconv/chaindyn-meshconv /usr/local/bin/chaindyn-meshconv
 COPY deploy/healthcheck.sh /usr/local/bin/chaindyn-healthcheck
 COPY robots /opt/chaindyn/robots
 USER chaindyn

@@ -16,6 +16,7 @@ BUILD_PKGS=(
   libcpp-httplib-dev nlohmann-json3-dev
   libosmesa6-dev libgl-dev
   libassimp-dev
+  libseccomp-dev
   libpng-dev
   libgtest-dev libgmock-dev
   locales
@@ -37,7 +38,7 @@ TOOL_PKGS=(
 # by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm and by
 # tests/deploy/image.sh). tini: PID 1 of the image (forwards SIGTERM, reaps children).
 RUNTIME_PKGS=(
-  liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16
+  liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16 libseccomp2
   tini
 )
 
