@@ -209,7 +209,10 @@ TEST_F(Simulation, FramesPlotAndView) {
   EXPECT_EQ(lines, 5u);  // q of 2 joints, tau of 2 joints, energy
   auto view = c.Get("/simulations/" + id + "/view");
   ASSERT_EQ(view->status, 200);
-  EXPECT_NE(view->body.find(id + "/frames/0.png"), std::string::npos);
+  // URLs relative to the page's route /simulations/{id}/view (an "ID/" prefix would resolve to
+  // /simulations/ID/ID/...; tests/browser/view_test.py loads the real page in chromium).
+  EXPECT_NE(view->body.find("frames/0.png"), std::string::npos);
+  EXPECT_EQ(view->body.find(id + "/frames/0.png"), std::string::npos);
   EXPECT_NE(view->body.find("plot.svg"), std::string::npos);
 }
 
