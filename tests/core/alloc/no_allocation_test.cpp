@@ -6,11 +6,13 @@
 #include <atomic>
 #include <cstddef>
 
+#include "core/coupled_dynamics.hpp"
 #include "core/energy.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/mass_matrix.hpp"
 #include "core/simulate.hpp"
 #include "../dyn_robots.hpp"  // includes test_robots.hpp
+#include "../mimic_models.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 #define CHAINDYN_COUNT_ALLOCATIONS 0  // the sanitizer owns malloc
@@ -96,6 +98,28 @@ TEST_F(NoAllocation, MassMatrixAndForwardDynamics) {
     EXPECT_TRUE(std::isfinite(sink));
   }
 }
+
+// The coupled (mimic) dynamics reuse their CoupledData: no allocation per call.
+TEST_F(NoAllocation, CoupledDynamics) {
+  const Model model = test::RandomTree(7, 11);
+  const JointCoupling coupling(model, test::TreeMimics());
+  CoupledData cd(model, coupling);
+  std::mt19937 rng(3);
+  const VectorXd q = test::RandomVector(3, rng, 2), qd = test::RandomVector(3, rng, 1), tau = test::RandomVector(3, rng, 3);
+  const Loads loads = Loads::Of(model);
+  double sink = 0;
+  EXPECT_EQ(Allocations([&] {
+              for (int k = 0; k < 20; ++k) {
+                sink += CoupledForwardDynamics(model, coupling, cd, q, qd, tau, loads)[0];
+                sink += CoupledInverseDynamics(model, coupling, cd, q, qd, tau, loads)[0];
+                sink += CoupledMassMatrix(model, coupling, cd, q)(0, 0);
+                sink += CoupledFrameJacobian(model, coupling, cd, q, model.tip_frame, JacobianKind::kSpace)(0, 0);
+              }
+            }),
+            0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
 
 // Simulate allocates its result once; the steps themselves allocate nothing: the count is the
 // same for 10 and for 2000 steps, for every integrator.
