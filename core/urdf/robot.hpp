@@ -5,11 +5,13 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "core/joint_coupling.hpp"
 #include "core/model.hpp"
 
 namespace chaindyn::urdf {
@@ -36,24 +38,68 @@ struct Visual {
   bool has_color = false;           // false: the URDF gave no colour
 };
 
+// A load warning: the robot loads, but something in the file deserves a look.
+//   link:   the URDF link it is about (for a joint: the joint's child link), or empty;
+//   kind:   a stable identifier, one of the kWarn* constants below;
+//   detail: one readable sentence naming the element and the reason (Robot::warnings).
+struct Warning {
+  std::string link;
+  std::string kind;
+  std::string detail;
+};
+
+inline constexpr const char* kWarnMissingInertial = "missing_inertial";            // moving link without <inertial>
+inline constexpr const char* kWarnMasslessBody = "massless_body";                  // a joint moves only massless links
+inline constexpr const char* kWarnSingularMassMatrix = "mass_matrix_singular";     // M(q) singular at random states
+inline constexpr const char* kWarnTriangleInequality = "inertia_triangle_inequality";  // l3 > l1 + l2
+inline constexpr const char* kWarnInertiaClamped = "inertia_clamped";              // noise-level negative moment -> 0
+inline constexpr const char* kWarnInertiaZeroMoment = "inertia_zero_moment";       // a zero principal moment (rod)
+inline constexpr const char* kWarnMimicOnFixedJoint = "mimic_on_fixed_joint";      // <mimic> on a fixed joint: ignored
+inline constexpr const char* kWarnMeshMissing = "mesh_missing";                    // a mesh file that does not exist
+inline constexpr const char* kWarnPackageUriThreeSlashes = "package_uri_three_slashes";  // package:///pkg/path
+
+// A joint that follows another (URDF <mimic joint="J" multiplier="m" offset="o"/> on joint
+// `name`): q_name = m q_J + o, as written. Robot::coupling holds the chains resolved to the
+// independent joints.
+struct MimicJoint {
+  std::string name;       // the mimic joint
+  std::string joint;      // the joint it follows, as written (may itself be a mimic)
+  double multiplier = 1;
+  double offset = 0;
+};
+
 struct Robot {
-  Model model;
+  Model model;                                   // the full tree: every moving joint, mimics too
+  JointCoupling coupling;                        // q_full = G q + o (identity without mimics)
+  std::vector<std::string> joints;               // names of the independent joints (coupling order)
+  std::vector<MimicJoint> mimic;                 // document order
   std::vector<Visual> visuals;
-  std::vector<std::string> warnings;             // e.g. massless moving body, missing inertial
+  std::vector<Warning> load_warnings;            // structured, in the order they were found
+  std::vector<std::string> warnings;             // the same, as sentences: load_warnings[i].detail
   std::vector<std::filesystem::path> meshes;     // distinct resolved mesh files
   std::string urdf;                              // the URDF text it was loaded from
   std::filesystem::path source_dir;              // folder of the URDF (relative mesh paths)
-  bool mass_matrix_singular = false;             // a massless moving subtree: FD/simulation refuse
+  bool mass_matrix_singular = false;             // a massless independent coordinate: FD/simulation refuse
 };
 
 struct LoadOptions {
-  // Roots that package://pkg/... resolves against (like ROS_PACKAGE_PATH): a package `pkg` is
-  // the folder <root>/pkg. The URDF's own folder is always allowed for relative/file:// paths.
+  // Roots that package://NAME/... resolves against (like ROS_PACKAGE_PATH): the package NAME is
+  // the folder under a root (searched to package_search_depth levels, symlinks not followed)
+  // whose package.xml says <name>NAME</name>, else the folder named NAME (docs/urdf.md).
+  // The URDF's own folder is always allowed for relative/file:// paths.
   std::vector<std::filesystem::path> package_paths;
+  int package_search_depth = 4;
+  // Mesh files chosen by the caller, keyed by the exact <mesh filename> string (e.g. uploaded
+  // parts, see MatchMeshParts in core/urdf/mesh_uri.hpp). Each must lie inside the URDF's
+  // folder or a package root, like any other mesh. URIs not listed resolve as usual.
+  std::map<std::string, std::filesystem::path> mesh_files;
   std::size_t max_bytes = 8u << 20;   // URDF text size limit
   int max_depth = 64;                 // XML element nesting limit
   int max_links = 512;                // link count limit (also bounds DOF)
   bool require_meshes = false;        // true: a mesh file that does not exist is an error
+  // true: refuse inertias that are not positive definite or break the triangle inequality
+  // (instead of the warnings), as loaders of physics engines do.
+  bool strict = false;
   std::optional<std::string> tip_frame;  // override the default tip frame
 };
 
@@ -76,14 +122,16 @@ class UrdfError : public std::runtime_error {
 //  - joint <origin> -> M_{parent,child} with R = Rz(yaw) Ry(pitch) Rx(roll); <axis> in the
 //    child frame, normalised; <inertial><origin xyz rpy> -> COM and I_c = R I R^T in the link
 //    frame; <limit>, <dynamics damping friction> -> JointLimits, damping, friction;
+//  - <mimic> on a moving joint -> Robot::coupling and Robot::mimic (chains resolved); the
+//    Model keeps every moving joint;
 //  - default tip frame: the deepest link of the longest chain (every joint counted), ties to
 //    the one reached through fewer moving joints, then the first in joint order;
 //  - rejected with UrdfError: size/depth over the limits, DOCTYPE/ENTITY, malformed XML,
 //    non-finite or unparsable numbers, cycles, several roots, missing links, floating/planar
-//    and <mimic> joints, negative mass, inertia not positive definite or breaking the triangle
-//    inequality, mesh paths leaving the allowed roots, no moving joint;
-//  - warnings (Robot::warnings): moving link without <inertial>, singular mass matrix
-//    (also Robot::mass_matrix_singular), mesh not found (unless require_meshes).
+//    joints, a <mimic> naming a missing or fixed joint or closing a cycle, negative mass, a
+//    principal moment below -1e-9 of the largest (strict: not positive definite, or breaking
+//    the triangle inequality), mesh paths leaving the allowed roots, no moving joint;
+//  - warnings (Robot::load_warnings, kinds kWarn* above).
 // Thread-safe: urdfdom itself runs under a mutex in the "C" numeric locale.
 Robot LoadUrdfFile(const std::filesystem::path& file, const LoadOptions& options = {});
 // `base_dir` plays the role of the URDF's folder for relative and file:// mesh paths.

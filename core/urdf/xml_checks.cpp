@@ -253,9 +253,6 @@ std::string CheckTree(const XmlSummary& doc, const LoadOptions& options) {
     if (j.type != "revolute" && j.type != "continuous" && j.type != "prismatic" && j.type != "fixed")
       throw UrdfError(owner, "unknown joint type '" + j.type +
                                  "' (supported: revolute, continuous, prismatic, fixed)");
-    if (j.has_mimic)
-      throw UrdfError(owner, "<mimic> joints are not supported: remove the <mimic> element to make it an "
-                             "independent joint");
     if ((j.type == "revolute" || j.type == "prismatic") && !j.has_limit)
       throw UrdfError(owner, "a " + j.type + " joint needs <limit lower upper effort velocity>");
     const auto p = link_index.find(j.parent);
@@ -289,93 +286,6 @@ std::string CheckTree(const XmlSummary& doc, const LoadOptions& options) {
       throw UrdfError("link '" + doc.links[k] + "'", "is not connected to the root link '" + doc.links[roots[0]] +
                                                          "': its joints form a cycle");
   return doc.links[roots[0]];
-}
-
-// ---- mesh URIs --------------------------------------------------------------------------------
-namespace {
-
-bool Inside(const fs::path& p, const fs::path& root) {
-  const fs::path rel = p.lexically_relative(root);
-  if (rel.empty() || rel == ".") return false;
-  return *rel.begin() != "..";
-}
-
-fs::path Canonical(const fs::path& p) {
-  std::error_code ec;
-  fs::path c = fs::weakly_canonical(p, ec);
-  return ec ? p.lexically_normal() : c;
-}
-
-}  // namespace
-
-fs::path ResolveMeshUri(const std::string& uri, const std::string& link, const fs::path& base_dir,
-                        const std::vector<fs::path>& package_paths, bool& found) {
-  const std::string owner = "link '" + link + "'";
-  found = false;
-  std::vector<fs::path> roots;  // canonical allowed roots
-  fs::path candidate;
-  const bool has_base = !base_dir.empty();
-  if (uri.rfind("package://", 0) == 0) {
-    const std::string rest = uri.substr(10);
-    const size_t slash = rest.find('/');
-    const std::string pkg = rest.substr(0, slash);
-    const std::string rel = slash == std::string::npos ? "" : rest.substr(slash + 1);
-    if (pkg.empty() || pkg == "." || pkg == ".." || rel.empty())
-      throw UrdfError(owner, "mesh '" + uri + "': a package URI is package://<package>/<path>");
-    for (const auto& p : package_paths) {
-      std::error_code ec;
-      if (fs::is_directory(p / pkg, ec)) {
-        roots.push_back(Canonical(p));
-        candidate = p / pkg / rel;
-        break;
-      }
-    }
-    if (candidate.empty() && has_base) {
-      // Fallback, as ROS users expect: the URDF's folder or an ancestor named like the package.
-      fs::path d = Canonical(base_dir);
-      for (int up = 0; up < 3 && !d.empty(); ++up, d = d.parent_path()) {
-        if (d.filename() == pkg) {
-          roots.push_back(d);
-          candidate = d / rel;
-          break;
-        }
-        if (d == d.parent_path()) break;
-      }
-    }
-    if (candidate.empty()) return {};  // unknown package: not found (warning or error by the caller)
-  } else {
-    std::string path = uri;
-    if (uri.rfind("file://", 0) == 0) {
-      path = uri.substr(7);
-    } else if (uri.find("://") != std::string::npos) {
-      throw UrdfError(owner, "mesh '" + uri + "': unsupported URI scheme (use package://, file:// or a relative path)");
-    }
-    if (path.empty()) throw UrdfError(owner, "mesh filename is empty");
-    fs::path p(path);
-    if (has_base) roots.push_back(Canonical(base_dir));
-    for (const auto& r : package_paths) roots.push_back(Canonical(r));
-    if (p.is_relative()) {
-      const fs::path norm = p.lexically_normal();
-      if (!norm.empty() && *norm.begin() == "..")
-        throw UrdfError(owner, "mesh '" + uri + "' leaves the URDF's folder ('..')");
-      if (!has_base) return {};
-      candidate = base_dir / p;
-    } else {
-      candidate = p;
-    }
-  }
-  // Canonicalise (follows symlinks) and check the prefix: the file must stay inside a root.
-  const fs::path resolved = Canonical(candidate);
-  bool inside = false;
-  for (const auto& r : roots) inside = inside || Inside(resolved, r);
-  // The message names neither the resolved path nor the roots: both are the server's folders
-  // (an inline URDF could otherwise map them, e.g. through /proc/self/cwd).
-  if (!inside)
-    throw UrdfError(owner, "mesh '" + uri + "' is outside the allowed roots (the URDF's own folder and the " +
-                               "package:// roots; no '..', absolute paths or symlinks out of them)");
-  std::error_code ec;
-  found = fs::is_regular_file(resolved, ec);
-  return resolved;
 }
 
 }  // namespace chaindyn::urdf::detail

@@ -1,7 +1,7 @@
 // chaindyn/core/urdf/xml_checks.hpp — the checks the loader runs on the URDF text BEFORE
 // urdfdom sees it (internal to chaindyn_urdf).
 //
-// urdfdom 3.0.1 validates little (docs/urdf.md, shared/PLATFORM.md): it overflows the stack on
+// urdfdom 3.0.1 validates little (docs/urdf.md): it overflows the stack on
 // XML nested ~40,000 deep, walks forever on a cycle that misses the root, and accepts negative
 // or unparsable masses. So, in this order:
 //   1. CheckXmlText: size <= max_bytes, element nesting <= max_depth, no <!DOCTYPE>/<!ENTITY>
@@ -38,13 +38,5 @@ void CheckXmlText(const std::string& xml, const LoadOptions& options);
 XmlSummary ScanUrdfDocument(const std::string& xml);
 // Returns the root link's name.
 std::string CheckTree(const XmlSummary& doc, const LoadOptions& options);
-
-// Mesh URI -> path inside an allowed root (canonical if the file exists). Throws UrdfError
-// naming `link` if the URI leaves the roots or has an unsupported scheme. `found` tells
-// whether the file exists.
-std::filesystem::path ResolveMeshUri(const std::string& uri, const std::string& link,
-                                     const std::filesystem::path& base_dir,
-                                     const std::vector<std::filesystem::path>& package_paths,
-                                     bool& found);
 
 }  // namespace chaindyn::urdf::detail

@@ -91,13 +91,30 @@ TEST(BadUrdf, NanOrInfAnywhere) {
   ExpectError(Arm(kInertial, "<origin xyz=\"0 1\"/>" + kLimit), "joint 'j'", "expects 3 numbers, got 2");
 }
 
-TEST(BadUrdf, InertiaNotPositiveDefiniteOrBreakingTheTriangleInequality) {
+// Refused without strict: only what leaves the dynamics undefined (a principal moment below
+// -1e-9 of the largest). The rest is a warning (tests/urdf/cad_inertia_test.cpp).
+TEST(BadUrdf, InertiaWithANegativePrincipalMoment) {
   ExpectError(Arm("<inertial><mass value=\"1\"/><inertia ixx=\"-0.1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>"),
-              "link 'a'", "inertia is not positive definite");
+              "link 'a'", "inertia has a negative principal moment (principal moments -0.1, 1, 1)");
   ExpectError(Arm("<inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"2\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>"),
-              "link 'a'", "inertia is not positive definite");
+              "link 'a'", "inertia has a negative principal moment");
+  ExpectError(Arm("<inertial><mass value=\"1\"/><inertia ixx=\"-1\" ixy=\"0\" ixz=\"0\" iyy=\"-1\" iyz=\"0\" izz=\"-1\"/></inertial>"),
+              "link 'a'", "inertia has a negative principal moment");
+  ExpectError(Arm("<inertial><mass value=\"-1\"/></inertial>"), "link 'a'", "is negative");
+}
+
+// strict = true keeps the refusals of a physics engine's loader.
+TEST(BadUrdf, StrictInertiaNotPositiveDefiniteOrBreakingTheTriangleInequality) {
+  LoadOptions strict;
+  strict.strict = true;
+  ExpectError(Arm("<inertial><mass value=\"1\"/><inertia ixx=\"-0.1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>"),
+              "link 'a'", "inertia is not positive definite", strict);
+  ExpectError(Arm("<inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"2\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>"),
+              "link 'a'", "inertia is not positive definite", strict);
   ExpectError(Arm("<inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"3\"/></inertial>"),
-              "link 'a'", "inertia breaks the triangle inequality");
+              "link 'a'", "inertia breaks the triangle inequality", strict);
+  ExpectError(Arm("<inertial><mass value=\"1\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial>"),
+              "link 'a'", "inertia is not positive definite", strict);
 }
 
 TEST(BadUrdf, CyclesAndBrokenTrees) {
@@ -139,7 +156,7 @@ TEST(BadUrdf, UnsupportedJoints) {
   ExpectError(Arm(kInertial, "", "planar"), "joint 'j'", "type 'planar' is not supported (fixed-base robots only)");
   ExpectError(Arm(kInertial, "", "ball"), "joint 'j'", "unknown joint type 'ball'");
   ExpectError(Arm(kInertial, kLimit + "<mimic joint=\"other\" multiplier=\"1\"/>"), "joint 'j'",
-              "<mimic> joints are not supported");
+              "<mimic joint=\"other\"> names a joint that does not exist");
   ExpectError(Arm(kInertial, ""), "joint 'j'", "a revolute joint needs <limit");
   ExpectError(Arm(kInertial, "", "prismatic"), "joint 'j'", "a prismatic joint needs <limit");
 }
