@@ -6,6 +6,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "core/urdf/mesh_uri.hpp"
 #include "tests/urdf/urdf_test_util.hpp"
 
 namespace chaindyn::test {
@@ -119,6 +120,94 @@ TEST_F(MeshUri, MissingMeshIsAWarningOrAnErrorOnRequest) {
   // no base folder (a URDF uploaded as a string): relative meshes cannot resolve
   const auto s = LoadUrdfString(WithMesh("local.obj"), "", LoadOptions{});
   EXPECT_EQ(s.warnings.size(), 1u);
+}
+
+TEST_F(MeshUri, ThreeSlashesAreAcceptedWithAWarning) {
+  const auto r = LoadUrdfString(WithMesh("package:///mybot/meshes/a.stl"), base_, opt_);
+  EXPECT_EQ(r.visuals[0].mesh_path, fs::canonical(pkg_ / "meshes" / "a.stl"));
+  ASSERT_EQ(r.load_warnings.size(), 1u);
+  EXPECT_EQ(r.load_warnings[0].kind, "package_uri_three_slashes");
+  EXPECT_EQ(r.load_warnings[0].link, "arm");
+}
+
+// A package is the folder whose package.xml names it, at any depth up to the limit, before a
+// folder that merely has its name; several packages live under one root.
+TEST_F(MeshUri, PackagesAreFoundByTheirPackageXml) {
+  const fs::path deep = root_ / "src" / "vendor" / "description_folder";
+  fs::create_directories(deep / "meshes");
+  std::ofstream(deep / "package.xml") << "<?xml version=\"1.0\"?>\n<package format=\"3\">\n  <name> vendor_description </name>\n</package>\n";
+  Touch(deep / "meshes" / "Link.STL");
+  const fs::path decoy = root_ / "vendor_description";  // named like it, no package.xml: loses
+  fs::create_directories(decoy / "meshes");
+  Touch(decoy / "meshes" / "Link.STL");
+  const auto r = LoadUrdfString(WithMesh("package://vendor_description/meshes/Link.STL"), base_, opt_);
+  EXPECT_EQ(r.visuals[0].mesh_path, fs::canonical(deep / "meshes" / "Link.STL"));
+  EXPECT_TRUE(r.warnings.empty());
+  // the other package under the same root still resolves by its folder name
+  EXPECT_EQ(LoadUrdfString(WithMesh("package://mybot/meshes/a.stl"), base_, opt_).visuals[0].mesh_path,
+            fs::canonical(pkg_ / "meshes" / "a.stl"));
+  // beyond the search depth it is not found (a warning)
+  LoadOptions shallow = opt_;
+  shallow.package_search_depth = 2;
+  const auto s = LoadUrdfString(WithMesh("package://vendor_description/meshes/Link.STL"), base_, shallow);
+  EXPECT_EQ(s.visuals[0].mesh_path, fs::canonical(decoy / "meshes" / "Link.STL"));
+  // a symlinked folder is not entered: a package behind it is not found
+  fs::create_directories(tmp_ / "outside" / "hidden_pkg");
+  std::ofstream(tmp_ / "outside" / "hidden_pkg" / "package.xml") << "<package><name>hidden</name></package>";
+  Touch(tmp_ / "outside" / "hidden_pkg" / "a.stl");
+  fs::create_directory_symlink(tmp_ / "outside" / "hidden_pkg", root_ / "linked");
+  EXPECT_EQ(urdf::FindPackage("hidden", root_, 4), fs::path());
+  const auto h = LoadUrdfString(WithMesh("package://hidden/a.stl"), base_, opt_);
+  EXPECT_EQ(h.load_warnings.at(0).kind, "mesh_missing");
+}
+
+TEST_F(MeshUri, AncestorWithThePackageXmlIsThePackage) {
+  const fs::path pkg = tmp_ / "kortex" / "arms" / "gen3" / "7dof";
+  fs::create_directories(pkg / "urdf");
+  fs::create_directories(pkg / "meshes");
+  std::ofstream(tmp_ / "kortex" / "package.xml") << "<package><name>kortex_description</name></package>";
+  Touch(pkg / "meshes" / "base.STL");
+  const auto r = LoadUrdfString(WithMesh("package://kortex_description/arms/gen3/7dof/meshes/base.STL"), pkg / "urdf",
+                                LoadOptions{});
+  EXPECT_EQ(r.visuals[0].mesh_path, fs::canonical(pkg / "meshes" / "base.STL"));
+}
+
+// Uploaded parts keyed by the URDF's exact string or by the path inside the package; the
+// loader takes the chosen files through LoadOptions::mesh_files, still inside the roots.
+TEST_F(MeshUri, UploadedPartsMatchTheUrisTheUrdfWrites) {
+  const std::string urdf = WithMesh("package://mybot/meshes/a.stl");
+  EXPECT_EQ(urdf::MeshUris(urdf), std::vector<std::string>{"package://mybot/meshes/a.stl"});
+  std::vector<urdf::Warning> missing;
+  const std::vector<std::string> uris{"package://mybot/meshes/a.stl", "package:///mybot/meshes/b.STL", "./m/c.dae",
+                                      "file://m/d.stl", "package://mybot/meshes/none.stl"};
+  const auto m = urdf::MatchMeshParts(
+      uris, {"package://mybot/meshes/a.stl", "meshes/b.STL", "m/c.dae", "mybot/m/d.stl", "m/d.stl"}, &missing);
+  EXPECT_EQ(m.at("package://mybot/meshes/a.stl"), "package://mybot/meshes/a.stl");
+  EXPECT_EQ(m.at("package:///mybot/meshes/b.STL"), "meshes/b.STL");
+  EXPECT_EQ(m.at("./m/c.dae"), "m/c.dae");
+  EXPECT_EQ(m.at("file://m/d.stl"), "m/d.stl");
+  EXPECT_EQ(m.count("package://mybot/meshes/none.stl"), 0u);
+  ASSERT_EQ(missing.size(), 1u);
+  EXPECT_EQ(missing[0].kind, "mesh_missing");
+
+  LoadOptions chosen = opt_;
+  chosen.mesh_files["package://elsewhere/x.stl"] = base_ / "local.obj";
+  EXPECT_EQ(LoadUrdfString(WithMesh("package://elsewhere/x.stl"), base_, chosen).visuals[0].mesh_path,
+            fs::canonical(base_ / "local.obj"));
+  chosen.mesh_files["package://elsewhere/x.stl"] = tmp_ / "outside" / "secret.stl";
+  EXPECT_THROW(LoadUrdfString(WithMesh("package://elsewhere/x.stl"), base_, chosen), UrdfError);
+}
+
+TEST_F(MeshUri, ParseMeshUriForms) {
+  const auto p = urdf::ParseMeshUri("package:///pkg/a/b.dae");
+  EXPECT_EQ(p.kind, urdf::MeshUri::Kind::kPackage);
+  EXPECT_EQ(p.package, "pkg");
+  EXPECT_EQ(p.path, "a/b.dae");
+  EXPECT_TRUE(p.three_slashes);
+  EXPECT_EQ(urdf::ParseMeshUri("file://x/y.stl").kind, urdf::MeshUri::Kind::kRelative);
+  EXPECT_EQ(urdf::ParseMeshUri("file:///x/y.stl").kind, urdf::MeshUri::Kind::kAbsolute);
+  EXPECT_THROW(urdf::ParseMeshUri("../y.stl", "l"), UrdfError);
+  EXPECT_THROW(urdf::ParseMeshUri("package://pkg"), UrdfError);
 }
 
 }  // namespace
