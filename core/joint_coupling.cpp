@@ -44,10 +44,11 @@ JointCoupling::JointCoupling(const Model& model, const std::vector<MimicSpec>& m
     int r = k;
     double mk = 1.0, ok = 0.0;
     for (int steps = 0; leader[r] >= 0; ++steps) {
+      // After N steps r lies on the cycle: name it and the joint it follows.
       if (steps > N)
-        throw InvalidArgument(model.joints[k].name, "joint '" + model.joints[k].name +
+        throw InvalidArgument(model.joints[r].name, "joint '" + model.joints[r].name +
                                                          "': its <mimic> chain is a cycle (it follows itself through '" +
-                                                         model.joints[leader[k]].name + "')");
+                                                         model.joints[leader[r]].name + "')");
       // q_r = m_r q_leader + o_r, so q_k = mk (m_r q_leader + o_r) + ok.
       ok += mk * o[r];
       mk *= m[r];

@@ -77,6 +77,9 @@ TEST(JointCoupling, RejectsCyclesSelfMimicsAndDuplicates) {
   EXPECT_EQ(cycle.rfind("j1 |", 0), 0u) << cycle;
   const std::string long_cycle = Fault(model, {{0, 3, 1.0, 0.0}, {3, 4, 1.0, 0.0}, {4, 0, 2.0, 0.0}});
   EXPECT_NE(long_cycle.find("cycle"), std::string::npos) << long_cycle;
+  // j0 leads into the cycle j1 <-> j2 without being on it: a joint of the cycle is named
+  const std::string lead_in = Fault(model, {{0, 1, 1.0, 0.0}, {1, 2, 1.0, 0.0}, {2, 1, 1.0, 0.0}});
+  EXPECT_TRUE(lead_in.rfind("j1 |", 0) == 0 || lead_in.rfind("j2 |", 0) == 0) << lead_in;
   EXPECT_NE(Fault(model, {{2, 2, 1.0, 0.0}}).find("mimics itself"), std::string::npos);
   EXPECT_NE(Fault(model, {{2, 1, 1.0, 0.0}, {2, 0, 1.0, 0.0}}).find("two <mimic>"), std::string::npos);
   EXPECT_NE(Fault(model, {{2, 9, 1.0, 0.0}}).find("not a moving joint"), std::string::npos);

@@ -84,7 +84,13 @@ TEST(UrdfMimic, CyclesMissingAndFixedLeadersAreErrors) {
   const std::string cyc = "<robot name=\"g\"><link name=\"base\"/>" + Link("a") + Link("b") +
                           Joint("j1", "base", "a", "<mimic joint=\"j2\"/>") + Joint("j2", "a", "b", "<mimic joint=\"j1\"/>") +
                           "</robot>";
-  ExpectError(cyc, "joint 'j1'", "cycle");
+  try {
+    LoadUrdfString(cyc, "");
+    ADD_FAILURE() << "cycle accepted";
+  } catch (const UrdfError& e) {  // a joint of the cycle is named
+    EXPECT_TRUE(e.element() == "joint 'j1'" || e.element() == "joint 'j2'") << e.what();
+    EXPECT_NE(std::string(e.what()).find("cycle"), std::string::npos) << e.what();
+  }
   ExpectError(Gripper("<mimic joint=\"nope\"/>"), "joint 'j3'", "<mimic joint=\"nope\"> names a joint that does not exist");
   ExpectError(Gripper("<mimic joint=\"jf\"/>"), "joint 'j3'", "names a fixed joint");
   ExpectError(Gripper("<mimic joint=\"j3\"/>"), "joint 'j3'", "mimics itself");
