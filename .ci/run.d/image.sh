@@ -8,4 +8,6 @@ if [[ $(id -u) -ne 0 ]] && ! docker info > /dev/null 2>&1; then
   echo "SKIP image: not root and no usable Docker engine (run: sudo tests/deploy/image.sh)"
   exit 0
 fi
-tests/deploy/image.sh
+# The build stage skips its ctest here: steps 1 and 2 of .ci/run have just run the same suite
+# twice (Release and ASan); `docker build .` alone still runs it.
+CHAINDYN_IMAGE_TESTS=0 tests/deploy/image.sh
