@@ -12,8 +12,8 @@ Data::Data(const Model& model) : n(model.dof()), ldlt(model.dof()) {
   F.assign(nb, Vector6d::Zero());
   tau = VectorXd::Zero(n);
   Mq = MatrixXd::Zero(n, n);
-  Ic.assign(nb, Matrix6d::Zero());
-  Ycrb.assign(nb, BodyInertia());
+  Yc.assign(nb, BodyInertia());
+  G0.assign(nb, BodyInertia());
   S0.assign(nb, Vector6d::Zero());
   IA.assign(nb, Matrix6d::Zero());
   pA.assign(nb, Vector6d::Zero());

@@ -30,9 +30,9 @@ struct Data {
 
   // --- mass matrix and forward dynamics --------------------------------------------------
   MatrixXd Mq;                // M(q) (n x n)
-  std::vector<Matrix6d> Ic;   // composite rigid-body inertias (CRBA)
-  std::vector<BodyInertia> Ycrb;  // composite rigid-body inertia of the subtree of i, in the base frame (CRBA)
-  std::vector<Vector6d> S0;   // A_i expressed in the base frame / scratch 6-vectors
+  std::vector<Vector6d> S0;   // S_i = [Ad_{T_{0,i}}] A_i: screw axis of joint i in {0} (CRBA, ABA)
+  std::vector<BodyInertia> Yc;  // Yc_i: composite inertia of the subtree rooted at body i, in {0} (CRBA)
+  std::vector<BodyInertia> G0;  // G_i^0: body i's own spatial inertia, in {0} (ABA; read by Energy)
   std::vector<Matrix6d> IA;   // articulated-body inertias (ABA)
   std::vector<Vector6d> pA;   // articulated bias wrenches (ABA)
   std::vector<Vector6d> c;    // velocity-product accelerations ad_{V_i} A_i qd_i (ABA)

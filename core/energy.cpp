@@ -53,7 +53,7 @@ double EnergyAfterAba(const Model& model, const Data& data, const Vector3d& grav
   double K = 0;
   Vector3d mc = Vector3d::Zero();
   for (int i = 0; i < model.dof(); ++i) {
-    const BodyInertia& Y = data.Ycrb[i];
+    const BodyInertia& Y = data.G0[i];
     K += data.oV[i].dot(Y * data.oV[i]);  // V^T G V is the same in every frame
     mc += Y.h;                            // m c in {0}
   }

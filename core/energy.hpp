@@ -17,7 +17,7 @@ double KineticEnergy(const Model& model, Data& data, VecIn q, VecIn qd);
 double PotentialEnergy(const Model& model, Data& data, VecIn q, const Vector3d& gravity);
 
 namespace detail {
-// K + P from what detail::Aba left in data (twists data.oV and inertias data.Ycrb = G_i^0, both
+// K + P from what detail::Aba left in data (twists data.oV and inertias data.G0 = G_i^0, both
 // in {0}):  K = sum_i 1/2 V_i^T G_i^0 V_i,  P = -g . sum_i h_i^0  (h^0 = m c in {0}). Unchecked.
 double EnergyAfterAba(const Model& model, const Data& data, const Vector3d& gravity);
 }  // namespace detail

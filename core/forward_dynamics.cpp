@@ -38,7 +38,7 @@ void Aba(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vec
   // ---- pass 1, base to tip (all in {0}) ---------------------------------------------------
   for (int i = 0; i < n; ++i) {
     // T_{0,i}, S_i = [Ad_{T_{0,i}}] A_i, G_i^0
-    BaseFrameBody(model, data, i, q[i]);
+    data.G0[i] = BaseFrameBody(model, data, i, q[i]);
     const Vector6d& Si = data.S0[i];
     const int p = model.parent[i];
     // V_i = V_lambda(i) + S_i qd_i
@@ -53,9 +53,9 @@ void Aba(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vec
       data.c[i] = ad(Vi, vJ);
     }
     // IA_i = G_i^0,  pA_i = -[ad_{V_i}]^T G_i^0 V_i
-    const BodyInertia& Yi = data.Ycrb[i];
-    SetInertiaMatrix(Yi, data.IA[i]);
-    data.pA[i] = -adT(Vi, Yi * Vi);
+    const BodyInertia& Gi = data.G0[i];
+    SetInertiaMatrix(Gi, data.IA[i]);
+    data.pA[i] = -adT(Vi, Gi * Vi);
   }
   // F_tip (in the tip frame {n+1}) enters like a wrench the tip body must supply:
   //   pA_b += [Ad_{T_{n+1,0}}]^T F_tip,  T_{0,n+1} = T_{0,b} T_{b,n+1}

@@ -44,7 +44,7 @@ const VectorXd& ForwardDynamics(const Model& model, Data& data, VecIn q, VecIn q
 
 namespace detail {
 // ABA, unchecked (sizes/finiteness are the caller's; tip_frame a valid frame index).
-// Fills data.T, data.oMi, data.S0, data.Ycrb (G_i^0), data.oV, data.oA, data.qdd and the
+// Fills data.oMi, data.S0, data.G0 (G_i^0), data.oV, data.oA, data.qdd and the
 // scratch data.IA, pA, c, U, D, u (all in {0}); throws NumericalError if a D_i is not positive.
 void Aba(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vector3d& gravity,
          const Vector6d& f_tip, int tip_frame);

@@ -13,27 +13,25 @@ void Crba(const Model& model, Data& data, VecIn q) {
 
   // ---- forward pass, base to tip: T_{0,i} = T_{0,lambda(i)} M_{lambda(i),i} exp([A_i] q_i),
   //      S_i = [Ad_{T_{0,i}}] A_i, Yc_i = G_i^{0} (completed by the backward pass) -------------
-  for (int i = 0; i < n; ++i) BaseFrameBody(model, data, i, q[i]);
+  for (int i = 0; i < n; ++i) data.Yc[i] = BaseFrameBody(model, data, i, q[i]);
 
-  // ---- backward pass, tip to base: Yc_lambda(i) += Yc_i (all in {0}: a plain sum) --------
-  for (int i = n - 1; i > 0; --i) {
+  // ---- backward pass, tip to base: when body i is reached its children have added theirs, so
+  //      Yc_i is complete;  F_i = Yc_i S_i;  M_ji = M_ij = S_j^T F_i for j = i and its ancestors;
+  //      Yc_lambda(i) += Yc_i (all in {0}: a plain sum of the ten parameters) ----------------
+  MatrixXd& M = data.Mq;
+  M.setZero();  // bodies that are neither ancestors nor descendants couple through nothing
+  for (int i = n - 1; i >= 0; --i) {
+    const BodyInertia& Yi = data.Yc[i];
+    const Vector6d& Si = data.S0[i];
+    const Vector6d Fi = Yi * Si;
+    M(i, i) = Si.dot(Fi);
     const int p = model.parent[i];
+    for (int j = p; j >= 0; j = model.parent[j]) M(i, j) = M(j, i) = data.S0[j].dot(Fi);
     if (p < 0) continue;
-    BodyInertia& Yp = data.Ycrb[p];
-    const BodyInertia& Yi = data.Ycrb[i];
+    BodyInertia& Yp = data.Yc[p];
     Yp.m += Yi.m;
     Yp.h += Yi.h;
     Yp.Io += Yi.Io;
-  }
-
-  // ---- columns: F_i = Yc_i S_i;  M_ji = M_ij = S_j^T F_i for j = i and its ancestors -------
-  MatrixXd& M = data.Mq;
-  for (int i = 0; i < n; ++i) {
-    const Vector6d Fi = data.Ycrb[i] * data.S0[i];
-    M(i, i) = data.S0[i].dot(Fi);
-    // bodies that are not ancestors of i (nor descendants) couple through nothing: M_ij = 0
-    for (int j = 0; j < i; ++j) M(i, j) = M(j, i) = 0;
-    for (int j = model.parent[i]; j >= 0; j = model.parent[j]) M(i, j) = M(j, i) = data.S0[j].dot(Fi);
   }
 }
 

@@ -25,8 +25,8 @@ const MatrixXd& MassMatrixNaive(const Model& model, Data& data, VecIn q);
 const MatrixXd& MassMatrix(const Model& model, Data& data, VecIn q);
 
 namespace detail {
-// CRBA, unchecked (q must have n finite entries). Fills data.T, data.oMi, data.S0 (S_i in {0}),
-// data.Ycrb (composite inertias in {0}) and data.Mq.
+// CRBA, unchecked (q must have n finite entries). Fills data.oMi, data.S0 (S_i in {0}),
+// data.Yc (composite inertias in {0}) and data.Mq.
 void Crba(const Model& model, Data& data, VecIn q);
 }  // namespace detail
 

@@ -39,9 +39,9 @@ inline Vector6d ScrewInBase(const SE3& T, const Joint& j) {
 }
 
 // The rigid-body inertia (m, h, I_o) given in {b}, expressed in {a} with X = T_{ab} = (R, p):
-//   m' = m,   h' = R h + m p,
-//   I_o' = R I_o R^T - [y][p] - [p][y] - m [p]^2,  y = R h          (parallel-axis theorem, 8.2.1)
-//        = R I_o R^T - (p y^T + y p^T + m p p^T) + (2 y.p + m p.p) 1   using [a][b] = b a^T - (a.b) 1
+//   m' = m,   y = R h,   h' = y + m p,
+//   I_o' = R I_o R^T - [y][p] - [p][y] - m [p]^2                     (parallel-axis theorem, 8.2.1)
+//        = R I_o R^T - (p h'^T + y p^T) + (p.h' + y.p) 1       using [a][b] = b a^T - (a.b) 1
 // Only the six independent entries of the symmetric I_o' are computed.
 inline BodyInertia TransformInertia(const SE3& X, const BodyInertia& Y) {
   const Matrix3d& R = X.R;
@@ -49,30 +49,55 @@ inline BodyInertia TransformInertia(const SE3& X, const BodyInertia& Y) {
   BodyInertia out;
   out.m = Y.m;
   const Vector3d y = R * Y.h;
-  out.h = y + Y.m * p;
+  const Vector3d h = out.h = y + Y.m * p;
   Matrix3d B;
   B.noalias() = R * Y.Io;  // B = R I_o;  (R I_o R^T)_rc = B.row(r) . R.row(c)
-  const double diag = 2 * y.dot(p) + Y.m * p.dot(p);
-  for (int r = 0; r < 3; ++r) {
-    for (int c = r; c < 3; ++c) {
-      const double v = B(r, 0) * R(c, 0) + B(r, 1) * R(c, 1) + B(r, 2) * R(c, 2) -
-                       (p[r] * y[c] + y[r] * p[c] + Y.m * p[r] * p[c]) + (r == c ? diag : 0.0);
-      out.Io(r, c) = v;
-      out.Io(c, r) = v;
-    }
-  }
+  const double diag = p.dot(h) + y.dot(p);
+  Matrix3d& I = out.Io;
+    I(0, 0) = B.row(0).dot(R.row(0)) - (p[0] * h[0] + y[0] * p[0]) + diag;
+  I(1, 1) = B.row(1).dot(R.row(1)) - (p[1] * h[1] + y[1] * p[1]) + diag;
+  I(2, 2) = B.row(2).dot(R.row(2)) - (p[2] * h[2] + y[2] * p[2]) + diag;
+  I(0, 1) = I(1, 0) = B.row(0).dot(R.row(1)) - (p[0] * h[1] + y[0] * p[1]);
+  I(0, 2) = I(2, 0) = B.row(0).dot(R.row(2)) - (p[0] * h[2] + y[0] * p[2]);
+  I(1, 2) = I(2, 1) = B.row(1).dot(R.row(2)) - (p[1] * h[2] + y[1] * p[2]);
   return out;
 }
 
-// The forward pass both algorithms share, for body i: data.T[i], data.oMi[i], data.S0[i] and
-// data.Ycrb[i] = G_i^0 (the body's own inertia in {0}).
-inline void BaseFrameBody(const Model& model, Data& data, int i, double qi) {
+// T_{0,i} = T_{0,lambda(i)} M_{lambda(i),i} exp([A_i] q_i); for a rotation about +-e_a only two
+// columns of the rotation change (core/joint.hpp), applied after the constant product.
+inline void BasePlacement(const SE3& oMp, const SE3& M, const Joint& j, double q, SE3& oMi) {
+  switch (j.kind) {
+    case JointMotionKind::kRotationX:
+    case JointMotionKind::kRotationY:
+    case JointMotionKind::kRotationZ: {
+      const double theta = j.scale * q;
+      const double s = j.sign * std::sin(theta), c = std::cos(theta);
+      const int a = static_cast<int>(j.kind), b = (a + 1) % 3, d = (a + 2) % 3;
+      // R = (R_{0,lambda} M.R) Rot_a(sign theta):  col b = c P e_b + s P e_d,  col d = c P e_d - s P e_b
+      Matrix3d P;
+      P.noalias() = oMp.R * M.R;
+      oMi.R.col(a) = P.col(a);
+      oMi.R.col(b) = c * P.col(b) + s * P.col(d);
+      oMi.R.col(d) = c * P.col(d) - s * P.col(b);
+      oMi.p.noalias() = oMp.R * M.p;
+      oMi.p += oMp.p;
+      return;
+    }
+    default:
+      oMi = oMp * JointPlacement(M, j, q);
+  }
+}
+
+// The forward pass both algorithms share, for body i: data.oMi[i] = T_{0,i}, data.S0[i] = S_i;
+// returns G_i^0 (the body's own inertia in {0}).
+inline BodyInertia BaseFrameBody(const Model& model, Data& data, int i, double qi) {
   const Joint& joint = model.joints[i];
-  const SE3& Ti = data.T[i] = JointPlacement(model.M[i], joint, qi);
   const int p = model.parent[i];
-  const SE3& oMi = data.oMi[i] = p < 0 ? Ti : data.oMi[p] * Ti;
+  SE3& oMi = data.oMi[i];
+  if (p < 0) oMi = JointPlacement(model.M[i], joint, qi);
+  else BasePlacement(data.oMi[p], model.M[i], joint, qi, oMi);
   data.S0[i] = ScrewInBase(oMi, joint);
-  data.Ycrb[i] = TransformInertia(oMi, model.G[i]);
+  return TransformInertia(oMi, model.G[i]);
 }
 
 }  // namespace chaindyn::detail

@@ -31,6 +31,22 @@ TEST(WorldFrame, JointPlacementAndScrewMatchTheGeneralForms) {
   for (int k = 0; k < 6; ++k) EXPECT_GT(kinds[k], 0) << "joint kind " << k << " not exercised";
 }
 
+// BasePlacement == T_{0,lambda} M exp([A] q) (the general product) for every joint kind.
+TEST(WorldFrame, BasePlacementMatchesTheGeneralProduct) {
+  const Model model = test::AxisTree(12, 5);
+  std::mt19937 rng(7);
+  for (int i = 0; i < model.dof(); ++i) {
+    const Joint& j = model.joints[i];
+    const SE3 oMp(test::RandomRotation(rng), Vector3d(test::RandomVector(3, rng, 1.0)));
+    for (double q : {-2.7, -0.3, 0.0, 0.8, 3.1}) {
+      const SE3 expected = oMp * (model.M[i] * JointMotion(j, q));
+      SE3 X;
+      detail::BasePlacement(oMp, model.M[i], j, q, X);
+      EXPECT_LT(MaxRelDiff(X.matrix(), expected.matrix()), 1e-15) << i;
+    }
+  }
+}
+
 // Transforming a rigid-body inertia must agree with the 6x6 congruence
 // G_a = [Ad_{T_ba}]^T G_b [Ad_{T_ba}]  (book 8.42).
 TEST(WorldFrame, TransformInertiaMatchesCongruence) {
