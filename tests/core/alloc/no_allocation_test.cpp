@@ -1,4 +1,4 @@
-// The core algorithms must not touch the heap once their Data exists (DESIGN.md). This is a
+// The core algorithms must not touch the heap once their Data exists (docs/architecture.md). This is a
 // separate executable because it replaces malloc/calloc/realloc (which operator new and Eigen's
 // dynamic matrices both end in) with counting wrappers around glibc's own allocator.
 #include <gtest/gtest.h>
@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstddef>
 
+#include "core/batch.hpp"
 #include "core/energy.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/mass_matrix.hpp"
@@ -94,6 +95,25 @@ TEST_F(NoAllocation, MassMatrixAndForwardDynamics) {
               }),
               0);
     EXPECT_TRUE(std::isfinite(sink));
+  }
+}
+
+// The batch entry point allocates nothing per call, for every ISA this CPU has and any count.
+TEST_F(NoAllocation, InverseDynamicsBatch) {
+  for (const Model& model : {test::PandaLike(), test::AxisTree(12, 4)}) {
+    const int n = model.dof();
+    std::mt19937 rng(3);
+    const MatrixXd Q = MatrixXd::Random(n, 37), Qd = MatrixXd::Random(n, 37), Qdd = MatrixXd::Random(n, 37);
+    MatrixXd tau(n, 37);
+    for (const BatchIsa isa : {BatchIsa::kBaseline, BatchIsa::kAvx2, BatchIsa::kAvx512}) {
+      if (!BatchIsaSupported(isa)) continue;
+      BatchData bd(model, isa);
+      EXPECT_EQ(Allocations([&] {
+                  for (int count : {1, 9, 37}) InverseDynamicsBatch(model, bd, Q.leftCols(count), Qd.leftCols(count), Qdd.leftCols(count), tau.leftCols(count));
+                }),
+                0)
+          << BatchIsaName(isa);
+    }
   }
 }
 

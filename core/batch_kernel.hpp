@@ -1,0 +1,304 @@
+// chaindyn/core/batch_kernel.hpp — the Newton-Euler recursion (book 8.3.2, as in
+// core/inverse_dynamics.hpp) on a group of states at once: one state per SIMD lane.
+//
+// Internal to core/batch.cpp. This header includes no Eigen and nothing with inline functions of
+// external linkage: it is compiled once per instruction set (core/batch_baseline.cpp,
+// batch_avx2.cpp, batch_avx512.cpp, each with its own -m flags), and a function shared between
+// those translation units could be linked from the AVX-512 one into code that runs on a CPU
+// without AVX-512. Everything below the plain structs lives in an anonymous namespace.
+//
+// A translation unit that includes it defines, before the include:
+//   CHAINDYN_BATCH_LANES   W, the states per lane group (2, 4 or 8)
+// and, after it, LaneSinCos(theta, s, c) for its vector width.
+#pragma once
+
+#include <cstddef>
+
+namespace chaindyn::detail::batch {
+
+// How exp([A] q) is evaluated (the values of chaindyn::JointMotionKind).
+enum FlatMotion : int { kRotX = 0, kRotY = 1, kRotZ = 2, kRot = 3, kScrew = 4, kTrans = 5 };
+
+// One joint and its child body, in plain doubles (filled from the Model by core/batch.cpp).
+struct FlatJoint {
+  int parent = -1;   // lambda(i), -1 = base
+  int kind = kRot;   // FlatMotion
+  double scale = 1;  // theta = scale q
+  double a = 1;      // kRotX/Y/Z: A = (a e_k, 0), a = sign * scale
+  double unit[6] = {};  // A / scale, (omega, v)
+  double A[6] = {};     // A_i, (omega, v)
+  double MR[9] = {};    // M_{lambda(i),i}: rotation, row-major
+  double Mp[3] = {};    //                  translation
+  double m = 0;         // G_i: mass
+  double h[3] = {};     //      m c
+  double Io[9] = {};    //      I_o, row-major
+};
+
+// One batch: `count` states, state s in column s of q, qd, qdd (leading dimension ld*), its
+// torques into column s of tau.
+struct IdBatch {
+  int n = 0;
+  const FlatJoint* joints = nullptr;
+  const double* q = nullptr;
+  const double* qd = nullptr;
+  const double* qdd = nullptr;
+  double* tau = nullptr;
+  std::ptrdiff_t ldq = 0, ldqd = 0, ldqdd = 0, ldtau = 0;
+  int count = 0;
+  double gravity[3] = {};
+  int tip_body = -1;    // body that holds the tip frame (-1: the base, F_tip does not enter)
+  double f_tip[6] = {}; // [Ad_{T_{n+1,b}}]^T F_tip: the tip wrench in the frame of tip_body
+  double* work = nullptr;  // IdWorkDoubles(n) doubles, 64-byte aligned
+};
+
+// Lanes (doubles) of workspace per body: R(9) p(3) V(6) Vd(6) F(6) q qd qdd tau.
+inline constexpr int kIdLaneVectorsPerBody = 34;
+inline constexpr int kMaxLanes = 8;
+inline constexpr std::size_t IdWorkDoubles(int n) {
+  return static_cast<std::size_t>(n) * kIdLaneVectorsPerBody * kMaxLanes;
+}
+
+void InverseDynamicsBaseline(const IdBatch& b);  // 2 lanes, the build's baseline instructions
+void InverseDynamicsAvx2(const IdBatch& b);      // 4 lanes, AVX2 + FMA
+void InverseDynamicsAvx512(const IdBatch& b);    // 8 lanes, AVX-512F
+
+}  // namespace chaindyn::detail::batch
+
+#ifdef CHAINDYN_BATCH_LANES
+namespace chaindyn::detail::batch {
+namespace {
+
+constexpr int W = CHAINDYN_BATCH_LANES;
+// One value per state of the group: W doubles in one vector register.
+typedef double Lane __attribute__((vector_size(W * sizeof(double))));
+
+void LaneSinCos(Lane theta, Lane& s, Lane& c);  // defined by the including translation unit
+
+inline Lane Splat(double x) { return Lane{} + x; }
+
+struct L3 {
+  Lane x, y, z;
+};
+inline L3 operator+(const L3& a, const L3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline L3 operator-(const L3& a, const L3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline L3 operator*(Lane s, const L3& a) { return {s * a.x, s * a.y, s * a.z}; }
+inline L3 operator*(double s, const L3& a) { return {s * a.x, s * a.y, s * a.z}; }
+inline L3 Cross(const L3& a, const L3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+// h x a for a constant h
+inline L3 Cross(const double* h, const L3& a) {
+  return {h[1] * a.z - h[2] * a.y, h[2] * a.x - h[0] * a.z, h[0] * a.y - h[1] * a.x};
+}
+inline L3 Splat3(const double* v) { return {Splat(v[0]), Splat(v[1]), Splat(v[2])}; }
+inline Lane& At(L3& a, int k) { return k == 0 ? a.x : k == 1 ? a.y : a.z; }
+inline Lane At(const L3& a, int k) { return k == 0 ? a.x : k == 1 ? a.y : a.z; }
+
+// A rotation per lane, row-major: r[3 * row + col].
+struct LR {
+  Lane r[9];
+};
+inline L3 Mul(const LR& R, const L3& a) {
+  return {R.r[0] * a.x + R.r[1] * a.y + R.r[2] * a.z, R.r[3] * a.x + R.r[4] * a.y + R.r[5] * a.z,
+          R.r[6] * a.x + R.r[7] * a.y + R.r[8] * a.z};
+}
+inline L3 MulT(const LR& R, const L3& a) {
+  return {R.r[0] * a.x + R.r[3] * a.y + R.r[6] * a.z, R.r[1] * a.x + R.r[4] * a.y + R.r[7] * a.z,
+          R.r[2] * a.x + R.r[5] * a.y + R.r[8] * a.z};
+}
+// A constant 3x3 (row-major) times a
+inline L3 Mul(const double* M, const L3& a) {
+  return {M[0] * a.x + M[1] * a.y + M[2] * a.z, M[3] * a.x + M[4] * a.y + M[5] * a.z,
+          M[6] * a.x + M[7] * a.y + M[8] * a.z};
+}
+
+// Twists and wrenches per lane, angular part first.
+struct L6 {
+  L3 w, v;
+};
+
+// Per-body workspace of one lane group (kIdLaneVectorsPerBody lanes).
+struct BodyLanes {
+  LR R;  // T_{lambda(i),i} = (R, p)
+  L3 p;
+  L6 V, Vd, F;
+  Lane q, qd, qdd, tau;
+};
+static_assert(sizeof(BodyLanes) == kIdLaneVectorsPerBody * sizeof(Lane));
+
+// T_{lambda(i),i} = M_{lambda(i),i} exp([A_i] q_i), the joint's structure used (core/joint.hpp).
+inline void Placement(const FlatJoint& j, Lane q, LR& R, L3& p) {
+  const Lane theta = j.scale * q;
+  Lane s, c;
+  LaneSinCos(theta, s, c);
+  const double* M = j.MR;
+  if (j.kind <= kRotZ) {
+    // R = M.R Rot_a(sign theta): col a = M.R e_a, col b = c M.R e_b + s' M.R e_d, col d = c M.R e_d - s' M.R e_b
+    const int a = j.kind, b = (a + 1) % 3, d = (a + 2) % 3;
+    const Lane ss = (j.a < 0 ? -1.0 : 1.0) * s;
+    for (int r = 0; r < 3; ++r) {
+      R.r[3 * r + a] = Splat(M[3 * r + a]);
+      R.r[3 * r + b] = c * M[3 * r + b] + ss * M[3 * r + d];
+      R.r[3 * r + d] = c * M[3 * r + d] - ss * M[3 * r + b];
+    }
+    p = Splat3(j.Mp);
+    return;
+  }
+  if (j.kind == kTrans) {
+    // exp([A] q) = (1, v theta):  T = (M.R, M.p + M.R v theta)
+    for (int k = 0; k < 9; ++k) R.r[k] = Splat(M[k]);
+    const double* v = j.unit + 3;
+    p = L3{Splat(j.Mp[0]), Splat(j.Mp[1]), Splat(j.Mp[2])} +
+        theta * L3{Splat(M[0] * v[0] + M[1] * v[1] + M[2] * v[2]), Splat(M[3] * v[0] + M[4] * v[1] + M[5] * v[2]),
+                   Splat(M[6] * v[0] + M[7] * v[1] + M[8] * v[2])};
+    return;
+  }
+  // Rodrigues (book 3.51): X.R = c I + s [w] + (1 - c) w w^T
+  const double* w = j.unit;
+  LR X;
+  const Lane omc = 1.0 - c;
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) X.r[3 * r + k] = omc * (w[r] * w[k]) + (r == k ? c : Lane{});
+  X.r[1] -= s * w[2];
+  X.r[2] += s * w[1];
+  X.r[3] += s * w[2];
+  X.r[5] -= s * w[0];
+  X.r[6] -= s * w[1];
+  X.r[7] += s * w[0];
+  L3 Xp{Lane{}, Lane{}, Lane{}};
+  if (j.kind == kScrew) {
+    // book 3.88: X.p = (I - X.R)(w x v) + w (w . v) theta
+    const double* v = j.unit + 3;
+    const double wxv[3] = {w[1] * v[2] - w[2] * v[1], w[2] * v[0] - w[0] * v[2], w[0] * v[1] - w[1] * v[0]};
+    const L3 W = Splat3(wxv);
+    const double wv = w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
+    Xp = W - Mul(X, W) + (wv * theta) * Splat3(w);
+  }
+  // T = M X:  R = M.R X.R,  p = M.R X.p + M.p
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) R.r[3 * r + k] = M[3 * r] * X.r[k] + M[3 * r + 1] * X.r[3 + k] + M[3 * r + 2] * X.r[6 + k];
+  p = Mul(M, Xp) + Splat3(j.Mp);
+}
+
+// out += A x
+inline void AddAxis(const FlatJoint& j, Lane x, L6& out) {
+  if (j.kind <= kRotZ) {
+    At(out.w, j.kind) += j.a * x;
+    return;
+  }
+  out.w = out.w + x * Splat3(j.A);
+  out.v = out.v + x * Splat3(j.A + 3);
+}
+
+// A^T F
+inline Lane AxisDot(const FlatJoint& j, const L6& F) {
+  if (j.kind <= kRotZ) return j.a * At(F.w, j.kind);
+  const double* A = j.A;
+  return A[0] * F.w.x + A[1] * F.w.y + A[2] * F.w.z + A[3] * F.v.x + A[4] * F.v.y + A[5] * F.v.z;
+}
+
+// [ad_V] (A x) = (w x w', w x v' + v x w') with (w', v') = A x
+inline L6 AdAxis(const L6& V, const FlatJoint& j, Lane x) {
+  if (j.kind <= kRotZ) {
+    // u x (a x e_k) for u = w and u = v: the two components of u other than k, permuted
+    const int k = j.kind, b = (k + 1) % 3, d = (k + 2) % 3;
+    const Lane ax = j.a * x;
+    L6 out{{Lane{}, Lane{}, Lane{}}, {Lane{}, Lane{}, Lane{}}};
+    At(out.w, b) = ax * At(V.w, d);
+    At(out.w, d) = -ax * At(V.w, b);
+    At(out.v, b) = ax * At(V.v, d);
+    At(out.v, d) = -ax * At(V.v, b);
+    return out;
+  }
+  const L3 wa = x * Splat3(j.A), va = x * Splat3(j.A + 3);
+  return {Cross(V.w, wa), Cross(V.w, va) + Cross(V.v, wa)};
+}
+
+// [Ad_{T^-1}] V = (R^T w, R^T (v - p x w))
+inline L6 AdInv(const LR& R, const L3& p, const L6& V) { return {MulT(R, V.w), MulT(R, V.v - Cross(p, V.w))}; }
+// [Ad_{T^-1}]^T F = (R m + p x (R f), R f)
+inline L6 AdInvT(const LR& R, const L3& p, const L6& F) {
+  const L3 Rf = Mul(R, F.v);
+  return {Mul(R, F.w) + Cross(p, Rf), Rf};
+}
+// G V = (I_o w + h x v, m v - h x w)
+inline L6 Inertia(const FlatJoint& j, const L6& V) {
+  return {Mul(j.Io, V.w) + Cross(j.h, V.v), j.m * V.v - Cross(j.h, V.w)};
+}
+// [ad_V]^T F = (-(w x m) - v x f, -(w x f))
+inline L6 AdT(const L6& V, const L6& F) {
+  return {-1.0 * (Cross(V.w, F.w) + Cross(V.v, F.v)), -1.0 * Cross(V.w, F.v)};
+}
+
+// Loads the group's states (columns s0 .. s0 + W - 1; lanes past `count` repeat the last state).
+inline void LoadGroup(const IdBatch& b, int s0, BodyLanes* body) {
+  for (int l = 0; l < W; ++l) {
+    const std::ptrdiff_t s = s0 + l < b.count ? s0 + l : b.count - 1;
+    for (int i = 0; i < b.n; ++i) {
+      body[i].q[l] = b.q[s * b.ldq + i];
+      body[i].qd[l] = b.qd[s * b.ldqd + i];
+      body[i].qdd[l] = b.qdd[s * b.ldqdd + i];
+    }
+  }
+}
+
+// Newton-Euler on W states: the recursion of core/inverse_dynamics.cpp, lane-wise.
+inline void RneaGroup(const IdBatch& b, BodyLanes* body) {
+  const int n = b.n;
+  // Vdot_0 = (0, -g)
+  const L6 Vd0{{Lane{}, Lane{}, Lane{}}, {Splat(-b.gravity[0]), Splat(-b.gravity[1]), Splat(-b.gravity[2])}};
+  const L6 zero{{Lane{}, Lane{}, Lane{}}, {Lane{}, Lane{}, Lane{}}};
+  // ---- forward iterations, base to tip --------------------------------------------------
+  for (int i = 0; i < n; ++i) {
+    const FlatJoint& j = b.joints[i];
+    BodyLanes& B = body[i];
+    // T_{i-1,i} = M_{i-1,i} exp([A_i] q_i)
+    Placement(j, B.q, B.R, B.p);
+    // V_i = [Ad_{T_{i,i-1}}] V_{i-1} + A_i qd_i
+    L6 V = j.parent < 0 ? zero : AdInv(B.R, B.p, body[j.parent].V);
+    AddAxis(j, B.qd, V);
+    // Vdot_i = [Ad_{T_{i,i-1}}] Vdot_{i-1} + [ad_{V_i}] A_i qd_i + A_i qdd_i
+    L6 Vd = AdInv(B.R, B.p, j.parent < 0 ? Vd0 : body[j.parent].Vd);
+    const L6 adVAqd = AdAxis(V, j, B.qd);
+    Vd = {Vd.w + adVAqd.w, Vd.v + adVAqd.v};
+    AddAxis(j, B.qdd, Vd);
+    // rigid-body part of F_i: G_i Vdot_i - [ad_{V_i}]^T G_i V_i
+    const L6 GVd = Inertia(j, Vd), adTGV = AdT(V, Inertia(j, V));
+    B.F = {GVd.w - adTGV.w, GVd.v - adTGV.v};
+    B.V = V;
+    B.Vd = Vd;
+  }
+  // F_{n+1} = F_tip, already carried to the body that holds the tip frame
+  if (b.tip_body >= 0) {
+    L6& F = body[b.tip_body].F;
+    F = {F.w + Splat3(b.f_tip), F.v + Splat3(b.f_tip + 3)};
+  }
+  // ---- backward iterations, tip to base -------------------------------------------------
+  for (int i = n - 1; i >= 0; --i) {
+    const FlatJoint& j = b.joints[i];
+    BodyLanes& B = body[i];
+    // tau_i = F_i^T A_i
+    B.tau = AxisDot(j, B.F);
+    // F_{i-1} += [Ad_{T_{i,i-1}}]^T F_i
+    if (j.parent >= 0) {
+      const L6 AdTF = AdInvT(B.R, B.p, B.F);
+      L6& Fp = body[j.parent].F;
+      Fp = {Fp.w + AdTF.w, Fp.v + AdTF.v};
+    }
+  }
+}
+
+inline void InverseDynamicsLanes(const IdBatch& b) {
+  BodyLanes* body = reinterpret_cast<BodyLanes*>(b.work);
+  for (int s0 = 0; s0 < b.count; s0 += W) {
+    LoadGroup(b, s0, body);
+    RneaGroup(b, body);
+    const int valid = b.count - s0 < W ? b.count - s0 : W;
+    for (int l = 0; l < valid; ++l)
+      for (int i = 0; i < b.n; ++i) b.tau[(s0 + l) * b.ldtau + i] = body[i].tau[l];
+  }
+}
+
+}  // namespace
+}  // namespace chaindyn::detail::batch
+#endif  // CHAINDYN_BATCH_LANES

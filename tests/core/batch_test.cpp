@@ -1,0 +1,136 @@
+#include "core/batch.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/inverse_dynamics.hpp"
+#include "dyn_robots.hpp"  // includes test_robots.hpp
+
+namespace chaindyn {
+namespace {
+
+std::vector<BatchIsa> SupportedIsas() {
+  std::vector<BatchIsa> out;
+  for (const BatchIsa isa : {BatchIsa::kBaseline, BatchIsa::kAvx2, BatchIsa::kAvx512})
+    if (BatchIsaSupported(isa)) out.push_back(isa);
+  return out;
+}
+
+MatrixXd RandomStates(int n, int count, std::mt19937& rng, double scale) {
+  MatrixXd X(n, count);
+  for (int s = 0; s < count; ++s) X.col(s) = test::RandomVector(n, rng, scale);
+  return X;
+}
+
+// max_s ||tau_batch_s - tau_single_s||_inf / max(1, ||tau_single_s||_inf)
+double MaxRelToSingle(const Model& model, const MatrixXd& Q, const MatrixXd& Qd, const MatrixXd& Qdd,
+                      const Loads& loads, const MatrixXd& tau) {
+  Data data(model);
+  double err = 0;
+  for (Eigen::Index s = 0; s < Q.cols(); ++s) {
+    const VectorXd& t = InverseDynamics(model, data, Q.col(s), Qd.col(s), Qdd.col(s), loads);
+    err = std::max(err, (tau.col(s) - t).cwiseAbs().maxCoeff() / std::max(1.0, t.cwiseAbs().maxCoeff()));
+  }
+  return err;
+}
+
+TEST(InverseDynamicsBatch, BaselineIsAlwaysSupportedAndBestIsSupported) {
+  EXPECT_TRUE(BatchIsaSupported(BatchIsa::kBaseline));
+  EXPECT_TRUE(BatchIsaSupported(BestBatchIsa()));
+  EXPECT_EQ(BatchIsaLanes(BatchIsa::kAvx512), 8);
+  EXPECT_EQ(BatchIsaLanes(BatchIsa::kAvx2), 4);
+  EXPECT_EQ(BatchIsaLanes(BatchIsa::kBaseline), 2);
+}
+
+// Every ISA on this CPU equals the single-state recursion for odd counts (1, lanes - 1, lanes,
+// lanes + 1, 37), on trees and chains with every joint kind, with gravity and a tip wrench.
+TEST(InverseDynamicsBatch, EqualsSingleStateForEveryIsaAndCount) {
+  std::mt19937 rng(5);
+  const std::vector<Model> models = {test::PandaLike(), test::AxisTree(12, 3), test::AxisTree(7, 4, true),
+                                     test::RandomTree(9, 8), test::BookChain()};
+  for (const BatchIsa isa : SupportedIsas()) {
+    const int W = BatchIsaLanes(isa);
+    for (const Model& model : models) {
+      const int n = model.dof();
+      BatchData bd(model, isa);
+      for (const int count : {1, W - 1, W, W + 1, 37}) {
+        if (count < 1) continue;
+        const MatrixXd Q = RandomStates(n, count, rng, 3), Qd = RandomStates(n, count, rng, 2),
+                       Qdd = RandomStates(n, count, rng, 5);
+        Loads loads = Loads::Of(model);
+        loads.gravity << 0.3, -1.2, -9.7;
+        loads.f_tip << 0.4, -0.2, 0.9, 3, -5, 7;
+        MatrixXd tau(n, count);
+        InverseDynamicsBatch(model, bd, Q, Qd, Qdd, loads, tau);
+        EXPECT_LT(MaxRelToSingle(model, Q, Qd, Qdd, loads, tau), 1e-13)
+            << BatchIsaName(isa) << " " << model.name << " n " << n << " count " << count;
+      }
+    }
+  }
+}
+
+// Large joint angles (continuous joints wrap many times): the vector sin/cos stay accurate.
+TEST(InverseDynamicsBatch, LargeAnglesEqualSingleState) {
+  std::mt19937 rng(9);
+  const Model model = test::PandaLike();
+  for (const BatchIsa isa : SupportedIsas()) {
+    BatchData bd(model, isa);
+    const MatrixXd Q = RandomStates(7, 19, rng, 1e4), Qd = RandomStates(7, 19, rng, 2),
+                   Qdd = RandomStates(7, 19, rng, 5);
+    MatrixXd tau(7, 19);
+    InverseDynamicsBatch(model, bd, Q, Qd, Qdd, tau);
+    EXPECT_LT(MaxRelToSingle(model, Q, Qd, Qdd, Loads::Of(model), tau), 1e-13) << BatchIsaName(isa);
+  }
+}
+
+// Blocks of a bigger matrix (outer stride != n) are read and written in place.
+TEST(InverseDynamicsBatch, ReadsAndWritesStridedBlocks) {
+  std::mt19937 rng(2);
+  const Model model = test::AxisTree(6, 2);
+  BatchData bd(model);
+  const MatrixXd big = RandomStates(9, 11, rng, 2);
+  MatrixXd out = MatrixXd::Constant(8, 11, 42.0);
+  InverseDynamicsBatch(model, bd, big.topRows(6), big.bottomRows(6), big.middleRows(1, 6), out.bottomRows(6));
+  EXPECT_EQ(out.topRows(2), MatrixXd::Constant(2, 11, 42.0));  // untouched
+  EXPECT_LT(MaxRelToSingle(model, big.topRows(6), big.bottomRows(6), big.middleRows(1, 6), Loads::Of(model),
+                           out.bottomRows(6)),
+            1e-13);
+}
+
+TEST(InverseDynamicsBatch, ZeroStatesIsANoOp) {
+  const Model model = test::PandaLike();
+  BatchData bd(model);
+  MatrixXd none(7, 0), tau(7, 0);
+  EXPECT_NO_THROW(InverseDynamicsBatch(model, bd, none, none, none, tau));
+}
+
+TEST(InverseDynamicsBatch, BadArgumentsNameTheField) {
+  const Model model = test::PandaLike();
+  BatchData bd(model);
+  const MatrixXd ok = MatrixXd::Zero(7, 3);
+  MatrixXd tau(7, 3);
+  auto argument_of = [&](auto&& call) {
+    try {
+      call();
+    } catch (const InvalidArgument& e) {
+      return e.argument();
+    }
+    return std::string("(no throw)");
+  };
+  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, MatrixXd::Zero(6, 3), ok, ok, tau); }), "q");
+  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, MatrixXd::Zero(7, 2), ok, tau); }), "qd");
+  MatrixXd bad = ok;
+  bad(4, 2) = std::nan("");
+  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, ok, bad, tau); }), "qdd");
+  MatrixXd small(7, 2);
+  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, ok, ok, small); }), "tau");
+  Loads loads = Loads::Of(model);
+  loads.tip_frame = 999;
+  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, ok, ok, loads, tau); }), "tip_frame");
+  const Model other = test::AxisTree(4, 1);
+  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(other, bd, ok, ok, ok, tau); }), "data");
+}
+
+}  // namespace
+}  // namespace chaindyn
