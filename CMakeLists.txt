@@ -15,6 +15,7 @@ option(CHAINDYN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitiz
 option(CHAINDYN_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CHAINDYN_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(CHAINDYN_WITH_DART "Compare against DART (libdart-dev) in chaindyn_bench" ON)
+option(CHAINDYN_WITH_MUJOCO "Compare against MuJoCo (libmujoco-dev) in chaindyn_bench" ON)
 option(CHAINDYN_FUZZ "Build libFuzzer targets (clang)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)

@@ -1,6 +1,7 @@
 # chaindyn_bench: one Google Benchmark program; every bench/*.cpp is linked into it.
 #   bench/dynamics_bench.cpp   main(), the agreement checks, chaindyn's dynamics benchmarks
 #   bench/dart_*.cpp           DART 6.12 as a peer (CHAINDYN_WITH_DART, DART's Eigen ABI)
+#   bench/mujoco_*.cpp         MuJoCo 2.2.2 as a peer (CHAINDYN_WITH_MUJOCO, libmujoco-dev)
 #   bench/urdf_load_bench.cpp  only when the chaindyn::urdf target exists
 #   bench/render_bench.cpp     only when the chaindyn::render target exists
 # Only dynamics_bench.cpp defines main(); other files register benchmarks with BENCHMARK().
@@ -8,6 +9,7 @@ find_package(benchmark REQUIRED)
 
 file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER BENCH_SOURCES EXCLUDE REGEX "/dart_[^/]*\\.cpp$")  # built below, with DART's flags
+list(FILTER BENCH_SOURCES EXCLUDE REGEX "/mujoco_[^/]*\\.cpp$")  # built below, if MuJoCo is there
 if(NOT TARGET chaindyn::urdf)
   list(FILTER BENCH_SOURCES EXCLUDE REGEX "/urdf_load_bench\\.cpp$")
 endif()
@@ -47,5 +49,19 @@ if(CHAINDYN_WITH_DART)
   else()
     message(WARNING "CHAINDYN_WITH_DART: pkg-config found no 'dart' (apt: libdart-dev libdart-utils-urdf-dev "
                     "libdart-external-ikfast-dev); chaindyn_bench runs without the DART_* benchmarks")
+  endif()
+endif()
+
+if(CHAINDYN_WITH_MUJOCO)
+  find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+  find_library(MUJOCO_LIBRARY mujoco)
+  if(MUJOCO_INCLUDE_DIR AND MUJOCO_LIBRARY)
+    target_sources(chaindyn_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/mujoco_peer.cpp)
+    target_include_directories(chaindyn_bench SYSTEM PRIVATE ${MUJOCO_INCLUDE_DIR})
+    target_link_libraries(chaindyn_bench PRIVATE ${MUJOCO_LIBRARY})
+    target_compile_definitions(chaindyn_bench PRIVATE CHAINDYN_BENCH_HAVE_MUJOCO=1)
+  else()
+    message(WARNING "CHAINDYN_WITH_MUJOCO: no mujoco/mujoco.h or libmujoco (apt: libmujoco-dev); "
+                    "chaindyn_bench runs without the MJ_* benchmarks")
   endif()
 endif()

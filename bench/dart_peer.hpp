@@ -1,7 +1,7 @@
 // chaindyn/bench/dart_peer.hpp — DART 6.12 (Debian's libdart) as a peer to benchmark against.
 //
 // This header deliberately has no Eigen and no DART types: dart_peer.cpp is compiled with
-// DART's Eigen ABI (16-byte alignment, see docs/benchmarks.md and shared/PLATFORM.md), the
+// DART's Eigen ABI (16-byte alignment, see docs/benchmarks.md), the
 // rest of the benchmark with chaindyn's flags, and only plain doubles cross the boundary.
 //
 // The DART skeleton is built from a chaindyn Model (book 8.3.2 quantities) per body i:
@@ -13,24 +13,10 @@
 #pragma once
 
 #include <memory>
-#include <vector>
+
+#include "bench/peer_model.hpp"
 
 namespace chaindyn::bench {
-
-struct PeerBody {
-  int parent = -1;        // lambda(i), -1 = base
-  double M[16] = {};      // M_{lambda(i),i}, row-major 4x4
-  double A[6] = {};       // unit screw axis in {i}, (omega, v)
-  bool prismatic = false;
-  double mass = 0;        // kg
-  double com[3] = {};     // m, in {i}
-  double Ic[9] = {};      // kg m^2 about the COM, row-major, axes of {i}
-};
-
-struct PeerModel {
-  std::vector<PeerBody> bodies;
-  double gravity[3] = {0, 0, -9.81};
-};
 
 // All arrays are caller-owned, of length n (vectors) or n*n (column-major matrices).
 class DartPeer {

@@ -8,8 +8,12 @@
 //   ForwardDynamicsABA     articulated body algorithm
 //   Simulate1000Euler      1000 x (ABA + EulerStep), dt = 1 ms, tau = 0
 //   Simulate1000RK4        1000 x classic RK4 over ABA (4 ABA calls per step), dt = 1 ms
-// and DART_<Function>/<robot>: the same on DART 6.12 (bench/dart_peer.hpp), same models, same
-// states. Every benchmark cycles through kStates random states, so no library can answer from a
+//   InverseDynamicsBatch   kBatch states in one call (core/batch.hpp), the best ISA of this CPU;
+//                          InverseDynamicsBatch_<isa> the other ISAs; InverseDynamicsLoop the
+//                          same states by a loop of single-state calls. These report the time
+//                          per state in the counter per_state (cpu time / kBatch).
+// and DART_<Function>/<robot>: the same on DART 6.12 (bench/dart_peer.hpp), MJ_<Function>/<robot>
+// on MuJoCo 2.2.2 (bench/mujoco_peer.hpp), same models, same states. Every benchmark cycles through kStates random states, so no library can answer from a
 // cache of the previous call (DART skips work when setPositions sees unchanged values).
 // Counter allocs_per_iter: heap allocations per iteration (bench/alloc_counter.hpp).
 //
@@ -29,6 +33,7 @@
 
 #include "bench/alloc_counter.hpp"
 #include "bench/bench_robots.hpp"
+#include "core/batch.hpp"
 #include "core/data.hpp"
 #include "core/inverse_dynamics.hpp"
 #include "core/mass_matrix.hpp"
@@ -38,6 +43,9 @@
 #if CHAINDYN_BENCH_HAVE_DART
 #include "bench/dart_peer.hpp"
 #endif
+#if CHAINDYN_BENCH_HAVE_MUJOCO
+#include "bench/mujoco_peer.hpp"
+#endif
 #if CHAINDYN_BENCH_HAVE_URDF
 #include "core/urdf/robot.hpp"
 #endif
@@ -46,20 +54,28 @@ namespace chaindyn::bench {
 namespace {
 
 constexpr int kStates = 64;  // power of two: the index wraps with a mask
+constexpr int kBatch = 1000;  // states per InverseDynamicsBatch call
 constexpr int kSimSteps = 1000;
 constexpr double kDt = 1e-3;
 // Relative agreement required between chaindyn and DART (and naive vs fast) at startup.
 constexpr double kTol = 1e-12;
 // After 1000 steps of a chaotic free swing, round-off differences grow: a looser bound.
 constexpr double kSimTol = 1e-10;
+// MuJoCo stores body and inertia orientations as unit quaternions (written with 17 digits here
+// and renormalised by its compiler): agreement to a few 1e-14, not 1e-15.
+constexpr double kMjTol = 1e-12;
 
 struct BenchRobot {
   std::string name;
   Model model;
   std::string source;  // "urdf:<path>" or "in-code"
   std::vector<VectorXd> q, qd, qdd, tau;
+  MatrixXd Bq, Bqd, Bqdd;  // kBatch states, one per column
 #if CHAINDYN_BENCH_HAVE_DART
   std::unique_ptr<DartPeer> dart;
+#endif
+#if CHAINDYN_BENCH_HAVE_MUJOCO
+  std::unique_ptr<MujocoPeer> mj;
 #endif
 };
 
@@ -114,16 +130,24 @@ void FillStates(BenchRobot& r, unsigned seed) {
     r.qdd.push_back(random(5.0));   // rad/s^2
     r.tau.push_back(random(10.0));  // N m
   }
+  r.Bq.resize(n, kBatch);
+  r.Bqd.resize(n, kBatch);
+  r.Bqdd.resize(n, kBatch);
+  for (int s = 0; s < kBatch; ++s) {
+    r.Bq.col(s) = random(2.5);
+    r.Bqd.col(s) = random(2.0);
+    r.Bqdd.col(s) = random(5.0);
+  }
 }
 
-#if CHAINDYN_BENCH_HAVE_DART
+#if CHAINDYN_BENCH_HAVE_DART || CHAINDYN_BENCH_HAVE_MUJOCO
 PeerModel ToPeerModel(const Model& m) {
   PeerModel pm;
   for (int i = 0; i < 3; ++i) pm.gravity[i] = m.gravity[i];
   for (int i = 0; i < m.dof(); ++i) {
     const Joint& j = m.joints[i];
     if (std::abs(j.scale - 1) > 1e-12)
-      throw std::runtime_error("DART peer: joint '" + j.name + "' has a non-unit screw axis");
+      throw std::runtime_error("peer model: joint '" + j.name + "' has a non-unit screw axis");
     PeerBody b;
     b.parent = m.parent[i];
     const Matrix4d M = m.M[i].matrix();
@@ -203,6 +227,34 @@ SimulationResult SimulateApi(const Model& model, Data& data, VecIn q0, VecIn qd0
   return Simulate(model, data, q0, qd0, opt, TorqueFunction());
 }
 
+#if CHAINDYN_BENCH_HAVE_MUJOCO
+// chaindyn against MuJoCo, same model, same states
+void CheckMujoco(BenchRobot& r, Data& data, Checker& c) {
+  const int n = r.model.dof();
+  double e_id = 0, e_m = 0, e_fd = 0;
+  VectorXd other(n);
+  MatrixXd Mother(n, n);
+  for (int k = 0; k < kStates; ++k) {
+    r.mj->InverseDynamics(r.q[k].data(), r.qd[k].data(), r.qdd[k].data(), other.data());
+    e_id = std::max(e_id, RelErr(InverseDynamics(r.model, data, r.q[k], r.qd[k], r.qdd[k]).data(), other.data(), n));
+    r.mj->MassMatrix(r.q[k].data(), Mother.data());
+    e_m = std::max(e_m, RelErr(MassMatrix(r.model, data, r.q[k]).data(), Mother.data(), n * n));
+    r.mj->ForwardDynamics(r.q[k].data(), r.qd[k].data(), r.tau[k].data(), other.data());
+    e_fd = std::max(e_fd, RelErr(ForwardDynamics(r.model, data, r.q[k], r.qd[k], r.tau[k]).data(), other.data(), n));
+  }
+  c.Expect("InverseDynamics vs MuJoCo mj_rne", e_id, kMjTol);
+  c.Expect("MassMatrix vs MuJoCo mj_crb + mj_fullM", e_m, kMjTol);
+  c.Expect("ForwardDynamics vs MuJoCo mj_crb + mj_rne + mj_solveM", e_fd, kMjTol);
+  const VectorXd zero = VectorXd::Zero(n);
+  VectorXd q = r.q[0], qd = r.qd[0], qo = r.q[0], qdo = r.qd[0], x(2 * n), xo(2 * n);
+  SimulateRk4(r.model, data, q, qd, zero);
+  r.mj->SimulateRk4(qo.data(), qdo.data(), zero.data(), kSimSteps, kDt);
+  x << q, qd;
+  xo << qo, qdo;
+  c.Expect("Simulate1000RK4 final state vs MuJoCo", RelErr(x.data(), xo.data(), 2 * n), kSimTol);
+}
+#endif
+
 bool CheckAgreement(BenchRobot& r) {
   const int n = r.model.dof();
   Data data(r.model);
@@ -219,6 +271,18 @@ bool CheckAgreement(BenchRobot& r) {
   }
   c.Expect("MassMatrixCRBA vs MassMatrixNaive", e_crba, kTol);
   c.Expect("ForwardDynamicsABA vs ForwardDynamicsNaive", e_aba, kTol);
+
+  // the batch entry point, every ISA of this CPU, against the single-state recursion
+  MatrixXd Btau(n, kBatch);
+  for (const BatchIsa isa : {BatchIsa::kBaseline, BatchIsa::kAvx2, BatchIsa::kAvx512}) {
+    if (!BatchIsaSupported(isa)) continue;
+    BatchData bd(r.model, isa);
+    InverseDynamicsBatch(r.model, bd, r.Bq, r.Bqd, r.Bqdd, Btau);
+    double e = 0;
+    for (int s = 0; s < kBatch; ++s)
+      e = std::max(e, RelErr(Btau.col(s).data(), InverseDynamics(r.model, data, r.Bq.col(s), r.Bqd.col(s), r.Bqdd.col(s)).data(), n));
+    c.Expect(std::string("InverseDynamicsBatch (") + BatchIsaName(isa) + ") vs InverseDynamics", e, 1e-13);
+  }
 
   // the benchmark's simulation loops against chaindyn::Simulate
   const VectorXd zero = VectorXd::Zero(n);
@@ -274,6 +338,9 @@ bool CheckAgreement(BenchRobot& r) {
              RelErr(x.data(), xo.data(), 2 * n), kSimTol);
   }
 #endif
+#if CHAINDYN_BENCH_HAVE_MUJOCO
+  CheckMujoco(r, data, c);
+#endif
   return c.ok;
 }
 
@@ -293,6 +360,12 @@ void Loop(benchmark::State& st, Body&& body) {
       benchmark::Counter(static_cast<double>(allocs) / static_cast<double>(std::max<benchmark::IterationCount>(1, st.iterations())));
 }
 
+// For a benchmark whose iteration handles kBatch states: per_state = cpu time per state.
+void PerState(benchmark::State& st) {
+  st.SetItemsProcessed(st.iterations() * kBatch);
+  st.counters["per_state"] = benchmark::Counter(kBatch, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
 void Register(const std::string& name, std::function<void(benchmark::State&)> fn) {
   benchmark::RegisterBenchmark(name.c_str(), [fn](benchmark::State& st) { fn(st); });
 }
@@ -303,6 +376,29 @@ void RegisterChaindyn(BenchRobot& r) {
   Register("InverseDynamics" + s, [R](benchmark::State& st) {
     Data d(R->model);
     Loop(st, [&](int k) { benchmark::DoNotOptimize(InverseDynamics(R->model, d, R->q[k], R->qd[k], R->qdd[k]).data()); });
+  });
+  for (const BatchIsa isa : {BatchIsa::kAvx512, BatchIsa::kAvx2, BatchIsa::kBaseline}) {
+    if (!BatchIsaSupported(isa)) continue;
+    const std::string name =
+        isa == BestBatchIsa() ? "InverseDynamicsBatch" : std::string("InverseDynamicsBatch_") + BatchIsaName(isa);
+    Register(name + s, [R, isa](benchmark::State& st) {
+      BatchData bd(R->model, isa);
+      MatrixXd tau(R->model.dof(), kBatch);
+      Loop(st, [&](int) {
+        InverseDynamicsBatch(R->model, bd, R->Bq, R->Bqd, R->Bqdd, tau);
+        benchmark::DoNotOptimize(tau.data());
+      });
+      PerState(st);
+    });
+  }
+  Register("InverseDynamicsLoop" + s, [R](benchmark::State& st) {
+    Data d(R->model);
+    MatrixXd tau(R->model.dof(), kBatch);
+    Loop(st, [&](int) {
+      for (int k = 0; k < kBatch; ++k) tau.col(k) = InverseDynamics(R->model, d, R->Bq.col(k), R->Bqd.col(k), R->Bqdd.col(k));
+      benchmark::DoNotOptimize(tau.data());
+    });
+    PerState(st);
   });
   Register("MassMatrixNaive" + s, [R](benchmark::State& st) {
     Data d(R->model);
@@ -411,6 +507,45 @@ void RegisterDart(BenchRobot& r) {
 }
 #endif
 
+#if CHAINDYN_BENCH_HAVE_MUJOCO
+void RegisterMujoco(BenchRobot& r) {
+  BenchRobot* R = &r;
+  const std::string s = "/" + r.name;
+  const int n = r.model.dof();
+  Register("MJ_InverseDynamics" + s, [R, n](benchmark::State& st) {
+    VectorXd out(n);
+    Loop(st, [&](int k) {
+      R->mj->InverseDynamics(R->q[k].data(), R->qd[k].data(), R->qdd[k].data(), out.data());
+      benchmark::DoNotOptimize(out.data());
+    });
+  });
+  Register("MJ_MassMatrixCRBA" + s, [R, n](benchmark::State& st) {
+    MatrixXd out(n, n);
+    Loop(st, [&](int k) {
+      R->mj->MassMatrix(R->q[k].data(), out.data());
+      benchmark::DoNotOptimize(out.data());
+    });
+  });
+  Register("MJ_ForwardDynamicsABA" + s, [R, n](benchmark::State& st) {
+    VectorXd out(n);
+    Loop(st, [&](int k) {
+      R->mj->ForwardDynamics(R->q[k].data(), R->qd[k].data(), R->tau[k].data(), out.data());
+      benchmark::DoNotOptimize(out.data());
+    });
+  });
+  Register("MJ_Simulate1000RK4" + s, [R, n](benchmark::State& st) {
+    const VectorXd zero = VectorXd::Zero(n);
+    VectorXd q(n), qd(n);
+    Loop(st, [&](int k) {
+      q = R->q[k];
+      qd = R->qd[k];
+      R->mj->SimulateRk4(q.data(), qd.data(), zero.data(), kSimSteps, kDt);
+      benchmark::DoNotOptimize(q.data());
+    });
+  });
+}
+#endif
+
 }  // namespace
 }  // namespace chaindyn::bench
 
@@ -429,6 +564,9 @@ int main(int argc, char** argv) {
       FillStates(r, seed++);
 #if CHAINDYN_BENCH_HAVE_DART
       r.dart = std::make_unique<DartPeer>(ToPeerModel(r.model));
+#endif
+#if CHAINDYN_BENCH_HAVE_MUJOCO
+      r.mj = std::make_unique<MujocoPeer>(ToPeerModel(r.model));
 #endif
     }
   } catch (const std::exception& e) {
@@ -459,10 +597,17 @@ int main(int argc, char** argv) {
 #if CHAINDYN_BENCH_HAVE_DART
   benchmark::AddCustomContext("dart", "DART 6.12 (libdart-dev)");
 #endif
+#if CHAINDYN_BENCH_HAVE_MUJOCO
+  benchmark::AddCustomContext("mujoco", "MuJoCo " + MujocoPeer::Version());
+#endif
+  benchmark::AddCustomContext("batch_isa", chaindyn::BatchIsaName(chaindyn::BestBatchIsa()));
 
   for (BenchRobot& r : robots) RegisterChaindyn(r);
 #if CHAINDYN_BENCH_HAVE_DART
   for (BenchRobot& r : robots) RegisterDart(r);
+#endif
+#if CHAINDYN_BENCH_HAVE_MUJOCO
+  for (BenchRobot& r : robots) RegisterMujoco(r);
 #endif
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -15,6 +15,7 @@ BUILD_PKGS=(
   libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libdart-dev libdart-utils-urdf-dev libdart-external-ikfast-dev
+  libmujoco-dev
   curl
   chromium
   locales
