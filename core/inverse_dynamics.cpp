@@ -15,9 +15,7 @@ namespace detail {
 int CheckLoads(const Model& model, const Loads& loads) {
   CheckFinite3("gravity", loads.gravity);
   CheckFinite6("f_tip", loads.f_tip);
-  const int tip = loads.tip_frame < 0 ? model.tip_frame : loads.tip_frame;
-  CheckFrameIndex("tip_frame", model, tip);
-  return tip;
+  return ResolveTipFrame(model, loads.tip_frame);
 }
 
 void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Vector3d& gravity,

@@ -47,7 +47,7 @@ const MatrixXd& MassMatrixNaive(const Model& model, Data& data, VecIn q) {
   for (int i = 0; i < n; ++i) {
     data.ei.setZero();
     data.ei[i] = 1;
-    detail::Rnea(model, data, q, data.zeros, data.ei, g0, f0, model.tip_frame < 0 ? 0 : model.tip_frame, nullptr);
+    detail::Rnea(model, data, q, data.zeros, data.ei, g0, f0, ResolveTipFrame(model, -1), nullptr);
     data.Mq.col(i) = data.tau;
   }
   return data.Mq;
