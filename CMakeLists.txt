@@ -31,6 +31,8 @@ endif()
 if(CHAINDYN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Code that must behave differently under the sanitizers (meshconv: no address-space cap) asks this.
+  add_compile_definitions(CHAINDYN_SANITIZE=1)
 endif()
 if(CHAINDYN_FUZZ)  # libFuzzer coverage in every part; the fuzzers themselves: fuzz/CMakeLists.txt
   add_compile_options(-fsanitize=fuzzer-no-link)

@@ -33,8 +33,15 @@ bool ConfineProcess(const Confinement& c) {
   CloseFrom(3);
   if (prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0) return false;
   prctl(PR_SET_PDEATHSIG, SIGKILL);
+#ifdef CHAINDYN_SANITIZE
+  // AddressSanitizer reserves terabytes of shadow address space at start-up, so any address-space
+  // cap makes its next mmap fail: sanitizer builds (a test configuration) run without one.
+  const bool as_ok = true;
+#else
+  const bool as_ok = Limit(RLIMIT_AS, c.max_memory_bytes, c.max_memory_bytes);
+#endif
   // CPU: SIGXCPU at the soft limit (its default action ends the process), SIGKILL a second later.
-  return Limit(RLIMIT_AS, c.max_memory_bytes, c.max_memory_bytes) &&
+  return as_ok &&
          Limit(RLIMIT_CPU, c.max_cpu_seconds, c.max_cpu_seconds + 1) &&
          Limit(RLIMIT_FSIZE, c.max_output_bytes, c.max_output_bytes) &&
          Limit(RLIMIT_NOFILE, c.max_open_files, c.max_open_files) && Limit(RLIMIT_CORE, 0, 0);
@@ -60,6 +67,13 @@ bool EnterSyscallFilter() {
                  SCMP_SYS(exit), SCMP_SYS(exit_group), SCMP_SYS(rt_sigreturn), SCMP_SYS(rt_sigprocmask),
                  SCMP_SYS(rt_sigaction), SCMP_SYS(getpid), SCMP_SYS(gettid), SCMP_SYS(tgkill)})
     allow(nr);
+#ifdef CHAINDYN_SANITIZE
+  // The sanitizer runtimes probe memory by writing it into a pipe and report through any fd:
+  // sanitizer builds (a test configuration) also allow pipes, close and reads/writes on any fd.
+  for (int nr : {SCMP_SYS(pipe), SCMP_SYS(pipe2), SCMP_SYS(close), SCMP_SYS(read), SCMP_SYS(write),
+                 SCMP_SYS(sched_yield), SCMP_SYS(sigaltstack)})
+    allow(nr);
+#endif
   if (rc == 0) rc = seccomp_load(ctx);
   seccomp_release(ctx);
   return rc == 0;

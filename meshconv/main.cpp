@@ -30,6 +30,13 @@
 #include "meshconv/format.hpp"
 #include "meshconv/import.hpp"
 
+#ifdef CHAINDYN_SANITIZE
+// LeakSanitizer's exit-time scan stops the process's threads with clone and ptrace, which the
+// system-call filter forbids: the converter's own leak check is off (the fuzz targets and the
+// in-process importer tests check the importer for leaks).
+extern "C" const char* __asan_default_options() { return "detect_leaks=0"; }
+#endif
+
 namespace {
 using namespace chaindyn::meshconv;
 

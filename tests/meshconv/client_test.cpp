@@ -132,12 +132,14 @@ TEST_F(Convert, LimitsAreRefusedWithTheirNumbers) {
   limits.max_input_bytes = 10;
   r = ConvertMesh(dir / "c.obj", dir / "c.cdm", limits);
   EXPECT_NE(r.reason.find("bytes, the limit is 10"), std::string::npos) << r.reason;
+#ifndef CHAINDYN_SANITIZE  // sanitizer builds have no address-space cap (meshconv/confine.cpp)
   // a memory cap below what assimp needs for the UR5 upper arm (its peak RSS is ~28 MiB): reported
   limits = {};
   limits.max_memory_bytes = 16ull << 20;
   r = ConvertMesh(kSource / "tests/data/realworld/ur_description/meshes/ur5/visual/upperarm.dae", dir / "u.cdm", limits);
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.reason.find("out of memory (the limit is 16 MiB)"), std::string::npos) << r.reason;
+#endif
 }
 
 // The real converter's limits, descriptors and system-call filter.
@@ -164,7 +166,9 @@ TEST_F(Convert, ConverterIsConfined) {
   close(out[0]);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
+#ifndef CHAINDYN_SANITIZE
   EXPECT_NE(text.find("as=" + std::to_string(300ull << 20) + " "), std::string::npos) << text;
+#endif
   EXPECT_NE(text.find("cpu=3 "), std::string::npos) << text;
   EXPECT_NE(text.find("fsize=" + std::to_string(7ull << 20) + " "), std::string::npos) << text;
   EXPECT_NE(text.find("fds=0,1,2,\n"), std::string::npos) << text;
