@@ -44,6 +44,14 @@ Vector6d StateFtip(ObjectReader& s, const Query& qr) {
   return qr.loads.f_tip;
 }
 
+// "method": `fast` (the default) or `naive` (the seed's n inverse-dynamics calls); true for naive.
+bool NaiveMethod(ObjectReader& top, const char* fast, const char* naive) {
+  const std::string m = top.String("method", std::string(fast));
+  if (m != fast && m != naive)
+    throw Invalid("/method", std::string("method must be \"") + fast + "\" or \"" + naive + "\", not \"" + m + "\"");
+  return m == naive;
+}
+
 int FrameOf(ObjectReader& s, const Query& qr, const char* key = "frame") {
   const Value* f = s.Get(key);
   if (!f) return qr.model->tip_frame;
@@ -135,6 +143,7 @@ void InverseDynamics(Call& call) {
 void MassMatrix(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
+  const bool naive = NaiveMethod(top, "crba", "newton_euler");
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   VectorXd q;
@@ -143,7 +152,7 @@ void MassMatrix(Call& call) {
       [&](ObjectReader& s, const std::string& at, Writer& w) {
         StateVector(s, "q", n, q);
         s.Finish();
-        const MatrixXd& M = chaindyn::MassMatrix(*qr.model, data, q);
+        const MatrixXd& M = naive ? MassMatrixNaive(*qr.model, data, q) : chaindyn::MassMatrix(*qr.model, data, q);
         RequireFinite(M, at, "the mass matrix");
         w.BeginObject(1);
         w.Key("mass_matrix");
@@ -156,6 +165,7 @@ void MassMatrix(Call& call) {
 void ForwardDynamics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, true);
+  const bool naive = NaiveMethod(top, "aba", "newton_euler");
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   if (qr.robot->robot->mass_matrix_singular)
@@ -172,7 +182,8 @@ void ForwardDynamics(Call& call) {
         Loads loads = qr.loads;
         loads.f_tip = StateFtip(s, qr);
         s.Finish();
-        const VectorXd& qdd = chaindyn::ForwardDynamics(*qr.model, data, q, qd, tau, loads);
+        const VectorXd& qdd = naive ? ForwardDynamicsNaive(*qr.model, data, q, qd, tau, loads)
+                                    : chaindyn::ForwardDynamics(*qr.model, data, q, qd, tau, loads);
         RequireFinite(qdd, at, "qdd");
         w.BeginObject(1);
         w.Key("qdd");
@@ -322,7 +333,9 @@ json InverseDynamicsOperation(const Limits&) {
 
 json MassMatrixOperation(const Limits&) {
   return {{"requestBody",
-           JsonRequestBody(QueryBody({{"robot", RobotField()}}, {{"q", JointVector("joint positions (rad | m)")}}, {"q"}))},
+           JsonRequestBody(QueryBody({{"robot", RobotField()},
+                                      {"method", {{"enum", {"crba", "newton_euler"}}, {"default", "crba"}}}},
+                                     {{"q", JointVector("joint positions (rad | m)")}}, {"q"}))},
           {"responses",
            {{"200", JsonOk(QueryAnswer(Obj({{"mass_matrix", Rows("M(q), n x n, row-major")}}, {"mass_matrix"})))}}}};
 }
@@ -330,7 +343,9 @@ json MassMatrixOperation(const Limits&) {
 json ForwardDynamicsOperation(const Limits&) {
   const json q = JointVector("joint positions (rad | m)"), qd = JointVector("joint velocities (rad/s | m/s)");
   const json tau = JointVector("joint torques/forces (N m | N)");
-  return {{"requestBody", JsonRequestBody(QueryBody(LoadFields(),
+  json top = LoadFields();
+  top["method"] = {{"enum", {"aba", "newton_euler"}}, {"default", "aba"}};
+  return {{"requestBody", JsonRequestBody(QueryBody(top,
                                                     {{"q", q}, {"qd", qd}, {"tau", tau}, {"f_tip", LoadFields()["f_tip"]}},
                                                     {"q", "qd", "tau"}))},
           {"responses",
