@@ -142,6 +142,12 @@ std::vector<Setting> Table() {
       NumberRow<&L::max_result_bytes, std::uint64_t{0}>(
           "max-result-bytes", "BYTES",
           "bound of the result store; a simulation that would exceed it gets 507, live results are never evicted (0 = none)"),
+      NumberRow<&L::max_jobs, 1>("max-jobs", "N", "simulation jobs (\"async\": true) run at once; more wait in a queue"),
+      NumberRow<&L::max_queued_jobs, std::size_t{0}>("max-queued-jobs", "N",
+                                                      "jobs waiting for a worker; a job past that gets 429"),
+      NumberRow<&L::job_lease_s, 0.1>(
+          "job-lease", "SECONDS",
+          "a queued or running job whose record was not refreshed this long (its server died) reads failed"),
   };
   t.insert(t.end(), limits.begin(), limits.end());
   return t;

@@ -33,6 +33,9 @@ struct Limits {
   std::size_t result_cache = 16;               // simulation results kept in memory (LRU)
   std::int64_t result_ttl_s = 86400;           // a result is kept this long (0 = forever)
   std::uint64_t max_result_bytes = 2ull << 30; // bound of the result store (0 = none)
+  int max_jobs = 2;                            // simulation jobs ("async": true) run at once
+  std::size_t max_queued_jobs = 64;            // jobs waiting beyond them (429 above)
+  double job_lease_s = 10;                     // a job without heartbeat this long is failed
 };
 
 struct Options {

@@ -181,6 +181,9 @@ Service::Service(Options options)
   store.ttl_s = options_.limits.result_ttl_s;
   store.max_bytes = options_.limits.max_result_bytes;
   store.memory_cache = options_.limits.result_cache;
+  store.max_jobs = options_.limits.max_jobs;
+  store.max_queued_jobs = options_.limits.max_queued_jobs;
+  store.job_lease_s = options_.limits.job_lease_s;
   store_ = std::make_unique<ResultStore>(options_.data_dir, std::move(store));
   if (options_.access_log == "off") {
     log_enabled_ = false;
@@ -191,6 +194,7 @@ Service::Service(Options options)
 }
 
 Service::~Service() {
+  store_.reset();  // joins the simulation jobs, which use the robots and the metrics
   if (log_fd_ > 2) ::close(log_fd_);
 }
 

@@ -58,9 +58,17 @@ ResultStore::ResultStore(fs::path data_dir, StoreOptions options)
       return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch())
           .count();
     };
+  JobOptions jo;
+  jo.max_jobs = options_.max_jobs;
+  jo.max_queued = options_.max_queued_jobs;
+  jo.lease_s = options_.job_lease_s;
+  jo.ttl_s = options_.ttl_s;
+  jo.now = options_.now;
+  jobs_ = std::make_unique<JobQueue>(data_dir.empty() ? fs::path() : data_dir / "jobs", std::move(jo));
 }
 
 ResultStore::~ResultStore() {
+  jobs_.reset();  // cancels and joins the jobs, which save into this store
   {
     std::lock_guard lock(sweeper_mutex_);
     stopping_ = true;
@@ -129,6 +137,8 @@ bool ResultStore::RemoveFolder(const std::string& id) {
 
 void ResultStore::Save(StoredSimulation& s) {
   s.created = Now();
+  s.created_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                     std::chrono::system_clock::now().time_since_epoch()).count();
   s.expires = options_.ttl_s > 0 ? s.created + options_.ttl_s : 0;
   nlohmann::json meta = {{"id", s.id},
                          {"robot", s.robot},
@@ -150,6 +160,7 @@ void ResultStore::Save(StoredSimulation& s) {
                          {"camera", s.camera_json},
                          {"frame_count", s.frame_count},
                          {"created", s.created},
+                         {"created_ns", s.created_ns},
                          {"expires", s.expires}};
   std::string meta_text;
   std::string bin;
@@ -175,7 +186,7 @@ void ResultStore::Save(StoredSimulation& s) {
   auto reserve = [&] {
     std::lock_guard lock(mutex_);
     if (options_.max_bytes != 0 && bytes_ + need > options_.max_bytes) return false;
-    Remember(s.id, Entry{s.expires, need, ++seq_, {}});
+    Remember(s.id, Entry{s.expires, need, ++seq_, {}, s.robot, s.steps, s.created, s.created_ns});
     return true;
   };
   if (!reserve()) {
@@ -280,6 +291,7 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
     if (m.contains("created")) {
       s->created = m.at("created").get<std::int64_t>();
       s->expires = m.at("expires").get<std::int64_t>();
+      s->created_ns = m.value("created_ns", s->created * std::int64_t{1000000000});
     } else {  // written before results had an expiry: kept for a TTL from when it was written
       s->created = UnixSeconds(MTime(dir_ / id / "meta.json"));
       s->expires = options_.ttl_s > 0 ? s->created + options_.ttl_s : 0;
@@ -309,7 +321,9 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
     take(mat->data(), static_cast<std::size_t>(rows) * n);
   }
   std::lock_guard lock(mutex_);
-  if (!index_.count(id)) Remember(id, Entry{s->expires, meta_text.size() + bin.size(), ++seq_, {}});
+  if (!index_.count(id))
+    Remember(id, Entry{s->expires, meta_text.size() + bin.size(), ++seq_, {}, s->robot, s->steps, s->created,
+                       s->created_ns});
   cache_.push_front(s);
   while (cache_.size() > options_.memory_cache) cache_.pop_back();
   f = Found::kYes;
@@ -380,9 +394,14 @@ std::size_t ResultStore::Sweep() {
     Entry e;
     try {
       const auto m = nlohmann::json::parse(meta_text);
+      const std::int64_t written = UnixSeconds(MTime(it->path() / "meta.json"));
       e.expires = m.contains("expires") ? m.at("expires").get<std::int64_t>()
-                  : options_.ttl_s > 0  ? UnixSeconds(MTime(it->path() / "meta.json")) + options_.ttl_s
+                  : options_.ttl_s > 0  ? written + options_.ttl_s
                                         : 0;
+      e.robot = m.value("robot", std::string());
+      e.steps = m.value("steps", 0);
+      e.created = m.value("created", written);
+      e.created_ns = m.value("created_ns", e.created * std::int64_t{1000000000});
     } catch (const std::exception&) {
       continue;  // not ours to judge: Load refuses it, an operator may look at it
     }
@@ -406,7 +425,11 @@ std::size_t ResultStore::Sweep() {
     present[s.id] = true;
     auto it = index_.find(s.id);
     if (it == index_.end()) {
-      if (!s.known) Remember(s.id, Entry{s.entry.expires, s.entry.bytes, ++seq_, s.entry.frames_mtime});
+      if (!s.known) {
+        Entry e = s.entry;
+        e.seq = ++seq_;
+        Remember(s.id, e);
+      }
     } else {
       bytes_ = bytes_ - it->second.bytes + s.entry.bytes;
       it->second.bytes = s.entry.bytes;
@@ -433,6 +456,36 @@ std::string Rfc3339(std::int64_t unix_seconds) {
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;
+}
+
+bool ResultStore::Delete(const std::string& id) {
+  if (!ValidId(id)) return false;
+  bool had = false;
+  {
+    std::lock_guard lock(mutex_);
+    had = index_.count(id) > 0 || memory_.count(id) > 0;
+    Forget(id);
+  }
+  if (enabled()) had = RemoveFolder(id) || had;
+  return had;
+}
+
+std::vector<ResultStore::Listed> ResultStore::List() {
+  std::map<std::string, Listed> all;
+  for (const JobInfo& j : jobs_->List())
+    all[j.id] = Listed{j.id, j.robot, j.status, j.created, j.expires, j.created_ns, j.steps, j.progress};
+  const std::int64_t now = Now();
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, e] : index_)
+      if (!Expired(e.expires, now)) all[id] = Listed{id, e.robot, "done", e.created, e.expires, e.created_ns, e.steps, 1.0};
+  }
+  std::vector<Listed> out;
+  for (auto& [id, l] : all) out.push_back(std::move(l));
+  std::sort(out.begin(), out.end(), [](const Listed& a, const Listed& b) {
+    return a.created_ns != b.created_ns ? a.created_ns > b.created_ns : a.id > b.id;
+  });
+  return out;
 }
 
 fs::path ResultStore::FramePath(const std::string& id, int k) const {

@@ -36,6 +36,7 @@
 #include <thread>
 #include <vector>
 
+#include "api/jobs.hpp"
 #include "api/limits.hpp"
 #include "core/types.hpp"
 
@@ -64,6 +65,7 @@ struct StoredSimulation {
   // retention, Unix seconds (set by ResultStore::Save); expires == 0: kept forever
   std::int64_t created = 0;
   std::int64_t expires = 0;
+  std::int64_t created_ns = 0;       // for newest-first listing (set by Save)
   // trajectory: rows = records
   std::vector<double> t, energy;
   MatrixXd q, qd, qdd, tau;
@@ -74,6 +76,9 @@ struct StoreOptions {
   std::int64_t ttl_s = Limits{}.result_ttl_s;            // --result-ttl: seconds a result is kept (0 = forever)
   std::uint64_t max_bytes = Limits{}.max_result_bytes;   // --max-result-bytes: bound of the whole store (0 = none)
   std::size_t memory_cache = Limits{}.result_cache;      // --result-cache: results of the data dir kept parsed (LRU)
+  int max_jobs = Limits{}.max_jobs;                      // --max-jobs: simulation job workers
+  std::size_t max_queued_jobs = Limits{}.max_queued_jobs; // --max-queued-jobs: jobs waiting beyond them
+  double job_lease_s = Limits{}.job_lease_s;             // --job-lease: a job without heartbeat this long failed
   // The clock (Unix seconds); tests replace it.
   std::function<std::int64_t()> now;
 };
@@ -123,6 +128,22 @@ class ResultStore {
   };
   Usage usage() const;
 
+  // Deletes a result (and its frames); false if there was none.
+  bool Delete(const std::string& id);
+
+  // One line of GET /simulations: a stored result (status "done") or a job.
+  struct Listed {
+    std::string id, robot, status;
+    std::int64_t created = 0, expires = 0, created_ns = 0;
+    int steps = 0;
+    double progress = 0;
+  };
+  // Results and jobs, newest first.
+  std::vector<Listed> List();
+
+  // The simulation jobs (async runs), saving into this store.
+  JobQueue& jobs() { return *jobs_; }
+
   std::filesystem::path FramePath(const std::string& id, int k) const;
   bool ReadFrame(const std::string& id, int k, std::string& png) const;
   // Caches a rendered frame (skipped while the store is at its bound). Throws on I/O errors.
@@ -134,6 +155,9 @@ class ResultStore {
     std::uint64_t bytes = 0;
     std::uint64_t seq = 0;                         // when it was added (see Sweep)
     std::filesystem::file_time_type frames_mtime;  // frames/ as last counted
+    std::string robot;                             // for the listing
+    int steps = 0;
+    std::int64_t created = 0, created_ns = 0;
   };
   std::int64_t Now() const;
   bool Expired(std::int64_t expires, std::int64_t now) const { return expires != 0 && now >= expires; }
@@ -156,6 +180,7 @@ class ResultStore {
   std::condition_variable sweeper_cv_;
   bool stopping_ = false;
   std::thread sweeper_;
+  std::unique_ptr<JobQueue> jobs_;  // last: destroyed (workers joined) before what they use
 };
 
 }  // namespace chaindyn::api

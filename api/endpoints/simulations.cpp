@@ -6,6 +6,7 @@
 // Simulate / SimulateControl) -> ToStored + StoreSimulation (the ResultStore) -> WriteSimulation
 // (200 with a Location header). The torque source is one piece: TorqueSource, ReadTorques,
 // RunWithTorques.
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -78,11 +79,38 @@ struct TorqueTable {
   }
 };
 
+// The arrays of a result, as ?fields= names them.
+const std::vector<std::string>& ArrayFields() {
+  static const std::vector<std::string> names = {"t", "q", "qd", "qdd", "tau", "energy"};
+  return names;
+}
+
+void WriteArray(Writer& w, const StoredSimulation& s, const std::string& name) {
+  w.Key(name);
+  if (name == "t") w.Numbers(s.t.data(), s.t.size());
+  else if (name == "energy") w.Numbers(s.energy.data(), s.energy.size());
+  else if (name == "q") w.Rows(s.q);
+  else if (name == "qd") w.Rows(s.qd);
+  else if (name == "qdd") w.Rows(s.qdd);
+  else w.Rows(s.tau);
+}
+
+// GET /simulations/{id}?fields=t,q: id, url, status and only the arrays named.
+void WriteFields(Writer& w, const StoredSimulation& s, const std::vector<std::string>& fields) {
+  w.BeginObject();
+  w.Member("id", s.id);
+  w.Member("url", "/simulations/" + s.id);
+  w.Member("status", std::string("done"));
+  for (const auto& f : fields) WriteArray(w, s, f);
+  w.End();
+}
+
 void WriteSimulation(Writer& w, const StoredSimulation& s) {
   const std::string base = "/simulations/" + s.id;
   w.BeginObject();
   w.Member("id", s.id);
   w.Member("url", base);
+  w.Member("status", std::string("done"));
   w.Member("robot", s.robot);
   w.Key("joints");
   w.BeginArray(s.joints.size());
@@ -106,15 +134,7 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
   w.BeginArray(s.warnings.size());
   for (const auto& x : s.warnings) w.String(x);
   w.End();
-  w.Key("t");
-  w.Numbers(s.t.data(), s.t.size());
-  for (auto [name, m] : {std::pair{"q", &s.q}, std::pair{"qd", &s.qd}, std::pair{"qdd", &s.qdd},
-                         std::pair{"tau", &s.tau}}) {
-    w.Key(name);
-    w.Rows(*m);
-  }
-  w.Key("energy");
-  w.Numbers(s.energy.data(), s.energy.size());
+  for (const auto& name : ArrayFields()) WriteArray(w, s, name);
   w.Member("plot_url", base + "/plot.svg");
   w.Member("view_url", base + "/view");
   // Frames are listed when rendering was requested (any simulation's frames can be fetched).
@@ -254,22 +274,23 @@ TorqueSource ReadTorques(const Value* tv, const VectorXd& q0) {
   return src;
 }
 
-// Integrates with the torque source; `check` runs at every torque evaluation.
+// Integrates with the torque source; `check(t)` runs at every torque evaluation (t in s).
 SimulationResult RunWithTorques(TorqueSource& src, const Model& model, Data& data, const VectorXd& q0,
-                                const VectorXd& qd0, const SimulationOptions& opt, const std::function<void()>& check) {
+                                const VectorXd& qd0, const SimulationOptions& opt,
+                                const std::function<void(double)>& check) {
   if (src.mode == TorqueSource::kController) {
     src.control.simulation = opt;
     ControlResult cr = SimulateControl(
         model, data, q0, qd0,
         [&](double t, Eigen::Ref<VectorXd> qd_, Eigen::Ref<VectorXd> qdd_, Eigen::Ref<VectorXd> qddd_) {
-          check();
+          check(t);
           src.reference->Evaluate(t, qd_, qdd_, qddd_);
         },
         src.control);
     return std::move(cr.simulation);
   }
   TorqueFunction fn = [&](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
-    check();
+    check(t);
     if (src.mode == TorqueSource::kTable) src.table.Eval(t, tau);
     else tau = src.constant;
   };
@@ -284,6 +305,7 @@ struct SimulateRequest {
   std::string integrator;  // as given: "euler", "semi_implicit_euler" or "rk4"
   TorqueSource torques;
   RenderRequest render;
+  bool async = false;  // run as a job: 202 now, GET /simulations/{id} follows it
 };
 
 // "steps" or "duration" (exactly one) into opt.steps, within --max-steps-dof.
@@ -346,6 +368,7 @@ SimulateRequest ReadSimulateRequest(Call& call) {
   rq.torques = ReadTorques(top.Get("torques"), rq.q0);
   if (const Value* rv = top.Get("render")) rq.render = ReadRender(*rv, limits, "/render");
   if (rq.render.enabled) CheckVisuals(limits, *qr.robot->robot, "/robot");
+  rq.async = top.Bool("async", false);
   top.Finish();
 
   const double duration = opt.steps * opt.dt;
@@ -357,33 +380,34 @@ SimulateRequest ReadSimulateRequest(Call& call) {
   return rq;
 }
 
-// Runs the simulation, with the compute deadline checked every 1024 torque evaluations.
-SimulationResult RunSimulation(Call& call, SimulateRequest& rq) {
+// Runs the simulation; `check(t)` runs every 1024 torque evaluations (deadline, progress, cancel).
+SimulationResult RunSimulation(Service& service, SimulateRequest& rq, const std::function<void(double)>& check) {
   Data& data = ThreadData(*rq.query.robot);
   std::uint64_t calls = 0;
-  const std::function<void()> check = [&]() {
-    if ((++calls & 1023) == 0) call.CheckDeadline();
+  const std::function<void(double)> every = [&](double t) {
+    if ((++calls & 1023) == 0) check(t);
   };
   SimulationResult res;
   try {
-    res = RunWithTorques(rq.torques, *rq.query.model, data, rq.q0, rq.qd0, rq.options, check);
+    res = RunWithTorques(rq.torques, *rq.query.model, data, rq.q0, rq.qd0, rq.options, every);
   } catch (const chaindyn::InvalidArgument& e) {
     std::string a = e.argument();
     if (a == "q") a = "q0";
     else if (a == "qd") a = "qd0";
     throw Invalid("/" + PointerToken(a), e.what());
   }
-  call.service.metrics().simulations.fetch_add(1, std::memory_order_relaxed);
-  call.service.metrics().simulation_steps.fetch_add(static_cast<std::uint64_t>(rq.options.steps),
-                                                    std::memory_order_relaxed);
+  service.metrics().simulations.fetch_add(1, std::memory_order_relaxed);
+  service.metrics().simulation_steps.fetch_add(static_cast<std::uint64_t>(rq.options.steps),
+                                               std::memory_order_relaxed);
   return res;
 }
 
 // The result as stored: the request's robot and options, the trajectory, the frames' fps.
-StoredSimulation ToStored(const SimulateRequest& rq, SimulationResult res, const Limits& limits) {
+StoredSimulation ToStored(const SimulateRequest& rq, SimulationResult res, const Limits& limits,
+                          std::string id) {
   const Query& qr = rq.query;
   StoredSimulation s;
-  s.id = RandomHex(16);
+  s.id = std::move(id);
   s.robot = qr.robot->name;
   s.urdf = qr.robot->robot->urdf;
   s.urdf_path = qr.robot->urdf_path.string();
@@ -436,9 +460,49 @@ std::size_t SimulationReserve(const StoredSimulation& s) {
   return 64 * 1024 + s.t.size() * (4 * static_cast<std::size_t>(s.q.cols()) + 2) * 22;
 }
 
+// "async": true: the run as a job on the store's worker pool; 202 with its URL (429 when
+// the queue is full). The job has no compute deadline (its size is bounded by --max-steps-dof).
+void SubmitSimulation(Call& call, SimulateRequest rq) {
+  JobInfo info;
+  info.id = RandomHex(16);
+  info.robot = rq.query.robot->name;
+  info.steps = rq.options.steps;
+  const std::string id = info.id, url = "/simulations/" + id;
+  Service& service = call.service;
+  auto shared = std::make_shared<SimulateRequest>(std::move(rq));
+  const double t_end = shared->options.steps * shared->options.dt;
+  const bool queued = service.store().jobs().Submit(info, [&service, shared, id, t_end](JobControl& control) {
+    SimulationResult res = RunSimulation(service, *shared, [&](double t) {
+      if (control.cancelled) throw JobCancelled();
+      if (t_end > 0) control.progress = std::clamp(t / t_end, 0.0, 1.0);
+    });
+    StoredSimulation s = ToStored(*shared, std::move(res), service.limits(), id);
+    service.store().Save(s);
+    if (control.cancelled) service.store().Delete(id);  // DELETE while it was being saved
+  });
+  if (!queued) {
+    const JobOptions& jo = service.store().jobs().options();
+    ApiError busy(429, "too-many-jobs", "too many simulation jobs",
+                  std::to_string(jo.max_jobs) + " jobs are running and " + std::to_string(jo.max_queued) +
+                      " are waiting (--max-jobs, --max-queued-jobs): retry later");
+    busy.retry_after_s = 1;
+    throw busy;
+  }
+  Writer w = call.MakeWriter();
+  w.BeginObject();
+  w.Member("id", id);
+  w.Member("url", url);
+  w.Member("status", std::string("queued"));
+  w.End();
+  call.res.set_header("Location", url);
+  call.Reply(w, 202);
+}
+
 void Simulate(Call& call) {
   SimulateRequest rq = ReadSimulateRequest(call);
-  StoredSimulation s = ToStored(rq, RunSimulation(call, rq), call.service.limits());
+  if (rq.async) return SubmitSimulation(call, std::move(rq));
+  const auto deadline = [&call](double) { call.CheckDeadline(); };
+  StoredSimulation s = ToStored(rq, RunSimulation(call.service, rq, deadline), call.service.limits(), RandomHex(16));
   StoreSimulation(call, s);
   Writer w = call.MakeWriter(SimulationReserve(s));
   WriteSimulation(w, s);
@@ -447,11 +511,99 @@ void Simulate(Call& call) {
 }
 
 // --------------------------------------------------------- GET /simulations/{id}... ----
+// ?fields=t,q: the array names, each once, in the order given.
+std::vector<std::string> ReadFields(const std::string& text) {
+  std::vector<std::string> out;
+  for (std::size_t start = 0; start <= text.size();) {
+    const std::size_t end = std::min(text.find(',', start), text.size());
+    const std::string f = text.substr(start, end - start);
+    const auto& known = ArrayFields();
+    if (std::find(known.begin(), known.end(), f) == known.end())
+      throw Invalid("", "?fields= lists arrays of the result (t, q, qd, qdd, tau, energy), comma-separated; \"" + f +
+                            "\" is none of them");
+    if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
+    start = end + 1;
+  }
+  return out;
+}
+
+void WriteJob(Writer& w, const JobInfo& j) {
+  w.BeginObject();
+  w.Member("id", j.id);
+  w.Member("url", "/simulations/" + j.id);
+  w.Member("robot", j.robot);
+  w.Member("status", j.status);
+  w.Member("progress", j.progress);
+  w.MemberInt("steps", j.steps);
+  w.Member("created_at", Rfc3339(j.created));
+  w.Key("expires_at");
+  if (j.expires != 0) w.String(Rfc3339(j.expires));
+  else w.Null();
+  if (!j.reason.empty()) w.Member("reason", j.reason);
+  w.End();
+}
+
+// A job first (its record is removed only after its result is saved), then the result.
 void GetSimulation(Call& call) {
+  const std::string& id = call.params.at(0);
+  const std::vector<std::string> fields =
+      call.req.has_param("fields") ? ReadFields(call.req.get_param_value("fields")) : std::vector<std::string>{};
+  if (ResultStore::ValidId(id))
+    if (std::optional<JobInfo> job = call.service.store().jobs().Find(id)) {
+      Writer w = call.MakeWriter();
+      WriteJob(w, *job);
+      return call.Reply(w);
+    }
   SimulationPtr s = LoadSimulation(call);
   Writer w = call.MakeWriter(SimulationReserve(*s));
-  WriteSimulation(w, *s);
+  if (call.req.has_param("fields")) WriteFields(w, *s, fields);
+  else WriteSimulation(w, *s);
   call.Reply(w);
+}
+
+// GET /simulations?limit=&after=: results and jobs, newest first.
+void ListSimulations(Call& call) {
+  long long limit = 100;
+  if (call.req.has_param("limit")) {
+    const std::string v = call.req.get_param_value("limit");
+    if (v.empty() || v.size() > 4 || v.find_first_not_of("0123456789") != std::string::npos ||
+        (limit = std::stoll(v)) < 1 || limit > 1000)
+      throw Invalid("", "?limit= is an integer in 1..1000 (default 100), not \"" + v + "\"");
+  }
+  const std::vector<ResultStore::Listed> all = call.service.store().List();
+  std::size_t start = 0;
+  if (call.req.has_param("after")) {
+    const std::string after = call.req.get_param_value("after");
+    auto it = std::find_if(all.begin(), all.end(), [&](const auto& l) { return l.id == after; });
+    if (it == all.end())
+      throw Invalid("", "?after= names the id of the last simulation of the previous page; " + after +
+                            " is not listed (deleted or expired since)");
+    start = static_cast<std::size_t>(it - all.begin()) + 1;
+  }
+  const std::size_t end = std::min(all.size(), start + static_cast<std::size_t>(limit));
+  Writer w = call.MakeWriter(256 * (end - start) + 128);
+  w.BeginObject();
+  w.Key("simulations");
+  w.BeginArray(end - start);
+  for (std::size_t i = start; i < end; ++i) {
+    const auto& l = all[i];
+    WriteJob(w, JobInfo{l.id, l.robot, l.status, "", l.progress, l.steps, l.created, l.expires, l.created_ns});
+  }
+  w.End();
+  w.Key("next");
+  if (end < all.size()) w.String("/simulations?limit=" + std::to_string(limit) + "&after=" + all[end - 1].id);
+  else w.Null();
+  w.End();
+  call.Reply(w);
+}
+
+// DELETE /simulations/{id}: cancels the job and deletes the result; 204, then 404.
+void DeleteSimulation(Call& call) {
+  const std::string& id = call.params.at(0);
+  const bool job = ResultStore::ValidId(id) && call.service.store().jobs().Remove(id);
+  const bool result = call.service.store().Delete(id);
+  if (!job && !result) throw NotFound("no simulation " + id + " (GET /simulations lists them)");
+  call.res.status = 204;
 }
 
 void GetFrame(Call& call) {
@@ -530,8 +682,32 @@ json SimulateOperation(const Limits& l) {
   sim["joint_friction"] = {{"type", "boolean"}, {"default", true}};
   sim["torques"] = Ref("Torques");
   sim["render"] = Ref("RenderRequest");
+  sim["async"] = {{"type", "boolean"},
+                  {"default", false},
+                  {"description", "run as a job: 202 with Location /simulations/{id}, follow it with GET"}};
   return {{"requestBody", JsonRequestBody(Obj(sim, {"robot", "q0", "dt"}))},
-          {"responses", {{"200", JsonOk(Ref("Simulation"))}}}};
+          {"responses",
+           {{"200", JsonOk(Ref("Simulation"))},
+            {"202", {{"description", "queued as a job"},
+                     {"content", {{"application/json", {{"schema", Ref("SimulationJob")}}}}}}}}}};
+}
+
+json QueryParameter(const char* name, const char* description, json schema) {
+  return {{"name", name}, {"in", "query"}, {"required", false}, {"description", description}, {"schema", schema}};
+}
+
+json ListOperation(const Limits&) {
+  return {{"parameters",
+           {QueryParameter("limit", "page size", {{"type", "integer"}, {"minimum", 1}, {"maximum", 1000}, {"default", 100}}),
+            QueryParameter("after", "id of the last entry of the previous page", {{"type", "string"}})}},
+          {"responses", {{"200", JsonOk(Ref("SimulationList"))}}}};
+}
+
+json GetOperation(const Limits&) {
+  return {{"parameters",
+           {QueryParameter("fields", "comma-separated arrays to return only (t, q, qd, qdd, tau, energy)",
+                           {{"type", "string"}})}},
+          {"responses", {{"200", JsonOk({{"oneOf", {Ref("Simulation"), Ref("SimulationJob")}}})}}}};
 }
 
 const std::vector<Route>& SimulationRoutes() {
@@ -541,8 +717,13 @@ const std::vector<Route>& SimulationRoutes() {
        "'{\"robot\":\"ur5\",\"q0\":[0,0,0,0,0,0],\"qd0\":[0,0,0,0,0,0],\"dt\":0.001,\"duration\":1,"
        "\"integrator\":\"rk4\",\"render\":{\"fps\":30}}'",
        SimulateOperation},
-      {"GET", "/simulations/{id}", GetSimulation, "a stored simulation result", "curl BASE/simulations/ID",
-       [](const Limits&) -> json { return {{"responses", {{"200", JsonOk(Ref("Simulation"))}}}}; }},
+      {"GET", "/simulations", ListSimulations, "stored results and jobs, newest first",
+       "curl 'BASE/simulations?limit=20'", ListOperation},
+      {"GET", "/simulations/{id}", GetSimulation, "a stored simulation result, or the state of its job",
+       "curl 'BASE/simulations/ID?fields=t,q'", GetOperation},
+      {"DELETE", "/simulations/{id}", DeleteSimulation, "cancel a simulation job or delete a result",
+       "curl -X DELETE BASE/simulations/ID",
+       [](const Limits&) -> json { return {{"responses", {{"204", {{"description", "deleted"}}}}}}; }},
       {"GET", "/simulations/{id}/frames/{k}.png", GetFrame, "frame k of a simulation (PNG)",
        "curl BASE/simulations/ID/frames/0.png -o frame0.png",
        [](const Limits&) -> json { return {{"responses", {{"200", MediaOk("PNG image", "image/png")}}}}; }},
@@ -599,6 +780,20 @@ void SimulationSchemas(json& schemas, const Limits&) {
                                   {"height", {{"type", "integer"}, {"default", 480}}},
                                   {"camera", Ref("Camera")}});
   schemas["Simulation"] = SimulationSchema();
+  const json job = Obj({{"id", {{"type", "string"}}},
+                        {"url", {{"type", "string"}}},
+                        {"robot", {{"type", "string"}}},
+                        {"status", {{"enum", {"queued", "running", "done", "failed", "cancelled"}}}},
+                        {"progress", {{"type", "number"}, {"minimum", 0}, {"maximum", 1}}},
+                        {"steps", {{"type", "integer"}}},
+                        {"created_at", {{"type", "string"}, {"format", "date-time"}}},
+                        {"expires_at", {{"type", {"string", "null"}}, {"format", "date-time"}}},
+                        {"reason", {{"type", "string"}, {"description", "failed / cancelled: why"}}}},
+                       {"id", "url", "status"});
+  schemas["SimulationJob"] = job;
+  schemas["SimulationList"] = Obj({{"simulations", {{"type", "array"}, {"items", job}}},
+                                   {"next", {{"type", {"string", "null"}}, {"description", "URL of the next page"}}}},
+                                  {"simulations", "next"});
 }
 
 }  // namespace
