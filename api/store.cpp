@@ -44,10 +44,49 @@ fs::file_time_type MTime(const fs::path& p) {
   return ec ? fs::file_time_type::min() : t;
 }
 
+nlohmann::json WarningsJson(const std::vector<SimWarning>& ws) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& w : ws) a.push_back({{"kind", w.kind}, {"detail", w.detail}});
+  return a;
+}
+
+nlohmann::json EventsJson(const std::vector<SimEvent>& es) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& e : es) a.push_back({e.step, e.t, e.joint, e.kind});
+  return a;
+}
+
+nlohmann::json BalanceJson(const EnergyBalance& b) {
+  return {b.start, b.end, b.work_applied, b.work_tip, b.loss_friction, b.loss_impacts, b.mismatch, b.scale};
+}
+
+// The fields of meta.json that describe the run (limits, warnings, events, energy account);
+// results written before joint limits have string warnings and no events (and ran "ignore").
+void ReadRunFields(const nlohmann::json& m, StoredSimulation& s) {
+  for (const auto& w : m.at("warnings")) {
+    if (w.is_string()) s.warnings.push_back({"robot", w.get<std::string>()});
+    else s.warnings.push_back({w.at("kind").get<std::string>(), w.at("detail").get<std::string>()});
+  }
+  if (!m.contains("events")) return;
+  for (const auto& e : m.at("events"))
+    s.events.push_back({e.at(0).get<int>(), e.at(1).get<double>(), e.at(2).get<int>(), e.at(3).get<std::string>()});
+  s.joint_limits = m.at("joint_limits").get<std::string>();
+  s.restitution = m.at("restitution").get<double>();
+  s.dynamics = m.at("dynamics").get<std::string>();
+  s.status = m.at("status").get<std::string>();
+  const auto& b = m.at("energy_balance");
+  EnergyBalance& e = s.energy_balance;
+  for (auto [k, p] : {std::pair{0, &e.start}, {1, &e.end}, {2, &e.work_applied}, {3, &e.work_tip},
+                      {4, &e.loss_friction}, {5, &e.loss_impacts}, {6, &e.mismatch}, {7, &e.scale}})
+    *p = b.at(k).get<double>();
+  s.controlled = m.at("controlled").get<bool>();
+}
+
 // The bytes a result takes in memory (memory mode), roughly: its arrays and texts.
 std::uint64_t MemoryBytes(const StoredSimulation& s) {
   return sizeof(StoredSimulation) + s.urdf.size() + (s.t.size() + s.energy.size()) * 8 +
-         static_cast<std::uint64_t>(s.q.size() + s.qd.size() + s.qdd.size() + s.tau.size()) * 8;
+         static_cast<std::uint64_t>(s.q.size() + s.qd.size() + s.qdd.size() + s.tau.size() + s.q_ref.size() +
+                                    s.qd_ref.size() + s.error.size()) * 8;
 }
 }  // namespace
 
@@ -152,7 +191,14 @@ void ResultStore::Save(StoredSimulation& s) {
                          {"ok", s.ok},
                          {"failed_step", s.failed_step},
                          {"message", s.message},
-                         {"warnings", s.warnings},
+                         {"warnings", WarningsJson(s.warnings)},
+                         {"events", EventsJson(s.events)},
+                         {"joint_limits", s.joint_limits},
+                         {"restitution", s.restitution},
+                         {"dynamics", s.dynamics},
+                         {"status", s.status},
+                         {"energy_balance", BalanceJson(s.energy_balance)},
+                         {"controlled", s.controlled},
                          {"render", s.render},
                          {"fps", s.fps},
                          {"width", s.width},
@@ -169,13 +215,15 @@ void ResultStore::Save(StoredSimulation& s) {
     meta_text = meta.dump();
     const auto rows = static_cast<std::uint32_t>(s.t.size());
     const auto n = static_cast<std::uint32_t>(s.q.cols());
-    bin.reserve(16 + (2 + 4 * static_cast<std::size_t>(n)) * rows * 8);
+    bin.reserve(16 + (2 + 7 * static_cast<std::size_t>(n)) * rows * 8);
     bin.append(kMagic, 8);
     bin.append(reinterpret_cast<const char*>(&rows), 4);
     bin.append(reinterpret_cast<const char*>(&n), 4);
     Put(bin, s.t.data(), rows);
     Put(bin, s.energy.data(), rows);
     for (const MatrixXd* m : {&s.q, &s.qd, &s.qdd, &s.tau}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
+    if (s.controlled)
+      for (const MatrixXd* m : {&s.q_ref, &s.qd_ref, &s.error}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
     need = bin.size() + meta_text.size();
   } else {
     need = MemoryBytes(s);
@@ -281,7 +329,7 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
     s->ok = m.at("ok").get<bool>();
     s->failed_step = m.at("failed_step").get<int>();
     s->message = m.at("message").get<std::string>();
-    s->warnings = m.at("warnings").get<std::vector<std::string>>();
+    ReadRunFields(m, *s);
     s->render = m.at("render").get<bool>();
     s->fps = m.at("fps").get<double>();
     s->width = m.at("width").get<int>();
@@ -304,7 +352,7 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
   std::uint32_t rows, n;
   std::memcpy(&rows, bin.data() + 8, 4);
   std::memcpy(&n, bin.data() + 12, 4);
-  const std::size_t expect = 16 + (2 + 4 * static_cast<std::size_t>(n)) * rows * 8;
+  const std::size_t expect = 16 + (2 + (s->controlled ? 7 : 4) * static_cast<std::size_t>(n)) * rows * 8;
   if (bin.size() != expect) return nullptr;
   if (expired(s->expires)) return nullptr;
   const char* p = bin.data() + 16;
@@ -316,7 +364,8 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
   s->energy.resize(rows);
   take(s->t.data(), rows);
   take(s->energy.data(), rows);
-  for (MatrixXd* mat : {&s->q, &s->qd, &s->qdd, &s->tau}) {
+  for (MatrixXd* mat : {&s->q, &s->qd, &s->qdd, &s->tau, &s->q_ref, &s->qd_ref, &s->error}) {
+    if (!s->controlled && (mat == &s->q_ref || mat == &s->qd_ref || mat == &s->error)) break;
     mat->resize(rows, n);
     take(mat->data(), static_cast<std::size_t>(rows) * n);
   }

@@ -1,7 +1,8 @@
 // chaindyn/api/store.hpp — simulation results, kept until their documented expiry.
 //
 // Layout: <data>/simulations/<id>/meta.json      (robot, options, status, created, expires)
-//                                 trajectory.bin (t, energy, q, qd, qdd, tau as doubles)
+//                                 trajectory.bin (t, energy, q, qd, qdd, tau as doubles;
+//                                                 then q_ref, qd_ref, error for controller runs)
 //                                 frames/<k>.png (rendered on first request)
 // A result is written into a temp folder (files fsynced) and renamed into place, so a
 // reader sees it completely or not at all, and an acknowledged id survives a crash.
@@ -38,9 +39,22 @@
 
 #include "api/jobs.hpp"
 #include "api/limits.hpp"
+#include "core/energy.hpp"
 #include "core/types.hpp"
 
 namespace chaindyn::api {
+
+// A warning of a run: kind ("energy_drift", "limits_capped", "diverged", "robot", ...) and text.
+struct SimWarning {
+  std::string kind, detail;
+};
+// A limit event: the first step of a run of steps at a limit (core/simulate.hpp LimitEvent).
+struct SimEvent {
+  int step = 0;
+  double t = 0;
+  int joint = 0;     // index into joints
+  std::string kind;  // position_limit | effort_limit | velocity_limit
+};
 
 struct StoredSimulation {
   std::string id;
@@ -52,10 +66,17 @@ struct StoredSimulation {
   int steps = 0;                     // steps requested
   int record_every = 1;
   std::string integrator;
+  std::string joint_limits = "ignore";  // enforce | ignore (results stored before limits: ignore)
+  double restitution = 0;
+  std::string dynamics = "aba";         // aba | newton_euler
   bool ok = true;
+  std::string status = "done";          // how the run ended (core SimulationStatusName)
   int failed_step = -1;
   std::string message;
-  std::vector<std::string> warnings;
+  std::vector<SimWarning> warnings;
+  std::vector<SimEvent> events;
+  EnergyBalance energy_balance;
+  bool controlled = false;              // a controller run: q_ref, qd_ref, error are filled
   // frames: drawn at fps (requested, or 30 by default); `render` = rendering was requested
   bool render = false;
   double fps = 30;
@@ -69,6 +90,7 @@ struct StoredSimulation {
   // trajectory: rows = records
   std::vector<double> t, energy;
   MatrixXd q, qd, qdd, tau;
+  MatrixXd q_ref, qd_ref, error;  // controller runs only (else 0 x 0)
 };
 using SimulationPtr = std::shared_ptr<const StoredSimulation>;
 

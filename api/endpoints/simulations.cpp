@@ -22,6 +22,7 @@
 #include "api/store.hpp"
 #include "core/control.hpp"
 #include "core/simulate.hpp"
+#include "core/torque_source.hpp"
 #include "core/trajectory.hpp"
 #include "render/frames.hpp"
 #include "render/mesh_cache.hpp"
@@ -58,32 +59,12 @@ RenderRequest ReadRender(const Value& v, const Limits& l, const std::string& ptr
   return rr;
 }
 
-// Piecewise-linear torque table: tau(t) interpolated between rows, held outside.
-struct TorqueTable {
-  std::vector<double> t;
-  MatrixXd tau;  // rows x n
-  void Eval(double time, VectorXd& out) const {
-    const auto rows = static_cast<Eigen::Index>(t.size());
-    if (time <= t.front()) {
-      out = tau.row(0).transpose();
-      return;
-    }
-    if (time >= t.back()) {
-      out = tau.row(rows - 1).transpose();
-      return;
-    }
-    const auto it = std::upper_bound(t.begin(), t.end(), time);
-    const auto j = static_cast<Eigen::Index>(it - t.begin()) - 1;
-    const double a = (time - t[static_cast<std::size_t>(j)]) / (t[static_cast<std::size_t>(j) + 1] - t[static_cast<std::size_t>(j)]);
-    out = ((1 - a) * tau.row(j) + a * tau.row(j + 1)).transpose();
-  }
-};
-
 // The arrays of a result, as ?fields= names them.
 const std::vector<std::string>& ArrayFields() {
-  static const std::vector<std::string> names = {"t", "q", "qd", "qdd", "tau", "energy"};
+  static const std::vector<std::string> names = {"t", "q", "qd", "qdd", "tau", "energy", "q_ref", "qd_ref", "error"};
   return names;
 }
+bool ControllerField(const std::string& name) { return name == "q_ref" || name == "qd_ref" || name == "error"; }
 
 void WriteArray(Writer& w, const StoredSimulation& s, const std::string& name) {
   w.Key(name);
@@ -92,7 +73,43 @@ void WriteArray(Writer& w, const StoredSimulation& s, const std::string& name) {
   else if (name == "q") w.Rows(s.q);
   else if (name == "qd") w.Rows(s.qd);
   else if (name == "qdd") w.Rows(s.qdd);
-  else w.Rows(s.tau);
+  else if (name == "tau") w.Rows(s.tau);
+  else if (!s.controlled) w.Null();  // q_ref, qd_ref, error: controller runs only
+  else if (name == "q_ref") w.Rows(s.q_ref);
+  else if (name == "qd_ref") w.Rows(s.qd_ref);
+  else w.Rows(s.error);
+}
+
+void WriteRunReport(Writer& w, const StoredSimulation& s) {
+  w.Key("warnings");
+  w.BeginArray(s.warnings.size());
+  for (const auto& x : s.warnings) {
+    w.BeginObject();
+    w.Member("kind", x.kind);
+    w.Member("detail", x.detail);
+    w.End();
+  }
+  w.End();
+  w.Key("events");
+  w.BeginArray(s.events.size());
+  for (const auto& e : s.events) {
+    w.BeginObject();
+    w.MemberInt("step", e.step);
+    w.Member("t", e.t);
+    const auto j = static_cast<std::size_t>(e.joint);
+    w.Member("joint", j < s.joints.size() ? s.joints[j] : std::to_string(e.joint));
+    w.Member("kind", e.kind);
+    w.End();
+  }
+  w.End();
+  const EnergyBalance& b = s.energy_balance;
+  w.Key("energy_balance");
+  w.BeginObject();
+  for (auto [k, v] : {std::pair{"start", b.start}, {"end", b.end}, {"work_applied", b.work_applied},
+                      {"work_tip", b.work_tip}, {"loss_friction", b.loss_friction}, {"loss_impacts", b.loss_impacts},
+                      {"mismatch", b.mismatch}, {"scale", b.scale}})
+    w.Member(k, v);
+  w.End();
 }
 
 // GET /simulations/{id}?fields=t,q: id, url, status and only the arrays named.
@@ -117,6 +134,9 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
   for (const auto& j : s.joints) w.String(j);
   w.End();
   w.Member("integrator", s.integrator);
+  w.Member("dynamics", s.dynamics);
+  w.Member("joint_limits", s.joint_limits);
+  w.Member("restitution", s.restitution);
   w.Member("dt", s.dt);
   w.MemberInt("steps", s.steps);
   w.MemberInt("record_every", s.record_every);
@@ -130,11 +150,9 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
     w.MemberInt("failed_step", s.failed_step);
     w.Member("message", s.message);
   }
-  w.Key("warnings");
-  w.BeginArray(s.warnings.size());
-  for (const auto& x : s.warnings) w.String(x);
-  w.End();
-  for (const auto& name : ArrayFields()) WriteArray(w, s, name);
+  WriteRunReport(w, s);
+  for (const auto& name : ArrayFields())
+    if (s.controlled || !ControllerField(name)) WriteArray(w, s, name);
   w.Member("plot_url", base + "/plot.svg");
   w.Member("view_url", base + "/view");
   // Frames are listed when rendering was requested (any simulation's frames can be fetched).
@@ -211,18 +229,35 @@ render::FrameSampler Sampler(const StoredSimulation& s) {
 
 // The joint torques of a simulation, from "torques":
 //   {"constant": [...]} | {"table": {"t": [...], "tau": [[...], ...]}} | {"controller": {...}}
-// (absent: zero torques).
+// (absent: zero torques). Open-loop sources are core's (core/torque_source.hpp); a controller
+// runs through core's SimulateControl.
 struct TorqueSource {
-  enum Mode { kConstant, kTable, kController } mode = kConstant;
-  VectorXd constant;
-  TorqueTable table;
+  TorqueFunction open_loop;  // empty with a controller (and for zero torques)
+  bool controller = false;
   ControlOptions control;
   std::optional<QuinticJointTrajectory> reference;  // the controller's goal trajectory from q0
+  RobotPtr model_robot;  // "model": the controller's own robot (kept alive for control.controller_model)
 };
 
-TorqueSource ReadTorqueController(const Value& cv, const VectorXd& q0) {
-  TorqueSource src;
-  src.mode = TorqueSource::kController;
+// "model": {"robot": name | {"urdf": ...}, "gravity": [..]}: the controller's (possibly wrong)
+// model, as the book's SimulateControl has it (Mtildelist, Gtildelist, gtilde).
+void ReadControllerModel(Call& call, const Value& mv, int n, TorqueSource& src) {
+  const std::string at = "/torques/controller/model";
+  ObjectReader m(mv, at);
+  if (m.Has("robot")) {
+    src.model_robot = call.service.ResolveRobot(m.Get("robot"), at + "/robot");
+    const int dof = src.model_robot->robot->model.dof();
+    if (dof != n)
+      throw Invalid(at + "/robot", "the controller's model has " + std::to_string(dof) + " joints, the robot has " +
+                                       std::to_string(n));
+    src.control.controller_model = &src.model_robot->robot->model;
+  }
+  if (const Value* g = m.Get("gravity")) src.control.controller_gravity = ReadVector3(*g, at + "/gravity", "gravity");
+  m.Finish();
+}
+
+void ReadTorqueController(Call& call, const Value& cv, const VectorXd& q0, TorqueSource& src) {
+  src.controller = true;
   ControlOptions& copt = src.control;
   ObjectReader c(cv, "/torques/controller");
   const std::string kind = c.String("kind", std::string("computed_torque"));
@@ -239,62 +274,67 @@ TorqueSource ReadTorqueController(const Value& cv, const VectorXd& q0) {
   for (auto [g, name] : {std::pair{copt.Kp, "kp"}, std::pair{copt.Ki, "ki"}, std::pair{copt.Kd, "kd"}})
     if (g < 0) throw Invalid("/torques/controller/" + std::string(name), std::string(name) + " must be >= 0");
   copt.gravity_compensation = c.Bool("gravity_compensation", true);
+  if (const Value* mv = c.Get("model")) ReadControllerModel(call, *mv, static_cast<int>(q0.size()), src);
   c.Finish();
   src.reference.emplace(q0, goal, Tf);
-  return src;
 }
 
-TorqueSource ReadTorques(const Value* tv, const VectorXd& q0) {
+TorqueSource ReadTorques(Call& call, const Value* tv, const VectorXd& q0) {
   const int n = static_cast<int>(q0.size());
   TorqueSource src;
-  src.constant = VectorXd::Zero(n);
   if (!tv) return src;
   ObjectReader t(*tv, "/torques");
   int kinds = t.Has("constant") + t.Has("table") + t.Has("controller");
   if (kinds != 1) throw Invalid("/torques", "torques needs exactly one of \"constant\", \"table\", \"controller\"");
   if (const Value* c = t.Get("constant")) {
-    ReadVector(*c, "/torques/constant", "constant", n, src.constant);
+    VectorXd tau;
+    ReadVector(*c, "/torques/constant", "constant", n, tau);
+    src.open_loop = ConstantTorque(tau);
   } else if (const Value* tb = t.Get("table")) {
-    src.mode = TorqueSource::kTable;
     ObjectReader r(*tb, "/torques/table");
     const Value& times = r.Require("t");
     if (!times.is_array() || times.size < 1) throw Invalid("/torques/table/t", "t must be a non-empty array of times (s)");
+    std::vector<double> tt;
     for (std::uint32_t i = 0; i < times.size; ++i) {
       const double ti = ReadNumber(times[i], "/torques/table/t/" + std::to_string(i));
-      if (i && ti <= src.table.t.back())
+      if (i && ti <= tt.back())
         throw Invalid("/torques/table/t/" + std::to_string(i), "times must be strictly increasing");
-      src.table.t.push_back(ti);
+      tt.push_back(ti);
     }
-    ReadMatrix(r.Require("tau"), "/torques/table/tau", static_cast<int>(times.size), n, src.table.tau);
+    MatrixXd tau;
+    ReadMatrix(r.Require("tau"), "/torques/table/tau", static_cast<int>(times.size), n, tau);
     r.Finish();
+    src.open_loop = TableTorque(TorqueTable(std::move(tt), std::move(tau)));
   } else {
-    src = ReadTorqueController(*t.Get("controller"), q0);
+    ReadTorqueController(call, *t.Get("controller"), q0, src);
   }
   t.Finish();
   return src;
 }
 
-// Integrates with the torque source; `check(t)` runs at every torque evaluation (t in s).
-SimulationResult RunWithTorques(TorqueSource& src, const Model& model, Data& data, const VectorXd& q0,
-                                const VectorXd& qd0, const SimulationOptions& opt,
-                                const std::function<void(double)>& check) {
-  if (src.mode == TorqueSource::kController) {
+// What a run gives beyond the simulation: the controller's reference and error per record.
+struct RunResult {
+  SimulationResult sim;
+  bool controlled = false;
+  MatrixXd q_ref, qd_ref, error;
+};
+
+// Integrates with the torque source.
+RunResult RunWithTorques(TorqueSource& src, const Model& model, Data& data, const VectorXd& q0, const VectorXd& qd0,
+                         const SimulationOptions& opt) {
+  RunResult r;
+  if (src.controller) {
     src.control.simulation = opt;
-    ControlResult cr = SimulateControl(
-        model, data, q0, qd0,
-        [&](double t, Eigen::Ref<VectorXd> qd_, Eigen::Ref<VectorXd> qdd_, Eigen::Ref<VectorXd> qddd_) {
-          check(t);
-          src.reference->Evaluate(t, qd_, qdd_, qddd_);
-        },
-        src.control);
-    return std::move(cr.simulation);
+    ControlResult cr = SimulateControl(model, data, q0, qd0, *src.reference, src.control);
+    r.sim = std::move(cr.simulation);
+    r.controlled = true;
+    r.q_ref = std::move(cr.q_ref);
+    r.qd_ref = std::move(cr.qd_ref);
+    r.error = std::move(cr.error);
+    return r;
   }
-  TorqueFunction fn = [&](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
-    check(t);
-    if (src.mode == TorqueSource::kTable) src.table.Eval(t, tau);
-    else tau = src.constant;
-  };
-  return chaindyn::Simulate(model, data, q0, qd0, opt, fn);
+  r.sim = chaindyn::Simulate(model, data, q0, qd0, opt, src.open_loop);
+  return r;
 }
 
 // ---------------------------------------------------------------- POST /simulate ----
@@ -303,6 +343,7 @@ struct SimulateRequest {
   VectorXd q0, qd0;
   SimulationOptions options;
   std::string integrator;  // as given: "euler", "semi_implicit_euler" or "rk4"
+  std::string joint_limits = "enforce", dynamics = "aba";
   TorqueSource torques;
   RenderRequest render;
   bool async = false;  // run as a job: 202 now, GET /simulations/{id} follows it
@@ -337,6 +378,30 @@ void ReadSteps(ObjectReader& top, int n, const Limits& limits, SimulationOptions
   opt.steps = static_cast<int>(steps_d);
 }
 
+// "joint_limits" (enforce | ignore; q0 within the limits under enforce), "restitution",
+// "dynamics" (aba | newton_euler).
+void ReadLimitsAndDynamics(ObjectReader& top, const Model& model, SimulateRequest& rq) {
+  SimulationOptions& opt = rq.options;
+  rq.joint_limits = top.String("joint_limits", std::string("enforce"));
+  if (rq.joint_limits != "enforce" && rq.joint_limits != "ignore")
+    throw Invalid("/joint_limits", "joint_limits must be \"enforce\" or \"ignore\", not \"" + rq.joint_limits + "\"");
+  opt.joint_limits = ParseJointLimitMode(rq.joint_limits);
+  opt.restitution = top.Number("restitution", 0.0);
+  if (!(opt.restitution >= 0 && opt.restitution <= 1))
+    throw Invalid("/restitution", "restitution must be in [0, 1] (0: the stop is inelastic, 1: elastic)");
+  rq.dynamics = top.String("dynamics", std::string("aba"));
+  if (rq.dynamics != "aba" && rq.dynamics != "newton_euler")
+    throw Invalid("/dynamics", "dynamics must be \"aba\" or \"newton_euler\", not \"" + rq.dynamics + "\"");
+  opt.dynamics = ParseDynamicsMethod(rq.dynamics);
+  if (opt.joint_limits == JointLimitMode::kEnforce) {
+    const std::vector<LimitViolation> outside = JointsOutsideLimits(model, rq.q0);
+    if (!outside.empty())
+      throw Invalid("/q0/" + std::to_string(outside.front().joint),
+                    "q0: " + DescribeViolation(model, outside.front()) +
+                        " (joint_limits \"enforce\"; \"ignore\" runs the equations without limits)");
+  }
+}
+
 // The body of POST /simulate, checked field by field in the order the problems are reported.
 SimulateRequest ReadSimulateRequest(Call& call) {
   const Limits& limits = call.service.limits();
@@ -365,7 +430,8 @@ SimulateRequest ReadSimulateRequest(Call& call) {
   opt.integrator = ParseIntegrator(rq.integrator);
   opt.record_every = static_cast<int>(top.Integer("record_every", 1, 1 << 30, 1));
   opt.joint_friction = top.Bool("joint_friction", true);
-  rq.torques = ReadTorques(top.Get("torques"), rq.q0);
+  ReadLimitsAndDynamics(top, *qr.model, rq);
+  rq.torques = ReadTorques(call, top.Get("torques"), rq.q0);
   if (const Value* rv = top.Get("render")) rq.render = ReadRender(*rv, limits, "/render");
   if (rq.render.enabled) CheckVisuals(limits, *qr.robot->robot, "/robot");
   rq.async = top.Bool("async", false);
@@ -380,16 +446,17 @@ SimulateRequest ReadSimulateRequest(Call& call) {
   return rq;
 }
 
-// Runs the simulation; `check(t)` runs every 1024 torque evaluations (deadline, progress, cancel).
-SimulationResult RunSimulation(Service& service, SimulateRequest& rq, const std::function<void(double)>& check) {
+// Runs the simulation; `check(fraction done)` runs every ~1% of the steps (at most every 1024):
+// it throws at the deadline, or returns false to cancel.
+RunResult RunSimulation(Service& service, SimulateRequest& rq, const std::function<bool(double)>& check) {
   Data& data = ThreadData(*rq.query.robot);
-  std::uint64_t calls = 0;
-  const std::function<void(double)> every = [&](double t) {
-    if ((++calls & 1023) == 0) check(t);
-  };
-  SimulationResult res;
+  SimulationOptions& opt = rq.options;
+  opt.progress_every = std::clamp(opt.steps / 100, 1, 1024);
+  const double steps = std::max(1, opt.steps);
+  opt.progress = [&check, steps](int done) { return check(done / steps); };
+  RunResult res;
   try {
-    res = RunWithTorques(rq.torques, *rq.query.model, data, rq.q0, rq.qd0, rq.options, every);
+    res = RunWithTorques(rq.torques, *rq.query.model, data, rq.q0, rq.qd0, opt);
   } catch (const chaindyn::InvalidArgument& e) {
     std::string a = e.argument();
     if (a == "q") a = "q0";
@@ -402,9 +469,35 @@ SimulationResult RunSimulation(Service& service, SimulateRequest& rq, const std:
   return res;
 }
 
+// The warnings of a run: the robot's, how it ended, the energy account, capped events, q0
+// outside the limits under ignore.
+std::vector<SimWarning> RunWarnings(const SimulateRequest& rq, const SimulationResult& res) {
+  const Model& model = *rq.query.model;
+  std::vector<SimWarning> w;
+  for (const auto& text : rq.query.robot->robot->warnings) w.push_back({"robot", text});
+  for (const auto& v : res.initial_violations)
+    w.push_back({"q0_outside_limits", "q0: " + DescribeViolation(model, v) + " (joint_limits \"ignore\")"});
+  if (!res.ok) w.push_back({SimulationStatusName(res.status), res.message});
+  const EnergyBalance& e = res.energy_balance;
+  if (e.drift()) {
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "the energy account is off by %.6g J (E went from %.6g J to %.6g J; applied work %.6g J, "
+                  "losses %.6g J), %.3g%% of the %.6g J of energy that moved: the integration is not accurate "
+                  "at dt = %g s with %s; use a smaller dt or integrator \"rk4\"",
+                  e.mismatch, e.start, e.end, e.work_applied - e.work_tip, e.loss_friction + e.loss_impacts,
+                  e.scale > 0 ? 100 * std::abs(e.mismatch) / e.scale : 0.0, e.scale, rq.options.dt, rq.integrator.c_str());
+    w.push_back({"energy_drift", text});
+  }
+  if (res.events_dropped > 0)
+    w.push_back({"limits_capped", std::to_string(res.events_dropped) + " more limit events are not listed (the first " +
+                                      std::to_string(res.events.size()) + " are)"});
+  return w;
+}
+
 // The result as stored: the request's robot and options, the trajectory, the frames' fps.
-StoredSimulation ToStored(const SimulateRequest& rq, SimulationResult res, const Limits& limits,
-                          std::string id) {
+StoredSimulation ToStored(const SimulateRequest& rq, RunResult run, const Limits& limits, std::string id) {
+  SimulationResult& res = run.sim;
   const Query& qr = rq.query;
   StoredSimulation s;
   s.id = std::move(id);
@@ -416,11 +509,20 @@ StoredSimulation ToStored(const SimulateRequest& rq, SimulationResult res, const
   s.steps = rq.options.steps;
   s.record_every = rq.options.record_every;
   s.integrator = rq.integrator;
+  s.joint_limits = rq.joint_limits;
+  s.restitution = rq.options.restitution;
+  s.dynamics = rq.dynamics;
   s.ok = res.ok;
+  s.status = SimulationStatusName(res.status);
   s.failed_step = res.failed_step;
   s.message = res.message;
-  s.warnings = qr.robot->robot->warnings;
-  if (!res.ok) s.warnings.push_back("stopped at step " + std::to_string(res.failed_step) + ": " + res.message);
+  s.warnings = RunWarnings(rq, res);
+  for (const auto& ev : res.events) s.events.push_back({ev.step, ev.t, ev.joint, LimitEventKindName(ev.kind)});
+  s.energy_balance = res.energy_balance;
+  s.controlled = run.controlled;
+  s.q_ref = std::move(run.q_ref);
+  s.qd_ref = std::move(run.qd_ref);
+  s.error = std::move(run.error);
   s.t = std::move(res.t);
   s.energy = std::move(res.energy);
   s.q = std::move(res.q);
@@ -470,12 +572,13 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
   const std::string id = info.id, url = "/simulations/" + id;
   Service& service = call.service;
   auto shared = std::make_shared<SimulateRequest>(std::move(rq));
-  const double t_end = shared->options.steps * shared->options.dt;
-  const bool queued = service.store().jobs().Submit(info, [&service, shared, id, t_end](JobControl& control) {
-    SimulationResult res = RunSimulation(service, *shared, [&](double t) {
-      if (control.cancelled) throw JobCancelled();
-      if (t_end > 0) control.progress = std::clamp(t / t_end, 0.0, 1.0);
+  const bool queued = service.store().jobs().Submit(info, [&service, shared, id](JobControl& control) {
+    RunResult res = RunSimulation(service, *shared, [&](double done) {
+      control.progress = std::clamp(done, 0.0, 1.0);
+      return !control.cancelled;
     });
+    if (res.sim.status == SimulationStatus::kCancelled) throw JobCancelled();
+    control.progress = 1.0;
     StoredSimulation s = ToStored(*shared, std::move(res), service.limits(), id);
     service.store().Save(s);
     if (control.cancelled) service.store().Delete(id);  // DELETE while it was being saved
@@ -501,7 +604,10 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
 void Simulate(Call& call) {
   SimulateRequest rq = ReadSimulateRequest(call);
   if (rq.async) return SubmitSimulation(call, std::move(rq));
-  const auto deadline = [&call](double) { call.CheckDeadline(); };
+  const auto deadline = [&call](double) {
+    call.CheckDeadline();
+    return true;
+  };
   StoredSimulation s = ToStored(rq, RunSimulation(call.service, rq, deadline), call.service.limits(), RandomHex(16));
   StoreSimulation(call, s);
   Writer w = call.MakeWriter(SimulationReserve(s));
@@ -519,7 +625,8 @@ std::vector<std::string> ReadFields(const std::string& text) {
     const std::string f = text.substr(start, end - start);
     const auto& known = ArrayFields();
     if (std::find(known.begin(), known.end(), f) == known.end())
-      throw Invalid("", "?fields= lists arrays of the result (t, q, qd, qdd, tau, energy), comma-separated; \"" + f +
+      throw Invalid("", "?fields= lists arrays of the result (t, q, qd, qdd, tau, energy; q_ref, qd_ref, error of "
+                        "controller runs), comma-separated; \"" + f +
                             "\" is none of them");
     if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
     start = end + 1;
@@ -630,28 +737,67 @@ void GetFrame(Call& call) {
   call.ReplyText(std::move(png), "image/png");
 }
 
+// Which joints are prismatic (their q in m, tau in N), from the robot the result ran on; all
+// revolute if it cannot be loaded any more.
+std::vector<bool> PrismaticJoints(Call& call, const StoredSimulation& s) {
+  std::vector<bool> prismatic(static_cast<std::size_t>(s.q.cols()), false);
+  try {
+    const Model& m = SimulationRobot(call, s)->robot->model;
+    for (std::size_t j = 0; j < prismatic.size() && j < m.joints.size(); ++j)
+      prismatic[j] = m.joints[j].type == JointType::kPrismatic;
+  } catch (const std::exception&) {
+  }
+  return prismatic;
+}
+
+// Column j of a records x n matrix as a series in joint j's colour.
+PlotSeries Column(const MatrixXd& m, Eigen::Index j, const std::string& label, bool dashed = false) {
+  PlotSeries ser{label, std::vector<double>(static_cast<std::size_t>(m.rows())), static_cast<int>(j), dashed};
+  for (Eigen::Index r = 0; r < m.rows(); ++r) ser.y[static_cast<std::size_t>(r)] = m(r, j);
+  return ser;
+}
+
+// The panels of plot.svg: for revolute and prismatic joints apart (rad | m, N m | N) the
+// positions (with the reference dashed), the tracking error and the torques; then the energy.
+std::vector<PlotPanel> PlotPanels(const StoredSimulation& s, const std::vector<bool>& prismatic) {
+  std::vector<PlotPanel> q_panels, e_panels, tau_panels;
+  for (bool lin : {false, true}) {
+    PlotPanel pq{lin ? "joint positions q (m)" : "joint angles q (rad)", {}, {}};
+    PlotPanel pe{lin ? "tracking error q_ref - q (m)" : "tracking error q_ref - q (rad)", {}, {}};
+    PlotPanel pt{lin ? "joint forces tau (N)" : "joint torques tau (N m)", {}, {}};
+    for (Eigen::Index j = 0; j < s.q.cols(); ++j) {
+      if (prismatic[static_cast<std::size_t>(j)] != lin) continue;
+      const std::string label = static_cast<std::size_t>(j) < s.joints.size() ? s.joints[static_cast<std::size_t>(j)]
+                                                                               : "joint " + std::to_string(j);
+      pq.series.push_back(Column(s.q, j, label));
+      if (s.controlled) {
+        pq.series.push_back(Column(s.q_ref, j, "reference q_ref", true));
+        pe.series.push_back(Column(s.error, j, label));
+      }
+      pt.series.push_back(Column(s.tau, j, label));
+      for (const auto& ev : s.events)
+        if (ev.joint == j && ev.kind != "velocity_limit")
+          (ev.kind == "position_limit" ? pq : pt).markers.push_back({ev.t, ev.kind + ": " + label});
+    }
+    if (pq.series.empty()) continue;
+    q_panels.push_back(std::move(pq));
+    if (s.controlled) e_panels.push_back(std::move(pe));
+    tau_panels.push_back(std::move(pt));
+  }
+  std::vector<PlotPanel> panels = std::move(q_panels);
+  for (auto* group : {&e_panels, &tau_panels})
+    for (auto& p : *group) panels.push_back(std::move(p));
+  panels.push_back({"total energy (J)", {{"kinetic + potential", s.energy}}, {}});
+  return panels;
+}
+
 void GetPlot(Call& call) {
   SimulationPtr s = LoadSimulation(call);
-  const auto n = s->q.cols();
-  PlotPanel pq{"joint positions q (rad | m)", {}}, pt{"joint torques tau (N m | N)", {}}, pe{"total energy (J)", {}};
-  for (Eigen::Index j = 0; j < n; ++j) {
-    const std::string label = static_cast<std::size_t>(j) < s->joints.size() ? s->joints[static_cast<std::size_t>(j)]
-                                                                             : "joint " + std::to_string(j);
-    PlotSeries a{label, std::vector<double>(static_cast<std::size_t>(s->q.rows()))};
-    PlotSeries b{label, std::vector<double>(static_cast<std::size_t>(s->q.rows()))};
-    for (Eigen::Index r = 0; r < s->q.rows(); ++r) {
-      a.y[static_cast<std::size_t>(r)] = s->q(r, j);
-      b.y[static_cast<std::size_t>(r)] = s->tau(r, j);
-    }
-    pq.series.push_back(std::move(a));
-    pt.series.push_back(std::move(b));
-  }
-  pe.series.push_back({"kinetic + potential", s->energy});
   std::string title = "simulation " + s->id.substr(0, 8) + " of " + s->robot + " (" + s->integrator + ", dt " +
-                      std::to_string(s->dt) + " s)";
+                      std::to_string(s->dt) + " s, joint limits " + s->joint_limits + ")";
   if (!s->ok) title += ", stopped at step " + std::to_string(s->failed_step);
   call.res.set_header("Cache-Control", "public, max-age=31536000, immutable");
-  call.ReplyText(PlotSvg(title, s->t, {pq, pt, pe}), "image/svg+xml");
+  call.ReplyText(PlotSvg(title, s->t, PlotPanels(*s, PrismaticJoints(call, *s))), "image/svg+xml");
 }
 
 void GetView(Call& call) {
