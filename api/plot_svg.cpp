@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 
 namespace chaindyn::api {
 
@@ -44,16 +45,138 @@ double NiceStep(double range, int count) {
   return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
 }
 
+// Where things go: margins, the plot width, the time range.
+struct Frame {
+  int left = 70, right = 150, plot_w = 0;
+  double t0 = 0, t1 = 1;
+  double X(double tt) const { return left + (tt - t0) / (t1 - t0) * plot_w; }
+};
+
+// Legend rows of a panel: one per solid series, one for all dashed ones.
+int LegendRows(const PlotPanel& panel) {
+  int rows = 0;
+  bool dashed = false;
+  for (const auto& ser : panel.series) {
+    if (ser.dashed) dashed = true;
+    else ++rows;
+  }
+  return rows + (dashed ? 1 : 0) + (panel.markers.empty() ? 0 : 1);
+}
+
+void DrawSeries(std::string& s, const Frame& f, const std::vector<double>& t, const PlotSeries& ser,
+                const std::function<double(double)>& Y, const char* color) {
+  std::string pts;
+  int col = -1;
+  double cmin = 0, cmax = 0, cfirst = 0, clast = 0;
+  auto flush = [&]() {
+    if (col < 0) return;
+    const std::string xx = Fmt(f.left + col + 0.5);
+    pts += xx + "," + Fmt(Y(cfirst)) + " ";
+    if (cmin != cfirst && cmin != clast) pts += xx + "," + Fmt(Y(cmin)) + " ";
+    if (cmax != cfirst && cmax != clast) pts += xx + "," + Fmt(Y(cmax)) + " ";
+    if (clast != cfirst) pts += xx + "," + Fmt(Y(clast)) + " ";
+  };
+  for (std::size_t i = 0; i < ser.y.size() && i < t.size(); ++i) {
+    if (!std::isfinite(ser.y[i])) continue;
+    const int c = std::clamp(static_cast<int>(f.X(t[i])) - f.left, 0, f.plot_w - 1);
+    if (c != col) {
+      flush();
+      col = c;
+      cmin = cmax = cfirst = clast = ser.y[i];
+    } else {
+      cmin = std::min(cmin, ser.y[i]);
+      cmax = std::max(cmax, ser.y[i]);
+      clast = ser.y[i];
+    }
+  }
+  flush();
+  s += "<polyline fill=\"none\" stroke=\"" + std::string(color) + "\" stroke-width=\"1.5\"" +
+       (ser.dashed ? " stroke-dasharray=\"6 4\"" : "") + " points=\"" + pts + "\"/>\n";
+}
+
+void LegendEntry(std::string& s, const Frame& f, int ly, const char* color, bool dashed, const std::string& label) {
+  s += "<line x1=\"" + std::to_string(f.left + f.plot_w + 12) + "\" x2=\"" + std::to_string(f.left + f.plot_w + 32) +
+       "\" y1=\"" + std::to_string(ly - 4) + "\" y2=\"" + std::to_string(ly - 4) + "\" stroke=\"" + color +
+       "\" stroke-width=\"2\"" + (dashed ? " stroke-dasharray=\"4 3\"" : "") + "/><text x=\"" +
+       std::to_string(f.left + f.plot_w + 36) + "\" y=\"" + std::to_string(ly) + "\">" + Escape(label) + "</text>\n";
+}
+
+void DrawAxes(std::string& s, const Frame& f, int y_top, int y_bot, double lo, double hi,
+              const std::function<double(double)>& Y) {
+  s += "<rect x=\"" + std::to_string(f.left) + "\" y=\"" + std::to_string(y_top) + "\" width=\"" +
+       std::to_string(f.plot_w) + "\" height=\"" + std::to_string(y_bot - y_top) + "\" fill=\"none\" stroke=\"#888\"/>\n";
+  const double ys = NiceStep(hi - lo, 5);
+  for (double v = std::ceil(lo / ys) * ys; v <= hi; v += ys) {
+    const std::string yy = Fmt(Y(v));
+    s += "<line x1=\"" + std::to_string(f.left) + "\" x2=\"" + std::to_string(f.left + f.plot_w) + "\" y1=\"" + yy +
+         "\" y2=\"" + yy + "\" stroke=\"#eee\"/>";
+    s += "<text x=\"" + std::to_string(f.left - 6) + "\" y=\"" + yy + "\" text-anchor=\"end\" dy=\"4\">" +
+         Tick(std::abs(v) < ys * 1e-9 ? 0 : v) + "</text>\n";
+  }
+  const double xs = NiceStep(f.t1 - f.t0, 8);
+  for (double v = std::ceil(f.t0 / xs) * xs; v <= f.t1 + 1e-12; v += xs) {
+    const std::string xx = Fmt(f.X(v));
+    s += "<line x1=\"" + xx + "\" x2=\"" + xx + "\" y1=\"" + std::to_string(y_top) + "\" y2=\"" +
+         std::to_string(y_bot) + "\" stroke=\"#eee\"/>";
+    s += "<text x=\"" + xx + "\" y=\"" + std::to_string(y_bot + 14) + "\" text-anchor=\"middle\">" + Tick(v) +
+         "</text>\n";
+  }
+}
+
+// One panel: frame, ticks, markers, series and legend, from y_top; returns its height.
+int DrawPanel(std::string& s, const Frame& f, const std::vector<double>& t, const PlotPanel& panel, int y_top,
+              int min_height) {
+  const int height = std::max(min_height, 28 + 16 * LegendRows(panel));
+  const int y_bot = y_top + height - 14;
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& ser : panel.series)
+    for (double v : ser.y)
+      if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  if (!std::isfinite(lo)) lo = -1, hi = 1;
+  if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) lo -= 0.5, hi += 0.5;
+  const double pad = 0.05 * (hi - lo);
+  lo -= pad;
+  hi += pad;
+  const std::function<double(double)> Y = [&](double v) { return y_bot - (v - lo) / (hi - lo) * (y_bot - y_top); };
+  s += "<text x=\"" + std::to_string(f.left) + "\" y=\"" + std::to_string(y_top - 4) + "\" font-weight=\"bold\">" +
+       Escape(panel.title) + "</text>\n";
+  DrawAxes(s, f, y_top, y_bot, lo, hi, Y);
+  for (const auto& m : panel.markers) {
+    const std::string xx = Fmt(f.X(m.t));
+    s += "<line class=\"event\" x1=\"" + xx + "\" x2=\"" + xx + "\" y1=\"" + std::to_string(y_top) + "\" y2=\"" +
+         std::to_string(y_bot) + "\" stroke=\"#d00\" stroke-width=\"1\" stroke-dasharray=\"2 2\"><title>" +
+         Escape(m.label) + "</title></line>\n";
+  }
+  int row = 0;
+  std::string dashed_label;
+  for (std::size_t k = 0; k < panel.series.size(); ++k) {
+    const PlotSeries& ser = panel.series[k];
+    const char* color = kColors[(ser.color >= 0 ? static_cast<std::size_t>(ser.color) : k) % 10];
+    DrawSeries(s, f, t, ser, Y, color);
+    if (ser.dashed) dashed_label = ser.label;
+    else LegendEntry(s, f, y_top + 14 + 16 * row++, color, false, ser.label);
+  }
+  if (!dashed_label.empty()) LegendEntry(s, f, y_top + 14 + 16 * row++, "#444", true, dashed_label);
+  if (!panel.markers.empty()) LegendEntry(s, f, y_top + 14 + 16 * row++, "#d00", true, "limit events");
+  return height;
+}
+
 }  // namespace
 
 std::string PlotSvg(const std::string& title, const std::vector<double>& t, const std::vector<PlotPanel>& panels,
                     int width, int panel_height) {
-  const int left = 70, right = 150, top = 40, gap = 40;
-  const int plot_w = width - left - right;
-  const int height = top + static_cast<int>(panels.size()) * (panel_height + gap) + 10;
-  const double t0 = t.empty() ? 0 : t.front();
-  const double t1 = t.empty() ? 1 : (t.back() > t0 ? t.back() : t0 + 1);
-  auto X = [&](double tt) { return left + (tt - t0) / (t1 - t0) * plot_w; };
+  Frame f;
+  std::size_t longest = 0;  // legend column: ~7 px per character at font-size 12
+  for (const auto& p : panels)
+    for (const auto& ser : p.series) longest = std::max(longest, ser.label.size());
+  f.right = std::max(150, 48 + 7 * static_cast<int>(longest));
+  f.plot_w = std::max(200, width - f.left - f.right);
+  width = f.left + f.plot_w + f.right;
+  f.t0 = t.empty() ? 0 : t.front();
+  f.t1 = t.empty() ? 1 : (t.back() > f.t0 ? t.back() : f.t0 + 1);
+  const int top = 40, gap = 40;
+  int height = top + 10;
+  for (const auto& p : panels) height += std::max(panel_height, 28 + 16 * LegendRows(p)) + gap;
 
   std::string s;
   s.reserve(64 * 1024);
@@ -61,86 +184,10 @@ std::string PlotSvg(const std::string& title, const std::vector<double>& t, cons
        std::to_string(height) + "\" viewBox=\"0 0 " + std::to_string(width) + " " + std::to_string(height) +
        "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   s += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  s += "<text x=\"" + std::to_string(left) + "\" y=\"22\" font-size=\"15\">" + Escape(title) + "</text>\n";
-
-  for (std::size_t p = 0; p < panels.size(); ++p) {
-    const PlotPanel& panel = panels[p];
-    const int y_top = top + static_cast<int>(p) * (panel_height + gap) + 14;
-    const int y_bot = y_top + panel_height - 14;
-    double lo = INFINITY, hi = -INFINITY;
-    for (const auto& ser : panel.series)
-      for (double v : ser.y)
-        if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
-    if (!std::isfinite(lo)) lo = -1, hi = 1;
-    if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) lo -= 0.5, hi += 0.5;
-    const double pad = 0.05 * (hi - lo);
-    lo -= pad;
-    hi += pad;
-    auto Y = [&](double v) { return y_bot - (v - lo) / (hi - lo) * (y_bot - y_top); };
-
-    s += "<text x=\"" + std::to_string(left) + "\" y=\"" + std::to_string(y_top - 4) + "\" font-weight=\"bold\">" +
-         Escape(panel.title) + "</text>\n";
-    s += "<rect x=\"" + std::to_string(left) + "\" y=\"" + std::to_string(y_top) + "\" width=\"" +
-         std::to_string(plot_w) + "\" height=\"" + std::to_string(y_bot - y_top) +
-         "\" fill=\"none\" stroke=\"#888\"/>\n";
-    // y ticks and grid
-    const double ys = NiceStep(hi - lo, 5);
-    for (double v = std::ceil(lo / ys) * ys; v <= hi; v += ys) {
-      const std::string yy = Fmt(Y(v));
-      s += "<line x1=\"" + std::to_string(left) + "\" x2=\"" + std::to_string(left + plot_w) + "\" y1=\"" + yy +
-           "\" y2=\"" + yy + "\" stroke=\"#eee\"/>";
-      s += "<text x=\"" + std::to_string(left - 6) + "\" y=\"" + yy + "\" text-anchor=\"end\" dy=\"4\">" +
-           Tick(std::abs(v) < ys * 1e-9 ? 0 : v) + "</text>\n";
-    }
-    // x ticks
-    const double xs = NiceStep(t1 - t0, 8);
-    for (double v = std::ceil(t0 / xs) * xs; v <= t1 + 1e-12; v += xs) {
-      const std::string xx = Fmt(X(v));
-      s += "<line x1=\"" + xx + "\" x2=\"" + xx + "\" y1=\"" + std::to_string(y_top) + "\" y2=\"" +
-           std::to_string(y_bot) + "\" stroke=\"#eee\"/>";
-      if (p + 1 == panels.size() || true)
-        s += "<text x=\"" + xx + "\" y=\"" + std::to_string(y_bot + 14) + "\" text-anchor=\"middle\">" + Tick(v) +
-             "</text>\n";
-    }
-    // series, decimated per pixel column (min and max kept)
-    for (std::size_t k = 0; k < panel.series.size(); ++k) {
-      const auto& y = panel.series[k].y;
-      const char* color = kColors[k % 10];
-      std::string pts;
-      int col = -1;
-      double cmin = 0, cmax = 0, cfirst = 0, clast = 0;
-      auto flush = [&]() {
-        if (col < 0) return;
-        const std::string xx = Fmt(left + col + 0.5);
-        pts += xx + "," + Fmt(Y(cfirst)) + " ";
-        if (cmin != cfirst && cmin != clast) pts += xx + "," + Fmt(Y(cmin)) + " ";
-        if (cmax != cfirst && cmax != clast) pts += xx + "," + Fmt(Y(cmax)) + " ";
-        if (clast != cfirst) pts += xx + "," + Fmt(Y(clast)) + " ";
-      };
-      for (std::size_t i = 0; i < y.size() && i < t.size(); ++i) {
-        if (!std::isfinite(y[i])) continue;
-        const int c = std::clamp(static_cast<int>(X(t[i])) - left, 0, plot_w - 1);
-        if (c != col) {
-          flush();
-          col = c;
-          cmin = cmax = cfirst = clast = y[i];
-        } else {
-          cmin = std::min(cmin, y[i]);
-          cmax = std::max(cmax, y[i]);
-          clast = y[i];
-        }
-      }
-      flush();
-      s += "<polyline fill=\"none\" stroke=\"" + std::string(color) + "\" stroke-width=\"1.5\" points=\"" + pts +
-           "\"/>\n";
-      const int ly = y_top + 14 + static_cast<int>(k) * 16;
-      s += "<line x1=\"" + std::to_string(left + plot_w + 12) + "\" x2=\"" + std::to_string(left + plot_w + 32) +
-           "\" y1=\"" + std::to_string(ly - 4) + "\" y2=\"" + std::to_string(ly - 4) + "\" stroke=\"" + color +
-           "\" stroke-width=\"2\"/><text x=\"" + std::to_string(left + plot_w + 36) + "\" y=\"" +
-           std::to_string(ly) + "\">" + Escape(panel.series[k].label) + "</text>\n";
-    }
-  }
-  s += "<text x=\"" + std::to_string(left + plot_w / 2) + "\" y=\"" + std::to_string(height - 2) +
+  s += "<text x=\"" + std::to_string(f.left) + "\" y=\"22\" font-size=\"15\">" + Escape(title) + "</text>\n";
+  int y = top + 14;
+  for (const auto& panel : panels) y += DrawPanel(s, f, t, panel, y, panel_height) + gap;
+  s += "<text x=\"" + std::to_string(f.left + f.plot_w / 2) + "\" y=\"" + std::to_string(height - 2) +
        "\" text-anchor=\"middle\">t (s)</text>\n";
   s += "</svg>\n";
   return s;
