@@ -169,5 +169,33 @@ TEST_F(Dynamics, InlineRobotGivesTheSameAnswerAsTheNamedOne) {
   EXPECT_EQ(Post("/inverse-dynamics", named)["tau"], Post("/inverse-dynamics", inl)["tau"]);
 }
 
+// "method": the seed's n inverse-dynamics calls agree with CRBA / ABA to 1e-10 (Panda, 9 joints).
+TEST_F(Dynamics, MethodsAgree) {
+  const std::vector<double> q = {0.3, -0.7, 0.2, -2.0, 0.4, 1.3, -0.5, 0.01, 0.03};
+  const std::vector<double> qd = {0.5, -0.2, 0.9, 0.1, -0.7, 0.3, 0.6, 0.02, -0.01};
+  const std::vector<double> tau = {1, -2, 3, -4, 0.5, -0.6, 0.7, 5, -5};
+  json m = {{"robot", "panda"}, {"q", q}};
+  const json crba = Post("/mass-matrix", m);
+  m["method"] = "newton_euler";
+  const json ne = Post("/mass-matrix", m);
+  for (std::size_t i = 0; i < 9; ++i)
+    for (std::size_t j = 0; j < 9; ++j) {
+      const double a = crba["mass_matrix"][i][j], b = ne["mass_matrix"][i][j];
+      EXPECT_NEAR(a, b, 1e-10 * (1 + std::abs(a)));
+    }
+  json f = {{"robot", "panda"}, {"q", q}, {"qd", qd}, {"tau", tau}, {"f_tip", {0.1, 0.2, 0.3, 1, 2, 3}}};
+  const json aba = Post("/forward-dynamics", f);
+  f["method"] = "newton_euler";
+  const json nf = Post("/forward-dynamics", f);
+  for (std::size_t i = 0; i < 9; ++i) {
+    const double a = aba["qdd"][i], b = nf["qdd"][i];
+    EXPECT_NEAR(a, b, 1e-10 * (1 + std::abs(a)));
+  }
+  f["method"] = "crba";
+  EXPECT_EQ(Post("/forward-dynamics", f, 400)["pointer"], "/method");
+  m["method"] = "aba";
+  EXPECT_EQ(Post("/mass-matrix", m, 400)["pointer"], "/method");
+}
+
 }  // namespace
 }  // namespace chaindyn::api::test

@@ -61,7 +61,11 @@ TEST_F(Simulation, FreeSwingConservesEnergyAndStartsAtQ0) {
 }
 
 TEST_F(Simulation, EqualsTheCoreSimulationBitForBit) {
-  const json r = Post("/simulate", Swing(200, "euler"));
+  json b = Swing(200, "euler");
+  b["joint_limits"] = "ignore";  // the seed's equations alone: the core's default mode
+  const json r = Post("/simulate", b);
+  EXPECT_EQ(r["status"], "done");
+  EXPECT_EQ(r["joint_limits"], "ignore");
   RobotPtr robot = server_->service().robots().Find("planar2r");
   Data data(robot->robot->model);
   SimulationOptions o;
@@ -106,9 +110,14 @@ TEST_F(Simulation, ComputedTorqueReachesTheGoal) {
 TEST_F(Simulation, NonFiniteStopsAndReportsTheStep) {
   json b = Swing(50, "euler");
   b["dt"] = 1.0;
+  b["joint_limits"] = "ignore";  // enforce would saturate the torques at the effort limit
   b["torques"] = {{"constant", {1e308, -1e308}}};
   const json r = Post("/simulate", b);
   EXPECT_FALSE(r["ok"].get<bool>());
+  ASSERT_FALSE(r["warnings"].empty());
+  EXPECT_EQ(r["warnings"].back()["kind"], "diverged") << r["warnings"].dump();
+  EXPECT_NE(r["message"].get<std::string>().find("diverged"), std::string::npos) << r["message"];
+  EXPECT_EQ(r["message"].get<std::string>().find("singular"), std::string::npos) << r["message"];
   ASSERT_TRUE(r["failed_step"].is_number_integer());
   const int failed = r["failed_step"].get<int>();
   EXPECT_GE(failed, 0);
@@ -170,6 +179,18 @@ TEST_F(Simulation, BadRequestsNameTheField) {
   b = Swing(10);
   b["torques"] = {{"constant", {0, 0, 0}}};
   problem(b, "/torques/constant");
+  b = Swing(10);
+  b["joint_limits"] = "soft";
+  problem(b, "/joint_limits");
+  b = Swing(10);
+  b["dynamics"] = "crba";
+  problem(b, "/dynamics");
+  b = Swing(10);
+  b["restitution"] = -0.1;
+  problem(b, "/restitution");
+  b = Swing(10);
+  b["async"] = "yes";
+  problem(b, "/async");
 }
 
 TEST_F(Simulation, FramesPlotAndView) {
@@ -211,6 +232,186 @@ TEST_F(Simulation, FramesPlotAndView) {
   ASSERT_EQ(view->status, 200);
   EXPECT_NE(view->body.find(id + "/frames/0.png"), std::string::npos);
   EXPECT_NE(view->body.find("plot.svg"), std::string::npos);
+}
+
+// Passive runs of real robots under the default joint_limits "enforce": every record within
+// 1e-3 of the limits, position events listed, no energy gained at the stops.
+TEST_F(Simulation, PassivePandaAndUr5StayWithinTheirLimits) {
+  for (const char* robot : {"panda", "ur5"}) {
+    auto c = server_->Client();
+    const json desc = json::parse(c.Get(std::string("/robots/") + robot)->body);
+    const std::size_t n = desc["dof"].get<std::size_t>();
+    std::vector<double> q0(n, 0.0);
+    if (std::string(robot) == "panda") q0 = {0, 0, 0, -1.5, 0, 1.5, 0, 0.02, 0.02};
+    json b = {{"robot", robot}, {"q0", q0}, {"dt", 1e-3}, {"duration", 3}, {"integrator", "rk4"}};
+    const json r = Post("/simulate", b);
+    ASSERT_EQ(r["joint_limits"], "enforce");
+    std::vector<double> lower(n), upper(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const json& lim = desc["joints"][j]["limits"];
+      lower[j] = lim.contains("lower") && lim["lower"].is_number() ? lim["lower"].get<double>() : -1e300;
+      upper[j] = lim.contains("upper") && lim["upper"].is_number() ? lim["upper"].get<double>() : 1e300;
+      if (lower[j] == upper[j]) lower[j] = -1e300, upper[j] = 1e300;  // no limits
+    }
+    for (const auto& row : r["q"])
+      for (std::size_t j = 0; j < n; ++j) {
+        EXPECT_GE(row[j].get<double>(), lower[j] - 1e-3) << robot << " joint " << j;
+        EXPECT_LE(row[j].get<double>(), upper[j] + 1e-3) << robot << " joint " << j;
+      }
+    bool position_event = false;
+    for (const auto& e : r["events"]) {
+      ASSERT_TRUE(e["step"].is_number_integer() && e["t"].is_number() && e["joint"].is_string() && e["kind"].is_string());
+      position_event = position_event || e["kind"] == "position_limit";
+    }
+    if (std::string(robot) == "panda") EXPECT_TRUE(position_event) << "the Panda falls onto a stop in 3 s";
+    const json& eb = r["energy_balance"];
+    EXPECT_GE(eb["loss_impacts"].get<double>(), 0);
+    EXPECT_LE(r["energy"].back().get<double>(), r["energy"][0].get<double>() + 1e-6 * (1 + eb["scale"].get<double>()))
+        << robot << " gained energy";
+  }
+}
+
+TEST_F(Simulation, EffortIsSaturatedAndReported) {
+  json b = Swing(100);
+  b["torques"] = {{"constant", {500, -500}}};  // planar2r: effort 50 N m
+  const json r = Post("/simulate", b);
+  for (const auto& row : r["tau"]) {
+    EXPECT_LE(std::abs(row[0].get<double>()), 50 + 1e-12);
+    EXPECT_LE(std::abs(row[1].get<double>()), 50 + 1e-12);
+  }
+  bool effort = false;
+  for (const auto& e : r["events"]) effort = effort || e["kind"] == "effort_limit";
+  EXPECT_TRUE(effort);
+  b["joint_limits"] = "ignore";
+  EXPECT_EQ(Post("/simulate", b)["tau"][50][0].get<double>(), 500.0);
+}
+
+TEST_F(Simulation, Q0OutsideTheLimitsIs400UnderEnforceAndAWarningUnderIgnore) {
+  json b = Swing(10);
+  b["q0"] = {0.1, 3.5};  // elbow limit 3 rad
+  const json p = Post("/simulate", b, 400);
+  EXPECT_EQ(p["pointer"], "/q0/1");
+  EXPECT_NE(p["detail"].get<std::string>().find("elbow"), std::string::npos) << p["detail"];
+  b["joint_limits"] = "ignore";
+  const json r = Post("/simulate", b);
+  bool warned = false;
+  for (const auto& w : r["warnings"]) warned = warned || w["kind"] == "q0_outside_limits";
+  EXPECT_TRUE(warned) << r["warnings"].dump();
+}
+
+TEST_F(Simulation, CoarseEulerWarnsOfEnergyDrift) {
+  json b = {{"robot", "mr_example"}, {"q0", {0.1, 0.1, 0.1}}, {"dt", 0.05}, {"duration", 5}, {"joint_limits", "ignore"}};
+  const json r = Post("/simulate", b);
+  bool drift = false;
+  for (const auto& w : r["warnings"])
+    if (w["kind"] == "energy_drift") {
+      drift = true;
+      const std::string d = w["detail"];
+      EXPECT_NE(d.find("dt"), std::string::npos) << d;
+      EXPECT_NE(d.find("rk4"), std::string::npos) << d;
+    }
+  EXPECT_TRUE(drift) << r["warnings"].dump();
+  b["dt"] = 1e-3;
+  b["integrator"] = "rk4";
+  for (const auto& w : Post("/simulate", b)["warnings"]) EXPECT_NE(w["kind"], "energy_drift");
+}
+
+TEST_F(Simulation, NewtonEulerDynamicsAgreesWithAba) {
+  json b = Swing(300);
+  const json aba = Post("/simulate", b);
+  b["dynamics"] = "newton_euler";
+  const json ne = Post("/simulate", b);
+  EXPECT_EQ(ne["dynamics"], "newton_euler");
+  for (std::size_t k = 0; k < aba["q"].size(); ++k)
+    for (std::size_t j = 0; j < 2; ++j)
+      EXPECT_NEAR(ne["q"][k][j].get<double>(), aba["q"][k][j].get<double>(), 1e-10);
+}
+
+TEST_F(Simulation, ControllerRunsCarryTheReferenceAndTheError) {
+  json b = Swing(1000);
+  json ctrl = {{"kind", "computed_torque"}, {"goal", {0.2, 0.9}}, {"duration", 1.0}, {"kp", 400}, {"kd", 40}};
+  b["torques"] = {{"controller", ctrl}};
+  const json r = Post("/simulate", b);
+  ASSERT_EQ(r["q_ref"].size(), r["q"].size());
+  ASSERT_EQ(r["qd_ref"].size(), r["q"].size());
+  ASSERT_EQ(r["error"].size(), r["q"].size());
+  for (std::size_t k = 0; k < r["q"].size(); k += 97)
+    for (std::size_t j = 0; j < 2; ++j)
+      EXPECT_NEAR(r["error"][k][j].get<double>(), r["q_ref"][k][j].get<double>() - r["q"][k][j].get<double>(), 1e-12);
+  EXPECT_NEAR(r["q_ref"].back()[1].get<double>(), 0.9, 1e-12);
+  // A wrong model (the controller believes gravity is zero) tracks worse than the true one.
+  ctrl["model"] = {{"robot", "planar2r"}, {"gravity", {0, 0, 0}}};
+  b["torques"] = {{"controller", ctrl}};
+  const json wrong = Post("/simulate", b);
+  auto worst = [](const json& a) {
+    double m = 0;
+    for (const auto& row : a["error"])
+      for (const auto& x : row) m = std::max(m, std::abs(x.get<double>()));
+    return m;
+  };
+  EXPECT_GT(worst(wrong), 2 * worst(r));
+  ctrl["model"] = {{"robot", "ur5"}};
+  b["torques"] = {{"controller", ctrl}};
+  EXPECT_EQ(Post("/simulate", b, 400)["pointer"], "/torques/controller/model/robot");
+  // Open-loop runs have none of them.
+  EXPECT_FALSE(Post("/simulate", Swing(10)).contains("q_ref"));
+}
+
+TEST_F(Simulation, RestitutionBouncesOffTheStop) {
+  // planar2r's elbow thrown into its +3 rad stop, without gravity or friction.
+  json b = {{"robot", "planar2r"}, {"q0", {0.0, 2.9}}, {"qd0", {0.0, 3.0}}, {"dt", 1e-4}, {"steps", 2000},
+            {"integrator", "rk4"}, {"gravity", {0, 0, 0}}, {"joint_friction", false}};
+  const json plastic = Post("/simulate", b);
+  b["restitution"] = 1.0;
+  const json elastic = Post("/simulate", b);
+  EXPECT_LE(plastic["q"].back()[1].get<double>(), 3.0 + 1e-9);
+  EXPECT_LT(elastic["q"].back()[1].get<double>(), plastic["q"].back()[1].get<double>() - 0.1);  // it came back
+  EXPECT_GT(elastic["energy_balance"]["end"].get<double>(), plastic["energy_balance"]["end"].get<double>());
+  b["restitution"] = 1.5;
+  EXPECT_EQ(Post("/simulate", b, 400)["pointer"], "/restitution");
+}
+
+TEST_F(Simulation, PlotSeparatesUnitsMarksEventsAndDrawsTheReference) {
+  auto c = server_->Client();
+  auto count = [](const std::string& svg, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = 0; (at = svg.find(what, at)) != std::string::npos; ++at) ++n;
+    return n;
+  };
+  // Panda: 7 revolute joints (rad, N m) and 2 prismatic fingers (m, N) on separate panels;
+  // falling onto its stops gives limit events, drawn as markers.
+  json b = {{"robot", "panda"}, {"q0", {0, 0, 0, -1.5, 0, 1.5, 0, 0.02, 0.02}}, {"dt", 1e-3}, {"duration", 2},
+            {"integrator", "rk4"}};
+  const json r = Post("/simulate", b);
+  const std::string svg = c.Get(r["plot_url"].get<std::string>())->body;
+  EXPECT_EQ(count(svg, "joint angles q (rad)"), 1u);
+  EXPECT_EQ(count(svg, "joint positions q (m)"), 1u);
+  EXPECT_EQ(count(svg, "joint torques tau (N m)"), 1u);
+  EXPECT_EQ(count(svg, "joint forces tau (N)"), 1u);
+  EXPECT_EQ(count(svg, "<polyline"), 9u + 9u + 1u);
+  std::size_t marked = 0;  // position and effort events are drawn, velocity events are not
+  for (const auto& e : r["events"]) marked += e["kind"] != "velocity_limit";
+  EXPECT_EQ(count(svg, "class=\"event\""), marked);
+  // planar2r's elbow thrown into its stop: one position event, one marker.
+  json stop = {{"robot", "planar2r"}, {"q0", {0.0, 2.9}}, {"qd0", {0.0, 3.0}}, {"dt", 1e-4}, {"steps", 1000},
+               {"gravity", {0, 0, 0}}, {"joint_friction", false}};
+  const json rs = Post("/simulate", stop);
+  ASSERT_FALSE(rs["events"].empty());
+  EXPECT_GE(count(c.Get(rs["plot_url"].get<std::string>())->body, "class=\"event\""), 1u);
+  // The legend column fits the longest joint name ("panda_finger_joint1", 19 characters).
+  const std::size_t w = svg.find("width=\"");
+  const int width = std::stoi(svg.substr(w + 7));
+  const std::size_t label = svg.find(">panda_finger_joint1<");
+  ASSERT_NE(label, std::string::npos);
+  const std::size_t x = svg.rfind("x=\"", label);
+  EXPECT_LE(std::stod(svg.substr(x + 3)) + 7 * 19, width);
+  // A controller run: the reference dashed and a tracking-error panel.
+  json ct = Swing(500);
+  ct["torques"] = {{"controller", {{"goal", {0.2, 0.9}}, {"duration", 0.5}, {"kp", 400}, {"kd", 40}}}};
+  const std::string csvg = c.Get(Post("/simulate", ct)["plot_url"].get<std::string>())->body;
+  EXPECT_EQ(count(csvg, "tracking error q_ref - q (rad)"), 1u);
+  EXPECT_EQ(count(csvg, "stroke-dasharray=\"6 4\""), 2u);  // q_ref of both joints
+  EXPECT_EQ(count(csvg, "<polyline"), 2u + 2u + 2u + 2u + 1u);
 }
 
 TEST_F(Simulation, RenderReturnsAPng) {
