@@ -79,7 +79,9 @@ bool JobQueue::Submit(JobInfo info, std::function<void(JobControl&)> work) {
   job->work = std::move(work);
   {
     std::lock_guard lock(mutex_);
-    if (stopping_ || queue_.size() >= options_.max_queued) return false;
+    // local_ holds the running and the waiting jobs: room for max_jobs + max_queued of them.
+    if (stopping_ || local_.size() >= static_cast<std::size_t>(std::max(1, options_.max_jobs)) + options_.max_queued)
+      return false;
     Write(info);  // before it is visible: a GET on another replica finds it at once
     queue_.push_back(job);
     local_[info.id] = job;
