@@ -195,9 +195,10 @@ TEST(Jobs, JobOfAKilledReplicaEndsFailed) {
   ASSERT_EQ(failed["status"], "failed") << failed.dump();
   EXPECT_NE(failed["reason"].get<std::string>().find("heartbeat"), std::string::npos);
   bool listed = false;
-  for (const auto& e : Send(c, "GET", "/simulations", {}, 200)["simulations"])
+  const json list = Send(c, "GET", "/simulations", {}, 200);
+  for (const auto& e : list["simulations"])
     if (e["id"] == id) listed = e["status"] == "failed";
-  EXPECT_TRUE(listed);
+  EXPECT_TRUE(listed) << list.dump();
   Send(c, "DELETE", "/simulations/" + id, {}, 204);
   Send(c, "GET", "/simulations/" + id, {}, 404);
 }

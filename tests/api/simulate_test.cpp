@@ -313,7 +313,8 @@ TEST_F(Simulation, CoarseEulerWarnsOfEnergyDrift) {
   EXPECT_TRUE(drift) << r["warnings"].dump();
   b["dt"] = 1e-3;
   b["integrator"] = "rk4";
-  for (const auto& w : Post("/simulate", b)["warnings"]) EXPECT_NE(w["kind"], "energy_drift");
+  const json fine = Post("/simulate", b);
+  for (const auto& w : fine["warnings"]) EXPECT_NE(w["kind"], "energy_drift");
 }
 
 TEST_F(Simulation, NewtonEulerDynamicsAgreesWithAba) {
