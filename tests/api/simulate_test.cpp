@@ -263,7 +263,9 @@ TEST_F(Simulation, PassivePandaAndUr5StayWithinTheirLimits) {
       ASSERT_TRUE(e["step"].is_number_integer() && e["t"].is_number() && e["joint"].is_string() && e["kind"].is_string());
       position_event = position_event || e["kind"] == "position_limit";
     }
-    if (std::string(robot) == "panda") EXPECT_TRUE(position_event) << "the Panda falls onto a stop in 3 s";
+    if (std::string(robot) == "panda") {
+      EXPECT_TRUE(position_event) << "the Panda falls onto a stop in 3 s";
+    }
     const json& eb = r["energy_balance"];
     EXPECT_GE(eb["loss_impacts"].get<double>(), 0);
     EXPECT_LE(r["energy"].back().get<double>(), r["energy"][0].get<double>() + 1e-6 * (1 + eb["scale"].get<double>()))
