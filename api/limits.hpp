@@ -22,6 +22,10 @@ struct Limits {
   std::size_t max_visuals = 1024;              // <visual>s of a robot drawn in one picture (~1.4 ms each)
   std::size_t max_urdf_bytes = 8u << 20;       // one URDF text
   std::size_t max_upload_files = 256;          // mesh files of one upload (each written and fsynced)
+  std::uint64_t max_archive_bytes = 256ull << 20;        // an uploaded package archive, unpacked
+  std::uint64_t max_archive_entry_bytes = 128ull << 20;  // one file of it, unpacked
+  std::size_t max_archive_files = 4096;                  // files of it
+  double max_archive_ratio = 200;                        // unpacked size / archive size (bombs)
   int max_json_depth = 64;                     // nesting of a request document
   int max_ik_iterations = 1000;                // inverse kinematics iterations
   double compute_timeout_s = 30;               // a single computation (simulate, batch, IK)

@@ -6,12 +6,15 @@
 
 #include <algorithm>
 #include <atomic>
+#include <fstream>
 #include <functional>
 #include <set>
 #include <system_error>
 
 #include "api/atomic_file.hpp"
 #include "api/problem.hpp"
+#include "core/urdf/mesh_uri.hpp"
+#include "meshconv/client.hpp"
 
 namespace fs = std::filesystem;
 
@@ -53,6 +56,74 @@ bool SafeRelativePath(const std::string& p) {
   }
   return true;
 }
+// Beside robot.urdf: one line "URI<TAB>stored path" per <mesh filename> an uploaded part provides.
+constexpr const char* kMeshPartsFile = "mesh-parts.tsv";
+// An uploaded archive's files are stored under this folder of the robot's.
+constexpr const char* kArchiveFolder = "archive/";
+
+std::string LowerExtension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (auto& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return ext;
+}
+
+bool IsMeshExtension(const std::string& ext) {
+  return ext == ".dae" || ext == ".obj" || ext == ".stl" || ext == ".ply";
+}
+
+// Where a part is stored inside the robot's folder: its name with the scheme taken off
+// ("package://pkg/m/a.dae" and "package:///pkg/m/a.dae" -> "pkg/m/a.dae", "file://m/a.stl" ->
+// "m/a.stl", "./m/a.stl" -> "m/a.stl"); SafeRelativePath then checks what is left.
+std::string StoredPartPath(std::string name) {
+  for (const char* scheme : {"package://", "file://"})
+    if (name.rfind(scheme, 0) == 0) {
+      name.erase(0, std::strlen(scheme));
+      if (!name.empty() && name[0] == '/' && scheme[0] == 'p') name.erase(0, 1);
+      break;
+    }
+  while (name.rfind("./", 0) == 0) name.erase(0, 2);
+  return name;
+}
+
+// Sets each part's stored path and returns the parts table: the URDF's mesh URIs mapped to the
+// parts that provide them (core/urdf/mesh_uri.hpp MatchMeshParts). Throws UrdfError.
+std::string MapUploadedParts(const std::string& urdf_text, std::vector<UploadFile>& files) {
+  std::vector<std::string> part_names;
+  for (auto& f : files) {
+    f.stored = StoredPartPath(f.path);
+    part_names.push_back(f.path);
+  }
+  const std::map<std::string, std::string> match = urdf::MatchMeshParts(urdf::MeshUris(urdf_text), part_names);
+  std::string table;
+  for (const auto& [uri, part] : match) {
+    if (uri.find_first_of("\t\n\r") != std::string::npos) continue;  // cannot be a table line
+    for (const auto& f : files)
+      if (f.path == part) {
+        table += uri + '\t' + f.stored + '\n';
+        break;
+      }
+  }
+  return table;
+}
+
+// Converts every mesh of an upload in the confined converter (meshconv/client.hpp) into a
+// scratch file that is removed again; the renderer converts through its own cache. Throws a
+// 422 naming the file the converter failed on.
+void ConvertUploadedMeshes(const fs::path& dir, const std::vector<fs::path>& meshes) {
+  for (const auto& m : meshes) {
+    const fs::path out = dir / (".convert-" + RandomHex(8) + ".cdm");
+    const meshconv::ConvertResult r = meshconv::ConvertMesh(dir / m, out, meshconv::ConvertLimits{});
+    std::error_code ec;
+    fs::remove(out, ec);
+    // The file as the client named it: a part's name is its stored path with the scheme
+    // taken off, an archive entry's its path inside the archive.
+    std::string shown = m.generic_string();
+    if (shown.rfind(kArchiveFolder, 0) == 0) shown.erase(0, std::strlen(kArchiveFolder));
+    if (!r.ok)
+      throw ApiError(422, "mesh-conversion-failed", "mesh conversion failed",
+                     "file \"" + shown + "\": " + (r.reason.empty() ? r.error : r.reason));
+  }
+}
 }  // namespace
 
 RobotRegistry::RobotRegistry(const Options& options) : options_(options) {}
@@ -63,6 +134,18 @@ urdf::LoadOptions RobotRegistry::load_options() const {
   if (!options_.robots_dir.empty()) lo.package_paths.push_back(options_.robots_dir);
   if (!options_.data_dir.empty()) lo.package_paths.push_back(uploads_dir());
   lo.max_bytes = options_.limits.max_urdf_bytes;
+  return lo;
+}
+
+urdf::LoadOptions RobotRegistry::UploadLoadOptions(const fs::path& dir, bool strict) const {
+  urdf::LoadOptions lo = load_options();
+  lo.strict = strict;
+  std::ifstream in(dir / kMeshPartsFile);
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::size_t tab = line.find('\t');
+    if (tab != std::string::npos) lo.mesh_files[line.substr(0, tab)] = dir / line.substr(tab + 1);
+  }
   return lo;
 }
 
@@ -119,7 +202,8 @@ RobotPtr RobotRegistry::LoadUploaded(const std::string& name) {
   const auto mtime = fs::last_write_time(file, ec);
   if (ec) return nullptr;
   try {
-    return Make(name, RobotSource::kUploaded, urdf::LoadUrdfFile(file, load_options()), file);
+    return Make(name, RobotSource::kUploaded, urdf::LoadUrdfFile(file, UploadLoadOptions(file.parent_path(), false)),
+                file);
   } catch (const std::exception&) {
     return nullptr;  // stored uploads were validated; a broken one is treated as absent
   }
@@ -200,8 +284,7 @@ RobotPtr RobotRegistry::Inline(const std::string& urdf_text, const fs::path& bas
   return e;
 }
 
-RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_text,
-                               const std::vector<UploadFile>& files) {
+void RobotRegistry::CheckUpload(const std::string& name, const std::string& urdf_text) {
   if (!ValidRobotName(name))
     throw Invalid("", "robot name \"" + name + "\" must be 1-64 characters of A-Z a-z 0-9 _ - . (query ?name=)");
   if (options_.data_dir.empty()) throw ApiError(503, "no-data-dir", "uploads disabled", "the server has no --data dir");
@@ -213,39 +296,84 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
   if (urdf_text.size() > options_.limits.max_urdf_bytes)
     throw LimitExceeded("", "the URDF has " + std::to_string(urdf_text.size()) + " bytes, more than the limit",
                         "max-urdf-bytes", static_cast<double>(options_.limits.max_urdf_bytes));
+}
+
+RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_text,
+                               std::vector<UploadFile> files, bool strict) {
+  CheckUpload(name, urdf_text);
+  const std::string parts_table = MapUploadedParts(urdf_text, files);
   for (const auto& f : files)
-    if (!SafeRelativePath(f.path) || f.path == "robot.urdf")
-      throw Invalid("", "file name \"" + f.path + "\" is not a safe relative path");
+    if (!SafeRelativePath(f.stored) || f.stored == "robot.urdf" || f.stored == kMeshPartsFile ||
+        f.stored.rfind(kArchiveFolder, 0) == 0)
+      throw Invalid("", "file name \"" + f.path + "\" is not a safe relative path (nor a mesh URI the URDF names)");
   // A file that is also a folder of another ("meshes" and "meshes/a.stl", "robot.urdf/x") cannot
   // be written: a 400, not a filesystem error and a 500 (found by fuzz/fuzz_api_request).
-  std::set<std::string> names{"robot.urdf"};
-  for (const auto& f : files) names.insert(f.path);
+  std::set<std::string> names{"robot.urdf", kMeshPartsFile};
   for (const auto& f : files)
-    for (std::size_t slash = f.path.find('/'); slash != std::string::npos; slash = f.path.find('/', slash + 1))
-      if (names.count(f.path.substr(0, slash)))
-        throw Invalid("", "file names \"" + f.path.substr(0, slash) + "\" and \"" + f.path +
+    if (!names.insert(f.stored).second) throw Invalid("", "two files are stored as \"" + f.stored + "\"");
+  for (const auto& f : files)
+    for (std::size_t slash = f.stored.find('/'); slash != std::string::npos; slash = f.stored.find('/', slash + 1))
+      if (names.count(f.stored.substr(0, slash)))
+        throw Invalid("", "file names \"" + f.stored.substr(0, slash) + "\" and \"" + f.stored +
                               "\" conflict: a file cannot also be a folder");
-  // Uploaded meshes are untrusted input to assimp: only binary/ASCII STL and OBJ without
-  // `mtllib`. assimp 5.2.5's COLLADA importer crashes or exhausts memory on small hostile files,
-  // and its OBJ importer opens any file an `mtllib` line names (docs/fuzzing.md, findings 5-7).
-  // The bundled robots' COLLADA meshes are trusted and still load.
   for (const auto& f : files) {
-    std::string ext = fs::path(f.path).extension().string();
-    for (auto& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    if (ext != ".stl" && ext != ".obj")
+    const std::string ext = LowerExtension(f.stored);
+    if (!IsMeshExtension(ext) && ext != ".mtl" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
       throw ApiError(415, "unsupported-mesh", "unsupported mesh format",
-                     "file \"" + f.path + "\": uploads carry STL or OBJ meshes only (COLLADA and other " +
-                         "formats are accepted for bundled robots only: assimp's importers are not safe on untrusted files)");
-    if (ext == ".obj") {
-      for (std::size_t pos = f.content.find("mtllib"); pos != std::string::npos; pos = f.content.find("mtllib", pos + 1)) {
-        std::size_t b = pos;
-        while (b > 0 && (f.content[b - 1] == ' ' || f.content[b - 1] == '\t')) --b;
-        if (b == 0 || f.content[b - 1] == '\n' || f.content[b - 1] == '\r')
-          throw ApiError(415, "unsupported-mesh", "unsupported mesh feature",
-                         "file \"" + f.path + "\": OBJ 'mtllib' is not accepted in uploads (assimp would open the file it names)");
-      }
-    }
+                     "file \"" + f.path + "\": uploads carry DAE, OBJ (with its MTL), STL or PLY meshes " +
+                         "(and .mtl, .png, .jpg files beside them)");
   }
+  return Store(name, urdf_text, files, strict, [&](const fs::path& tmp) {
+    WriteFileSynced(tmp / kMeshPartsFile, parts_table);
+    // Every mesh goes through the confined converter now: a file it cannot convert (a crash,
+    // an out-of-memory, a timeout, a corrupt file) is refused with the upload.
+    std::vector<fs::path> meshes;
+    for (const auto& f : files)
+      if (IsMeshExtension(LowerExtension(f.stored))) meshes.push_back(f.stored);
+    ConvertUploadedMeshes(tmp, meshes);
+  });
+}
+
+RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string& urdf_in_archive,
+                                      std::vector<ArchiveFile> entries, bool strict) {
+  const ArchiveFile* urdf_entry = nullptr;
+  for (const auto& e : entries)
+    if (e.path == urdf_in_archive) urdf_entry = &e;
+  if (!urdf_entry)
+    throw Invalid("", "the archive has no file \"" + urdf_in_archive + "\" (?urdf= names the URDF inside the archive)");
+  const std::string urdf_text = urdf_entry->content;
+  CheckUpload(name, urdf_text);
+  std::vector<UploadFile> files;
+  for (auto& e : entries) files.push_back({e.path, std::move(e.content), std::string(kArchiveFolder) + e.path});
+  return Store(name, urdf_text, files, strict, [&](const fs::path& tmp) {
+    // The packages of the archive are the first package root: the URDF loads from its place in
+    // the archive, and each mesh it resolves is kept as a parts-table row, so robot.urdf beside
+    // the table loads the same files.
+    urdf::LoadOptions lo = load_options();
+    lo.strict = strict;
+    lo.package_paths.insert(lo.package_paths.begin(), tmp / kArchiveFolder);
+    const urdf::Robot robot = urdf::LoadUrdfFile(tmp / kArchiveFolder / urdf_in_archive, lo);
+    const fs::path base = fs::canonical(tmp);
+    std::map<std::string, std::string> table;
+    std::vector<fs::path> meshes;
+    for (const auto& v : robot.visuals) {
+      if (v.mesh_path.empty() || table.count(v.mesh_uri)) continue;
+      const fs::path rel = v.mesh_path.lexically_relative(base);
+      if (rel.empty() || *rel.begin() == "..") continue;  // outside the archive: resolves as usual
+      if (v.mesh_uri.find_first_of("\t\n\r") != std::string::npos) continue;
+      table[v.mesh_uri] = rel.generic_string();
+      if (std::find(meshes.begin(), meshes.end(), rel) == meshes.end()) meshes.push_back(rel);
+    }
+    std::string text;
+    for (const auto& [uri, rel] : table) text += uri + '\t' + rel + '\n';
+    WriteFileSynced(tmp / kMeshPartsFile, text);
+    ConvertUploadedMeshes(tmp, meshes);
+  });
+}
+
+RobotPtr RobotRegistry::Store(const std::string& name, const std::string& urdf_text,
+                              const std::vector<UploadFile>& files, bool strict,
+                              const std::function<void(const fs::path&)>& prepare) {
   const fs::path root = uploads_dir();
   std::error_code ec;
   fs::create_directories(root, ec);
@@ -265,15 +393,16 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
   try {
     fs::create_directories(tmp);
     for (const auto& f : files) {
-      const fs::path p = tmp / f.path;
+      const fs::path p = tmp / f.stored;
       fs::create_directories(p.parent_path());
       WriteFileSynced(p, f.content);
       SyncDir(p.parent_path());
     }
     WriteFileSynced(tmp / "robot.urdf", urdf_text);
+    prepare(tmp);
     SyncDir(tmp);
     // Validate before it becomes visible (mesh paths are re-resolved after the rename).
-    (void)urdf::LoadUrdfFile(tmp / "robot.urdf", load_options());
+    (void)urdf::LoadUrdfFile(tmp / "robot.urdf", UploadLoadOptions(tmp, strict));
     fs::rename(tmp, root / name, ec);
     // rename(2) onto a non-empty folder: another upload of the same name won the race.
     if (ec == std::errc::directory_not_empty || ec == std::errc::file_exists)
@@ -328,6 +457,25 @@ Data& ThreadData(const RobotEntry& robot) {
   }
   if (slots.size() >= 8) slots.pop_back();
   slots.insert(slots.begin(), Slot{robot.id, robot.robot, std::make_unique<Data>(robot.robot->model)});
+  return *slots[0].data;
+}
+
+CoupledData& ThreadCoupledData(const RobotEntry& robot) {
+  struct Slot {
+    std::uint64_t id;
+    std::shared_ptr<const urdf::Robot> keep;  // the CoupledData is sized for this model
+    std::unique_ptr<CoupledData> data;
+  };
+  static thread_local std::vector<Slot> slots;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (slots[i].id == robot.id) {
+      if (i != 0) std::swap(slots[i], slots[0]);
+      return *slots[0].data;
+    }
+  }
+  if (slots.size() >= 8) slots.pop_back();
+  slots.insert(slots.begin(),
+               Slot{robot.id, robot.robot, std::make_unique<CoupledData>(robot.robot->model, robot.robot->coupling)});
   return *slots[0].data;
 }
 

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <list>
 #include <map>
 #include <memory>
@@ -15,7 +16,9 @@
 #include <string>
 #include <vector>
 
+#include "api/archive.hpp"
 #include "api/limits.hpp"
+#include "core/coupled_dynamics.hpp"
 #include "core/data.hpp"
 #include "core/urdf/robot.hpp"
 
@@ -34,10 +37,12 @@ struct RobotEntry {
 };
 using RobotPtr = std::shared_ptr<const RobotEntry>;
 
-// A file that comes with an uploaded URDF (a mesh), named by its path relative to the URDF.
+// A file that comes with an uploaded URDF (a mesh): `path` is the part's file name, either the
+// exact <mesh filename> URI, or the path relative to the URDF or to the package root.
 struct UploadFile {
   std::string path;
   std::string content;
+  std::string stored;  // set by Upload: where it is stored inside the robot's folder
 };
 
 class RobotRegistry {
@@ -55,8 +60,18 @@ class RobotRegistry {
   // `base_dir`: folder for relative mesh paths (default: the robots folder).
   RobotPtr Inline(const std::string& urdf, const std::filesystem::path& base_dir = {});
 
-  // Stores an upload atomically and loads it. Throws ApiError (400 bad name/URDF, 409 exists).
-  RobotPtr Upload(const std::string& name, const std::string& urdf, const std::vector<UploadFile>& files);
+  // Stores an upload atomically and loads it: the URDF untouched, each part stored under its
+  // name less the scheme, the URIs it provides in mesh-parts.tsv, every mesh converted first.
+  // Throws ApiError (400 bad name/URDF, 409 exists, 415 not a mesh format, 422 a mesh the
+  // converter fails on) or urdf::UrdfError. strict: LoadOptions::strict.
+  RobotPtr Upload(const std::string& name, const std::string& urdf, std::vector<UploadFile> files,
+                  bool strict = false);
+  // The same for a whole package archive (api/archive.hpp): its files stored under archive/,
+  // `urdf_in_archive` loaded from its place there with the archive's packages as the first
+  // package root; the mesh files it resolves become the parts table of robot.urdf (a copy of
+  // that URDF, untouched). 400 if the archive has no such file.
+  RobotPtr UploadArchive(const std::string& name, const std::string& urdf_in_archive, std::vector<ArchiveFile> entries,
+                         bool strict = false);
   // Removes an uploaded robot. Throws ApiError (404 unknown, 409 bundled).
   void Delete(const std::string& name);
 
@@ -65,6 +80,14 @@ class RobotRegistry {
 
  private:
   RobotPtr LoadUploaded(const std::string& name);
+  // 400 bad name or URDF size, 503 no data dir, 409 bundled.
+  void CheckUpload(const std::string& name, const std::string& urdf_text);
+  // Writes `files` and robot.urdf into a temp folder, runs `prepare` there (the parts table, the
+  // conversions), validates the URDF and renames the folder into place.
+  RobotPtr Store(const std::string& name, const std::string& urdf_text, const std::vector<UploadFile>& files,
+                 bool strict, const std::function<void(const std::filesystem::path&)>& prepare);
+  // load_options() with the parts table of the upload folder `dir` as mesh_files.
+  urdf::LoadOptions UploadLoadOptions(const std::filesystem::path& dir, bool strict) const;
   RobotPtr Make(const std::string& name, RobotSource source, urdf::Robot&& robot, const std::filesystem::path& file);
 
   Options options_;
@@ -78,6 +101,8 @@ class RobotRegistry {
 // The calling thread's Data for `robot`: created on first use, kept for the thread's life
 // (a small LRU per thread, so deleted robots do not pile up).
 Data& ThreadData(const RobotEntry& robot);
+// The same for the coupled algorithms of a robot with mimic joints (core/coupled_dynamics.hpp).
+CoupledData& ThreadCoupledData(const RobotEntry& robot);
 
 // Robot names: 1-64 characters of [A-Za-z0-9_.-], not starting with '.'.
 bool ValidRobotName(const std::string& name);

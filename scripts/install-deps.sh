@@ -17,6 +17,7 @@ BUILD_PKGS=(
   libosmesa6-dev libgl-dev
   libassimp-dev
   libseccomp-dev
+  libarchive-dev
   libpng-dev
   libgtest-dev libgmock-dev
   locales
@@ -38,7 +39,7 @@ TOOL_PKGS=(
 # by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm and by
 # tests/deploy/image.sh). tini: PID 1 of the image (forwards SIGTERM, reaps children).
 RUNTIME_PKGS=(
-  liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16 libseccomp2
+  liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16 libseccomp2 libarchive13
   tini
 )
 

@@ -7,6 +7,7 @@
 #include "api/openapi.hpp"
 #include "api/query.hpp"
 #include "core/bias_forces.hpp"
+#include "core/coupled_dynamics.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/forward_kinematics.hpp"
 #include "core/inverse_dynamics.hpp"
@@ -20,7 +21,14 @@ namespace {
 
 using namespace openapi;
 
-int dof(const Query& q) { return q.model->dof(); }
+// A robot with <mimic> joints: its coordinates are the independent joints (q, n x 1) and every
+// route goes through core's coupled entry points (core/coupled_dynamics.hpp); without mimics
+// the coupling is the identity and the routes call the tree algorithms directly.
+const JointCoupling& CouplingOf(const Query& q) { return q.robot->robot->coupling; }
+int dof(const Query& q) { return CouplingOf(q).dof(); }
+CoupledData* CoupledOf(const Query& q) {
+  return CouplingOf(q).identity() ? nullptr : &ThreadCoupledData(*q.robot);
+}
 
 // Finite inputs can still overflow a double (qdd = 1e308 gives tau = M(q) qdd = inf): answer a
 // 422 at the state (its pointer: "" or "/states/k"), never a result with nulls in it.
@@ -109,6 +117,10 @@ void InverseDynamics(Call& call) {
                                   std::to_string(st->size) + ": split it, or leave explain out");
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
+  if (cd && explain)
+    throw Invalid("/explain", "explain lists the terms of the tree's recursion, defined per joint of the full tree; "
+                              "robot \"" + qr.robot->name + "\" has mimic joints: leave explain out");
   VectorXd q, qd, qdd;
   InverseDynamicsTerms terms;
   RunStates(
@@ -121,7 +133,8 @@ void InverseDynamics(Call& call) {
         loads.f_tip = StateFtip(s, qr);
         s.Finish();
         const VectorXd& tau =
-            chaindyn::InverseDynamics(*qr.model, data, q, qd, qdd, loads, explain ? &terms : nullptr);
+            cd ? CoupledInverseDynamics(*qr.model, CouplingOf(qr), *cd, q, qd, qdd, loads)
+               : chaindyn::InverseDynamics(*qr.model, data, q, qd, qdd, loads, explain ? &terms : nullptr);
         RequireFinite(tau, at, "tau");
         w.BeginObject(explain ? 2 : 1);
         w.Key("tau");
@@ -137,13 +150,15 @@ void MassMatrix(Call& call) {
   const Query qr = ReadQuery(call, top, false);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
   VectorXd q;
   RunStates(
       call, top,
       [&](ObjectReader& s, const std::string& at, Writer& w) {
         StateVector(s, "q", n, q);
         s.Finish();
-        const MatrixXd& M = chaindyn::MassMatrix(*qr.model, data, q);
+        const MatrixXd& M =
+            cd ? CoupledMassMatrix(*qr.model, CouplingOf(qr), *cd, q) : chaindyn::MassMatrix(*qr.model, data, q);
         RequireFinite(M, at, "the mass matrix");
         w.BeginObject(1);
         w.Key("mass_matrix");
@@ -158,6 +173,7 @@ void ForwardDynamics(Call& call) {
   const Query qr = ReadQuery(call, top, true);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
   if (qr.robot->robot->mass_matrix_singular)
     throw ApiError(422, "singular-mass-matrix", "singular mass matrix",
                    "robot \"" + qr.robot->name + "\" has a massless moving body: M(q) is singular, so forward "
@@ -172,7 +188,8 @@ void ForwardDynamics(Call& call) {
         Loads loads = qr.loads;
         loads.f_tip = StateFtip(s, qr);
         s.Finish();
-        const VectorXd& qdd = chaindyn::ForwardDynamics(*qr.model, data, q, qd, tau, loads);
+        const VectorXd& qdd = cd ? CoupledForwardDynamics(*qr.model, CouplingOf(qr), *cd, q, qd, tau, loads)
+                                 : chaindyn::ForwardDynamics(*qr.model, data, q, qd, tau, loads);
         RequireFinite(qdd, at, "qdd");
         w.BeginObject(1);
         w.Key("qdd");
@@ -187,6 +204,7 @@ void BiasForces(Call& call) {
   const Query qr = ReadQuery(call, top, true);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
   VectorXd q, qd, c, g;
   RunStates(
       call, top,
@@ -195,9 +213,12 @@ void BiasForces(Call& call) {
         StateVector(s, "qd", n, qd);
         const Vector6d f_tip = StateFtip(s, qr);
         s.Finish();
-        c = VelQuadraticForces(*qr.model, data, q, qd);
-        g = GravityForces(*qr.model, data, q, qr.loads.gravity);
-        const VectorXd& jt_f = EndEffectorForces(*qr.model, data, q, f_tip, qr.loads.tip_frame);
+        const Model& m = *qr.model;
+        const JointCoupling& G = CouplingOf(qr);
+        c = cd ? CoupledVelQuadraticForces(m, G, *cd, q, qd) : VelQuadraticForces(m, data, q, qd);
+        g = cd ? CoupledGravityForces(m, G, *cd, q, qr.loads.gravity) : GravityForces(m, data, q, qr.loads.gravity);
+        const VectorXd& jt_f = cd ? CoupledEndEffectorForces(m, G, *cd, q, f_tip, qr.loads.tip_frame)
+                                  : EndEffectorForces(m, data, q, f_tip, qr.loads.tip_frame);
         RequireFinite(c, at, "c");
         RequireFinite(g, at, "g");
         RequireFinite(jt_f, at, "jt_f");
@@ -218,6 +239,7 @@ void ForwardKinematics(Call& call) {
   const Query qr = ReadQuery(call, top, false);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
   VectorXd q;
   const bool batch = top.Has("states");
   const int top_frame = batch ? FrameOf(top, qr) : -1;
@@ -225,7 +247,13 @@ void ForwardKinematics(Call& call) {
     StateVector(s, "q", n, q);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
-    const Matrix4d T = FramePose(*qr.model, data, q, frame);
+    Matrix4d T;
+    if (cd) {
+      CoupledFramesForwardKinematics(*qr.model, CouplingOf(qr), *cd, q);
+      T = cd->full.oMf[static_cast<std::size_t>(frame)].matrix();
+    } else {
+      T = FramePose(*qr.model, data, q, frame);
+    }
     RequireFinite(T, at, "the transform");
     w.BeginObject(2);
     w.Member("frame", qr.model->frames[static_cast<std::size_t>(frame)].name);
@@ -244,6 +272,7 @@ void Jacobian(Call& call) {
   if (kind_name != "space" && kind_name != "body")
     throw Invalid("/kind", "kind must be \"space\" or \"body\", not \"" + kind_name + "\"");
   const JacobianKind kind = ParseJacobianKind(kind_name);
+  CoupledData* cd = CoupledOf(qr);
   const bool batch = top.Has("states");
   const int top_frame = batch ? FrameOf(top, qr) : -1;
   VectorXd q;
@@ -251,7 +280,8 @@ void Jacobian(Call& call) {
     StateVector(s, "q", n, q);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
-    const Matrix6Xd& J = FrameJacobian(*qr.model, data, q, frame, kind);
+    const Matrix6Xd& J = cd ? CoupledFrameJacobian(*qr.model, CouplingOf(qr), *cd, q, frame, kind)
+                            : FrameJacobian(*qr.model, data, q, frame, kind);
     RequireFinite(J, at, "the Jacobian");
     w.BeginObject(3);
     w.Member("frame", qr.model->frames[static_cast<std::size_t>(frame)].name);
@@ -267,6 +297,10 @@ void Jacobian(Call& call) {
 void InverseKinematics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
+  if (!CouplingOf(qr).identity())
+    throw ApiError(422, "unsupported", "not supported for mimic joints",
+                   "inverse kinematics of a robot with mimic joints is not implemented (robot \"" + qr.robot->name +
+                       "\"); forward kinematics and the Jacobian are", "/robot");
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   IKOptions opt;

@@ -1,6 +1,7 @@
 // chaindyn/api/endpoints/render.cpp — POST /render: one picture of a robot at q.
 #include "api/endpoints/families.hpp"
 #include "api/endpoints/picture.hpp"
+#include "api/http.hpp"
 #include "api/openapi.hpp"
 #include "api/query.hpp"
 #include "render/mesh_cache.hpp"
@@ -12,13 +13,24 @@ namespace {
 
 using namespace openapi;
 
+// The robot's load warnings and the meshes' ({link, kind, detail}, as GET /robots/{name}),
+// as one line of JSON for the Chaindyn-Warnings response header (ASCII: non-ASCII escaped).
+std::string RenderWarnings(const urdf::Robot& robot, const render::RobotMeshes& meshes) {
+  json out = json::array();
+  for (const auto& w : robot.load_warnings) out.push_back({{"link", w.link}, {"kind", w.kind}, {"detail", w.detail}});
+  for (const auto& w : meshes.warnings)
+    out.push_back({{"link", w.link}, {"kind", w.failed ? "mesh_failed" : "mesh_conversion"}, {"detail", w.message()}});
+  return out.dump(-1, ' ', true, json::error_handler_t::replace);
+}
+
 void Render(Call& call) {
   const Limits& limits = call.service.limits();
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
   CheckVisuals(limits, *qr.robot->robot, "/robot");
   VectorXd q;
-  ReadVector(top.Require("q"), "/q", "q", qr.model->dof(), q);
+  const JointCoupling& coupling = qr.robot->robot->coupling;
+  ReadVector(top.Require("q"), "/q", "q", coupling.dof(), q);
   render::RenderOptions o;
   o.width = static_cast<int>(top.Integer("width", 1, 1 << 20, 640));
   o.height = static_cast<int>(top.Integer("height", 1, 1 << 20, 480));
@@ -29,8 +41,12 @@ void Render(Call& call) {
   top.Finish();
   const render::RobotMeshes meshes = render::LoadRobotMeshes(*qr.robot->robot, render::DefaultMeshCache(), false);
   Data& data = ThreadData(*qr.robot);
-  const render::Scene scene = render::BuildScene(*qr.robot->robot, data, q, &meshes.local_bounds);
+  // q over the independent joints; the scene poses the full tree at q_full = G q + o.
+  VectorXd q_full(coupling.full_dof());
+  coupling.ToFull(q, q_full);
+  const render::Scene scene = render::BuildScene(*qr.robot->robot, data, q_full, &meshes.local_bounds);
   std::string png = render::AcquireRenderer()->RenderPng(scene, meshes, o);
+  call.res.set_header("Chaindyn-Warnings", RenderWarnings(*qr.robot->robot, meshes));
   call.service.metrics().renders.fetch_add(1, std::memory_order_relaxed);
   call.ReplyText(std::move(png), "image/png");
 }

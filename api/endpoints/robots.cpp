@@ -15,34 +15,49 @@ json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 json Summary(const RobotEntry& e) {
   const Model& m = e.robot->model;
   return {{"name", e.name},
-          {"dof", m.dof()},
+          {"dof", e.robot->coupling.dof()},
           {"source", RobotSourceName(e.source)},
           {"mass", m.TotalMass()},
           {"tip_frame", m.tip_frame >= 0 ? m.frames[static_cast<std::size_t>(m.tip_frame)].name : ""},
           {"url", "/robots/" + e.name}};
 }
 
+json JointDescription(const Model& m, int i, int index) {
+  const Joint& j = m.joints[static_cast<std::size_t>(i)];
+  const int p = m.parent[static_cast<std::size_t>(i)];
+  return {{"name", j.name},
+          {"index", index},
+          {"type", JointTypeName(j.type)},
+          {"parent", p < 0 ? m.base_name : m.body_names[static_cast<std::size_t>(p)]},
+          {"child", m.body_names[static_cast<std::size_t>(i)]},
+          {"screw_axis", std::vector<double>(j.A.data(), j.A.data() + 6)},
+          {"limits",
+           {{"lower", Finite(j.limits.lower)},
+            {"upper", Finite(j.limits.upper)},
+            {"velocity", Finite(j.limits.velocity)},
+            {"effort", Finite(j.limits.effort)}}},
+          {"damping", j.damping},
+          {"friction", j.friction}};
+}
+
+json WarningsJson(const std::vector<urdf::Warning>& warnings) {
+  json out = json::array();
+  for (const auto& w : warnings) out.push_back({{"link", w.link}, {"kind", w.kind}, {"detail", w.detail}});
+  return out;
+}
+
 json Describe(const RobotEntry& e) {
   const urdf::Robot& r = *e.robot;
   const Model& m = r.model;
+  // `joints` are the robot's coordinates: the independent joints, in the coupling's order.
   json joints = json::array();
-  for (int i = 0; i < m.dof(); ++i) {
-    const Joint& j = m.joints[static_cast<std::size_t>(i)];
-    const int p = m.parent[static_cast<std::size_t>(i)];
-    joints.push_back({{"name", j.name},
-                      {"index", i},
-                      {"type", JointTypeName(j.type)},
-                      {"parent", p < 0 ? m.base_name : m.body_names[static_cast<std::size_t>(p)]},
-                      {"child", m.body_names[static_cast<std::size_t>(i)]},
-                      {"screw_axis", std::vector<double>(j.A.data(), j.A.data() + 6)},
-                      {"limits",
-                       {{"lower", Finite(j.limits.lower)},
-                        {"upper", Finite(j.limits.upper)},
-                        {"velocity", Finite(j.limits.velocity)},
-                        {"effort", Finite(j.limits.effort)}}},
-                      {"damping", j.damping},
-                      {"friction", j.friction}});
-  }
+  for (std::size_t a = 0; a < r.joints.size(); ++a)
+    for (int i = 0; i < m.dof(); ++i)
+      if (m.joints[static_cast<std::size_t>(i)].name == r.joints[a])
+        joints.push_back(JointDescription(m, i, static_cast<int>(a)));
+  json mimic = json::array();
+  for (const auto& mj : r.mimic)
+    mimic.push_back({{"name", mj.name}, {"joint", mj.joint}, {"multiplier", mj.multiplier}, {"offset", mj.offset}});
   json links = json::array({m.base_name});
   for (const auto& b : m.body_names) links.push_back(b);
   json frames = json::array();
@@ -53,12 +68,13 @@ json Describe(const RobotEntry& e) {
   json d = Summary(e);
   d["base"] = m.base_name;
   d["joints"] = joints;
+  d["mimic"] = mimic;
   d["links"] = links;
   d["frames"] = frames;
   d["gravity"] = {m.gravity.x(), m.gravity.y(), m.gravity.z()};
   d["meshes"] = meshes;
   d["visuals"] = r.visuals.size();
-  d["warnings"] = r.warnings;
+  d["warnings"] = WarningsJson(r.load_warnings);
   d["mass_matrix_singular"] = r.mass_matrix_singular;
   return d;
 }
@@ -84,6 +100,43 @@ void GetRobot(Call& call) {
 }
 
 void GetRobotUrdf(Call& call) { call.ReplyText(Named(call)->robot->urdf, "application/xml"); }
+
+bool IsArchive(const std::string& content_type) {
+  const std::string ct = content_type.substr(0, content_type.find(';'));
+  return ct == "application/gzip" || ct == "application/x-gzip" || ct == "application/zip" ||
+         ct == "application/x-tar" || ct == "application/x-compressed-tar";
+}
+
+bool StrictParam(const httplib::Request& req) {
+  const std::string strict = req.has_param("strict") ? req.get_param_value("strict") : "false";
+  if (strict != "true" && strict != "false") throw Invalid("", "?strict= is true or false");
+  return strict == "true";
+}
+
+void Created(Call& call, const RobotPtr& r) {
+  call.service.metrics().robots_uploaded.fetch_add(1);
+  call.res.set_header("Location", "/robots/" + r->name);
+  Writer w = call.MakeWriter(4096);
+  w.Json(Describe(*r));
+  call.Reply(w, 201);
+}
+
+// A whole package: ?urdf= names the URDF inside the archive (api/archive.hpp for the checks).
+void UploadArchive(Call& call, const std::string& name) {
+  const httplib::Request& req = call.req;
+  if (!req.has_param("urdf"))
+    throw Invalid("", "an archive upload names its URDF with ?urdf=path/inside/archive.urdf");
+  const Limits& l = call.service.limits();
+  const ArchiveLimits limits{l.max_archive_bytes, l.max_archive_entry_bytes, l.max_archive_files, l.max_archive_ratio};
+  std::vector<ArchiveFile> entries = ReadArchive(req.body, limits);
+  RobotPtr r;
+  try {
+    r = call.service.robots().UploadArchive(name, req.get_param_value("urdf"), std::move(entries), StrictParam(req));
+  } catch (const urdf::UrdfError& e) {
+    throw Invalid("", std::string("invalid URDF: ") + e.what());
+  }
+  Created(call, r);
+}
 
 void UploadRobot(Call& call) {
   const httplib::Request& req = call.req;
@@ -112,25 +165,25 @@ void UploadRobot(Call& call) {
       throw LimitExceeded("", "the upload has " + std::to_string(files.size()) + " mesh files, more than the limit of " +
                                   std::to_string(max_files),
                           "max-upload-files", static_cast<double>(max_files));
+  } else if (IsArchive(req.get_header_value("Content-Type"))) {
+    UploadArchive(call, name);
+    return;
   } else {
     const std::string ct = req.get_header_value("Content-Type");
     if (!ct.empty() && ct.find("xml") == std::string::npos && ct.find("text/plain") == std::string::npos)
       throw ApiError(415, "unsupported-media-type", "unsupported media type",
-                     "upload a URDF as application/xml, or multipart/form-data with a \"urdf\" part and mesh files");
+                     "upload a URDF as application/xml, multipart/form-data with a \"urdf\" part and mesh files, "
+                     "or a package as application/gzip (.tar.gz) or application/zip with ?urdf=");
     urdf_text = req.body;
   }
   if (urdf_text.empty()) throw Invalid("", "the URDF is empty");
   RobotPtr r;
   try {
-    r = call.service.robots().Upload(name, urdf_text, files);
+    r = call.service.robots().Upload(name, urdf_text, std::move(files), StrictParam(req));
   } catch (const urdf::UrdfError& e) {
     throw Invalid("", std::string("invalid URDF: ") + e.what());
   }
-  call.service.metrics().robots_uploaded.fetch_add(1);
-  call.res.set_header("Location", "/robots/" + r->name);
-  Writer w = call.MakeWriter(4096);
-  w.Json(Describe(*r));
-  call.Reply(w, 201);
+  Created(call, r);
 }
 
 void DeleteRobot(Call& call) {
@@ -150,6 +203,8 @@ json UploadOperation(const Limits&) {
            {{"required", true},
             {"content",
              {{"application/xml", {{"schema", {{"type", "string"}}}}},
+              {"application/gzip", {{"schema", {{"type", "string"}, {"format", "binary"}}}}},
+              {"application/zip", {{"schema", {{"type", "string"}, {"format", "binary"}}}}},
               {"multipart/form-data",
                {{"schema",
                  {{"type", "object"}, {"properties", {{"urdf", {{"type", "string"}}}}}, {"required", {"urdf"}}}}}}}}}},
@@ -166,7 +221,7 @@ const std::vector<Route>& RobotRoutes() {
                   {{"200", JsonOk(Obj({{"robots", {{"type", "array"}, {"items", Ref("RobotSummary")}}}}))}}}};
        }},
       {"POST", "/robots", UploadRobot, "upload a URDF (?name=NAME), with meshes as multipart parts",
-       "curl -X POST 'BASE/robots?name=my_arm' -H 'Content-Type: application/xml' --data-binary @my_arm.urdf",
+       "curl -X POST 'BASE/robots?name=gen3&urdf=kortex_description/robots/gen3.urdf' -H 'Content-Type: application/gzip' --data-binary @kortex.tar.gz",
        UploadOperation},
       {"GET", "/robots/{name}", GetRobot, "describe a robot: joints, links, frames, mass, meshes",
        "curl BASE/robots/ur5", RobotSchemaRef},

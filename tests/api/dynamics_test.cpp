@@ -169,5 +169,77 @@ TEST_F(Dynamics, InlineRobotGivesTheSameAnswerAsTheNamedOne) {
   EXPECT_EQ(Post("/inverse-dynamics", named)["tau"], Post("/inverse-dynamics", inl)["tau"]);
 }
 
+// A 3-joint arm, gravity on; with `mimic`, joint c follows b: q_c = -0.7 q_b + 0.3.
+std::string ThreeJointArm(bool mimic) {
+  std::string x = "<robot name=\"arm3\"><link name=\"base\"/>";
+  const char* names[] = {"a", "b", "c"};
+  for (int i = 0; i < 3; ++i) {
+    const std::string l = std::string("l") + names[i], p = i == 0 ? "base" : std::string("l") + names[i - 1];
+    x += "<link name=\"" + l + "\"><inertial><origin xyz=\"0.2 0.01 0.02\"/><mass value=\"" +
+         std::to_string(1.5 - 0.4 * i) + "\"/><inertia ixx=\"0.02\" iyy=\"0.03\" izz=\"0.025\" ixy=\"0.001\" "
+         "ixz=\"0\" iyz=\"0.002\"/></inertial></link><joint name=\"" + names[i] + "\" type=\"revolute\"><parent link=\"" +
+         p + "\"/><child link=\"" + l + "\"/><origin xyz=\"0.3 0 0.1\" rpy=\"0.2 0 0\"/><axis xyz=\"" +
+         (i == 1 ? "0 1 0" : "0 0 1") + "\"/><limit lower=\"-3\" upper=\"3\" effort=\"10\" velocity=\"1\"/>" +
+         (mimic && i == 2 ? "<mimic joint=\"b\" multiplier=\"-0.7\" offset=\"0.3\"/>" : "") + "</joint>";
+  }
+  return x + "<link name=\"tool\"/><joint name=\"t\" type=\"fixed\"><parent link=\"lc\"/><child link=\"tool\"/>"
+             "<origin xyz=\"0.25 0 0\"/></joint></robot>";
+}
+
+Eigen::VectorXd Vec(const json& a) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(a.size()));
+  for (std::size_t i = 0; i < a.size(); ++i) v[static_cast<Eigen::Index>(i)] = a[i].get<double>();
+  return v;
+}
+Eigen::MatrixXd Mat(const json& rows) {
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows[0].size()));
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < rows[r].size(); ++c) m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c].get<double>();
+  return m;
+}
+json Arr(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+void ExpectClose(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const char* what) {
+  ASSERT_EQ(a.rows(), b.rows()) << what;
+  ASSERT_EQ(a.cols(), b.cols()) << what;
+  EXPECT_LE((a - b).cwiseAbs().maxCoeff(), 1e-9 * (1 + b.cwiseAbs().maxCoeff())) << what << "\n" << a << "\n\n" << b;
+}
+
+// The mimic robot through HTTP (q over its 2 independent joints) against the mimic-free
+// robot (3 joints) with q_full = G q + o and G = [1 0; 0 1; 0 -0.7] applied here by hand.
+TEST_F(Dynamics, MimicRobotIsTheFreeRobotProjectedByG) {
+  const json mimic = {{"urdf", ThreeJointArm(true)}}, free = {{"urdf", ThreeJointArm(false)}};
+  Eigen::MatrixXd G(3, 2);
+  G << 1, 0, 0, 1, 0, -0.7;
+  const Eigen::Vector3d o(0, 0, 0.3);
+  const Eigen::Vector2d q(0.4, -0.9), qd(0.7, 1.3), qdd(-0.5, 2.1);
+  const Eigen::VectorXd qf = G * q + o, qdf = G * qd, qddf = G * qdd;
+  const json id = Post("/inverse-dynamics", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}, {"qdd", Arr(qdd)}});
+  const json idf = Post("/inverse-dynamics", {{"robot", free}, {"q", Arr(qf)}, {"qd", Arr(qdf)}, {"qdd", Arr(qddf)}});
+  ExpectClose(Vec(id["tau"]), G.transpose() * Vec(idf["tau"]), "tau = G^T tau_full");
+  const json mm = Post("/mass-matrix", {{"robot", mimic}, {"q", Arr(q)}});
+  const json mmf = Post("/mass-matrix", {{"robot", free}, {"q", Arr(qf)}});
+  ExpectClose(Mat(mm["mass_matrix"]), G.transpose() * Mat(mmf["mass_matrix"]) * G, "M = G^T M_full G");
+  const json bias = Post("/bias-forces", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}});
+  const json biasf = Post("/bias-forces", {{"robot", free}, {"q", Arr(qf)}, {"qd", Arr(qdf)}});
+  for (const char* k : {"c", "g", "jt_f"}) ExpectClose(Vec(bias[k]), G.transpose() * Vec(biasf[k]), k);
+  const json fd = Post("/forward-dynamics", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}, {"tau", id["tau"]}});
+  ExpectClose(Vec(fd["qdd"]), qdd, "FD(ID(qdd)) = qdd");
+  for (const char* kind : {"space", "body"}) {
+    const json j = Post("/jacobian", {{"robot", mimic}, {"q", Arr(q)}, {"kind", kind}});
+    const json jf = Post("/jacobian", {{"robot", free}, {"q", Arr(qf)}, {"kind", kind}});
+    ExpectClose(Mat(j["jacobian"]), Mat(jf["jacobian"]) * G, kind);
+  }
+  for (const char* frame : {"tool", "lc", "lb"}) {
+    const json fk = Post("/forward-kinematics", {{"robot", mimic}, {"q", Arr(q)}, {"frame", frame}});
+    const json fkf = Post("/forward-kinematics", {{"robot", free}, {"q", Arr(qf)}, {"frame", frame}});
+    ExpectClose(Mat(fk["transform"]), Mat(fkf["transform"]), frame);
+  }
+  // Vectors over the full tree are refused: the coordinates are the independent joints.
+  Post("/mass-matrix", {{"robot", mimic}, {"q", Arr(qf)}}, 400);
+  Post("/inverse-dynamics", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}, {"qdd", Arr(qdd)}, {"explain", true}},
+       400);
+}
+
 }  // namespace
 }  // namespace chaindyn::api::test

@@ -1,6 +1,10 @@
 // GET/POST/DELETE /robots: the bundled robots, durable uploads shared by replicas.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+#include <set>
+
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -96,26 +100,158 @@ TEST(Robots, MultipartUploadWithAMesh) {
   httplib::MultipartFormDataItems evil = {{"urdf", urdf, "robot.urdf", "application/xml"},
                                           {"mesh", stl, "../../tri.stl", "model/stl"}};
   EXPECT_EQ(s.Client().Post("/robots?name=evil", evil)->status, 400);
-  // Untrusted meshes reach assimp only as STL or OBJ without mtllib (docs/fuzzing.md 5-7).
+  // Every mesh goes through the confined converter at upload: a file it cannot convert is a
+  // 422 naming the file, and no robot is stored.
   const std::string dae_urdf = std::string(urdf).replace(urdf.find("meshes/tri.stl"), 14, "meshes/tri.dae");
   httplib::MultipartFormDataItems dae = {{"urdf", dae_urdf, "robot.urdf", "application/xml"},
                                          {"mesh", "<COLLADA/>", "meshes/tri.dae", "model/vnd.collada+xml"}};
   auto rd = s.Client().Post("/robots?name=dae", dae);
   ASSERT_TRUE(rd);
-  EXPECT_EQ(rd->status, 415) << rd->body;
+  EXPECT_EQ(rd->status, 422) << rd->body;
   EXPECT_NE(rd->body.find("meshes/tri.dae"), std::string::npos) << rd->body;
+  EXPECT_EQ(s.Client().Get("/robots/dae")->status, 404);
+  // An OBJ's mtllib is read by the converter in its private folder only: a path out of it
+  // opens nothing, and the mesh converts without its material.
   const std::string obj_urdf = std::string(urdf).replace(urdf.find("meshes/tri.stl"), 14, "meshes/tri.obj");
   httplib::MultipartFormDataItems mtl = {
       {"urdf", obj_urdf, "robot.urdf", "application/xml"},
       {"mesh", "v 0 0 0\nv 1 0 0\nv 0 1 0\n  mtllib ../../../etc/passwd\nf 1 2 3\n", "meshes/tri.obj", "model/obj"}};
   auto rm = s.Client().Post("/robots?name=mtl", mtl);
   ASSERT_TRUE(rm);
-  EXPECT_EQ(rm->status, 415) << rm->body;
-  EXPECT_EQ(s.Client().Get("/robots/dae")->status, 404);
-  EXPECT_EQ(s.Client().Get("/robots/mtl")->status, 404);
+  EXPECT_EQ(rm->status, 201) << rm->body;
   httplib::MultipartFormDataItems obj = {{"urdf", obj_urdf, "robot.urdf", "application/xml"},
                                          {"mesh", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "meshes/tri.obj", "model/obj"}};
   EXPECT_EQ(s.Client().Post("/robots?name=objok", obj)->status, 201);
+  httplib::MultipartFormDataItems txt = {{"urdf", urdf, "robot.urdf", "application/xml"},
+                                         {"mesh", "hello", "meshes/notes.txt", "text/plain"}};
+  auto rt = s.Client().Post("/robots?name=txt", txt);
+  EXPECT_EQ(rt->status, 415) << rt->body;
+  EXPECT_NE(rt->body.find("meshes/notes.txt"), std::string::npos) << rt->body;
+}
+
+// A one-triangle ASCII STL with its vertices scaled by `size` (metres).
+std::string TriangleStl(double size) {
+  const std::string a = std::to_string(size);
+  return "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex " + a + " 0 0\nvertex 0 " + a +
+         " 0\nendloop\nendfacet\nendsolid t\n";
+}
+
+// A robot of one revolute joint per entry of `mesh_uris`, link i drawing mesh_uris[i].
+std::string ChainUrdf(const std::vector<std::string>& mesh_uris, const std::string& extra_joint_xml = "") {
+  std::string x = "<robot name=\"chain\"><link name=\"base\"/>";
+  for (std::size_t i = 0; i < mesh_uris.size(); ++i) {
+    const std::string l = "l" + std::to_string(i), p = i == 0 ? "base" : "l" + std::to_string(i - 1);
+    x += "<link name=\"" + l + "\"><inertial><mass value=\"1\"/><inertia ixx=\"0.01\" iyy=\"0.01\" izz=\"0.01\" "
+         "ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial><visual><geometry><mesh filename=\"" + mesh_uris[i] +
+         "\"/></geometry></visual></link><joint name=\"j" + std::to_string(i) + "\" type=\"revolute\"><parent link=\"" +
+         p + "\"/><child link=\"" + l + "\"/><origin xyz=\"0.1 0 0\"/><axis xyz=\"0 0 1\"/>"
+         "<limit lower=\"-3\" upper=\"3\" effort=\"10\" velocity=\"1\"/>" + (i == 2 ? extra_joint_xml : "") + "</joint>";
+  }
+  return x + "</robot>";
+}
+
+std::set<std::string> Kinds(const json& warnings) {
+  std::set<std::string> kinds;
+  for (const auto& w : warnings) kinds.insert(w.at("kind").get<std::string>());
+  return kinds;
+}
+
+TEST(Robots, PartsNamedByTheUrdfsUrisAndMissingMeshesWarn) {
+  TestServer s(TestRobotsDir(), TempDir("data-uri-parts"));
+  const std::string urdf = ChainUrdf({"package://my_pkg/meshes/a.stl", "package:///my_pkg/meshes/b.stl",
+                                      "file://meshes/c.stl", "package://my_pkg/meshes/gone.stl"});
+  // a, b, c by their exact URI strings; the fourth mesh is not sent.
+  httplib::MultipartFormDataItems items = {
+      {"urdf", urdf, "robot.urdf", "application/xml"},
+      {"m1", TriangleStl(0.1), "package://my_pkg/meshes/a.stl", "model/stl"},
+      {"m2", TriangleStl(0.2), "package:///my_pkg/meshes/b.stl", "model/stl"},
+      {"m3", TriangleStl(0.3), "file://meshes/c.stl", "model/stl"}};
+  auto r = s.Client().Post("/robots?name=uris", items);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const json up = json::parse(r->body);
+  EXPECT_EQ(up["meshes"], json({"a.stl", "b.stl", "c.stl"}));
+  auto d = s.Client().Get("/robots/uris");
+  ASSERT_EQ(d->status, 200);
+  const json desc = json::parse(d->body);
+  EXPECT_EQ(desc["meshes"], up["meshes"]);  // reloaded from disk: the same parts
+  const std::set<std::string> kinds = Kinds(desc["warnings"]);
+  EXPECT_TRUE(kinds.count("mesh_missing")) << desc["warnings"].dump();
+  EXPECT_TRUE(kinds.count("package_uri_three_slashes")) << desc["warnings"].dump();
+  bool names_gone = false;
+  for (const auto& w : desc["warnings"])
+    names_gone = names_gone || (w["kind"] == "mesh_missing" && w["link"] == "l3" &&
+                                w["detail"].get<std::string>().find("gone.stl") != std::string::npos);
+  EXPECT_TRUE(names_gone) << desc["warnings"].dump();
+  // The URDF is stored untouched.
+  EXPECT_EQ(s.Client().Get("/robots/uris/urdf")->body, urdf);
+  // The picture carries the same warnings in a header, the missing mesh among them.
+  const json q = {{"robot", "uris"}, {"q", {0, 0, 0, 0}}, {"width", 64}, {"height", 48}};
+  auto png = s.Client().Post("/render", q.dump(), "application/json");
+  ASSERT_EQ(png->status, 200) << png->body;
+  ASSERT_TRUE(png->has_header("Chaindyn-Warnings"));
+  const json header = json::parse(png->get_header_value("Chaindyn-Warnings"));
+  EXPECT_TRUE(Kinds(header).count("mesh_missing")) << header.dump();
+  EXPECT_TRUE(Kinds(header).count("mesh_failed")) << header.dump();  // gone.stl is drawn as a placeholder
+  // Parts named by the path relative to the package root still work.
+  httplib::MultipartFormDataItems relative = {
+      {"urdf", ChainUrdf({"package://my_pkg/meshes/a.stl"}), "robot.urdf", "application/xml"},
+      {"m1", TriangleStl(0.1), "meshes/a.stl", "model/stl"}};
+  auto rr = s.Client().Post("/robots?name=relative", relative);
+  ASSERT_EQ(rr->status, 201) << rr->body;
+  EXPECT_EQ(json::parse(rr->body)["meshes"], json({"a.stl"}));
+  EXPECT_TRUE(Kinds(json::parse(rr->body)["warnings"]).empty()) << rr->body;
+}
+
+TEST(Robots, AConverterCrashIsA422NamingTheFileAndTheServerLivesOn) {
+  TestServer s(TestRobotsDir(), TempDir("data-hostile-dae"));
+  const std::filesystem::path known = std::filesystem::path(CHAINDYN_SOURCE_DIR) / "fuzz" / "known" / "fuzz_mesh_dae";
+  int tried = 0;
+  for (const char* f : {"self_instance_node_stack_overflow.dae", "huge_float_array_count_oom.dae"}) {
+    std::ifstream in(known / f, std::ios::binary);
+    ASSERT_TRUE(in) << f;
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string uri = std::string("package://evil/meshes/") + f;
+    httplib::MultipartFormDataItems items = {{"urdf", ChainUrdf({uri}), "robot.urdf", "application/xml"},
+                                             {"m", bytes, uri, "model/vnd.collada+xml"}};
+    auto r = s.Client().Post("/robots?name=evil" + std::to_string(tried++), items);
+    ASSERT_TRUE(r) << f;
+    EXPECT_EQ(r->status, 422) << f << ": " << r->body;
+    EXPECT_NE(r->body.find(uri), std::string::npos) << r->body;
+    EXPECT_EQ(s.Client().Get("/healthz")->status, 200);
+  }
+  EXPECT_EQ(s.Client().Get("/robots/evil0")->status, 404);
+}
+
+TEST(Robots, MimicJointsAreListedAndTheCoordinatesAreTheIndependentJoints) {
+  TestServer s(TestRobotsDir(), TempDir("data-mimic"));
+  const std::string urdf =
+      ChainUrdf({"m/a.stl", "m/a.stl", "m/a.stl"}, "<mimic joint=\"j1\" multiplier=\"-2\" offset=\"0.5\"/>");
+  httplib::MultipartFormDataItems items = {{"urdf", urdf, "robot.urdf", "application/xml"},
+                                           {"m", TriangleStl(0.1), "m/a.stl", "model/stl"}};
+  auto r = s.Client().Post("/robots?name=mimicky", items);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const json d = json::parse(s.Client().Get("/robots/mimicky")->body);
+  EXPECT_EQ(d["dof"], 2);
+  ASSERT_EQ(d["joints"].size(), 2u);
+  EXPECT_EQ(d["joints"][0]["name"], "j0");
+  EXPECT_EQ(d["joints"][1]["name"], "j1");
+  EXPECT_EQ(d["joints"][1]["index"], 1);
+  EXPECT_EQ(d["mimic"], json::parse(R"([{"name":"j2","joint":"j1","multiplier":-2.0,"offset":0.5}])"));
+  // /render takes q over the independent joints.
+  const json q = {{"robot", "mimicky"}, {"q", {0.1, 0.2}}, {"width", 32}, {"height", 32}};
+  EXPECT_EQ(s.Client().Post("/render", q.dump(), "application/json")->status, 200);
+  const json q3 = {{"robot", "mimicky"}, {"q", {0.1, 0.2, 0.3}}, {"width", 32}, {"height", 32}};
+  EXPECT_EQ(s.Client().Post("/render", q3.dump(), "application/json")->status, 400);
+  // A mimic cycle is a 400.
+  std::string cycle = ChainUrdf({"m/a.stl", "m/a.stl", "m/a.stl"}, "<mimic joint=\"j1\"/>");
+  cycle.insert(cycle.find("</joint>", cycle.find("name=\"j1\"")), "<mimic joint=\"j2\"/>");
+  httplib::MultipartFormDataItems bad = {{"urdf", cycle, "robot.urdf", "application/xml"},
+                                         {"m", TriangleStl(0.1), "m/a.stl", "model/stl"}};
+  auto rc = s.Client().Post("/robots?name=cycle", bad);
+  EXPECT_EQ(rc->status, 400) << rc->body;
+  EXPECT_NE(rc->body.find("mimic"), std::string::npos) << rc->body;
 }
 
 }  // namespace
