@@ -109,19 +109,16 @@ std::string MapUploadedParts(const std::string& urdf_text, std::vector<UploadFil
 // Converts every mesh of an upload in the confined converter (meshconv/client.hpp) into a
 // scratch file that is removed again; the renderer converts through its own cache. Throws a
 // 422 naming the file the converter failed on.
-void ConvertUploadedMeshes(const fs::path& dir, const std::vector<fs::path>& meshes) {
-  for (const auto& m : meshes) {
+// `meshes`: stored path -> the name the client gave the file.
+void ConvertUploadedMeshes(const fs::path& dir, const std::vector<std::pair<fs::path, std::string>>& meshes) {
+  for (const auto& [m, given] : meshes) {
     const fs::path out = dir / (".convert-" + RandomHex(8) + ".cdm");
     const meshconv::ConvertResult r = meshconv::ConvertMesh(dir / m, out, meshconv::ConvertLimits{});
     std::error_code ec;
     fs::remove(out, ec);
-    // The file as the client named it: a part's name is its stored path with the scheme
-    // taken off, an archive entry's its path inside the archive.
-    std::string shown = m.generic_string();
-    if (shown.rfind(kArchiveFolder, 0) == 0) shown.erase(0, std::strlen(kArchiveFolder));
     if (!r.ok)
       throw ApiError(422, "mesh-conversion-failed", "mesh conversion failed",
-                     "file \"" + shown + "\": " + (r.reason.empty() ? r.error : r.reason));
+                     "file \"" + given + "\": " + (r.reason.empty() ? r.error : r.reason));
   }
 }
 }  // namespace
@@ -327,9 +324,9 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
     WriteFileSynced(tmp / kMeshPartsFile, parts_table);
     // Every mesh goes through the confined converter now: a file it cannot convert (a crash,
     // an out-of-memory, a timeout, a corrupt file) is refused with the upload.
-    std::vector<fs::path> meshes;
+    std::vector<std::pair<fs::path, std::string>> meshes;
     for (const auto& f : files)
-      if (IsMeshExtension(LowerExtension(f.stored))) meshes.push_back(f.stored);
+      if (IsMeshExtension(LowerExtension(f.stored))) meshes.emplace_back(f.stored, f.path);
     ConvertUploadedMeshes(tmp, meshes);
   });
 }
@@ -355,14 +352,16 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
     const urdf::Robot robot = urdf::LoadUrdfFile(tmp / kArchiveFolder / urdf_in_archive, lo);
     const fs::path base = fs::canonical(tmp);
     std::map<std::string, std::string> table;
-    std::vector<fs::path> meshes;
+    std::vector<std::pair<fs::path, std::string>> meshes;
     for (const auto& v : robot.visuals) {
       if (v.mesh_path.empty() || table.count(v.mesh_uri)) continue;
       const fs::path rel = v.mesh_path.lexically_relative(base);
       if (rel.empty() || *rel.begin() == "..") continue;  // outside the archive: resolves as usual
       if (v.mesh_uri.find_first_of("\t\n\r") != std::string::npos) continue;
       table[v.mesh_uri] = rel.generic_string();
-      if (std::find(meshes.begin(), meshes.end(), rel) == meshes.end()) meshes.push_back(rel);
+      const std::string in_archive = rel.generic_string().substr(std::strlen(kArchiveFolder));
+      if (std::none_of(meshes.begin(), meshes.end(), [&](const auto& m) { return m.first == rel; }))
+        meshes.emplace_back(rel, in_archive);
     }
     std::string text;
     for (const auto& [uri, rel] : table) text += uri + '\t' + rel + '\n';

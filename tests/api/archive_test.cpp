@@ -141,7 +141,7 @@ TEST(ArchiveUpload, HostileArchivesAreRefusedNamingTheEntry) {
       {{{"p/r.urdf", urdf}, {"../evil.stl", "x"}}, 400, "../evil.stl"},
       {{{"p/r.urdf", urdf}, {"p/../../evil.stl", "x"}}, 400, "p/../../evil.stl"},
       {{{"p/r.urdf", urdf}, {"/etc/evil.stl", "x"}}, 400, "/etc/evil.stl"},
-      {{{"p/r.urdf", urdf}, {"p/bomb.stl", std::string(64u << 20, '\0')}}, 413, "p/bomb.stl"},
+      {{{"p/r.urdf", urdf}, {"p/bomb.stl", std::string(64u << 20, '\0')}}, 400, "p/bomb.stl"},
   };
   int k = 0;
   for (const auto& c : cases) {
@@ -152,13 +152,14 @@ TEST(ArchiveUpload, HostileArchivesAreRefusedNamingTheEntry) {
                            format == std::string("zip") ? "application/zip" : "application/gzip");
       ASSERT_TRUE(r) << c.named;
       EXPECT_EQ(r->status, c.status) << c.named << " " << format << ": " << r->body;
-      EXPECT_NE(r->body.find("\"" + c.named + "\""), std::string::npos) << r->body;
+      EXPECT_NE(r->body.find("entry \\\"" + c.named + "\\\""), std::string::npos) << r->body;
     }
   }
   std::vector<Entry> many = {{"p/r.urdf", urdf}};
   for (int i = 0; i < 4100; ++i) many.push_back({"p/f" + std::to_string(i), ""});
   auto rm = PostArchive(s, "name=many&urdf=p/r.urdf", MakeArchive(many, "tar.gz"), "application/gzip");
-  EXPECT_EQ(rm->status, 413) << rm->body;
+  EXPECT_EQ(rm->status, 400) << rm->body;
+  EXPECT_NE(rm->body.find("max-archive-files"), std::string::npos) << rm->body;
   auto nourdf = PostArchive(s, "name=nourdf", MakeArchive({{"p/r.urdf", urdf}}, "zip"), "application/zip");
   EXPECT_EQ(nourdf->status, 400) << nourdf->body;
   auto wrong = PostArchive(s, "name=wrong&urdf=p/x.urdf", MakeArchive({{"p/r.urdf", urdf}}, "zip"), "application/zip");

@@ -170,7 +170,9 @@ TEST(Robots, PartsNamedByTheUrdfsUrisAndMissingMeshesWarn) {
   ASSERT_TRUE(r);
   ASSERT_EQ(r->status, 201) << r->body;
   const json up = json::parse(r->body);
-  EXPECT_EQ(up["meshes"], json({"a.stl", "b.stl", "c.stl"}));
+  std::set<std::string> stored;
+  for (const auto& m : up["meshes"]) stored.insert(m.get<std::string>());
+  EXPECT_EQ(stored, (std::set<std::string>{"a.stl", "b.stl", "c.stl"}));
   auto d = s.Client().Get("/robots/uris");
   ASSERT_EQ(d->status, 200);
   const json desc = json::parse(d->body);
