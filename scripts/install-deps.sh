@@ -28,6 +28,7 @@ BUILD_PKGS=(
 TOOL_PKGS=(
   libbenchmark-dev
   libdart-dev libdart-utils-urdf-dev libdart-external-ikfast-dev
+  libmujoco-dev
   curl
   chromium
   clang libclang-rt-14-dev
