@@ -29,4 +29,20 @@ Query ReadQuery(Call& call, ObjectReader& top, bool with_loads) {
   return qr;
 }
 
+const Value& BatchStates(Call& call, ObjectReader& top) {
+  const Value* states = top.Get("states");
+  if (!states || !states->is_array()) throw Invalid("/states", "states must be an array of state objects");
+  const Limits& limits = call.service.limits();
+  if (states->size > limits.max_batch)
+    throw LimitExceeded("/states", "states has " + std::to_string(states->size) + " entries, the limit is " +
+                                       std::to_string(limits.max_batch),
+                        "max-batch", static_cast<double>(limits.max_batch));
+  for (const char* single : {"q", "qd", "qdd", "tau", "target", "q0"})
+    if (top.Has(single))
+      throw Invalid("/" + std::string(single), std::string("give either \"") + single +
+                                                   "\" at the top level or \"states\", not both");
+  top.Finish();
+  return *states;
+}
+
 }  // namespace chaindyn::api

@@ -24,14 +24,18 @@ Query ReadQuery(Call& call, ObjectReader& top, bool with_loads);
 // Maps a core InvalidArgument's argument name to the request field under `prefix`.
 std::string ArgumentPointer(const std::string& prefix, const std::string& argument);
 
+// The "states" array of a batch query, checked: an array of at most limits().max_batch
+// entries, and none of the single-state fields at the top level. Finishes `top` (its other
+// members are read by now). Throws ApiError naming the field.
+const Value& BatchStates(Call& call, ObjectReader& top);
+
 // Runs `state(reader, pointer_prefix, writer)` once on the top-level object (single state,
 // answer written as an object at the root) or once per entry of "states" (answer
 // {"results": [...]} in the same order). `state` reads its fields, calls reader.Finish(),
 // computes and writes one result object. Core InvalidArguments are mapped to the entry.
 template <class StateFn>
 void RunStates(Call& call, ObjectReader& top, StateFn&& state, std::size_t reserve_per_state = 256) {
-  const Value* states = top.Get("states");
-  if (!states) {
+  if (!top.Has("states")) {
     Writer w = call.MakeWriter(reserve_per_state);
     try {
       state(top, std::string(), w);
@@ -41,24 +45,14 @@ void RunStates(Call& call, ObjectReader& top, StateFn&& state, std::size_t reser
     call.Reply(w);
     return;
   }
-  if (!states->is_array()) throw Invalid("/states", "states must be an array of state objects");
-  const Limits& limits = call.service.limits();
-  if (states->size > limits.max_batch)
-    throw LimitExceeded("/states", "states has " + std::to_string(states->size) + " entries, the limit is " +
-                                       std::to_string(limits.max_batch),
-                        "max-batch", static_cast<double>(limits.max_batch));
-  for (const char* single : {"q", "qd", "qdd", "tau", "target", "q0"})
-    if (top.Has(single))
-      throw Invalid("/" + std::string(single), std::string("give either \"") + single +
-                                                   "\" at the top level or \"states\", not both");
-  top.Finish();
-  Writer w = call.MakeWriter(64 + reserve_per_state * states->size);
+  const Value& states = BatchStates(call, top);
+  Writer w = call.MakeWriter(64 + reserve_per_state * states.size);
   w.BeginObject(1);
   w.Key("results");
-  w.BeginArray(states->size);
-  for (std::uint32_t i = 0; i < states->size; ++i) {
+  w.BeginArray(states.size);
+  for (std::uint32_t i = 0; i < states.size; ++i) {
     const std::string prefix = "/states/" + std::to_string(i);
-    ObjectReader s((*states)[i], prefix);
+    ObjectReader s(states[i], prefix);
     try {
       state(s, prefix, w);
     } catch (const chaindyn::InvalidArgument& e) {
@@ -68,7 +62,7 @@ void RunStates(Call& call, ObjectReader& top, StateFn&& state, std::size_t reser
   }
   w.End();
   w.End();
-  call.service.metrics().batch_states.fetch_add(states->size, std::memory_order_relaxed);
+  call.service.metrics().batch_states.fetch_add(states.size, std::memory_order_relaxed);
   call.Reply(w);
 }
 

@@ -2,10 +2,14 @@
 // the book's algorithms in core/ and back. Each takes one state at the top level or a batch
 // under "states" (RunStates, api/query.hpp).
 #include <cmath>
+#include <memory>
+#include <utility>
+#include <vector>
 
 #include "api/endpoints/families.hpp"
 #include "api/openapi.hpp"
 #include "api/query.hpp"
+#include "core/batch.hpp"
 #include "core/bias_forces.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/forward_kinematics.hpp"
@@ -96,6 +100,79 @@ Matrix4d ReadTransform(const Value& v, const std::string& pointer) {
   return T;
 }
 
+// The calling thread's BatchData for `robot` (a small LRU per thread, like ThreadData): the
+// lane-group workspace is made once per thread and robot, not per request.
+BatchData& ThreadBatchData(const RobotEntry& robot) {
+  struct Slot {
+    std::uint64_t id;
+    std::shared_ptr<const urdf::Robot> keep;  // the BatchData holds this model's joints
+    std::unique_ptr<BatchData> data;
+  };
+  static thread_local std::vector<Slot> slots;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (slots[i].id == robot.id) {
+      if (i != 0) std::swap(slots[i], slots[0]);
+      return *slots[0].data;
+    }
+  }
+  if (slots.size() >= 8) slots.pop_back();
+  slots.insert(slots.begin(), Slot{robot.id, robot.robot, std::make_unique<BatchData>(robot.robot->model)});
+  return *slots[0].data;
+}
+
+// A "states" batch of inverse dynamics through InverseDynamicsBatch (core/batch.hpp):
+//   tau_s = M(q_s) qdd_s + c(q_s, qd_s) + g(q_s) + J^T(q_s) F_tip
+// All entries are read into n x count matrices first (column s = entry s; a bad field answers
+// its /states/s pointer), then computed at once under the query's loads. The batch shares one
+// F_tip, so an entry with its own "f_tip" is recomputed by the single-state InverseDynamics.
+void InverseDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
+  const Value& states = BatchStates(call, top);
+  const int n = dof(qr);
+  const Eigen::Index count = states.size;
+  MatrixXd Q(n, count), Qd(n, count), Qdd(n, count), Tau(n, count);
+  std::vector<std::pair<std::uint32_t, Vector6d>> own_f_tip;
+  VectorXd x;
+  for (std::uint32_t i = 0; i < states.size; ++i) {
+    const std::string prefix = "/states/" + std::to_string(i);
+    ObjectReader s(states[i], prefix);
+    StateVector(s, "q", n, x);
+    Q.col(i) = x;
+    StateVector(s, "qd", n, x);
+    Qd.col(i) = x;
+    StateVector(s, "qdd", n, x);
+    Qdd.col(i) = x;
+    if (const Value* f = s.Get("f_tip")) own_f_tip.emplace_back(i, ReadVector6(*f, s.Pointer("f_tip"), "f_tip"));
+    s.Finish();
+    if ((i & 1023) == 1023) call.CheckDeadline();
+  }
+  try {
+    InverseDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q, Qd, Qdd, qr.loads, Tau);
+  } catch (const chaindyn::InvalidArgument& e) {
+    throw Invalid(ArgumentPointer("", e.argument()), e.what());
+  }
+  Data& data = ThreadData(*qr.robot);
+  for (const auto& [i, f_tip] : own_f_tip) {
+    Loads loads = qr.loads;
+    loads.f_tip = f_tip;
+    Tau.col(i) = chaindyn::InverseDynamics(*qr.model, data, Q.col(i), Qd.col(i), Qdd.col(i), loads);
+  }
+  Writer w = call.MakeWriter(64 + (24 * static_cast<std::size_t>(n) + 16) * states.size);
+  w.BeginObject(1);
+  w.Key("results");
+  w.BeginArray(states.size);
+  for (Eigen::Index s = 0; s < count; ++s) {
+    if (!Tau.col(s).allFinite()) RequireFinite(Tau.col(s), "/states/" + std::to_string(s), "tau");
+    w.BeginObject(1);
+    w.Key("tau");
+    w.Numbers(Tau.col(s).data(), static_cast<std::size_t>(n));
+    w.End();
+  }
+  w.End();
+  w.End();
+  call.service.metrics().batch_states.fetch_add(states.size, std::memory_order_relaxed);
+  call.Reply(w);
+}
+
 void InverseDynamics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, true);
@@ -107,6 +184,7 @@ void InverseDynamics(Call& call) {
     throw Invalid("/explain", "explain is for at most " + std::to_string(kMaxExplainStates) +
                                   " states (each lists every term of every body); this batch has " +
                                   std::to_string(st->size) + ": split it, or leave explain out");
+  if (!explain && top.Has("states")) return InverseDynamicsStates(call, top, qr);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   VectorXd q, qd, qdd;

@@ -4,6 +4,7 @@
 // endpoints (FD(ID(qdd)) = qdd, ID = M qdd + c + g).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -83,20 +84,59 @@ TEST_F(Dynamics, InverseDynamicsIsBitIdenticalToTheCore) {
   EXPECT_EQ(r["tau"][1].get<double>(), tau[1]);
 }
 
-TEST_F(Dynamics, BatchAnswersInOrderAndEqualsSingleQueries) {
-  json states = json::array();
+// The batch runs through InverseDynamicsBatch (states in SIMD lanes, vector sin/cos), the single
+// query through the single-state recursion: the same torques to 1e-13 of their size, in order,
+// for entries with and without their own f_tip, under a query-level f_tip and gravity.
+TEST_F(Dynamics, BatchOf1000EqualsSingleQueries) {
+  constexpr int kStates = 1000;
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> U(-2, 2);
-  for (int k = 0; k < 50; ++k)
-    states.push_back({{"q", {U(rng), U(rng)}}, {"qd", {U(rng), U(rng)}}, {"qdd", {U(rng), U(rng)}}});
-  const json batch = Post("/inverse-dynamics", {{"robot", "planar2r"}, {"states", states}});
-  ASSERT_EQ(batch["results"].size(), 50u);
-  for (int k : {0, 17, 49}) {
-    json single = states[k];
-    single["robot"] = "planar2r";
-    const json one = Post("/inverse-dynamics", single);
-    EXPECT_EQ(batch["results"][k]["tau"], one["tau"]) << k;
+  auto random = [&](int n, double scale) {
+    json v = json::array();
+    for (int i = 0; i < n; ++i) v.push_back(scale * U(rng));
+    return v;
+  };
+  const json gravity = {0.5, -1.0, -9.81}, f_tip = {0.1, -0.2, 0.3, 1.5, -2.5, 3.5};
+  json states = json::array();
+  for (int k = 0; k < kStates; ++k) {
+    json s = {{"q", random(9, 1)}, {"qd", random(9, 1)}, {"qdd", random(9, 2.5)}};
+    if (k % 7 == 3) s["f_tip"] = random(6, 5);
+    states.push_back(s);
   }
+  const json batch = Post("/inverse-dynamics",
+                          {{"robot", "panda"}, {"gravity", gravity}, {"f_tip", f_tip}, {"states", states}});
+  ASSERT_EQ(batch["results"].size(), static_cast<std::size_t>(kStates));
+  auto c = server_->Client();
+  for (int k = 0; k < kStates; ++k) {
+    json single = states[k];
+    single["robot"] = "panda";
+    single["gravity"] = gravity;
+    if (!single.contains("f_tip")) single["f_tip"] = f_tip;
+    auto r = c.Post("/inverse-dynamics", single.dump(), "application/json");
+    ASSERT_TRUE(r && r->status == 200) << k;
+    const json one = json::parse(r->body)["tau"];
+    const json& got = batch["results"][k]["tau"];
+    ASSERT_EQ(got.size(), 9u) << k;
+    double size = 1;
+    for (const json& t : one) size = std::max(size, std::abs(t.get<double>()));
+    for (int i = 0; i < 9; ++i)
+      ASSERT_NEAR(got[i].get<double>(), one[i].get<double>(), 1e-13 * size) << "state " << k << " joint " << i;
+  }
+}
+
+// A batch reads every entry before computing: a bad field, or an entry whose torque overflows,
+// still answers that entry's pointer.
+TEST_F(Dynamics, BatchErrorsNameTheEntry) {
+  json states = json::array();
+  for (int k = 0; k < 10; ++k) states.push_back({{"q", {0.1 * k, 0.2}}, {"qd", {0, 0}}, {"qdd", {1, 1}}});
+  json bad = states;
+  bad[6]["qd"] = {0, "x"};
+  json r = Post("/inverse-dynamics", {{"robot", "planar2r"}, {"states", bad}}, 400);
+  EXPECT_EQ(r["pointer"], "/states/6/qd/1") << r.dump();
+  json huge = states;
+  huge[4]["qdd"] = {1e308, 1e308};
+  r = Post("/inverse-dynamics", {{"robot", "planar2r"}, {"states", huge}}, 422);
+  EXPECT_EQ(r["pointer"], "/states/4") << r.dump();
 }
 
 TEST_F(Dynamics, ExplainGivesTheTermsOfTheRecursion) {
