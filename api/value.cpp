@@ -460,6 +460,29 @@ class CborParser : BinaryReader {
   }
   bool AtBreak() const { return pos_ < s_.size() && static_cast<std::uint8_t>(s_[pos_]) == 0xff; }
 
+  // One key (a text string) and its value.
+  Member MapEntry(int depth) {
+    const Value k = Item(depth + 1, false);
+    if (!k.is_string()) Fail("map keys must be text strings");
+    return Member{k.str(), Item(depth + 1, false)};
+  }
+  Value Map(const Member* m, std::size_t n) {
+    if (const auto* dup = DuplicateKey(m, n)) Fail("duplicate key \"" + std::string(*dup) + "\"");
+    Value v;
+    v.kind = Kind::kObject;
+    v.size = static_cast<std::uint32_t>(n);
+    v.ptr = m;
+    return v;
+  }
+  Value IndefiniteMap(int depth) {
+    std::vector<Member> tmp;
+    while (!AtBreak()) tmp.push_back(MapEntry(depth));
+    ++pos_;
+    Member* out = doc_.Allocate<Member>(tmp.size());
+    for (std::size_t i = 0; i < tmp.size(); ++i) new (out + i) Member(tmp[i]);
+    return Map(out, tmp.size());
+  }
+
   Value Item(int depth, bool allow_break) {
     (void)allow_break;
     const std::uint8_t ib = Byte();
@@ -497,25 +520,14 @@ class CborParser : BinaryReader {
       }
       case 5: {
         if (depth + 1 > max_depth_) Fail("nesting deeper than " + std::to_string(max_depth_));
-        std::vector<Member> tmp;
-        const bool indefinite = ai == 31;
-        const std::uint64_t n = indefinite ? 0 : Argument(ai);
-        if (!indefinite) CheckCount(n);
-        for (std::uint64_t i = 0; indefinite ? !AtBreak() : i < n; ++i) {
-          const Value k = Item(depth + 1, false);
-          if (!k.is_string()) Fail("map keys must be text strings");
-          const Value val = Item(depth + 1, false);
-          tmp.push_back(Member{k.str(), val});
-        }
-        if (indefinite) ++pos_;
-        if (const auto* dup = DuplicateKey(tmp.data(), tmp.size())) Fail("duplicate key \"" + std::string(*dup) + "\"");
-        Value v;
-        v.kind = Kind::kObject;
-        v.size = static_cast<std::uint32_t>(tmp.size());
-        Member* out = doc_.Allocate<Member>(tmp.size());
-        for (std::size_t i = 0; i < tmp.size(); ++i) new (out + i) Member(tmp[i]);
-        v.ptr = out;
-        return v;
+        if (ai == 31) return IndefiniteMap(depth);
+        // A definite map decodes straight into the arena: no heap allocation per object (one
+        // per state of a batch otherwise).
+        const std::uint64_t n = Argument(ai);
+        if (n > Remaining() / 2) Fail("container count larger than the remaining input");  // >= 2 bytes an entry
+        Member* out = doc_.Allocate<Member>(n);
+        for (std::uint64_t i = 0; i < n; ++i) new (out + i) Member(MapEntry(depth));
+        return Map(out, n);
       }
       case 6:  // tag: ignored, the tagged item is decoded as is
         Argument(ai);

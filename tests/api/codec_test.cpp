@@ -138,6 +138,25 @@ TEST(Codec, HostileInputsAreRejectedCleanly) {
   EXPECT_THROW(Document::Parse(many + ",\"k7\":1}", Format::kJson), DecodeError);
 }
 
+// CBOR maps: definite ones decode in place into the arena, indefinite ones (0xbf ... 0xff)
+// through a scratch list; both refuse duplicate and non-string keys and counts the input
+// cannot hold.
+TEST(Codec, CborMapsDefiniteAndIndefinite) {
+  // {"a": 1, "b": [2.5]} definite (0xa2) and indefinite (0xbf ... 0xff)
+  const std::string definite("\xa2\x61" "a" "\x01\x61" "b" "\x81\xfb\x40\x04\x00\x00\x00\x00\x00\x00", 16);
+  const std::string indefinite("\xbf\x61" "a" "\x01\x61" "b" "\x81\xfb\x40\x04\x00\x00\x00\x00\x00\x00\xff", 17);
+  for (const std::string& c : {definite, indefinite})
+    EXPECT_EQ(ToJson(Document::Parse(c, Format::kCbor).root()), json::parse(R"({"a": 1.0, "b": [2.5]})"));
+  EXPECT_THROW(Document::Parse(std::string("\xa2\x61" "a" "\x01\x61" "a" "\x02", 7), Format::kCbor), DecodeError);
+  EXPECT_THROW(Document::Parse(std::string("\xbf\x61" "a" "\x01\x61" "a" "\x02\xff", 8), Format::kCbor),
+               DecodeError);
+  EXPECT_THROW(Document::Parse(std::string("\xa1\x01\x01", 3), Format::kCbor), DecodeError);
+  // a map claiming 2^32 entries in 6 bytes, and one claiming 3 entries in 4 bytes
+  EXPECT_THROW(Document::Parse(std::string("\xba\xff\xff\xff\xff\x00", 6), Format::kCbor), DecodeError);
+  EXPECT_THROW(Document::Parse(std::string("\xa3\x61" "a" "\x01", 4), Format::kCbor), DecodeError);
+  EXPECT_THROW(Document::Parse(std::string("\xbf\x61" "a" "\x01", 4), Format::kCbor), DecodeError);
+}
+
 TEST(Codec, MediaTypes) {
   Format f;
   EXPECT_TRUE(FormatFromMediaType("application/json; charset=utf-8", f));
