@@ -200,7 +200,8 @@ void InverseDynamics(Call& call) {
     throw Invalid("/explain", "explain is for at most " + std::to_string(kMaxExplainStates) +
                                   " states (each lists every term of every body); this batch has " +
                                   std::to_string(st->size) + ": split it, or leave explain out");
-  if (!explain && top.Has("states")) return InverseDynamicsStates(call, top, qr);
+  // The vectorised batch knows no joint coupling: robots with mimic joints keep the per-state path.
+  if (!explain && !CoupledOf(qr) && top.Has("states")) return InverseDynamicsStates(call, top, qr);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   CoupledData* cd = CoupledOf(qr);
