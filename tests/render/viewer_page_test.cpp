@@ -73,6 +73,54 @@ TEST(ViewerPage, RejectsNoFramesAndBadFps) {
   EXPECT_EQ(ViewerPage(o).find("id=\"plot\""), std::string::npos);
 }
 
+}  // namespace
+}  // namespace chaindyn::render
+
+namespace chaindyn::render {
+namespace {
+
+// RFC 3986 section 5.2 reference resolution of a relative-path reference against an absolute
+// path, as a browser resolves an <img src> against the page's URL path.
+std::string RemoveDotSegments(const std::string& path) {
+  std::vector<std::string> out;
+  std::string seg;
+  std::istringstream in(path.substr(1));
+  std::vector<std::string> segs;
+  while (std::getline(in, seg, '/')) segs.push_back(seg);
+  if (!path.empty() && path.back() == '/') segs.push_back("");
+  for (std::size_t i = 0; i < segs.size(); ++i) {
+    if (segs[i] == ".") {
+      if (i + 1 == segs.size()) out.push_back("");
+    } else if (segs[i] == "..") {
+      if (!out.empty()) out.pop_back();
+      if (i + 1 == segs.size()) out.push_back("");
+    } else {
+      out.push_back(segs[i]);
+    }
+  }
+  std::string r;
+  for (const auto& s : out) r += "/" + s;
+  return r.empty() ? "/" : r;
+}
+std::string Resolve(const std::string& base_path, const std::string& ref) {
+  if (ref.rfind("/", 0) == 0) return RemoveDotSegments(ref);
+  const std::string merged = base_path.substr(0, base_path.rfind('/') + 1) + ref;  // 5.2.3 merge
+  return RemoveDotSegments(merged);
+}
+
+// Every URL the page loads: the frames' JS array and every src attribute.
+std::vector<std::string> PageUrls(const std::string& page) {
+  std::vector<std::string> urls;
+  const std::regex src(R"re(src="([^"]*)")re");
+  for (std::sregex_iterator it(page.begin(), page.end(), src), end; it != end; ++it) urls.push_back((*it)[1]);
+  const auto a = page.find("var urls = [");
+  const auto b = page.find("]", a);
+  const std::string array = page.substr(a + 12, b - a - 12);
+  const std::regex str(R"re("([^"]*)")re");
+  for (std::sregex_iterator it(array.begin(), array.end(), str), end; it != end; ++it) urls.push_back((*it)[1]);
+  return urls;
+}
+
 TEST(ViewerPage, ResolveFollowsRfc3986) {
   EXPECT_EQ(Resolve("/simulations/abc/view", "frames/0.png"), "/simulations/abc/frames/0.png");
   EXPECT_EQ(Resolve("/a/b/c", "../d"), "/a/d");
