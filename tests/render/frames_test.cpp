@@ -79,7 +79,9 @@ TEST(FrameSampler, ValidatesItsInputs) {
   EXPECT_EQ(arg([] { FrameSampler({0, 1}, MatrixXd::Constant(2, 2, INFINITY), 30); }), "q");
   EXPECT_EQ(arg([] { FrameSampler({0, 1}, MatrixXd::Zero(2, 2), 0); }), "fps");
   EXPECT_EQ(arg([] { FrameSampler({0, 1}, MatrixXd::Zero(2, 2), 1000); }), "fps");
-  EXPECT_EQ(arg([] { FrameSampler({0, 1e6}, MatrixXd::Zero(2, 2), 30); }), "fps");  // 3e7 frames
+  FrameLimits capped;  // the caller's bound (the API passes its --max-frames)
+  capped.max_frames = 20000;
+  EXPECT_EQ(arg([&] { FrameSampler({0, 1e6}, MatrixXd::Zero(2, 2), 30, Sampling::kInterpolate, capped); }), "fps");  // 3e7 frames
   const FrameSampler f = Linear(1, 0.1, 10);
   EXPECT_EQ(arg([&] { f.frame_time(10); }), "frame");
   EXPECT_EQ(arg([&] { f.StateAt(-1); }), "frame");
