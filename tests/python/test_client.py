@@ -30,10 +30,12 @@ def test_inverse_dynamics_batch_equals_single_calls(any_client):
     assert tau.shape == (5, 6)
     for k in range(5):
         single = any_client.inverse_dynamics("ur5", Q[k], QD[k], QDD[k], f_tip=F[k])
-        assert np.array_equal(tau[k], single)  # the same doubles: JSON and CBOR both round-trip
+        # the server's vectorised batch equals single states to 1e-13 (its SIMD sin/cos differ by ulps)
+        assert np.allclose(tau[k], single, rtol=1e-13, atol=1e-13 * np.abs(single).max())
     # A 1-D argument is used for every row of a batch.
     same_qd = any_client.inverse_dynamics("ur5", Q, QD[0], QDD)
-    assert np.array_equal(same_qd[2], any_client.inverse_dynamics("ur5", Q[2], QD[0], QDD[2]))
+    single = any_client.inverse_dynamics("ur5", Q[2], QD[0], QDD[2])
+    assert np.allclose(same_qd[2], single, rtol=1e-13, atol=1e-13 * np.abs(single).max())
 
 
 def test_explain_terms_sum_to_tau(client):
