@@ -3,7 +3,7 @@
 #   tests/deploy/faults.sh [build-dir] [faults.py options, e.g. --cases 1,3 --seed 42]
 #  1. kill -9 during concurrent uploads and simulation writes, restart: every acknowledged
 #     write intact (same bytes), nothing half-written listed, stale temps swept at start-up;
-#  2. disk full (data dir on a 3 MB tmpfs; needs root, else a loud SKIP): 507 problem
+#  2. disk full (data dir on an 8 MB tmpfs; needs root, else a loud SKIP): 507 problem
 #     documents, earlier entries intact, writes work again after freeing space;
 #  3. clients that disconnect mid-response / stop reading: the others all get 200, no 5xx;
 #  4. slow (slowloris) and oversized requests: read timeout, the --threads limit, nginx in front.
@@ -30,7 +30,7 @@ trap cleanup EXIT
 # Case 2 needs a small file system of its own: a tmpfs (root only).
 TMPFS=()
 mkdir -p "$FULL"
-if [[ $(id -u) -eq 0 ]] && mount -t tmpfs -o size=3m,mode=0755 chaindyn-faults "$FULL" 2>/dev/null; then
+if [[ $(id -u) -eq 0 ]] && mount -t tmpfs -o size=8m,mode=0755 chaindyn-faults "$FULL" 2>/dev/null; then
   mounted=1
   TMPFS=(--tmpfs "$FULL")
 else
