@@ -24,7 +24,8 @@ for i = 1, 4 do
   for k = 1, 50 do s[k] = '{"q":' .. vec(1) .. '}' end
   batch_bodies[i] = '{"robot":"panda","states":[' .. table.concat(s, ",") .. ']}'
 end
-local sim_body = '{"robot":"panda","q0":' .. vec(0.5) .. ',"qd0":' .. vec(0.2) .. ',"dt":0.001,"duration":0.5,' ..
+-- q0 inside the Panda's joint limits (the default "joint_limits": "enforce" refuses others)
+local sim_body = '{"robot":"panda","q0":[0,-0.5,0,-2,0,1.6,0.8,0.02,0.02],"qd0":' .. vec(0.2) .. ',"dt":0.001,"duration":0.5,' ..
                  '"integrator":"rk4","record_every":10,"render":{"fps":10,"width":320,"height":240}}'
 local kinds = {{"id", 55}, {"mm", 5}, {"fd", 10}, {"sim", 4}, {"frame", 14}, {"get", 6}, {"plot", 4}, {"robot", 2}}
 local total = 0
