@@ -44,15 +44,19 @@ const auto& Field(const Options& o) {
   else return o.*Member;
 }
 
-// A number >= Lo; `zero` describes the value 0 when 0 means "the default of the layer below".
-template <auto Member, auto Lo>
+// A number >= Lo / Den; `zero` describes the value 0 when 0 means "the default of the layer
+// below". The bound is an integer ratio because clang 14 (the fuzz build) takes no floating-point
+// template arguments.
+template <auto Member, auto Lo, int Den = 1>
 Setting NumberRow(const char* flag, const char* value_name, const char* help, const char* zero = nullptr) {
   Setting s{flag, value_name, help};
   s.unset = zero;
   s.show = [](const Options& o) { return Text(Field<Member>(o)); };
   s.set = [](Options& o, const std::string& f, const std::string& v) {
     auto& field = Field<Member>(o);
-    field = ParseNumber<std::remove_reference_t<decltype(field)>>(f, v, Lo);
+    using T = std::remove_reference_t<decltype(field)>;
+    if constexpr (Den == 1) field = ParseNumber<T>(f, v, Lo);
+    else field = ParseNumber<T>(f, v, static_cast<T>(Lo) / Den);
   };
   return s;
 }
@@ -132,11 +136,11 @@ std::vector<Setting> Table() {
       NumberRow<&L::max_archive_entry_bytes, std::uint64_t{1}>("max-archive-entry-bytes", "BYTES",
                                                                "largest unpacked file of an uploaded package archive"),
       NumberRow<&L::max_archive_files, std::size_t{1}>("max-archive-files", "N", "most files in an uploaded package archive"),
-      NumberRow<&L::max_archive_ratio, 1.0>("max-archive-ratio", "X",
+      NumberRow<&L::max_archive_ratio, 1>("max-archive-ratio", "X",
                                             "largest unpacked size of an archive over its own size (compression bombs)"),
       NumberRow<&L::max_json_depth, 2>("max-json-depth", "N", "deepest nesting of a request document"),
       NumberRow<&L::max_ik_iterations, 1>("max-ik-iterations", "N", "most inverse-kinematics iterations"),
-      NumberRow<&L::compute_timeout_s, 0.001>("compute-timeout", "SECONDS", "longest single computation (503 above)"),
+      NumberRow<&L::compute_timeout_s, 1, 1000>("compute-timeout", "SECONDS", "longest single computation (503 above)"),
       NumberRow<&L::read_timeout_s, 1>("read-timeout", "SECONDS", "a client sending slower than this is cut off"),
       NumberRow<&L::write_timeout_s, 1>("write-timeout", "SECONDS", "a client reading slower than this is cut off"),
       NumberRow<&L::keep_alive_timeout_s, 1>("keep-alive-timeout", "SECONDS", "idle keep-alive connections close after this"),
@@ -152,7 +156,7 @@ std::vector<Setting> Table() {
       NumberRow<&L::max_jobs, 1>("max-jobs", "N", "simulation jobs (\"async\": true) run at once; more wait in a queue"),
       NumberRow<&L::max_queued_jobs, std::size_t{0}>("max-queued-jobs", "N",
                                                       "jobs waiting for a worker; a job past that gets 429"),
-      NumberRow<&L::job_lease_s, 0.1>(
+      NumberRow<&L::job_lease_s, 1, 10>(
           "job-lease", "SECONDS",
           "a queued or running job whose record was not refreshed this long (its server died) reads failed"),
   };
