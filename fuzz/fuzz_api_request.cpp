@@ -10,7 +10,7 @@
 //            "@sim" stands for the id of a small simulation made at start-up)
 //   rest     the body. With multipart, parts separated by "\n--\n", each "<name> <filename>\n<content>".
 //
-// Contract under test (DESIGN.md, api/service.hpp): every request gets a status and a body;
+// Contract under test (docs/api.md, api/service.hpp): every request gets a status and a body;
 // bad input is a 4xx problem document naming the field; a 500 means a handler let an
 // unexpected exception through (a validation gap), so it is reported as a bug here, as are
 // crashes, hangs, leaks and sanitizer reports. Uploads must not write outside the data dir.

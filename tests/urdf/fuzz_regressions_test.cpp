@@ -32,7 +32,7 @@ std::string ErrorOf(const std::string& xml) {
   return "(loaded)";
 }
 
-constexpr int kDeep = 50000;  // TinyXML overflows the stack at ~40,000 (PLATFORM.md)
+constexpr int kDeep = 50000;  // urdfdom's TinyXML overflows the stack at ~40,000 (docs/urdf.md)
 
 TEST(FuzzRegressions, ClosingTagsBeforeTheRootDoNotBuyNestingDepth) {
   // Scan: 50,000 x "</a>" took the depth to -50,000, so 50,000 nested <e> passed as depth 0.
