@@ -8,6 +8,12 @@
 # after the image name are flags and win over the environment. The health check follows
 # CHAINDYN_PORT. docs/deploy.md: what tests/deploy/image.sh proves, the size breakdown.
 
+# Where the two binaries come from: `build` (the stage below: compile and test inside the image,
+# the default) or `prebuilt` (a context with prebuilt/chaindyn-server and prebuilt/chaindyn-meshconv,
+# compiled on a bookworm host with -DCHAINDYN_NATIVE=OFF: tests/deploy/image.sh uses it in CI, where
+# the same binaries have just passed the test suite). BuildKit builds only the stage asked for.
+ARG CHAINDYN_BINARIES=build
+
 # ---- build: compile and run the unit tests (no benchmarks, DART, chromium, clang) ----------
 FROM debian:bookworm-slim AS build
 WORKDIR /src
@@ -29,6 +35,13 @@ RUN --mount=type=cache,id=chaindyn-ccache,target=/root/.cache/ccache \
  && if [ "$CHAINDYN_TESTS" != 0 ]; then ctest --test-dir build --output-on-failure -j"$(nproc)"; fi \
  && ccache --show-stats
 
+# ---- prebuilt: the binaries from the build context, at the paths the build stage leaves them --
+FROM scratch AS prebuilt
+COPY prebuilt/chaindyn-server /src/build/server/chaindyn-server
+COPY prebuilt/chaindyn-meshconv /src/build/meshconv/chaindyn-meshconv
+
+FROM ${CHAINDYN_BINARIES} AS binaries
+
 # ---- runtime: the server binary, its shared libraries, tini and robots/ ----------------------
 FROM debian:bookworm-slim AS runtime
 COPY scripts/install-deps.sh /tmp/install-deps.sh
@@ -41,9 +54,9 @@ RUN printf '%s\n' 'path-exclude=/usr/share/doc/*' 'path-include=/usr/share/doc/*
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/log/apt /var/log/dpkg.log /tmp/install-deps.sh \
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/chaindyn --no-create-home chaindyn \
  && mkdir -p /var/lib/chaindyn/data && chown -R chaindyn:chaindyn /var/lib/chaindyn
-COPY --from=build /src/build/server/chaindyn-server /usr/local/bin/chaindyn-server
+COPY --from=binaries /src/build/server/chaindyn-server /usr/local/bin/chaindyn-server
 # The mesh converter sits next to the server, where ConvertMesh looks for it.
-COPY --from=build /src/build/meshconv/chaindyn-meshconv /usr/local/bin/chaindyn-meshconv
+COPY --from=binaries /src/build/meshconv/chaindyn-meshconv /usr/local/bin/chaindyn-meshconv
 COPY deploy/healthcheck.sh /usr/local/bin/chaindyn-healthcheck
 COPY robots /opt/chaindyn/robots
 USER chaindyn

@@ -4,7 +4,8 @@
 #  2. the base: debian:bookworm-slim from the registry, or, when the registry cannot be
 #     reached, a debootstrapped minimal bookworm imported under that name (the root is cached
 #     in $CHAINDYN_CHROOT_CACHE, shared with tests/deploy/runtime-chroot.sh);
-#  3. builds the Dockerfile with BuildKit (the build stage runs the unit tests);
+#  3. builds the Dockerfile with BuildKit (the build stage runs the unit tests), or, with
+#     CHAINDYN_IMAGE_BINARIES=DIR, only the runtime stage around DIR's already tested binaries;
 #  4. runs the image configured only by environment on a non-default port with a named volume,
 #     and checks: the health check turns healthy, /healthz, a simulation and a frame (PNG), a
 #     robot upload and the simulation surviving `docker restart`, a flag winning over its env
@@ -14,7 +15,9 @@
 #   sudo tests/deploy/image.sh
 # Env: CHAINDYN_IMAGE (tag, default chaindyn:ci), CHAINDYN_IMAGE_LOGS (default /tmp/chaindyn-image),
 #      CHAINDYN_KEEP_DOCKERD=1 (leave a dockerd this script started running),
-#      CHAINDYN_IMAGE_TESTS=0 (skip the build stage's ctest: for a CI that has just run it).
+#      CHAINDYN_IMAGE_TESTS=0 (skip the build stage's ctest: for a CI that has just run it),
+#      CHAINDYN_IMAGE_BINARIES=build (a portable, -DCHAINDYN_NATIVE=OFF, build folder of this tree
+#      made on a bookworm host: its server and mesh converter go into the image; no compile).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 IMAGE=${CHAINDYN_IMAGE:-chaindyn:ci}
@@ -29,8 +32,9 @@ say() { echo "=== image [$(( $(date +%s) - t0 ))s] $*"; }
 skip() { echo "SKIP image: $*"; exit 0; }
 fail() { echo "FAIL image: $*"; exit 1; }
 
-containers=() volumes=() dockerd_pid=""
+containers=() volumes=() dockerd_pid="" context=.
 cleanup() {
+  [[ $context == . ]] || rm -rf "$context"
   for c in "${containers[@]}"; do $DOCKER rm -f "$c" > /dev/null 2>&1 || true; done
   for v in "${volumes[@]}"; do $DOCKER volume rm -f "$v" > /dev/null 2>&1 || true; done
   if [[ -n $dockerd_pid && ${CHAINDYN_KEEP_DOCKERD:-0} != 1 ]]; then
@@ -115,8 +119,24 @@ say "base $BASE: $(( $($DOCKER image inspect -f '{{.Size}}' "$BASE") / 1000000 )
 # ---- 3. build -------------------------------------------------------------------------------
 say "building $IMAGE (log $LOGS/build.log)"
 b0=$(date +%s)
-$DOCKER build --progress=plain --build-arg CHAINDYN_TESTS="${CHAINDYN_IMAGE_TESTS:-1}" -t "$IMAGE" . > "$LOGS/build.log" 2>&1 \
+binaries=build
+if [[ -n ${CHAINDYN_IMAGE_BINARIES:-} ]]; then
+  bin=$CHAINDYN_IMAGE_BINARIES
+  for f in server/chaindyn-server meshconv/chaindyn-meshconv; do [[ -x $bin/$f ]] || fail "CHAINDYN_IMAGE_BINARIES: no $bin/$f"; done
+  grep -q '^CHAINDYN_NATIVE:BOOL=OFF' "$bin/CMakeCache.txt" || fail "CHAINDYN_IMAGE_BINARIES: $bin is not a portable build (CHAINDYN_NATIVE=OFF)"
+  # The context: the tree's tracked files (what .dockerignore lets through) plus prebuilt/.
+  context=$(mktemp -d /var/tmp/chaindyn-context.XXXXXX)
+  if git rev-parse --git-dir > /dev/null 2>&1; then git ls-files -z | tar --null -T - -c | tar -x -C "$context"
+  else tar --exclude='./build*' --exclude=./.git --exclude=./data -c . | tar -x -C "$context"; fi
+  mkdir -p "$context/prebuilt"
+  cp "$bin/server/chaindyn-server" "$bin/meshconv/chaindyn-meshconv" "$context/prebuilt/"
+  binaries=prebuilt
+  say "binaries from $bin (the runtime stage only)"
+fi
+$DOCKER build --progress=plain --build-arg CHAINDYN_TESTS="${CHAINDYN_IMAGE_TESTS:-1}" \
+  --build-arg CHAINDYN_BINARIES=$binaries -t "$IMAGE" "$context" > "$LOGS/build.log" 2>&1 \
   || { tail -40 "$LOGS/build.log"; fail "docker build failed ($LOGS/build.log)"; }
+[[ $context == . ]] || rm -rf "$context"
 tests=$(grep -oE '[0-9]+% tests passed, [0-9]+ tests failed out of [0-9]+' "$LOGS/build.log" | tail -1 || true)
 say "built in $(( $(date +%s) - b0 ))s; build-stage ctest: ${tests:-not run (cached layer or CHAINDYN_IMAGE_TESTS=0)}"
 size=$($DOCKER image inspect -f '{{.Size}}' "$IMAGE")
