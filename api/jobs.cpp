@@ -53,7 +53,8 @@ JobQueue::~JobQueue() {
     }
     queue_.clear();
   }
-  cv_.notify_all();
+  work_cv_.notify_all();
+  beat_cv_.notify_all();
   for (auto& w : workers_) w.join();
   heartbeat_.join();
   for (auto& job : left) {
@@ -86,7 +87,7 @@ bool JobQueue::Submit(JobInfo info, std::function<void(JobControl&)> work) {
     queue_.push_back(job);
     local_[info.id] = job;
   }
-  cv_.notify_one();
+  work_cv_.notify_one();
   return true;
 }
 
@@ -95,7 +96,7 @@ void JobQueue::Worker() {
     std::shared_ptr<Job> job;
     {
       std::unique_lock lock(mutex_);
-      cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      work_cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
       if (stopping_) return;
       job = queue_.front();
       queue_.pop_front();
@@ -146,7 +147,7 @@ void JobQueue::Heartbeat() {
   std::unique_lock lock(mutex_);
   auto last_sweep = std::chrono::steady_clock::now();
   while (!stopping_) {
-    if (cv_.wait_for(lock, period, [this] { return stopping_; })) break;
+    if (beat_cv_.wait_for(lock, period, [this] { return stopping_; })) break;
     // Under the lock: a job that ends or is deleted meanwhile is not written back.
     for (auto& [id, job] : local_) {
       JobInfo info = job->info;

@@ -105,7 +105,10 @@ class JobQueue {
   std::filesystem::path dir_;
   JobOptions options_;
   std::mutex mutex_;
-  std::condition_variable cv_;
+  // Two condition variables, one per kind of waiter: a Submit's notify_one must wake a worker,
+  // and on a shared one it could wake the heartbeat instead (which waits on stopping_ only).
+  std::condition_variable work_cv_;   // workers: a job is queued, or stopping_
+  std::condition_variable beat_cv_;   // heartbeat: stopping_
   bool stopping_ = false;
   std::deque<std::shared_ptr<Job>> queue_;
   std::map<std::string, std::shared_ptr<Job>> local_;  // queued and running jobs of this replica

@@ -3,10 +3,13 @@
 // queue bound (429), and a job whose server was killed (-9) reads failed on another replica.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <csignal>
+#include <functional>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "api/jobs.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -50,6 +53,45 @@ Limits JobLimits(int max_jobs, std::size_t queued, double lease_s) {
   return l;
 }
 
+// Waits up to timeout_s for `cond`, polling every millisecond.
+bool WaitFor(const std::function<bool()>& cond, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (!cond()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+// The pool itself (no server): with one worker, every submitted job starts at once, also
+// while the heartbeat thread waits for its next beat, and a cancelled job frees the worker
+// for the next one. The lease (60 s: a beat every 5 s) is far longer than the waits here,
+// so no job can be started by a wake-up meant for the heartbeat.
+TEST(JobQueue, EveryJobStartsAtOnceAndACancelledJobFreesTheWorker) {
+  JobOptions o;
+  o.max_jobs = 1;
+  o.max_queued = 4;
+  o.lease_s = 60;
+  JobQueue jobs({}, o);
+  for (int round = 0; round < 20; ++round) {
+    const std::string id = "job" + std::to_string(round);
+    JobInfo info;
+    info.id = id;
+    std::atomic<bool> started{false}, saw_cancel{false};
+    ASSERT_TRUE(jobs.Submit(info, [&](JobControl& control) {
+      started = true;
+      while (!control.cancelled) std::this_thread::sleep_for(std::chrono::microseconds(100));
+      saw_cancel = true;
+      throw JobCancelled();
+    }));
+    ASSERT_TRUE(WaitFor([&] { return started.load(); }, 2)) << "round " << round << ": the job stayed queued";
+    EXPECT_EQ(jobs.Find(id)->status, "running");
+    EXPECT_TRUE(jobs.Remove(id));
+    EXPECT_FALSE(jobs.Find(id));
+    ASSERT_TRUE(WaitFor([&] { return saw_cancel.load(); }, 2)) << "round " << round;
+  }
+}
+
 TEST(Jobs, AsyncAnswers202ThenTheSameResultAsASynchronousRun) {
   TestServer server(TestRobotsDir(), TempDir("data-jobs"), JobLimits(2, 8, 10));
   auto c = server.Client();
@@ -81,9 +123,9 @@ TEST(Jobs, AsyncAnswers202ThenTheSameResultAsASynchronousRun) {
   EXPECT_NE(bad["detail"].get<std::string>().find("velocity"), std::string::npos);
 }
 
-// Disabled: on main the single worker is still busy 20 s after DELETE cancelled its running
-// job (the next job stays "queued"); an open bug of issue 12, not yet found.
-TEST(Jobs, DISABLED_RunningJobReportsProgressAndDeleteCancelsIt) {
+// One worker: the job runs and reports progress, DELETE cancels it, and the worker takes the
+// next job at once.
+TEST(Jobs, RunningJobReportsProgressAndDeleteCancelsIt) {
   TestServer server(TestRobotsDir(), TempDir("data-jobs"), JobLimits(1, 8, 10));
   auto c = server.Client();
   json body = Swing(1000000);  // seconds of work: cancelled long before it ends
@@ -115,7 +157,7 @@ TEST(Jobs, QueueBoundAnswers429) {
   json body = Swing(1000000);
   body["async"] = true;
   const std::string a = Send(c, "POST", "/simulate", body, 202)["id"];
-  Until(c, a, [](const json& x) { return x["status"] == "running"; }, 20);
+  ASSERT_EQ(Until(c, a, [](const json& x) { return x["status"] == "running"; }, 20)["status"], "running");
   const std::string b = Send(c, "POST", "/simulate", body, 202)["id"];  // waits in the queue
   EXPECT_EQ(Send(c, "GET", "/simulations/" + b, {}, 200)["status"], "queued");
   httplib::Headers h;
