@@ -6,6 +6,7 @@
 #include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "api/atomic_file.hpp"
 
@@ -60,6 +61,106 @@ nlohmann::json BalanceJson(const EnergyBalance& b) {
   return {b.start, b.end, b.work_applied, b.work_tip, b.loss_friction, b.loss_impacts, b.mismatch, b.scale};
 }
 
+// meta.json: everything of a result but its arrays.
+nlohmann::json MetaJson(const StoredSimulation& s) {
+  return {{"id", s.id},
+          {"robot", s.robot},
+          {"urdf", s.urdf},
+          {"urdf_path", s.urdf_path},
+          {"joints", s.joints},
+          {"dt", s.dt},
+          {"steps", s.steps},
+          {"record_every", s.record_every},
+          {"integrator", s.integrator},
+          {"ok", s.ok},
+          {"failed_step", s.failed_step},
+          {"message", s.message},
+          {"warnings", WarningsJson(s.warnings)},
+          {"events", EventsJson(s.events)},
+          {"joint_limits", s.joint_limits},
+          {"restitution", s.restitution},
+          {"dynamics", s.dynamics},
+          {"status", s.status},
+          {"energy_balance", BalanceJson(s.energy_balance)},
+          {"controlled", s.controlled},
+          {"render", s.render},
+          {"fps", s.fps},
+          {"width", s.width},
+          {"height", s.height},
+          {"camera", s.camera_json},
+          {"frame_count", s.frame_count},
+          {"created", s.created},
+          {"created_ns", s.created_ns},
+          {"expires", s.expires}};
+}
+
+// trajectory.bin: kMagic, rows and n (uint32 each), then t, energy (rows doubles each), q, qd,
+// qdd, tau (rows x n, column-major) and, for controller runs, q_ref, qd_ref, error.
+std::size_t TrajectoryBytes(std::size_t rows, std::size_t n, bool controlled) {
+  return 16 + (2 + (controlled ? 7 : 4) * n) * rows * 8;
+}
+
+std::string TrajectoryBinary(const StoredSimulation& s) {
+  const auto rows = static_cast<std::uint32_t>(s.t.size());
+  const auto n = static_cast<std::uint32_t>(s.q.cols());
+  std::string bin;
+  bin.reserve(TrajectoryBytes(rows, n, s.controlled));
+  bin.append(kMagic, 8);
+  bin.append(reinterpret_cast<const char*>(&rows), 4);
+  bin.append(reinterpret_cast<const char*>(&n), 4);
+  Put(bin, s.t.data(), rows);
+  Put(bin, s.energy.data(), rows);
+  for (const MatrixXd* m : {&s.q, &s.qd, &s.qdd, &s.tau}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
+  if (s.controlled)
+    for (const MatrixXd* m : {&s.q_ref, &s.qd_ref, &s.error}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
+  return bin;
+}
+
+// The arrays of trajectory.bin into s (s.controlled already read from meta.json); false if
+// the file is not one (magic, or a size that does not match rows and n).
+bool ReadTrajectory(const std::string& bin, StoredSimulation& s) {
+  if (bin.size() < 16 || std::memcmp(bin.data(), kMagic, 8) != 0) return false;
+  std::uint32_t rows, n;
+  std::memcpy(&rows, bin.data() + 8, 4);
+  std::memcpy(&n, bin.data() + 12, 4);
+  if (bin.size() != TrajectoryBytes(rows, n, s.controlled)) return false;
+  const char* p = bin.data() + 16;
+  auto take = [&](double* dst, std::size_t count) {
+    std::memcpy(dst, p, count * 8);
+    p += count * 8;
+  };
+  s.t.resize(rows);
+  s.energy.resize(rows);
+  take(s.t.data(), rows);
+  take(s.energy.data(), rows);
+  std::vector<MatrixXd*> tables = {&s.q, &s.qd, &s.qdd, &s.tau};
+  if (s.controlled) tables.insert(tables.end(), {&s.q_ref, &s.qd_ref, &s.error});
+  for (MatrixXd* mat : tables) {
+    mat->resize(rows, n);
+    take(mat->data(), static_cast<std::size_t>(rows) * n);
+  }
+  return true;
+}
+
+// When a result was made and when it expires. Results written before results had an expiry
+// have neither in meta.json: they count as made when meta.json was written and are kept for
+// a TTL from then.
+struct Stamps {
+  std::int64_t created = 0, expires = 0, created_ns = 0;
+};
+Stamps ReadStamps(const nlohmann::json& m, const fs::path& meta_file, std::int64_t ttl_s) {
+  Stamps st;
+  if (m.contains("created") && m.contains("expires")) {
+    st.created = m.at("created").get<std::int64_t>();
+    st.expires = m.at("expires").get<std::int64_t>();
+  } else {
+    st.created = UnixSeconds(MTime(meta_file));
+    st.expires = ttl_s > 0 ? st.created + ttl_s : 0;
+  }
+  st.created_ns = m.value("created_ns", st.created * std::int64_t{1000000000});
+  return st;
+}
+
 // The fields of meta.json that describe the run (limits, warnings, events, energy account);
 // results written before joint limits have string warnings and no events (and ran "ignore").
 void ReadRunFields(const nlohmann::json& m, StoredSimulation& s) {
@@ -80,6 +181,59 @@ void ReadRunFields(const nlohmann::json& m, StoredSimulation& s) {
                       {4, &e.loss_friction}, {5, &e.loss_impacts}, {6, &e.mismatch}, {7, &e.scale}})
     *p = b.at(k).get<double>();
   s.controlled = m.at("controlled").get<bool>();
+}
+
+// meta.json into s (throws nlohmann's exceptions on a field missing or of the wrong type).
+void ReadMeta(const nlohmann::json& m, const fs::path& meta_file, std::int64_t ttl_s, StoredSimulation& s) {
+  s.id = m.at("id").get<std::string>();
+  s.robot = m.at("robot").get<std::string>();
+  s.urdf = m.at("urdf").get<std::string>();
+  s.urdf_path = m.at("urdf_path").get<std::string>();
+  s.joints = m.at("joints").get<std::vector<std::string>>();
+  s.dt = m.at("dt").get<double>();
+  s.steps = m.at("steps").get<int>();
+  s.record_every = m.at("record_every").get<int>();
+  s.integrator = m.at("integrator").get<std::string>();
+  s.ok = m.at("ok").get<bool>();
+  s.failed_step = m.at("failed_step").get<int>();
+  s.message = m.at("message").get<std::string>();
+  ReadRunFields(m, s);
+  s.render = m.at("render").get<bool>();
+  s.fps = m.at("fps").get<double>();
+  s.width = m.at("width").get<int>();
+  s.height = m.at("height").get<int>();
+  s.camera_json = m.at("camera").get<std::string>();
+  s.frame_count = m.at("frame_count").get<int>();
+  const Stamps st = ReadStamps(m, meta_file, ttl_s);
+  s.created = st.created;
+  s.expires = st.expires;
+  s.created_ns = st.created_ns;
+}
+
+// The result in `folder` (meta.json + trajectory.bin), or nullptr if either is missing or not
+// one of ours, or it names another id; `bytes` = the two files' sizes.
+std::shared_ptr<StoredSimulation> ReadResultFolder(const fs::path& folder, const std::string& id, std::int64_t ttl_s,
+                                                   std::uint64_t& bytes) {
+  std::string meta_text, bin;
+  if (!ReadFile(folder / "meta.json", meta_text) || !ReadFile(folder / "trajectory.bin", bin)) return nullptr;
+  auto s = std::make_shared<StoredSimulation>();
+  try {
+    ReadMeta(nlohmann::json::parse(meta_text), folder / "meta.json", ttl_s, *s);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+  if (s->id != id || !ReadTrajectory(bin, *s)) return nullptr;
+  bytes = meta_text.size() + bin.size();
+  return s;
+}
+
+// true if a result that expires at `expires` is past it at `now`; then f = kExpired and
+// *expired_at = expires.
+bool PastExpiry(std::int64_t expires, std::int64_t now, ResultStore::Found& f, std::int64_t* expired_at) {
+  if (expires == 0 || now < expires) return false;
+  f = ResultStore::Found::kExpired;
+  if (expired_at) *expired_at = expires;
+  return true;
 }
 
 // The bytes a result takes in memory (memory mode), roughly: its arrays and texts.
@@ -174,116 +328,91 @@ bool ResultStore::RemoveFolder(const std::string& id) {
   return true;
 }
 
+// ---- Save: stamp, encode (meta.json + trajectory.bin), reserve the bytes, write ----------
+
 void ResultStore::Save(StoredSimulation& s) {
   s.created = Now();
   s.created_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                      std::chrono::system_clock::now().time_since_epoch()).count();
   s.expires = options_.ttl_s > 0 ? s.created + options_.ttl_s : 0;
-  nlohmann::json meta = {{"id", s.id},
-                         {"robot", s.robot},
-                         {"urdf", s.urdf},
-                         {"urdf_path", s.urdf_path},
-                         {"joints", s.joints},
-                         {"dt", s.dt},
-                         {"steps", s.steps},
-                         {"record_every", s.record_every},
-                         {"integrator", s.integrator},
-                         {"ok", s.ok},
-                         {"failed_step", s.failed_step},
-                         {"message", s.message},
-                         {"warnings", WarningsJson(s.warnings)},
-                         {"events", EventsJson(s.events)},
-                         {"joint_limits", s.joint_limits},
-                         {"restitution", s.restitution},
-                         {"dynamics", s.dynamics},
-                         {"status", s.status},
-                         {"energy_balance", BalanceJson(s.energy_balance)},
-                         {"controlled", s.controlled},
-                         {"render", s.render},
-                         {"fps", s.fps},
-                         {"width", s.width},
-                         {"height", s.height},
-                         {"camera", s.camera_json},
-                         {"frame_count", s.frame_count},
-                         {"created", s.created},
-                         {"created_ns", s.created_ns},
-                         {"expires", s.expires}};
-  std::string meta_text;
-  std::string bin;
+  std::string meta_text, bin;
   std::uint64_t need = 0;
   if (enabled()) {
-    meta_text = meta.dump();
-    const auto rows = static_cast<std::uint32_t>(s.t.size());
-    const auto n = static_cast<std::uint32_t>(s.q.cols());
-    bin.reserve(16 + (2 + 7 * static_cast<std::size_t>(n)) * rows * 8);
-    bin.append(kMagic, 8);
-    bin.append(reinterpret_cast<const char*>(&rows), 4);
-    bin.append(reinterpret_cast<const char*>(&n), 4);
-    Put(bin, s.t.data(), rows);
-    Put(bin, s.energy.data(), rows);
-    for (const MatrixXd* m : {&s.q, &s.qd, &s.qdd, &s.tau}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
-    if (s.controlled)
-      for (const MatrixXd* m : {&s.q_ref, &s.qd_ref, &s.error}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
+    meta_text = MetaJson(s).dump();
+    bin = TrajectoryBinary(s);
     need = bin.size() + meta_text.size();
   } else {
     need = MemoryBytes(s);
   }
+  Reserve(s, need);
+  auto copy = std::make_shared<const StoredSimulation>(s);
+  if (!enabled()) {
+    std::lock_guard lock(mutex_);
+    memory_[s.id] = copy;
+    return;
+  }
+  WriteFolder(s.id, meta_text, bin);
+  std::lock_guard lock(mutex_);
+  if (auto it = index_.find(s.id); it != index_.end()) it->second.frames_mtime = MTime(dir_ / s.id / "frames");
+  Cache(copy);
+}
 
-  // Reserve the space first (concurrent saves cannot both take the last bytes), sweeping
-  // expired results once if the bound is reached; never evict a live one.
-  auto reserve = [&] {
+// Takes `need` bytes of the bound for s (its index entry) before anything is written, so
+// that concurrent saves cannot both take the last bytes; sweeps the expired results once if
+// the bound is reached, and never evicts a live one.
+void ResultStore::Reserve(const StoredSimulation& s, std::uint64_t need) {
+  auto take = [&] {
     std::lock_guard lock(mutex_);
     if (options_.max_bytes != 0 && bytes_ + need > options_.max_bytes) return false;
     Remember(s.id, Entry{s.expires, need, ++seq_, {}, s.robot, s.steps, s.created, s.created_ns});
     return true;
   };
-  if (!reserve()) {
-    Sweep();
-    if (!reserve()) {
-      const std::int64_t now = Now();
-      std::int64_t next = 0;
-      std::uint64_t used = 0;
-      {
-        std::lock_guard lock(mutex_);
-        used = bytes_;
-        for (const auto& [id, e] : index_)
-          if (e.expires != 0 && (next == 0 || e.expires < next)) next = e.expires;
-      }
-      throw StorageFull("the result store holds " + std::to_string(used) + " bytes of results that have not expired; " +
-                            "this one needs " + std::to_string(need) + " more, over the bound of " +
-                            std::to_string(options_.max_bytes) + " bytes (--max-result-bytes; results expire " +
-                            (options_.ttl_s > 0 ? std::to_string(options_.ttl_s) + " s after they are made (--result-ttl))"
-                                                : "never (--result-ttl 0))"),
-                        next == 0 ? 0 : std::max<std::int64_t>(1, next - now));
-    }
+  if (take()) return;
+  Sweep();
+  if (take()) return;
+  const std::int64_t now = Now();
+  std::int64_t next = 0;  // the next expiry: Retry-After
+  std::uint64_t used = 0;
+  {
+    std::lock_guard lock(mutex_);
+    used = bytes_;
+    for (const auto& [id, e] : index_)
+      if (e.expires != 0 && (next == 0 || e.expires < next)) next = e.expires;
   }
+  throw StorageFull("the result store holds " + std::to_string(used) + " bytes of results that have not expired; " +
+                        "this one needs " + std::to_string(need) + " more, over the bound of " +
+                        std::to_string(options_.max_bytes) + " bytes (--max-result-bytes; results expire " +
+                        (options_.ttl_s > 0 ? std::to_string(options_.ttl_s) + " s after they are made (--result-ttl))"
+                                            : "never (--result-ttl 0))"),
+                    next == 0 ? 0 : std::max<std::int64_t>(1, next - now));
+}
 
-  auto copy = std::make_shared<const StoredSimulation>(s);
-  if (enabled()) {
-    const fs::path tmp = dir_ / (".tmp-" + s.id);
-    try {
-      fs::create_directories(tmp / "frames");
-      WriteFileSynced(tmp / "trajectory.bin", bin);
-      WriteFileSynced(tmp / "meta.json", meta_text);
-      SyncDir(tmp);
-      fs::rename(tmp, dir_ / s.id);
-      SyncDir(dir_);
-    } catch (...) {
-      std::error_code ec;
-      fs::remove_all(tmp, ec);
-      std::lock_guard lock(mutex_);
-      Forget(s.id);
-      throw;
-    }
+// <dir>/.tmp-<id>/{trajectory.bin, meta.json, frames/}, fsynced, renamed to <dir>/<id>.
+// On failure the temp folder and the reservation are dropped and the error rethrown.
+void ResultStore::WriteFolder(const std::string& id, const std::string& meta_text, const std::string& bin) {
+  const fs::path tmp = dir_ / (".tmp-" + id);
+  try {
+    fs::create_directories(tmp / "frames");
+    WriteFileSynced(tmp / "trajectory.bin", bin);
+    WriteFileSynced(tmp / "meta.json", meta_text);
+    SyncDir(tmp);
+    fs::rename(tmp, dir_ / id);
+    SyncDir(dir_);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
     std::lock_guard lock(mutex_);
-    if (auto it = index_.find(s.id); it != index_.end()) it->second.frames_mtime = MTime(dir_ / s.id / "frames");
-    cache_.push_front(copy);
-    while (cache_.size() > options_.memory_cache) cache_.pop_back();
-  } else {
-    std::lock_guard lock(mutex_);
-    memory_[s.id] = copy;
+    Forget(id);
+    throw;
   }
 }
+
+void ResultStore::Cache(SimulationPtr s) {
+  cache_.push_front(std::move(s));
+  while (cache_.size() > options_.memory_cache) cache_.pop_back();
+}
+
+// ---- Load: memory, else the folder (meta.json + trajectory.bin), then remembered ---------
 
 SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_t* expired_at) {
   Found dummy;
@@ -291,124 +420,81 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
   f = Found::kNo;
   if (!ValidId(id)) return nullptr;
   const std::int64_t now = Now();
-  auto expired = [&](std::int64_t expires) {
-    if (!Expired(expires, now)) return false;
-    f = Found::kExpired;
-    if (expired_at) *expired_at = expires;
-    return true;
-  };
-  {
-    std::lock_guard lock(mutex_);
-    if (auto it = index_.find(id); it != index_.end() && expired(it->second.expires)) return nullptr;
-    if (auto it = memory_.find(id); it != memory_.end()) {
-      f = Found::kYes;
-      return it->second;
-    }
-    for (auto it = cache_.begin(); it != cache_.end(); ++it)
-      if ((*it)->id == id) {
-        cache_.splice(cache_.begin(), cache_, it);
-        f = Found::kYes;
-        return cache_.front();
-      }
-  }
-  if (!enabled()) return nullptr;
-  std::string meta_text, bin;
-  if (!ReadFile(dir_ / id / "meta.json", meta_text) || !ReadFile(dir_ / id / "trajectory.bin", bin)) return nullptr;
-  auto s = std::make_shared<StoredSimulation>();
-  try {
-    const auto m = nlohmann::json::parse(meta_text);
-    s->id = m.at("id").get<std::string>();
-    s->robot = m.at("robot").get<std::string>();
-    s->urdf = m.at("urdf").get<std::string>();
-    s->urdf_path = m.at("urdf_path").get<std::string>();
-    s->joints = m.at("joints").get<std::vector<std::string>>();
-    s->dt = m.at("dt").get<double>();
-    s->steps = m.at("steps").get<int>();
-    s->record_every = m.at("record_every").get<int>();
-    s->integrator = m.at("integrator").get<std::string>();
-    s->ok = m.at("ok").get<bool>();
-    s->failed_step = m.at("failed_step").get<int>();
-    s->message = m.at("message").get<std::string>();
-    ReadRunFields(m, *s);
-    s->render = m.at("render").get<bool>();
-    s->fps = m.at("fps").get<double>();
-    s->width = m.at("width").get<int>();
-    s->height = m.at("height").get<int>();
-    s->camera_json = m.at("camera").get<std::string>();
-    s->frame_count = m.at("frame_count").get<int>();
-    if (m.contains("created")) {
-      s->created = m.at("created").get<std::int64_t>();
-      s->expires = m.at("expires").get<std::int64_t>();
-      s->created_ns = m.value("created_ns", s->created * std::int64_t{1000000000});
-    } else {  // written before results had an expiry: kept for a TTL from when it was written
-      s->created = UnixSeconds(MTime(dir_ / id / "meta.json"));
-      s->expires = options_.ttl_s > 0 ? s->created + options_.ttl_s : 0;
-    }
-  } catch (const std::exception&) {
-    return nullptr;
-  }
-  if (s->id != id) return nullptr;
-  if (bin.size() < 16 || std::memcmp(bin.data(), kMagic, 8) != 0) return nullptr;
-  std::uint32_t rows, n;
-  std::memcpy(&rows, bin.data() + 8, 4);
-  std::memcpy(&n, bin.data() + 12, 4);
-  const std::size_t expect = 16 + (2 + (s->controlled ? 7 : 4) * static_cast<std::size_t>(n)) * rows * 8;
-  if (bin.size() != expect) return nullptr;
-  if (expired(s->expires)) return nullptr;
-  const char* p = bin.data() + 16;
-  auto take = [&](double* dst, std::size_t count) {
-    std::memcpy(dst, p, count * 8);
-    p += count * 8;
-  };
-  s->t.resize(rows);
-  s->energy.resize(rows);
-  take(s->t.data(), rows);
-  take(s->energy.data(), rows);
-  for (MatrixXd* mat : {&s->q, &s->qd, &s->qdd, &s->tau, &s->q_ref, &s->qd_ref, &s->error}) {
-    if (!s->controlled && (mat == &s->q_ref || mat == &s->qd_ref || mat == &s->error)) break;
-    mat->resize(rows, n);
-    take(mat->data(), static_cast<std::size_t>(rows) * n);
-  }
+  if (SimulationPtr s = Cached(id, now, f, expired_at); s || f == Found::kExpired || !enabled()) return s;
+  std::uint64_t bytes = 0;
+  std::shared_ptr<StoredSimulation> s = ReadResultFolder(dir_ / id, id, options_.ttl_s, bytes);
+  if (!s || PastExpiry(s->expires, now, f, expired_at)) return nullptr;
   std::lock_guard lock(mutex_);
   if (!index_.count(id))
-    Remember(id, Entry{s->expires, meta_text.size() + bin.size(), ++seq_, {}, s->robot, s->steps, s->created,
-                       s->created_ns});
-  cache_.push_front(s);
-  while (cache_.size() > options_.memory_cache) cache_.pop_back();
+    Remember(id, Entry{s->expires, bytes, ++seq_, {}, s->robot, s->steps, s->created, s->created_ns});
+  Cache(s);
   f = Found::kYes;
   return s;
 }
 
+// The result if this process holds it parsed (memory mode, or the LRU cache); nullptr with
+// f = kExpired if the index knows it as expired.
+SimulationPtr ResultStore::Cached(const std::string& id, std::int64_t now, Found& f, std::int64_t* expired_at) {
+  std::lock_guard lock(mutex_);
+  if (auto it = index_.find(id); it != index_.end() && PastExpiry(it->second.expires, now, f, expired_at))
+    return nullptr;
+  if (auto it = memory_.find(id); it != memory_.end()) {
+    f = Found::kYes;
+    return it->second;
+  }
+  for (auto it = cache_.begin(); it != cache_.end(); ++it)
+    if ((*it)->id == id) {
+      cache_.splice(cache_.begin(), cache_, it);
+      f = Found::kYes;
+      return cache_.front();
+    }
+  return nullptr;
+}
+
+// ---- Sweep: expired results out, then the folder rescanned against the index ------------
+
+// What a rescan found in one result folder: its entry (bytes recounted if its frames changed),
+// and whether the index knew it when the scan began.
+struct ResultStore::Seen {
+  std::string id;
+  bool known;
+  Entry entry;
+};
+
 std::size_t ResultStore::Sweep() {
   const std::int64_t now = Now();
-  std::vector<std::string> doomed;
   std::uint64_t scan_seq = 0;
-  {
-    std::lock_guard lock(mutex_);
-    for (const auto& [id, e] : index_)
-      if (Expired(e.expires, now)) doomed.push_back(id);
-    for (const auto& id : doomed) Forget(id);
-    scan_seq = seq_;
-    if (!enabled()) {
-      expired_total_ += doomed.size();
-      return doomed.size();
-    }
-  }
+  const std::vector<std::string> doomed = ForgetExpired(now, scan_seq);
+  if (!enabled()) return doomed.size();
   std::size_t removed = 0;  // by this process (another replica may have been first)
   for (const auto& id : doomed) removed += RemoveFolder(id) ? 1 : 0;
   {
     std::lock_guard lock(mutex_);
     expired_total_ += removed;
   }
-
-  // Rescan the folder: results of other replicas (and of before a restart), results other
-  // replicas deleted, frames added since the last count, and the debris of crashes.
-  struct Seen {
-    std::string id;
-    bool known;
-    Entry entry;
-  };
   std::vector<Seen> seen;
+  if (!ScanFolder(now, seen, removed)) return removed;  // not listable: the index stays as it is
+  Reconcile(seen, scan_seq);
+  return removed;
+}
+
+// Takes the expired results out of the index (memory mode: that deletes them, and counts them
+// in expired_total_); scan_seq = the last seq given out, for Reconcile.
+std::vector<std::string> ResultStore::ForgetExpired(std::int64_t now, std::uint64_t& scan_seq) {
+  std::vector<std::string> doomed;
+  std::lock_guard lock(mutex_);
+  for (const auto& [id, e] : index_)
+    if (Expired(e.expires, now)) doomed.push_back(id);
+  for (const auto& id : doomed) Forget(id);
+  scan_seq = seq_;
+  if (!enabled()) expired_total_ += doomed.size();
+  return doomed;
+}
+
+// Lists the folder: results of other replicas (and of before a restart), frames added since
+// the last count, expired results nobody indexed (deleted here, counted in `removed`), and the
+// debris of crashes. false if the folder could not be listed.
+bool ResultStore::ScanFolder(std::int64_t now, std::vector<Seen>& seen, std::size_t& removed) {
   std::map<std::string, Entry> known;
   {
     std::lock_guard lock(mutex_);
@@ -432,29 +518,9 @@ std::size_t ResultStore::Sweep() {
       seen.push_back({name, true, e});
       continue;
     }
-    std::string meta_text;
-    if (!ReadFile(it->path() / "meta.json", meta_text)) {
-      if (now - UnixSeconds(MTime(it->path())) > kStaleTempS) {
-        std::error_code e2;
-        fs::remove_all(it->path(), e2);
-      }
-      continue;
-    }
-    Entry e;
-    try {
-      const auto m = nlohmann::json::parse(meta_text);
-      const std::int64_t written = UnixSeconds(MTime(it->path() / "meta.json"));
-      e.expires = m.contains("expires") ? m.at("expires").get<std::int64_t>()
-                  : options_.ttl_s > 0  ? written + options_.ttl_s
-                                        : 0;
-      e.robot = m.value("robot", std::string());
-      e.steps = m.value("steps", 0);
-      e.created = m.value("created", written);
-      e.created_ns = m.value("created_ns", e.created * std::int64_t{1000000000});
-    } catch (const std::exception&) {
-      continue;  // not ours to judge: Load refuses it, an operator may look at it
-    }
-    if (Expired(e.expires, now)) {
+    std::optional<Entry> e = ReadEntry(it->path(), now);
+    if (!e) continue;
+    if (Expired(e->expires, now)) {
       if (RemoveFolder(name)) {
         ++removed;
         std::lock_guard lock(mutex_);
@@ -462,15 +528,48 @@ std::size_t ResultStore::Sweep() {
       }
       continue;
     }
-    e.frames_mtime = MTime(frames);
-    e.bytes = FolderBytes(it->path());
-    seen.push_back({name, false, e});
+    e->frames_mtime = MTime(frames);
+    e->bytes = FolderBytes(it->path());
+    seen.push_back({name, false, *e});
   }
-  if (ec) return removed;  // the folder could not be listed: keep the index as it is
+  return !ec;
+}
 
+// The index entry of a result folder the index does not know, from its meta.json (the result
+// itself is parsed only when it is loaded; bytes and frames_mtime are left to the caller).
+// nullopt: no meta.json (a folder without one is removed once it is an hour old, a crash's
+// debris) or one that does not parse (not ours to judge: Load refuses it, an operator may
+// look at it).
+std::optional<ResultStore::Entry> ResultStore::ReadEntry(const fs::path& folder, std::int64_t now) const {
+  std::string meta_text;
+  if (!ReadFile(folder / "meta.json", meta_text)) {
+    if (now - UnixSeconds(MTime(folder)) > kStaleTempS) {
+      std::error_code ec;
+      fs::remove_all(folder, ec);
+    }
+    return std::nullopt;
+  }
+  Entry e;
+  try {
+    const auto m = nlohmann::json::parse(meta_text);
+    const Stamps st = ReadStamps(m, folder / "meta.json", options_.ttl_s);
+    e.expires = st.expires;
+    e.created = st.created;
+    e.created_ns = st.created_ns;
+    e.robot = m.value("robot", std::string());
+    e.steps = m.value("steps", 0);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  return e;
+}
+
+// Brings the index in line with the scan: new results in, byte counts updated, and out what
+// left the folder (another replica's sweep or delete) unless it was saved after the scan began.
+void ResultStore::Reconcile(const std::vector<Seen>& seen, std::uint64_t scan_seq) {
   std::lock_guard lock(mutex_);
   std::map<std::string, bool> present;
-  for (auto& s : seen) {
+  for (const auto& s : seen) {
     present[s.id] = true;
     auto it = index_.find(s.id);
     if (it == index_.end()) {
@@ -485,12 +584,10 @@ std::size_t ResultStore::Sweep() {
       it->second.frames_mtime = s.entry.frames_mtime;
     }
   }
-  // Gone from the folder (another replica's sweep) and not saved while we were listing.
   std::vector<std::string> gone;
   for (const auto& [id, e] : index_)
     if (e.seq <= scan_seq && !present.count(id)) gone.push_back(id);
   for (const auto& id : gone) Forget(id);
-  return removed;
 }
 
 ResultStore::Usage ResultStore::usage() const {

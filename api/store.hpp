@@ -32,6 +32,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -181,12 +182,24 @@ class ResultStore {
     int steps = 0;
     std::int64_t created = 0, created_ns = 0;
   };
+  struct Seen;  // a result folder as a rescan found it (store.cpp)
   std::int64_t Now() const;
   bool Expired(std::int64_t expires, std::int64_t now) const { return expires != 0 && now >= expires; }
   void Remember(const std::string& id, Entry e);  // under mutex_
   void Forget(const std::string& id);             // under mutex_
+  void Cache(SimulationPtr s);                    // under mutex_: into the LRU cache, most recent first
   bool RemoveFolder(const std::string& id);       // no lock; false if it was gone
   void SweeperLoop();
+  // Save's stages: the bytes reserved in the index (or StorageFull), the folder written.
+  void Reserve(const StoredSimulation& s, std::uint64_t need);
+  void WriteFolder(const std::string& id, const std::string& meta_text, const std::string& bin);
+  // Load's first stage: what this process holds parsed.
+  SimulationPtr Cached(const std::string& id, std::int64_t now, Found& f, std::int64_t* expired_at);
+  // Sweep's stages: expired results out of the index, the folder listed, the index reconciled.
+  std::vector<std::string> ForgetExpired(std::int64_t now, std::uint64_t& scan_seq);
+  bool ScanFolder(std::int64_t now, std::vector<Seen>& seen, std::size_t& removed);
+  std::optional<Entry> ReadEntry(const std::filesystem::path& folder, std::int64_t now) const;
+  void Reconcile(const std::vector<Seen>& seen, std::uint64_t scan_seq);
 
   std::filesystem::path dir_;
   StoreOptions options_;
