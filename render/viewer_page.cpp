@@ -54,28 +54,18 @@ std::vector<std::string> SimulationFrameUrls(int frame_count) {
   return urls;
 }
 
-std::string ViewerPage(const ViewerPageOptions& o) {
-  if (o.frame_urls.empty()) throw InvalidArgument("frame_urls", "the page needs at least one frame");
-  if (!std::isfinite(o.fps) || o.fps <= 0) throw InvalidArgument("fps", "fps must be positive");
-  if (!std::isfinite(o.t0)) throw InvalidArgument("t0", "t0 is not finite");
-  const int w = o.width > 0 ? o.width : 640, h = o.height > 0 ? o.height : 480;
+namespace {
 
-  std::string urls = "[";
-  for (size_t k = 0; k < o.frame_urls.size(); ++k) {
-    if (k) urls += ',';
-    urls += JsString(o.frame_urls[k]);
-  }
-  urls += "]";
-
-  std::string page;
-  page.reserve(4096 + urls.size());
-  page += R"(<!DOCTYPE html>
+// <head>: the title, a Content-Security-Policy that allows only same-origin images and the
+// inline style and script, and the style (the frame box sized w x h before a frame loads).
+std::string PageHead(const std::string& title, int w, int h) {
+  return R"(<!DOCTYPE html>
 <html lang="en">
 <head>
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <meta http-equiv="Content-Security-Policy" content="default-src 'none'; img-src 'self' data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'">
-<title>)" + HtmlEscape(o.title) + R"(</title>
+<title>)" + HtmlEscape(title) + R"(</title>
 <style>
 body { font: 14px/1.4 system-ui, sans-serif; margin: 16px; background: #fafafa; color: #222; }
 h1 { font-size: 18px; margin: 0 0 12px; }
@@ -89,8 +79,14 @@ button { min-width: 36px; }
 #time { font-variant-numeric: tabular-nums; min-width: 11ch; text-align: right; }
 </style>
 </head>
-<body>
-<h1>)" + HtmlEscape(o.title) + R"(</h1>
+)";
+}
+
+// The visible page: the heading, the frame with its controls (play/pause, step, slider, time),
+// and the plot beside it when there is one.
+std::string PageBody(const std::string& title, int w, int h, const std::string& plot_url) {
+  std::string body = R"(<body>
+<h1>)" + HtmlEscape(title) + R"(</h1>
 <div class="row">
 <div class="panel">
 <img id="frame" alt="simulation frame" width=")" + std::to_string(w) + "\" height=\"" + std::to_string(h) + R"(">
@@ -103,14 +99,26 @@ button { min-width: 36px; }
 </div>
 </div>
 )";
-  if (!o.plot_url.empty())
-    page += "<div class=\"panel\"><img id=\"plot\" alt=\"plot\" src=\"" + HtmlEscape(o.plot_url) + "\"></div>\n";
-  page += R"(</div>
-<script>
+  if (!plot_url.empty())
+    body += "<div class=\"panel\"><img id=\"plot\" alt=\"plot\" src=\"" + HtmlEscape(plot_url) + "\"></div>\n";
+  body += "</div>\n";
+  return body;
+}
+
+// The player: preloads every frame, shows frame k with its time t0 + k / fps, and plays at fps
+// (looping) from requestAnimationFrame; the slider, the buttons and the space bar drive it.
+std::string PlayerScript(const std::vector<std::string>& frame_urls, double fps, double t0, bool autoplay) {
+  std::string urls = "[";
+  for (size_t k = 0; k < frame_urls.size(); ++k) {
+    if (k) urls += ',';
+    urls += JsString(frame_urls[k]);
+  }
+  urls += "]";
+  return R"(<script>
 "use strict";
 (function () {
   var urls = )" + urls + R"(;
-  var fps = )" + Num(o.fps) + R"(, t0 = )" + Num(o.t0) + R"(;
+  var fps = )" + Num(fps) + R"(, t0 = )" + Num(t0) + R"(;
   var frame = document.getElementById("frame"), slider = document.getElementById("slider");
   var play = document.getElementById("play"), label = document.getElementById("time");
   var cache = urls.map(function (u) { var im = new Image(); im.src = u; return im; });
@@ -141,13 +149,21 @@ button { min-width: 36px; }
     if (e.key === " ") { e.preventDefault(); setPlaying(!playing); }
   });
   show(0);
-  setPlaying()" + std::string(o.autoplay ? "true" : "false") + R"();
+  setPlaying()" + std::string(autoplay ? "true" : "false") + R"();
 })();
 </script>
-</body>
-</html>
 )";
-  return page;
+}
+
+}  // namespace
+
+std::string ViewerPage(const ViewerPageOptions& o) {
+  if (o.frame_urls.empty()) throw InvalidArgument("frame_urls", "the page needs at least one frame");
+  if (!std::isfinite(o.fps) || o.fps <= 0) throw InvalidArgument("fps", "fps must be positive");
+  if (!std::isfinite(o.t0)) throw InvalidArgument("t0", "t0 is not finite");
+  const int w = o.width > 0 ? o.width : 640, h = o.height > 0 ? o.height : 480;
+  return PageHead(o.title, w, h) + PageBody(o.title, w, h, o.plot_url) +
+         PlayerScript(o.frame_urls, o.fps, o.t0, o.autoplay) + "</body>\n</html>\n";
 }
 
 }  // namespace chaindyn::render
