@@ -2,7 +2,9 @@
 // the book's algorithms in core/ and back. Each takes one state at the top level or a batch
 // under "states" (RunStates, api/query.hpp).
 #include <cmath>
+#include <cstdio>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -17,6 +19,7 @@
 #include "core/inverse_dynamics.hpp"
 #include "core/inverse_kinematics.hpp"
 #include "core/jacobian.hpp"
+#include "core/joint_range.hpp"
 #include "core/mass_matrix.hpp"
 
 namespace chaindyn::api::endpoints {
@@ -386,6 +389,26 @@ void Jacobian(Call& call) {
   });
 }
 
+// Why an IK answer is not a success ("" when it is): the tolerances not met within the
+// iterations, or joints outside their limits even after whole turns (core/joint_range.hpp).
+std::string IkFailure(const Model& model, const IKResult& r, const IKOptions& opt,
+                      const std::vector<LimitViolation>& outside) {
+  if (!r.success) {
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "the pose error is still error_omega = %.6g rad, error_v = %.6g m after %d iterations "
+                  "(tolerances eomg = %g rad, ev = %g m): the target may be out of reach; another q0, "
+                  "more max_iterations or some damping may help",
+                  r.error_omega, r.error_v, r.iterations, opt.eomg, opt.ev);
+    return text;
+  }
+  if (outside.empty()) return "";
+  std::string text = "the pose is reached, but outside the joint limits (revolute joints taken whole turns into "
+                     "their range where possible): ";
+  for (std::size_t k = 0; k < outside.size(); ++k) text += (k ? "; " : "") + DescribeViolation(model, outside[k]);
+  return text;
+}
+
 void InverseKinematics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
@@ -417,13 +440,16 @@ void InverseKinematics(Call& call) {
     else q0 = VectorXd::Zero(n);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
-    const IKResult r = chaindyn::InverseKinematics(*qr.model, data, frame, T, q0, opt);
+    IKResult r = chaindyn::InverseKinematics(*qr.model, data, frame, T, q0, opt);
     RequireFinite(r.q, at, "q");
     RequireFinite(Eigen::Vector2d(r.error_omega, r.error_v), at, "the pose error");
-    w.BeginObject(6);
+    const std::vector<LimitViolation> outside = WrapIntoJointRanges(*qr.model, q0, r.q);
+    const std::string reason = IkFailure(*qr.model, r, opt, outside);
+    w.BeginObject(reason.empty() ? 6 : 7);
     w.Key("q");
     w.Vector(r.q);
-    w.MemberBool("success", r.success);
+    w.MemberBool("success", reason.empty());
+    if (!reason.empty()) w.Member("reason", reason);
     w.MemberInt("iterations", r.iterations);
     w.Member("error_omega", r.error_omega);
     w.Member("error_v", r.error_v);
@@ -516,6 +542,10 @@ json InverseKinematicsOperation(const Limits& l) {
           {"responses",
            {{"200", JsonOk(QueryAnswer(Obj({{"q", q},
                                             {"success", {{"type", "boolean"}}},
+                                            {"reason",
+                                             {{"type", "string"},
+                                              {"description", "only when success is false: the error left, or the "
+                                                              "joints outside their limits"}}},
                                             {"iterations", {{"type", "integer"}}},
                                             {"error_omega", {{"type", "number"}}},
                                             {"error_v", {{"type", "number"}}},

@@ -201,6 +201,101 @@ TEST_F(Dynamics, InverseKinematicsReachesAPoseFromForwardKinematics) {
   EXPECT_NEAR(ik["q"][1].get<double>(), 0.8, 1e-5);
 }
 
+// The planar 2R with its shoulder changed: `type` (revolute | continuous) and its limits.
+json Planar2RWithShoulder(const std::string& type, const std::string& limits) {
+  std::string urdf = Planar2R("shoulder_" + type);
+  const std::string joint = "<joint name=\"shoulder\" type=\"revolute\">";
+  urdf.replace(urdf.find(joint), joint.size(), "<joint name=\"shoulder\" type=\"" + type + "\">");
+  const std::string range = "lower=\"-3\" upper=\"3\"";
+  urdf.replace(urdf.find(range), range.size(), limits);
+  return {{"urdf", urdf}};
+}
+
+// IK answers are taken whole turns into the joint ranges: a seed two turns away still gives the
+// angles inside the limits (the same pose).
+TEST_F(Dynamics, InverseKinematicsWrapsIntoTheJointRange) {
+  const double kTwoPi = 2 * M_PI;
+  const json fk = Post("/forward-kinematics", {{"robot", "planar2r"}, {"q", {0.5, 0.8}}});
+  const json ik = Post("/inverse-kinematics", {{"robot", "planar2r"},
+                                               {"target", fk["transform"]},
+                                               {"q0", {0.6 + kTwoPi, 0.7 - kTwoPi}}});
+  EXPECT_TRUE(ik["success"].get<bool>()) << ik.dump();
+  EXPECT_FALSE(ik.contains("reason"));
+  EXPECT_NEAR(ik["q"][0].get<double>(), 0.5, 1e-6);  // not 0.5 + 2 pi
+  EXPECT_NEAR(ik["q"][1].get<double>(), 0.8, 1e-6);  // not 0.8 - 2 pi
+}
+
+// A continuous shoulder: its angle in (-pi, pi], whatever the seed.
+TEST_F(Dynamics, InverseKinematicsWrapsContinuousJointsIntoMinusPiPi) {
+  const json robot = Planar2RWithShoulder("continuous", "");
+  const json fk = Post("/forward-kinematics", {{"robot", robot}, {"q", {3.3, 0.8}}});
+  const json ik = Post("/inverse-kinematics", {{"robot", robot}, {"target", fk["transform"]}, {"q0", {3.2, 0.7}}});
+  EXPECT_TRUE(ik["success"].get<bool>()) << ik.dump();
+  EXPECT_NEAR(ik["q"][0].get<double>(), 3.3 - 2 * M_PI, 1e-6);
+  EXPECT_NEAR(ik["q"][1].get<double>(), 0.8, 1e-6);
+}
+
+// A shoulder range of [-6.5, 6.5] rad holds two representatives of 1 rad (1 and 1 - 2 pi):
+// the answer is the one nearest the seed, from seeds on either side, each outside the range.
+TEST_F(Dynamics, InverseKinematicsTakesTheRepresentativeNearestTheSeedInAWideRange) {
+  const json robot = Planar2RWithShoulder("revolute", "lower=\"-6.5\" upper=\"6.5\"");
+  const json fk = Post("/forward-kinematics", {{"robot", robot}, {"q", {1.0, 0.8}}});
+  const json up = Post("/inverse-kinematics",
+                       {{"robot", robot}, {"target", fk["transform"]}, {"q0", {0.9 + 2 * M_PI, 0.7}}});
+  EXPECT_TRUE(up["success"].get<bool>()) << up.dump();
+  EXPECT_NEAR(up["q"][0].get<double>(), 1.0, 1e-6);
+  const json down = Post("/inverse-kinematics",
+                         {{"robot", robot}, {"target", fk["transform"]}, {"q0", {-11.4, 0.7}}});
+  EXPECT_TRUE(down["success"].get<bool>()) << down.dump();
+  EXPECT_NEAR(down["q"][0].get<double>(), 1.0 - 2 * M_PI, 1e-6);
+}
+
+// The pose needs the elbow at 3.1 rad: outside [-3, 3], and so is 3.1 - 2 pi: success false,
+// and the reason names the joint.
+TEST_F(Dynamics, InverseKinematicsOutsideTheLimitsIsNoSuccess) {
+  const json fk = Post("/forward-kinematics", {{"robot", "planar2r"}, {"q", {0.2, 3.1}}});
+  const json ik = Post("/inverse-kinematics", {{"robot", "planar2r"}, {"target", fk["transform"]}, {"q0", {0.2, 3.05}}});
+  EXPECT_FALSE(ik["success"].get<bool>()) << ik.dump();
+  EXPECT_LT(ik["error_v"].get<double>(), 1e-6);  // the pose itself is reached
+  const std::string reason = ik["reason"];
+  EXPECT_NE(reason.find("'elbow'"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("limits"), std::string::npos) << reason;
+  EXPECT_EQ(reason.find("'shoulder'"), std::string::npos) << reason;
+  // In a batch, each entry answers for itself.
+  const json batch = Post("/inverse-kinematics",
+                          {{"robot", "planar2r"},
+                           {"states", {{{"target", fk["transform"]}, {"q0", {0.2, 3.05}}},
+                                       {{"target", Post("/forward-kinematics", {{"robot", "planar2r"}, {"q", {0.2, 1}}})["transform"]},
+                                        {"q0", {0.2, 1.1}}}}}});
+  EXPECT_FALSE(batch["results"][0]["success"].get<bool>());
+  EXPECT_TRUE(batch["results"][1]["success"].get<bool>());
+  EXPECT_FALSE(batch["results"][1].contains("reason"));
+}
+
+// A prismatic joint is never wrapped: 2 pi + 0.05 m stays, outside [0, 0.1] m (wrapped it would
+// be 0.05 m, inside).
+TEST_F(Dynamics, InverseKinematicsNeverWrapsPrismaticJoints) {
+  const std::string urdf =
+      "<robot name=\"slider\"><link name=\"base\"/><link name=\"carriage\"><inertial><mass value=\"1\"/>"
+      "<inertia ixx=\"0.01\" iyy=\"0.01\" izz=\"0.01\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>"
+      "<joint name=\"rail\" type=\"prismatic\"><parent link=\"base\"/><child link=\"carriage\"/>"
+      "<axis xyz=\"1 0 0\"/><limit lower=\"0\" upper=\"0.1\" effort=\"10\" velocity=\"1\"/></joint></robot>";
+  const double x = 2 * M_PI + 0.05;
+  const json target = {{1, 0, 0, x}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+  const json ik = Post("/inverse-kinematics", {{"robot", {{"urdf", urdf}}}, {"target", target}, {"q0", {0.05}}});
+  EXPECT_FALSE(ik["success"].get<bool>()) << ik.dump();
+  EXPECT_NEAR(ik["q"][0].get<double>(), x, 1e-9);
+  EXPECT_NE(ik["reason"].get<std::string>().find("'rail'"), std::string::npos) << ik.dump();
+}
+
+// Not converged: success false, and the reason gives the error left.
+TEST_F(Dynamics, InverseKinematicsNotConvergedSaysWhy) {
+  const json target = {{1, 0, 0, 5.0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};  // beyond the 1.2 m reach
+  const json ik = Post("/inverse-kinematics", {{"robot", "planar2r"}, {"target", target}, {"max_iterations", 5}});
+  EXPECT_FALSE(ik["success"].get<bool>()) << ik.dump();
+  EXPECT_NE(ik["reason"].get<std::string>().find("error_v"), std::string::npos) << ik.dump();
+}
+
 TEST_F(Dynamics, InlineRobotGivesTheSameAnswerAsTheNamedOne) {
   const json body = {{"q", {0.1, 0.2}}, {"qd", {0.3, 0.4}}, {"qdd", {0.5, 0.6}}};
   json named = body, inl = body;
