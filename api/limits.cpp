@@ -61,6 +61,21 @@ Setting NumberRow(const char* flag, const char* value_name, const char* help, co
   return s;
 }
 
+// A NumberRow that is also at most Hi: a bound of the layer below (e.g. the renderer's largest
+// picture), which the setting may lower but not raise.
+template <auto Member, auto Lo, auto Hi>
+Setting NumberRowAtMost(const char* flag, const char* value_name, const char* help) {
+  Setting s = NumberRow<Member, Lo>(flag, value_name, help);
+  s.set = [](Options& o, const std::string& f, const std::string& v) {
+    auto& field = Field<Member>(o);
+    using T = std::remove_reference_t<decltype(field)>;
+    const T x = ParseNumber<T>(f, v, Lo);
+    if (x > Hi) throw std::invalid_argument("--" + f + ": must be <= " + Text(Hi));
+    field = x;
+  };
+  return s;
+}
+
 // A string (or path) member; `unset` describes the empty value.
 template <auto Member>
 Setting TextRow(const char* flag, const char* value_name, const char* help, const char* unset) {
@@ -126,7 +141,8 @@ std::vector<Setting> Table() {
       NumberRow<&L::max_steps_dof, std::size_t{1}>("max-steps-dof", "N", "largest simulation: steps * dof"),
       NumberRow<&L::max_frames, std::size_t{1}>("max-frames", "N", "most frames of one simulation (duration * fps)"),
       NumberRow<&L::max_pixels, std::size_t{1}>("max-pixels", "N", "largest image: width * height"),
-      NumberRow<&L::max_image_side, 1>("max-image-side", "PX", "largest image width or height"),
+      NumberRowAtMost<&L::max_image_side, 1, render::kMaxImageSide>(
+          "max-image-side", "PX", "largest image width or height (at most the default: the renderer's largest)"),
       NumberRow<&L::max_visuals, std::size_t{1}>("max-visuals", "N",
                                                  "most <visual> elements of a robot that is drawn (one draw call each)"),
       NumberRow<&L::max_urdf_bytes, std::size_t{1}>("max-urdf-bytes", "BYTES", "largest URDF text"),

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "render/limits.hpp"
+
 namespace chaindyn::api {
 
 struct Limits {
@@ -18,7 +20,7 @@ struct Limits {
   std::size_t max_steps_dof = 4000000;         // simulation steps * dof
   std::size_t max_frames = 2000;               // frames of one simulation (duration * fps)
   std::size_t max_pixels = 1920u * 1080u;      // width * height of one image
-  int max_image_side = 4096;                   // width and height each
+  int max_image_side = render::kMaxImageSide;  // width and height each (at most the renderer's largest)
   std::size_t max_visuals = 1024;              // <visual>s of a robot drawn in one picture (~1.4 ms each)
   std::size_t max_urdf_bytes = 8u << 20;       // one URDF text
   std::size_t max_upload_files = 256;          // mesh files of one upload (each written and fsynced)

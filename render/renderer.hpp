@@ -21,15 +21,11 @@
 #include <vector>
 
 #include "render/camera.hpp"
+#include "render/limits.hpp"
 #include "render/mesh_cache.hpp"
 #include "render/scene.hpp"
 
 namespace chaindyn::render {
-
-struct RenderLimits {
-  int max_width = 4096;   // pixels
-  int max_height = 4096;  // pixels
-};
 
 struct RenderOptions {
   int width = 640;   // pixels, 1..RenderLimits::max_width

@@ -87,6 +87,27 @@ TEST(Settings, BoundsAndUnknownFlagsAreRefusedWithTheFlagNamed) {
   EXPECT_THROW(SetOption(o, "result-ttl", "-1"), std::invalid_argument);
 }
 
+// --max-image-side defaults to the renderer's largest picture side and may lower it, not
+// raise it: a larger value would pass the API's checks and then be refused by the renderer.
+TEST(Settings, ImageSideIsTheRenderersLargestAtMost) {
+  Options o;
+  EXPECT_EQ(o.limits.max_image_side, render::kMaxImageSide);
+  EXPECT_EQ(o.limits.max_image_side, render::RenderLimits{}.max_width);
+  EXPECT_EQ(o.limits.max_image_side, render::RenderLimits{}.max_height);
+  SetOption(o, "max-image-side", "1000");
+  EXPECT_EQ(o.limits.max_image_side, 1000);
+  SetOption(o, "max-image-side", std::to_string(render::kMaxImageSide));
+  EXPECT_EQ(o.limits.max_image_side, render::kMaxImageSide);
+  try {
+    SetOption(o, "max-image-side", std::to_string(render::kMaxImageSide + 1));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "--max-image-side: must be <= " + std::to_string(render::kMaxImageSide));
+  }
+  EXPECT_EQ(o.limits.max_image_side, render::kMaxImageSide);  // unchanged by the refused value
+  EXPECT_THROW(SetOption(o, "max-image-side", "0"), std::invalid_argument);
+}
+
 TEST(Settings, HelpListsEveryFlagWithEnvAndDefault) {
   const std::string help = HelpText(ServerDefaults());
   for (const Setting& s : SettingsTable()) {
