@@ -47,7 +47,9 @@ RenderRequest ReadRender(const Value& v, const Limits& l, const std::string& ptr
   RenderRequest rr;
   rr.enabled = true;
   rr.fps = r.Number("fps", 30.0);
-  if (!(rr.fps > 0) || rr.fps > 240) throw Invalid(r.Pointer("fps"), "fps must be in (0, 240]");
+  const double max_fps = render::FrameLimits{}.max_fps;  // the frame sampler's bound
+  if (!(rr.fps > 0) || rr.fps > max_fps)
+    throw Invalid(r.Pointer("fps"), "fps must be in (0, " + std::to_string(static_cast<int>(max_fps)) + "]");
   rr.width = static_cast<int>(r.Integer("width", 1, 1 << 20, 640));
   rr.height = static_cast<int>(r.Integer("height", 1, 1 << 20, 480));
   CheckImageSize(l, rr.width, rr.height, ptr);
