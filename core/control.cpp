@@ -1,8 +1,10 @@
 #include "core/control.hpp"
 
 #include <cmath>
+#include <memory>
 
 #include "core/checks.hpp"
+#include "core/coupled_dynamics.hpp"
 #include "core/inverse_dynamics.hpp"
 
 namespace chaindyn {
@@ -107,24 +109,84 @@ const char* ControllerKindName(ControllerKind kind) {
   return "unknown";
 }
 
-ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd0, const ReferenceFunction& reference,
-                              const ControlOptions& options) {
-  const int n = model.dof();
+namespace {
+
+// The controller's own model of the robot (M~, h~, g~, its joints' damping and friction), on
+// the same coordinates as the plant: without a coupling the tree's joints, with one the
+// independent coordinates (core/coupled_dynamics.hpp: tau = G^T tau_full~).
+class ControllerModel {
+ public:
+  ControllerModel(const Model& model, const JointCoupling* coupling, const Vector3d& gravity)
+      : model_(model), coupling_(coupling && !coupling->identity() ? coupling : nullptr), data_(model),
+        joints_(coupling_ ? CoordinateJoints(model, *coupling_) : model.joints), a_(VectorXd::Zero(dof())) {
+    if (coupling_) cd_ = std::make_unique<CoupledData>(model, *coupling_);
+    loads_.gravity = gravity;
+    tip_ = CheckGravity(model, gravity);
+  }
+  int dof() const { return coupling_ ? coupling_->dof() : model_.dof(); }
+  const std::vector<Joint>& joints() const { return joints_; }
+
+  // tau = M~(q) a + h~(q, qd),  a = qdd_d + Kp e + Ki (eint + e) + Kd edot
+  const VectorXd& ComputedTorque(VecIn q, VecIn qd, VecIn eint, VecIn q_d, VecIn qd_d, VecIn qdd_d, double Kp,
+                                 double Ki, double Kd) {
+    if (!coupling_) {
+      ComputedTorqueUnchecked(model_, data_, q, qd, eint, loads_.gravity, q_d, qd_d, qdd_d, Kp, Ki, Kd, tip_);
+      return data_.tau;
+    }
+    for (int i = 0; i < dof(); ++i) {
+      const double e = q_d[i] - q[i], edot = qd_d[i] - qd[i];
+      a_[i] = qdd_d[i] + Kp * e + Ki * (eint[i] + e) + Kd * edot;
+    }
+    return CoupledInverseDynamics(model_, *coupling_, *cd_, q, qd, a_, loads_);
+  }
+  // tau = Kp e + Ki eint + Kd edot [+ g~(q)]
+  const VectorXd& PIDTorque(VecIn q, VecIn qd, VecIn eint, VecIn q_d, VecIn qd_d, double Kp, double Ki, double Kd,
+                            bool gravity_compensation) {
+    if (!coupling_) {
+      PIDUnchecked(model_, data_, q, qd, eint, q_d, qd_d, Kp, Ki, Kd, gravity_compensation, loads_.gravity, tip_);
+      return data_.tau;
+    }
+    VectorXd& tau = cd_->tau;
+    if (gravity_compensation) CoupledGravityForces(model_, *coupling_, *cd_, q, loads_.gravity);
+    else tau.setZero();
+    for (int i = 0; i < dof(); ++i) tau[i] += Kp * (q_d[i] - q[i]) + Ki * eint[i] + Kd * (qd_d[i] - qd[i]);
+    return tau;
+  }
+
+ private:
+  const Model& model_;
+  const JointCoupling* coupling_;  // nullptr: no coupling
+  Data data_;
+  std::unique_ptr<CoupledData> cd_;
+  std::vector<Joint> joints_;      // the coordinates: damping~, friction~
+  VectorXd a_;
+  Loads loads_;
+  int tip_ = -1;
+};
+
+// SimulateControl on the model's joints (coupling nullptr) or on a coupling's coordinates.
+ControlResult SimulateControlOn(const Model& model, const JointCoupling* coupling, Data& data, CoupledData* coupled,
+                                VecIn q0, VecIn qd0, const ReferenceFunction& reference, const ControlOptions& options) {
+  const int n = coupling ? coupling->dof() : model.dof();
   CheckJointVector("q", q0, n);
   CheckJointVector("qd", qd0, n);
   if (!reference) throw InvalidArgument("reference", "reference is empty");
   CheckGains(options.Kp, options.Ki, options.Kd);
+  // The controller's model: its own (and its coupling), or the plant's.
   const Model& cmodel = options.controller_model ? *options.controller_model : model;
-  if (cmodel.dof() != n)
-    throw InvalidArgument("controller_model", "controller_model has " + std::to_string(cmodel.dof()) +
+  const JointCoupling* ccoupling = options.controller_model ? options.controller_coupling : coupling;
+  const int cdof = ccoupling ? ccoupling->dof() : cmodel.dof();
+  if (ccoupling && ccoupling->full_dof() != cmodel.dof())
+    throw InvalidArgument("controller_model", "the controller model's coupling does not belong to it");
+  if (cdof != n)
+    throw InvalidArgument("controller_model", "controller_model has " + std::to_string(cdof) +
                                                   " joints, the robot has " + std::to_string(n));
   const Vector3d gtilde = options.controller_gravity.value_or(options.simulation.loads.gravity);
-  const int tip = CheckGravity(cmodel, gtilde);
+  ControllerModel controller(cmodel, ccoupling, gtilde);
   const double Kp = options.Kp, Ki = options.Ki, Kd = options.Kd;
   const ControllerKind kind = options.controller;
 
-  // Controller state, allocated once: its own workspace, the reference, the error integral.
-  Data cdata(cmodel);
+  // Controller state, allocated once: the reference, the error integral.
   VectorXd q_d = VectorXd::Zero(n), qd_d = VectorXd::Zero(n), qdd_d = VectorXd::Zero(n);
   VectorXd eint = VectorXd::Zero(n), e_prev = VectorXd::Zero(n);
   double t_prev = 0;
@@ -134,22 +196,15 @@ ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd
     // eint(t) = integral_0^t e dt: left Riemann sum over the request times (non-decreasing)
     if (started && t > t_prev) eint += (t - t_prev) * e_prev;
     reference(t, q_d, qd_d, qdd_d);
-    switch (kind) {
-      case ControllerKind::kComputedTorque:
-        ComputedTorqueUnchecked(cmodel, cdata, q, qd, eint, gtilde, q_d, qd_d, qdd_d, Kp, Ki, Kd, tip);
-        break;
-      case ControllerKind::kPD:
-        PIDUnchecked(cmodel, cdata, q, qd, eint, q_d, qd_d, Kp, 0.0, Kd, options.gravity_compensation, gtilde, tip);
-        break;
-      case ControllerKind::kPID:
-        PIDUnchecked(cmodel, cdata, q, qd, eint, q_d, qd_d, Kp, Ki, Kd, options.gravity_compensation, gtilde, tip);
-        break;
-    }
-    tau = cdata.tau;
+    if (kind == ControllerKind::kComputedTorque)
+      tau = controller.ComputedTorque(q, qd, eint, q_d, qd_d, qdd_d, Kp, Ki, Kd);
+    else
+      tau = controller.PIDTorque(q, qd, eint, q_d, qd_d, Kp, kind == ControllerKind::kPID ? Ki : 0.0, Kd,
+                                 options.gravity_compensation);
     if (kind == ControllerKind::kComputedTorque && options.simulation.joint_friction) {
       // + damping~ qd + friction~ sign(qd): cancels the joint friction the plant applies
       for (int i = 0; i < n; ++i) {
-        const Joint& j = cmodel.joints[i];
+        const Joint& j = controller.joints()[i];
         if (j.damping == 0 && j.friction == 0) continue;
         tau[i] += j.damping * qd[i] + j.friction * (qd[i] > 0 ? 1.0 : (qd[i] < 0 ? -1.0 : 0.0));
       }
@@ -162,7 +217,8 @@ ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd
   };
 
   ControlResult result;
-  result.simulation = Simulate(model, data, q0, qd0, options.simulation, torque);
+  result.simulation = coupling ? Simulate(model, *coupling, *coupled, q0, qd0, options.simulation, torque)
+                               : Simulate(model, data, q0, qd0, options.simulation, torque);
 
   // The reference and the tracking error at the recorded times.
   const SimulationResult& sim = result.simulation;
@@ -181,17 +237,36 @@ ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd
   return result;
 }
 
+ReferenceFunction QuinticReference(const QuinticJointTrajectory& reference, int n) {
+  if (reference.dof() != n)
+    throw InvalidArgument("reference", "the reference trajectory has " + std::to_string(reference.dof()) +
+                                           " joints, the robot has " + std::to_string(n));
+  return [&reference](double t, Eigen::Ref<VectorXd> q, Eigen::Ref<VectorXd> qd, Eigen::Ref<VectorXd> qdd) {
+    reference.Evaluate(t, q, qd, qdd);
+  };
+}
+
+}  // namespace
+
+ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd0, const ReferenceFunction& reference,
+                              const ControlOptions& options) {
+  return SimulateControlOn(model, nullptr, data, nullptr, q0, qd0, reference, options);
+}
+
+ControlResult SimulateControl(const Model& model, const JointCoupling& coupling, CoupledData& data, VecIn q0,
+                              VecIn qd0, const ReferenceFunction& reference, const ControlOptions& options) {
+  if (coupling.identity()) return SimulateControlOn(model, nullptr, data.full, nullptr, q0, qd0, reference, options);
+  return SimulateControlOn(model, &coupling, data.full, &data, q0, qd0, reference, options);
+}
+
+ControlResult SimulateControl(const Model& model, const JointCoupling& coupling, CoupledData& data, VecIn q0,
+                              VecIn qd0, const QuinticJointTrajectory& reference, const ControlOptions& options) {
+  return SimulateControl(model, coupling, data, q0, qd0, QuinticReference(reference, coupling.dof()), options);
+}
+
 ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd0,
                               const QuinticJointTrajectory& reference, const ControlOptions& options) {
-  if (reference.dof() != model.dof())
-    throw InvalidArgument("reference", "the reference trajectory has " + std::to_string(reference.dof()) +
-                                           " joints, the robot has " + std::to_string(model.dof()));
-  return SimulateControl(
-      model, data, q0, qd0,
-      [&reference](double t, Eigen::Ref<VectorXd> q, Eigen::Ref<VectorXd> qd, Eigen::Ref<VectorXd> qdd) {
-        reference.Evaluate(t, q, qd, qdd);
-      },
-      options);
+  return SimulateControl(model, data, q0, qd0, QuinticReference(reference, model.dof()), options);
 }
 
 }  // namespace chaindyn

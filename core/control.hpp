@@ -65,6 +65,9 @@ struct ControlOptions {
   // The controller's model M~, G~ (book's Mtildelist/Gtildelist): nullptr = the simulated model
   // (a perfect model). Must have the same number of joints. Not owned; must outlive the call.
   const Model* controller_model = nullptr;
+  // The coupling of controller_model when it has mimic joints (nullptr: none). Not owned. Without
+  // a controller_model the controller uses the plant's coupling.
+  const JointCoupling* controller_coupling = nullptr;
   // The controller's gravity g~ (book's gtilde); default: simulation.loads.gravity.
   std::optional<Vector3d> controller_gravity;
   // The plant: dt, steps, integrator, gravity and f_tip, recording stride, joint friction.
@@ -94,5 +97,17 @@ ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd
 // The same, tracking a quintic rest-to-rest joint trajectory (held at q_end after Tf).
 ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd0,
                               const QuinticJointTrajectory& reference, const ControlOptions& options);
+
+// A robot with mimic joints (core/joint_coupling.hpp): everything above over the independent
+// coordinates q (n = coupling.dof()), the plant through the coupled Simulate
+// (core/simulate.hpp), the controller's model through the coupled dynamics
+// (core/coupled_dynamics.hpp): computed torque tau = G^T tau_full~(G q + o, G qd, G a),
+// gravity compensation G^T g_full~, its friction cancelled with CoordinateJoints' damping and
+// friction. The controller's own model (controller_model) needs controller_coupling if it has
+// mimic joints, and the same number of coordinates.
+ControlResult SimulateControl(const Model& model, const JointCoupling& coupling, CoupledData& data, VecIn q0,
+                              VecIn qd0, const ReferenceFunction& reference, const ControlOptions& options);
+ControlResult SimulateControl(const Model& model, const JointCoupling& coupling, CoupledData& data, VecIn q0,
+                              VecIn qd0, const QuinticJointTrajectory& reference, const ControlOptions& options);
 
 }  // namespace chaindyn

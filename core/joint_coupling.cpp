@@ -1,6 +1,10 @@
 #include "core/joint_coupling.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+
+#include "core/joint_limits.hpp"
 
 namespace chaindyn {
 
@@ -111,6 +115,50 @@ VectorXd JointCoupling::Offset() const {
   VectorXd o(full_dof());
   for (int k = 0; k < full_dof(); ++k) o[k] = offset_[k];
   return o;
+}
+
+std::vector<Joint> CoordinateJoints(const Model& model, const JointCoupling& coupling) {
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<Joint> joints;
+  joints.reserve(static_cast<std::size_t>(coupling.dof()));
+  for (int a = 0; a < coupling.dof(); ++a) joints.push_back(model.joints[coupling.independent_joints()[a]]);
+  if (coupling.identity()) return joints;
+  for (Joint& j : joints) {
+    j.limits.lower = -inf;
+    j.limits.upper = inf;
+    j.limits.velocity = inf;
+    j.damping = j.friction = 0;
+  }
+  std::vector<char> limited(joints.size(), 0);
+  for (int k = 0; k < coupling.full_dof(); ++k) {
+    const int a = coupling.independent_of(k);
+    const double m = coupling.multiplier(k), o = coupling.offset(k);
+    const Joint& jk = model.joints[k];
+    Joint& ja = joints[static_cast<std::size_t>(a)];
+    // d_a += m_k^2 d_k,  f_a += |m_k| f_k
+    ja.damping += m * m * jk.damping;
+    ja.friction += std::abs(m) * jk.friction;
+    if (m == 0) continue;
+    // |qd_a| <= velocity_k / |m_k|
+    if (std::isfinite(jk.limits.velocity) && jk.limits.velocity > 0)
+      ja.limits.velocity = std::min(ja.limits.velocity, jk.limits.velocity / std::abs(m));
+    if (!HasPositionLimit(jk.limits)) continue;  // lower = upper = 0 (the URDF default): no limit
+    // lower_k <= m q_a + o <= upper_k  <=>  q_a in [(lower_k - o) / m, (upper_k - o) / m]  (swapped if m < 0)
+    double lo = (jk.limits.lower - o) / m, hi = (jk.limits.upper - o) / m;
+    if (m < 0) std::swap(lo, hi);
+    ja.limits.lower = std::max(ja.limits.lower, lo);
+    ja.limits.upper = std::min(ja.limits.upper, hi);
+    limited[static_cast<std::size_t>(a)] = 1;
+  }
+  for (std::size_t a = 0; a < joints.size(); ++a) {
+    const Joint& j = joints[a];
+    if (limited[a] && !(j.limits.lower < j.limits.upper))
+      throw InvalidArgument(j.name, "joint '" + j.name +
+                                        "': the position limits of the joints that follow it through <mimic> leave "
+                                        "no range for it (their intersection is [" + std::to_string(j.limits.lower) +
+                                        ", " + std::to_string(j.limits.upper) + "])");
+  }
+  return joints;
 }
 
 }  // namespace chaindyn

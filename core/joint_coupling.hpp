@@ -79,4 +79,21 @@ class JointCoupling {
   bool identity_ = true;
 };
 
+// The independent coordinate a as one joint of the coupled system (what a simulation steps,
+// limits and brakes), from the full joints k it drives (q_k = m_k q_a + o_k):
+//   name, type, axis:  those of the independent joint itself
+//   position limits:   the intersection over k of {q_a : lower_k <= m_k q_a + o_k <= upper_k}
+//                      (each joint's own position limits, core/joint_limits.hpp; m_k = 0 joints
+//                      do not move and add none)
+//   velocity limit:    min over k of velocity_k / |m_k|                 (|qd_k| = |m_k| |qd_a|)
+//   effort limit:      the independent joint's own (its actuator drives tau_a; the effort of a
+//                      mimic joint is a constraint force the coupled model does not resolve)
+//   damping:           d_a = sum_k m_k^2 d_k       (G^T (d .* G qd) on coordinate a)
+//   friction:          f_a = sum_k |m_k| f_k       (G^T (f .* sign(G qd)), sign(m_k qd_a) = sign(m_k) sign(qd_a))
+// so tau_applied = tau - d_a qd_a - f_a sign(qd_a) is exactly G^T of the full joints' damping and
+// Coulomb friction, and d_a qd_a^2 + f_a |qd_a| their dissipated power. With the identity coupling
+// these are the model's joints. Throws InvalidArgument naming the independent joint when the
+// intersection of its joints' position ranges is empty (no position satisfies all of them).
+std::vector<Joint> CoordinateJoints(const Model& model, const JointCoupling& coupling);
+
 }  // namespace chaindyn

@@ -15,31 +15,41 @@ const char* JointLimitModeName(JointLimitMode mode) {
   return mode == JointLimitMode::kEnforce ? "enforce" : "ignore";
 }
 
-std::vector<LimitViolation> JointsOutsideLimits(const Model& model, VecIn q) {
+std::vector<LimitViolation> JointsOutsideLimits(const Model& model, VecIn q) { return JointsOutsideLimits(model.joints, q); }
+
+std::vector<LimitViolation> JointsOutsideLimits(const std::vector<Joint>& joints, VecIn q) {
   std::vector<LimitViolation> out;
-  for (int i = 0; i < model.dof() && i < q.size(); ++i) {
-    const JointLimits& l = model.joints[i].limits;
+  const int n = static_cast<int>(joints.size());
+  for (int i = 0; i < n && i < q.size(); ++i) {
+    const JointLimits& l = joints[i].limits;
     if ((HasLowerLimit(l) && q[i] < l.lower) || (HasUpperLimit(l) && q[i] > l.upper))
       out.push_back({i, q[i], l.lower, l.upper});
   }
   return out;
 }
 
-std::string DescribeViolation(const Model& model, const LimitViolation& v) {
-  const bool prismatic = model.joints[v.joint].type == JointType::kPrismatic;
+std::string DescribeViolation(const Model& model, const LimitViolation& v) { return DescribeViolation(model.joints, v); }
+
+std::string DescribeViolation(const std::vector<Joint>& joints, const LimitViolation& v) {
+  const bool prismatic = joints[v.joint].type == JointType::kPrismatic;
   char text[160];
   std::snprintf(text, sizeof text, " is at q = %.9g %s, outside its limits [%.9g, %.9g]", v.value,
                 prismatic ? "m" : "rad", v.lower, v.upper);
-  return "joint '" + model.joints[v.joint].name + "' (index " + std::to_string(v.joint) + ")" + text;
+  return "joint '" + joints[v.joint].name + "' (index " + std::to_string(v.joint) + ")" + text;
 }
 
 JointStopWorkspace::JointStopWorkspace(int n)
     : joint(n, -1), s(n), Minv(n, n), A(n, n), b(n), lambda(n), w(n), e(n), x(n), L(n, n), basis(n, 0), rows(n, 0), llt(n) {}
 
 int ClampToLimits(const Model& model, Eigen::Ref<VectorXd> q, JointStopWorkspace& ws) {
+  return ClampToLimits(model.joints, q, ws);
+}
+
+int ClampToLimits(const std::vector<Joint>& joints, Eigen::Ref<VectorXd> q, JointStopWorkspace& ws) {
   ws.m = 0;
-  for (int i = 0; i < model.dof(); ++i) {
-    const JointLimits& l = model.joints[i].limits;
+  const int n = static_cast<int>(joints.size());
+  for (int i = 0; i < n; ++i) {
+    const JointLimits& l = joints[i].limits;
     double sign = 0;
     if (HasLowerLimit(l) && q[i] < l.lower) {
       q[i] = l.lower;  // constraint q_i - lower >= 0: s = +1

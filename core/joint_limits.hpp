@@ -64,10 +64,14 @@ struct LimitViolation {
   int joint = -1;
   double value = 0, lower = 0, upper = 0;
 };
-// Every joint of q (n x 1) strictly outside its position limits, in joint order.
+// Every joint of q (n x 1) strictly outside its position limits, in joint order. The overloads
+// on a list of joints take the coordinates of a coupled robot (core/joint_coupling.hpp
+// CoordinateJoints); the Model's are model.joints.
 std::vector<LimitViolation> JointsOutsideLimits(const Model& model, VecIn q);
+std::vector<LimitViolation> JointsOutsideLimits(const std::vector<Joint>& joints, VecIn q);
 // "joint 'name' is at q = value, outside its limits [lower, upper] rad" (or m).
 std::string DescribeViolation(const Model& model, const LimitViolation& v);
+std::string DescribeViolation(const std::vector<Joint>& joints, const LimitViolation& v);
 
 // Buffers of the stop computation for n joints, sized once (a stop does not allocate).
 struct JointStopWorkspace {
@@ -88,6 +92,7 @@ struct JointStopWorkspace {
 // Step 1: puts every joint of q past a position limit on it; fills ws.m, ws.joint, ws.s.
 // Returns m.
 int ClampToLimits(const Model& model, Eigen::Ref<VectorXd> q, JointStopWorkspace& ws);
+int ClampToLimits(const std::vector<Joint>& joints, Eigen::Ref<VectorXd> q, JointStopWorkspace& ws);
 
 // Step 2: with M = M(q) at the clamped q, solves the LCP for the clamped set of ws and applies
 // qd <- qd + (1 + e) M^-1 J_c^T lambda. Throws NumericalError if M is not positive definite.

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "core/checks.hpp"
+#include "core/coupled_dynamics.hpp"
 #include "core/energy.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/inverse_dynamics.hpp"
@@ -46,20 +48,33 @@ const char* SimulationStatusName(SimulationStatus status) {
 namespace {
 
 // The joint-space dynamics a run integrates: the one place where qdd, M(q) and E(q, qd) are
-// computed (a joint coupling q_full = G q + o would map q, qd and tau here, and nowhere else).
+// computed. Without a coupling, on the model's joints:
 //   Acceleration:  qdd = FD(q, qd, tau) under the run's loads, by ABA or by the book's
 //                  Newton-Euler way (M by n ID calls, b by one, qdd = M^-1 (tau - b))
 //   Energy:        E = K + P (core/energy.hpp);  TipPower: F_tip . V_tip;  MassMatrix: CRBA
+// With a joint coupling (mimic joints, core/coupled_dynamics.hpp) on the independent
+// coordinates q, the full tree at q_full = G q + o, qd_full = G qd:
+//   Acceleration:  qdd = (G^T M_full G)^-1 (tau - G^T b_full)   (Cholesky, whichever method)
+//   Energy:        K = 1/2 qd_full^T M_full qd_full, P = P_full(q_full);  MassMatrix: G^T M_full G
 class Plant {
  public:
-  Plant(const Model& model, Data& data, const SimulationOptions& opt, int tip)
-      : model_(model), data_(data), loads_(opt.loads), method_(opt.dynamics), tip_(tip) {
+  Plant(const Model& model, Data& data, const JointCoupling* coupling, CoupledData* coupled,
+        const SimulationOptions& opt, int tip)
+      : model_(model), data_(coupled ? coupled->full : data), coupling_(coupling), cd_(coupled), loads_(opt.loads),
+        method_(opt.dynamics), tip_(tip) {
     loads_.tip_frame = tip;
   }
 
   // Throws NumericalError if M(q) is singular (at the precision of the method).
   void Acceleration(const VectorXd& q, const VectorXd& qd, const VectorXd& tau, VectorXd& qdd) {
-    if (method_ == DynamicsMethod::kAba) {
+    if (cd_) {
+      // a non-finite stage state diverges (qdd NaN) instead of failing the coupled entry's checks
+      if (!q.allFinite() || !qd.allFinite()) {
+        qdd.setConstant(std::numeric_limits<double>::quiet_NaN());
+        return;
+      }
+      qdd = CoupledForwardDynamics(model_, *coupling_, *cd_, q, qd, tau, loads_);
+    } else if (method_ == DynamicsMethod::kAba) {
       detail::Aba(model_, data_, q, qd, tau, loads_.gravity, loads_.f_tip, tip_);
       qdd = data_.qdd;
     } else {
@@ -68,24 +83,42 @@ class Plant {
   }
   // K and P at the state (q, qd) of the last Acceleration() (ABA: from its twists and inertias).
   void EnergyTermsAtLast(const VectorXd& q, const VectorXd& qd, double& K, double& P) {
-    if (method_ == DynamicsMethod::kAba) return detail::EnergyTermsAfterAba(model_, data_, loads_.gravity, K, P);
+    if (!cd_ && method_ == DynamicsMethod::kAba)
+      return detail::EnergyTermsAfterAba(model_, data_, loads_.gravity, K, P);
     K = Kinetic(q, qd);
     P = Potential(q);
   }
-  double Kinetic(const VectorXd& q, const VectorXd& qd) { return KineticEnergy(model_, data_, q, qd); }
-  double Potential(const VectorXd& q) { return PotentialEnergy(model_, data_, q, loads_.gravity); }
+  // Coupled: the full tree's twists data_.V are left at (q_full, qd_full) (TipPower reads them).
+  double Kinetic(const VectorXd& q, const VectorXd& qd) {
+    return cd_ ? CoupledKineticEnergy(model_, *coupling_, *cd_, q, qd) : KineticEnergy(model_, data_, q, qd);
+  }
+  double Potential(const VectorXd& q) {
+    if (!cd_) return PotentialEnergy(model_, data_, q, loads_.gravity);
+    coupling_->ToFull(q, cd_->q_full);
+    return PotentialEnergy(model_, data_, cd_->q_full, loads_.gravity);
+  }
   // F_tip . V_tip: the power the tip delivers to the environment (V_tip, F_tip in the tip frame,
   // here both carried to the body b that holds it: F_b = [Ad_{T_{tip,b}}]^T F_tip).
   double TipPower(const VectorXd& q, const VectorXd& qd) {
     const Frame& tip = model_.frames[tip_];
     if (tip.body < 0 || loads_.f_tip.isZero(0)) return 0;
-    KineticEnergy(model_, data_, q, qd);  // fills the body twists data.V (in {i})
+    Kinetic(q, qd);  // fills the body twists data.V (in {i})
     return tip.placement.AdInvT(loads_.f_tip).dot(data_.V[tip.body]);
   }
-  const MatrixXd& MassMatrix(const VectorXd& q) { return chaindyn::MassMatrix(model_, data_, q); }
-  // M(q) numerically singular: an LDL^T pivot <= 1e-12 of the largest (as ForwardDynamicsNaive).
+  const MatrixXd& MassMatrix(const VectorXd& q) {
+    return cd_ ? CoupledMassMatrix(model_, *coupling_, *cd_, q) : chaindyn::MassMatrix(model_, data_, q);
+  }
+  // M(q) numerically singular: an LDL^T pivot <= 1e-12 of the largest (as ForwardDynamicsNaive);
+  // coupled: a Cholesky pivot L_aa^2 <= 1e-12 of the largest diagonal entry of M (as
+  // CoupledForwardDynamics).
   bool Singular(const VectorXd& q) {
     if (!q.allFinite()) return false;
+    if (cd_) {
+      const MatrixXd& M = MassMatrix(q);
+      cd_->llt.compute(M);
+      const double tiny = 1e-12 * M.diagonal().cwiseAbs().maxCoeff();
+      return cd_->llt.info() != Eigen::Success || !(cd_->llt.matrixLLT().diagonal().cwiseAbs2().minCoeff() > tiny);
+    }
     data_.ldlt.compute(MassMatrix(q));
     const auto& D = data_.ldlt.vectorD();
     return data_.ldlt.info() != Eigen::Success || !(D.minCoeff() > 1e-12 * D.cwiseAbs().maxCoeff());
@@ -93,7 +126,9 @@ class Plant {
 
  private:
   const Model& model_;
-  Data& data_;
+  Data& data_;                       // the model's workspace (coupled: the full tree's, cd_->full)
+  const JointCoupling* coupling_;    // nullptr: no coupling
+  CoupledData* cd_;                  // nullptr: no coupling
   Loads loads_;
   DynamicsMethod method_;
   int tip_;
@@ -105,12 +140,12 @@ class Plant {
 // On failure it returns false with `status` and `why` set.
 class Evaluator : public StateDerivative {
  public:
-  Evaluator(const Model& model, Plant& plant, const SimulationOptions& opt, const TorqueFunction& torque)
-      : model_(model), plant_(plant), opt_(opt), torque_(torque), tau(model.dof()), tau_applied(model.dof()),
-        effort_hit(model.dof(), 0) {}
+  Evaluator(const std::vector<Joint>& joints, Plant& plant, const SimulationOptions& opt, const TorqueFunction& torque)
+      : joints_(joints), plant_(plant), opt_(opt), torque_(torque), tau(static_cast<int>(joints.size())),
+        tau_applied(static_cast<int>(joints.size())), effort_hit(joints.size(), 0) {}
 
   bool Acceleration(double t, const VectorXd& q, const VectorXd& qd, VectorXd& qdd) override {
-    const int n = model_.dof();
+    const int n = static_cast<int>(joints_.size());
     tau.setZero();
     if (torque_) torque_(t, q, qd, tau);
     if (tau.size() != n)
@@ -119,12 +154,12 @@ class Evaluator : public StateDerivative {
     if (!tau.allFinite()) return Fail(SimulationStatus::kNonFiniteTorque, "tau is not finite at t = " + Seconds(t));
     if (opt_.joint_limits == JointLimitMode::kEnforce)
       for (int i = 0; i < n; ++i)
-        if (SaturateEffort(model_.joints[i].limits, tau[i])) effort_hit[i] = 1;
+        if (SaturateEffort(joints_[i].limits, tau[i])) effort_hit[i] = 1;
     // tau_applied = tau - damping qd - friction sign(qd)   (sign(0) = 0)
     tau_applied = tau;
     if (opt_.joint_friction) {
       for (int i = 0; i < n; ++i) {
-        const Joint& j = model_.joints[i];
+        const Joint& j = joints_[i];
         const double s = qd[i] > 0 ? 1.0 : (qd[i] < 0 ? -1.0 : 0.0);
         tau_applied[i] -= j.damping * qd[i] + j.friction * s;
       }
@@ -148,7 +183,7 @@ class Evaluator : public StateDerivative {
   }
   static std::string Seconds(double t) { return std::to_string(t) + " s"; }
 
-  const Model& model_;
+  const std::vector<Joint>& joints_;  // the coordinates (CoordinateJoints): limits, damping, friction
   Plant& plant_;
   const SimulationOptions& opt_;
   const TorqueFunction& torque_;
@@ -172,8 +207,11 @@ void CheckSimulationOptions(const SimulationOptions& opt) {
 // One run: the step loop, the records, the stops, the events and the energy account.
 class Run {
  public:
-  Run(const Model& model, Data& data, const SimulationOptions& opt, const TorqueFunction& torque, int tip)
-      : model_(model), opt_(opt), n_(model.dof()), plant_(model, data, opt, tip), eval_(model, plant_, opt, torque),
+  // joints: the run's coordinates (the model's joints, or CoordinateJoints of a coupling).
+  Run(const Model& model, Data& data, const JointCoupling* coupling, CoupledData* coupled, std::vector<Joint> joints,
+      const SimulationOptions& opt, const TorqueFunction& torque, int tip)
+      : joints_(std::move(joints)), opt_(opt), n_(static_cast<int>(joints_.size())),
+        plant_(model, data, coupling, coupled, opt, tip), eval_(joints_, plant_, opt, torque),
         rk4_(n_), stops_(n_), q_(n_), qd_(n_), qdd_(n_), active_(3 * static_cast<std::size_t>(n_), 0),
         now_(3 * static_cast<std::size_t>(n_), 0) {}
 
@@ -189,7 +227,7 @@ class Run {
   void Stop(int k, SimulationStatus status, const std::string& why);
   void Finish();
 
-  const Model& model_;
+  const std::vector<Joint> joints_;
   const SimulationOptions& opt_;
   const int n_;
   Plant plant_;
@@ -216,10 +254,10 @@ void Run::Allocate() {
 
 SimulationResult Run::Execute(VecIn q0, VecIn qd0) {
   if (opt_.joint_limits == JointLimitMode::kEnforce) {
-    const std::vector<LimitViolation> outside = JointsOutsideLimits(model_, q0);
-    if (!outside.empty()) throw InvalidArgument("q", "q0: " + DescribeViolation(model_, outside.front()));
+    const std::vector<LimitViolation> outside = JointsOutsideLimits(joints_, q0);
+    if (!outside.empty()) throw InvalidArgument("q", "q0: " + DescribeViolation(joints_, outside.front()));
   } else {
-    res_.initial_violations = JointsOutsideLimits(model_, q0);
+    res_.initial_violations = JointsOutsideLimits(joints_, q0);
   }
   Allocate();
   q_ = q0;
@@ -234,7 +272,7 @@ SimulationResult Run::Execute(VecIn q0, VecIn qd0) {
     }
     Account(k);
     for (int i = 0; i < n_; ++i)
-      now_[2 * n_ + i] = HasVelocityLimit(model_.joints[i].limits) && std::abs(qd_[i]) > model_.joints[i].limits.velocity;
+      now_[2 * n_ + i] = HasVelocityLimit(joints_[i].limits) && std::abs(qd_[i]) > joints_[i].limits.velocity;
     NoteEvents(k, LimitEventKind::kVelocity);
     if (k % opt_.record_every == 0) Record(t);
     if (k == opt_.steps) {
@@ -264,7 +302,7 @@ void Run::Account(int k) {
   double power[3] = {eval_.tau.dot(qd_), plant_.TipPower(q_, qd_), 0};
   if (opt_.joint_friction)
     for (int i = 0; i < n_; ++i)
-      power[2] += model_.joints[i].damping * qd_[i] * qd_[i] + model_.joints[i].friction * std::abs(qd_[i]);
+      power[2] += joints_[i].damping * qd_[i] * qd_[i] + joints_[i].friction * std::abs(qd_[i]);
   EnergyBalance& b = res_.energy_balance;
   if (k == 0) {
     b.start = E_k_;
@@ -307,7 +345,7 @@ bool Run::Advance(int k, double t) {
     if (!ApplyStops()) return false;
   } else {
     for (int i = 0; i < n_; ++i) {
-      const JointLimits& l = model_.joints[i].limits;
+      const JointLimits& l = joints_[i].limits;
       now_[i] = (HasLowerLimit(l) && q_[i] < l.lower) || (HasUpperLimit(l) && q_[i] > l.upper);
     }
   }
@@ -320,7 +358,7 @@ bool Run::Advance(int k, double t) {
 bool Run::ApplyStops() {
   bool outside = false;
   for (int i = 0; i < n_; ++i) {
-    const JointLimits& l = model_.joints[i].limits;
+    const JointLimits& l = joints_[i].limits;
     const bool below = HasLowerLimit(l) && q_[i] < l.lower, above = HasUpperLimit(l) && q_[i] > l.upper;
     outside = outside || below || above;
     // on the stop: clamped now, or resting on it (within 1e-9 of the limit)
@@ -329,7 +367,7 @@ bool Run::ApplyStops() {
   }
   if (!outside) return true;
   const double E_before = plant_.Kinetic(q_, qd_) + plant_.Potential(q_);
-  const int m = ClampToLimits(model_, q_, stops_);
+  const int m = ClampToLimits(joints_, q_, stops_);
   // An impact slower than what the acceleration adds in two steps is inelastic: its bounce would
   // not leave the stop for a step (the discrete bouncing ball comes to rest instead of chattering).
   double approach = 0, settle = 0;
@@ -408,7 +446,21 @@ SimulationResult Simulate(const Model& model, Data& data, VecIn q0, VecIn qd0, c
   CheckJointVector("qd", qd0, n);
   CheckSimulationOptions(opt);
   const int tip = detail::CheckLoads(model, opt.loads);
-  Run run(model, data, opt, torque, tip);
+  Run run(model, data, nullptr, nullptr, model.joints, opt, torque, tip);
+  return run.Execute(q0, qd0);
+}
+
+SimulationResult Simulate(const Model& model, const JointCoupling& coupling, CoupledData& data, VecIn q0, VecIn qd0,
+                          const SimulationOptions& opt, const TorqueFunction& torque) {
+  if (coupling.full_dof() != model.dof() || data.n != coupling.dof() || data.full.n != model.dof())
+    throw InvalidArgument("coupling", "the joint coupling, the model and the workspace do not belong together");
+  if (coupling.identity()) return Simulate(model, data.full, q0, qd0, opt, torque);
+  const int n = coupling.dof();
+  CheckJointVector("q", q0, n);
+  CheckJointVector("qd", qd0, n);
+  CheckSimulationOptions(opt);
+  const int tip = detail::CheckLoads(model, opt.loads);
+  Run run(model, data.full, &coupling, &data, CoordinateJoints(model, coupling), opt, torque, tip);
   return run.Execute(q0, qd0);
 }
 

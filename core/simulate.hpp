@@ -11,8 +11,9 @@
 //   (q, qd)     <- integrator step of length dt                     (core/integrators.hpp: Step)
 //   (q, qd)     <- hard stops at the position limits                 (joint_limits = enforce;
 //                                                                     core/joint_limits.hpp)
-// Damping and Coulomb friction act only here, never in InverseDynamics. Every run keeps an
-// energy account (core/energy.hpp: EnergyBalance) and reports limit events.
+// With mimic joints the same runs over the independent coordinates (the overload on a
+// JointCoupling below). Damping and Coulomb friction act only here, never in InverseDynamics.
+// Every run keeps an energy account (core/energy.hpp: EnergyBalance) and reports limit events.
 // Units: q (rad | m), qd (rad/s | m/s), qdd (rad/s^2 | m/s^2), tau (N m | N), t and dt (s),
 // energy (J).
 #pragma once
@@ -21,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "core/coupled_dynamics.hpp"
 #include "core/data.hpp"
 #include "core/energy.hpp"
 #include "core/integrators.hpp"
@@ -117,6 +119,19 @@ struct SimulationResult {
 // "restitution", "max_events", "progress_every", and "tau" (a torque of the wrong size).
 SimulationResult Simulate(const Model& model, Data& data, VecIn q0, VecIn qd0, const SimulationOptions& options,
                           const TorqueFunction& torque);
+
+// The same for a robot with mimic joints (core/joint_coupling.hpp): q0, qd0, tau and every
+// record are over the independent coordinates (n = coupling.dof()); the dynamics are the
+// coupled ones (core/coupled_dynamics.hpp: qdd = (G^T M_full G)^-1 (tau_applied - G^T b_full),
+// by Cholesky for either `dynamics` method; the energy is the full tree's at
+// q_full = G q + o, qd_full = G qd). The limits, damping and friction of each coordinate are
+// those of CoordinateJoints(model, coupling): every joint's own position limits hold through the
+// coupling, the independent joint's effort limit saturates tau_a, and the full joints' damping
+// and friction act as G^T of theirs. Events name coordinates (index a). With the identity
+// coupling this is Simulate(model, data.full, ...). Throws as Simulate, and InvalidArgument
+// ("coupling") when model, coupling and data do not belong together.
+SimulationResult Simulate(const Model& model, const JointCoupling& coupling, CoupledData& data, VecIn q0, VecIn qd0,
+                          const SimulationOptions& options, const TorqueFunction& torque);
 
 // Book-style wrappers, on a Model (rows = time samples, cols = n).
 // InverseDynamicsTrajectory: row k of taumat = InverseDynamics(thetamat.row(k), dthetamat.row(k),

@@ -69,22 +69,37 @@ VectorXd FrameSampler::StateAt(int k) const {
 }
 
 namespace {
+// The states of a robot with mimic joints are over its independent coordinates (coupling.dof()
+// columns); the full tree's (model.dof()) are accepted too.
+void CheckFrameColumns(const urdf::Robot& robot, const FrameSampler& frames) {
+  if (frames.dof() != robot.coupling.dof() && frames.dof() != robot.model.dof())
+    throw InvalidArgument("q", "q has " + std::to_string(frames.dof()) + " columns, the robot has " +
+                                   std::to_string(robot.coupling.dof()) + " joints");
+}
+
+// What BuildScene draws: q_full = G q + o (the interpolation is linear and the coupling affine,
+// so expanding the interpolated state equals interpolating the expanded ones).
+const VectorXd& FullJoints(const urdf::Robot& robot, const VectorXd& q, VectorXd& q_full) {
+  if (robot.coupling.identity() || q.size() == robot.model.dof()) return q;
+  q_full.resize(robot.model.dof());
+  robot.coupling.ToFull(q, q_full);
+  return q_full;
+}
+
 // Hull points and bounds of the frames, for framing (frames.hpp): all of frame 0, and of the
 // other frames the points within kReachFactor R0 of the base origin, R0 the largest distance of
 // a frame-0 point from it. Base-fixed links are in every frame; a part that flies away (a
 // diverged run) is left out of the camera and the grid instead of shrinking the robot.
 void Sweep(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames, AlignedBox3d* box,
            std::vector<Vector3d>* hull) {
-  if (frames.dof() != robot.model.dof())
-    throw InvalidArgument("q", "q has " + std::to_string(frames.dof()) + " columns, the robot has " +
-                                   std::to_string(robot.model.dof()) + " joints");
+  CheckFrameColumns(robot, frames);
   const std::vector<AlignedBox3d>* mb = meshes.local_bounds.size() == robot.visuals.size() ? &meshes.local_bounds : nullptr;
   Data data(robot.model);
-  VectorXd q;
+  VectorXd q, q_full;
   double reach = 0;
   for (int k = 0; k < frames.frame_count(); ++k) {
     frames.StateAt(k, q);
-    const Scene s = BuildScene(robot, data, q, mb);
+    const Scene s = BuildScene(robot, data, FullJoints(robot, q, q_full), mb);
     if (k == 0) {
       for (const Vector3d& p : s.hull) reach = std::max(reach, p.norm());
       reach = kReachFactor * std::max(reach, 0.1);
@@ -135,7 +150,8 @@ std::string RenderOne(Renderer& renderer, const urdf::Robot& robot, const RobotM
                       int k, const RenderOptions& fixed, Data& data, VectorXd& q) {
   frames.StateAt(k, q);
   const std::vector<AlignedBox3d>* mb = meshes.local_bounds.size() == robot.visuals.size() ? &meshes.local_bounds : nullptr;
-  const Scene scene = BuildScene(robot, data, q, mb);
+  VectorXd q_full;
+  const Scene scene = BuildScene(robot, data, FullJoints(robot, q, q_full), mb);
   if (fixed.caption.empty() && fixed.time_caption) {
     RenderOptions o = fixed;
     o.caption = TimeCaption(frames.frame_time(k));

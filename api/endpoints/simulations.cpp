@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -246,11 +247,12 @@ void ReadControllerModel(Call& call, const Value& mv, int n, TorqueSource& src) 
   ObjectReader m(mv, at);
   if (m.Has("robot")) {
     src.model_robot = call.service.ResolveRobot(m.Get("robot"), at + "/robot");
-    const int dof = src.model_robot->robot->model.dof();
-    if (dof != n)
-      throw Invalid(at + "/robot", "the controller's model has " + std::to_string(dof) + " joints, the robot has " +
-                                       std::to_string(n));
+    const JointCoupling& coupling = src.model_robot->robot->coupling;
+    if (coupling.dof() != n)
+      throw Invalid(at + "/robot", "the controller's model has " + std::to_string(coupling.dof()) +
+                                       " joints, the robot has " + std::to_string(n));
     src.control.controller_model = &src.model_robot->robot->model;
+    if (!coupling.identity()) src.control.controller_coupling = &coupling;
   }
   if (const Value* g = m.Get("gravity")) src.control.controller_gravity = ReadVector3(*g, at + "/gravity", "gravity");
   m.Finish();
@@ -319,13 +321,19 @@ struct RunResult {
   MatrixXd q_ref, qd_ref, error;
 };
 
-// Integrates with the torque source.
-RunResult RunWithTorques(TorqueSource& src, const Model& model, Data& data, const VectorXd& q0, const VectorXd& qd0,
+// Integrates with the torque source, over the robot's coordinates: a robot with mimic joints
+// through core's coupled Simulate / SimulateControl (its independent joints), others directly.
+RunResult RunWithTorques(TorqueSource& src, const RobotEntry& robot, const VectorXd& q0, const VectorXd& qd0,
                          const SimulationOptions& opt) {
+  const Model& model = robot.robot->model;
+  const JointCoupling& coupling = robot.robot->coupling;
   RunResult r;
   if (src.controller) {
     src.control.simulation = opt;
-    ControlResult cr = SimulateControl(model, data, q0, qd0, *src.reference, src.control);
+    ControlResult cr = coupling.identity()
+                           ? SimulateControl(model, ThreadData(robot), q0, qd0, *src.reference, src.control)
+                           : SimulateControl(model, coupling, ThreadCoupledData(robot), q0, qd0, *src.reference,
+                                             src.control);
     r.sim = std::move(cr.simulation);
     r.controlled = true;
     r.q_ref = std::move(cr.q_ref);
@@ -333,13 +341,16 @@ RunResult RunWithTorques(TorqueSource& src, const Model& model, Data& data, cons
     r.error = std::move(cr.error);
     return r;
   }
-  r.sim = chaindyn::Simulate(model, data, q0, qd0, opt, src.open_loop);
+  r.sim = coupling.identity()
+              ? chaindyn::Simulate(model, ThreadData(robot), q0, qd0, opt, src.open_loop)
+              : chaindyn::Simulate(model, coupling, ThreadCoupledData(robot), q0, qd0, opt, src.open_loop);
   return r;
 }
 
 // ---------------------------------------------------------------- POST /simulate ----
 struct SimulateRequest {
   Query query;
+  std::vector<Joint> coordinates;  // the robot's coordinates as joints (CoordinateJoints): limits, names
   VectorXd q0, qd0;
   SimulationOptions options;
   std::string integrator;  // as given: "euler", "semi_implicit_euler" or "rk4"
@@ -380,7 +391,7 @@ void ReadSteps(ObjectReader& top, int n, const Limits& limits, SimulationOptions
 
 // "joint_limits" (enforce | ignore; q0 within the limits under enforce), "restitution",
 // "dynamics" (aba | newton_euler).
-void ReadLimitsAndDynamics(ObjectReader& top, const Model& model, SimulateRequest& rq) {
+void ReadLimitsAndDynamics(ObjectReader& top, SimulateRequest& rq) {
   SimulationOptions& opt = rq.options;
   rq.joint_limits = top.String("joint_limits", std::string("enforce"));
   if (rq.joint_limits != "enforce" && rq.joint_limits != "ignore")
@@ -394,11 +405,23 @@ void ReadLimitsAndDynamics(ObjectReader& top, const Model& model, SimulateReques
     throw Invalid("/dynamics", "dynamics must be \"aba\" or \"newton_euler\", not \"" + rq.dynamics + "\"");
   opt.dynamics = ParseDynamicsMethod(rq.dynamics);
   if (opt.joint_limits == JointLimitMode::kEnforce) {
-    const std::vector<LimitViolation> outside = JointsOutsideLimits(model, rq.q0);
+    const std::vector<LimitViolation> outside = JointsOutsideLimits(rq.coordinates, rq.q0);
     if (!outside.empty())
       throw Invalid("/q0/" + std::to_string(outside.front().joint),
-                    "q0: " + DescribeViolation(model, outside.front()) +
+                    "q0: " + DescribeViolation(rq.coordinates, outside.front()) +
                         " (joint_limits \"enforce\"; \"ignore\" runs the equations without limits)");
+  }
+}
+
+// The coordinates a simulation steps: the joints, or of a robot with mimic joints its independent
+// joints with every joint's limits mapped through the coupling (core CoordinateJoints; 422 if
+// they leave no range).
+std::vector<Joint> Coordinates(const RobotEntry& robot) {
+  try {
+    return CoordinateJoints(robot.robot->model, robot.robot->coupling);
+  } catch (const chaindyn::InvalidArgument& e) {
+    throw ApiError(422, "inconsistent-limits", "inconsistent joint limits",
+                   "robot \"" + robot.name + "\": " + e.what(), "/robot");
   }
 }
 
@@ -409,7 +432,8 @@ SimulateRequest ReadSimulateRequest(Call& call) {
   SimulateRequest rq;
   rq.query = ReadQuery(call, top, true);
   const Query& qr = rq.query;
-  const int n = qr.model->dof();
+  rq.coordinates = Coordinates(*qr.robot);
+  const int n = static_cast<int>(rq.coordinates.size());
   if (qr.robot->robot->mass_matrix_singular)
     throw ApiError(422, "singular-mass-matrix", "singular mass matrix",
                    "robot \"" + qr.robot->name + "\" has a massless moving body: M(q) is singular, so it cannot "
@@ -430,7 +454,7 @@ SimulateRequest ReadSimulateRequest(Call& call) {
   opt.integrator = ParseIntegrator(rq.integrator);
   opt.record_every = static_cast<int>(top.Integer("record_every", 1, 1 << 30, 1));
   opt.joint_friction = top.Bool("joint_friction", true);
-  ReadLimitsAndDynamics(top, *qr.model, rq);
+  ReadLimitsAndDynamics(top, rq);
   rq.torques = ReadTorques(call, top.Get("torques"), rq.q0);
   if (const Value* rv = top.Get("render")) rq.render = ReadRender(*rv, limits, "/render");
   if (rq.render.enabled) CheckVisuals(limits, *qr.robot->robot, "/robot");
@@ -449,14 +473,13 @@ SimulateRequest ReadSimulateRequest(Call& call) {
 // Runs the simulation; `check(fraction done)` runs every ~1% of the steps (at most every 1024):
 // it throws at the deadline, or returns false to cancel.
 RunResult RunSimulation(Service& service, SimulateRequest& rq, const std::function<bool(double)>& check) {
-  Data& data = ThreadData(*rq.query.robot);
   SimulationOptions& opt = rq.options;
   opt.progress_every = std::clamp(opt.steps / 100, 1, 1024);
   const double steps = std::max(1, opt.steps);
   opt.progress = [&check, steps](int done) { return check(done / steps); };
   RunResult res;
   try {
-    res = RunWithTorques(rq.torques, *rq.query.model, data, rq.q0, rq.qd0, opt);
+    res = RunWithTorques(rq.torques, *rq.query.robot, rq.q0, rq.qd0, opt);
   } catch (const chaindyn::InvalidArgument& e) {
     std::string a = e.argument();
     if (a == "q") a = "q0";
@@ -472,11 +495,10 @@ RunResult RunSimulation(Service& service, SimulateRequest& rq, const std::functi
 // The warnings of a run: the robot's, how it ended, the energy account, capped events, q0
 // outside the limits under ignore.
 std::vector<SimWarning> RunWarnings(const SimulateRequest& rq, const SimulationResult& res) {
-  const Model& model = *rq.query.model;
   std::vector<SimWarning> w;
   for (const auto& text : rq.query.robot->robot->warnings) w.push_back({"robot", text});
   for (const auto& v : res.initial_violations)
-    w.push_back({"q0_outside_limits", "q0: " + DescribeViolation(model, v) + " (joint_limits \"ignore\")"});
+    w.push_back({"q0_outside_limits", "q0: " + DescribeViolation(rq.coordinates, v) + " (joint_limits \"ignore\")"});
   if (!res.ok) w.push_back({SimulationStatusName(res.status), res.message});
   const EnergyBalance& e = res.energy_balance;
   if (e.drift()) {
@@ -504,7 +526,7 @@ StoredSimulation ToStored(const SimulateRequest& rq, RunResult run, const Limits
   s.robot = qr.robot->name;
   s.urdf = qr.robot->robot->urdf;
   s.urdf_path = qr.robot->urdf_path.string();
-  for (const auto& j : qr.model->joints) s.joints.push_back(j.name);
+  for (const auto& j : rq.coordinates) s.joints.push_back(j.name);
   s.dt = rq.options.dt;
   s.steps = rq.options.steps;
   s.record_every = rq.options.record_every;
@@ -742,9 +764,15 @@ void GetFrame(Call& call) {
 std::vector<bool> PrismaticJoints(Call& call, const StoredSimulation& s) {
   std::vector<bool> prismatic(static_cast<std::size_t>(s.q.cols()), false);
   try {
-    const Model& m = SimulationRobot(call, s)->robot->model;
-    for (std::size_t j = 0; j < prismatic.size() && j < m.joints.size(); ++j)
-      prismatic[j] = m.joints[j].type == JointType::kPrismatic;
+    const urdf::Robot& r = *SimulationRobot(call, s)->robot;
+    // the columns are the coordinates: the independent joints (all joints of a result stored
+    // with the full tree's columns)
+    const bool full = prismatic.size() == r.model.joints.size();
+    const std::vector<int>& independent = r.coupling.independent_joints();
+    for (std::size_t j = 0; j < prismatic.size(); ++j) {
+      const std::size_t k = full ? j : j < independent.size() ? static_cast<std::size_t>(independent[j]) : SIZE_MAX;
+      if (k < r.model.joints.size()) prismatic[j] = r.model.joints[k].type == JointType::kPrismatic;
+    }
   } catch (const std::exception&) {
   }
   return prismatic;

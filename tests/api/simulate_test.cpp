@@ -4,7 +4,9 @@
 
 #include <cmath>
 
+#include "core/coupled_dynamics.hpp"
 #include "core/simulate.hpp"
+#include "core/urdf/robot.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -432,6 +434,113 @@ TEST_F(Simulation, RenderReturnsAPng) {
                     "application/json");
   EXPECT_EQ(bad->status, 400);
   EXPECT_EQ(json::parse(bad->body)["pointer"], "/camera/fov_deg");
+}
+
+// ---- robots with mimic joints: the run is over the independent joints ----
+
+Eigen::MatrixXd Rows(const json& rows) {
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows[0].size()));
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < rows[r].size(); ++c)
+      m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c].get<double>();
+  return m;
+}
+json Arr(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+// The mimic arm (q_c = -0.7 q_b + 0.3) simulated through HTTP over its 2 independent joints;
+// each recorded qdd is the mimic-free arm's dynamics with the coupling applied here by hand:
+//   qdd = (G^T M_full G)^-1 (tau - G^T (c_full + g_full)) at q_full = G q + o, qd_full = G qd,
+// M_full and c_full + g_full from /mass-matrix and /bias-forces of the mimic-free arm.
+TEST_F(Simulation, MimicRobotRunsOnItsIndependentJointsAsTheFreeRobotWithG) {
+  const json mimic = {{"urdf", ThreeJointArm(true)}}, free = {{"urdf", ThreeJointArm(false)}};
+  Eigen::MatrixXd G(3, 2);
+  G << 1, 0, 0, 1, 0, -0.7;
+  const Eigen::Vector3d o(0, 0, 0.3);
+  json req = {{"robot", mimic}, {"q0", {0.4, -0.9}}, {"qd0", {0.7, 1.3}}, {"dt", 1e-3}, {"steps", 300},
+              {"integrator", "rk4"}, {"torques", {{"constant", {0.5, -0.2}}}}, {"render", {{"fps", 10}, {"width", 64}, {"height", 48}}}};
+  const json r = Post("/simulate", req);
+  ASSERT_TRUE(r["ok"].get<bool>()) << r.dump().substr(0, 400);
+  EXPECT_EQ(r["joints"], json({"a", "b"}));
+  const Eigen::MatrixXd q = Rows(r["q"]), qd = Rows(r["qd"]), qdd = Rows(r["qdd"]), tau = Rows(r["tau"]);
+  ASSERT_EQ(q.cols(), 2);
+  ASSERT_EQ(q.rows(), 301);
+  for (int k : {0, 120, 300}) {
+    const Eigen::VectorXd qk = q.row(k).transpose(), qdk = qd.row(k).transpose();
+    const json M = Post("/mass-matrix", {{"robot", free}, {"q", Arr(G * qk + o)}});
+    const json b = Post("/bias-forces", {{"robot", free}, {"q", Arr(G * qk + o)}, {"qd", Arr(G * qdk)}});
+    Eigen::VectorXd h(3);
+    for (int i = 0; i < 3; ++i) h[i] = b["c"][i].get<double>() + b["g"][i].get<double>();
+    const Eigen::MatrixXd Mq = G.transpose() * Rows(M["mass_matrix"]) * G;
+    const Eigen::VectorXd by_hand = Mq.llt().solve(tau.row(k).transpose() - G.transpose() * h);
+    EXPECT_LT((qdd.row(k).transpose() - by_hand).cwiseAbs().maxCoeff(), 1e-9 * (1 + by_hand.norm())) << "record " << k;
+  }
+  const json& e = r["energy_balance"];
+  EXPECT_LT(std::abs(e["mismatch"].get<double>()), 1e-6 * e["scale"].get<double>()) << e.dump();
+  // q0 over the full tree is refused: the coordinates are the independent joints
+  req["q0"] = {0.4, -0.9, 0.93};
+  EXPECT_EQ(Post("/simulate", req, 400)["pointer"], "/q0");
+  // frames draw the full tree (q_full = G q + o)
+  auto c = server_->Client();
+  auto png = c.Get(r["frames"][2].get<std::string>());
+  ASSERT_TRUE(png);
+  EXPECT_EQ(png->status, 200) << png->body.substr(0, 300);
+  EXPECT_EQ(png->body.substr(1, 3), "PNG");
+  EXPECT_EQ(c.Get(r["plot_url"].get<std::string>())->status, 200);
+}
+
+// The published Kinova Gen3 + Robotiq 2F-85 (five mimic finger joints) as a --robots entry with
+// the kortex package on --package-path: a passive run under enforce over its 8 coordinates
+// balances its energy, both fingers mirror each other at every record (the gripper is symmetric
+// under a half turn about its axis: right = Rz(pi) left in robotiq_arg2f_base_link, from the
+// full tree's FK of q_full = G q + o, here in process), and its frames render.
+TEST(SimulationMimic, Gen3WithRobotiq2F85PassiveRunKeepsTheFingersSymmetric) {
+  const std::filesystem::path src(CHAINDYN_SOURCE_DIR);
+  const auto robots = TempDir("robots-gen3");
+  std::filesystem::copy_file(src / "tests/data/robots/gen3_robotiq_2f_85.urdf", robots / "gen3_2f85.urdf");
+  Options o = TestServer::MakeOptions(robots, TempDir("data-gen3"));
+  o.package_paths = {src / "tests/data/realworld"};
+  TestServer s(o);
+  const json req = {{"robot", "gen3_2f85"}, {"q0", {0, 0.3, 0, 1.2, 0, 0.8, 0, 0.4}}, {"dt", 1e-3}, {"steps", 600},
+                    {"integrator", "rk4"}, {"render", {{"fps", 10}, {"width", 96}, {"height", 72}}}};
+  auto res = s.Client().Post("/simulate", req.dump(), "application/json");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body.substr(0, 500);
+  const json r = json::parse(res->body);
+  ASSERT_TRUE(r["ok"].get<bool>()) << r["message"];
+  ASSERT_EQ(r["joints"].size(), 8u);
+  EXPECT_EQ(r["joints"][7], "finger_joint");
+  const json& e = r["energy_balance"];
+  EXPECT_LT(std::abs(e["mismatch"].get<double>()), 1e-5 * e["scale"].get<double>()) << e.dump();
+  EXPECT_GT(e["scale"].get<double>(), 1.0);  // it moved: gravity did work
+
+  urdf::LoadOptions lo;
+  lo.package_paths = o.package_paths;
+  const urdf::Robot robot = urdf::LoadUrdfFile(robots / "gen3_2f85.urdf", lo);
+  CoupledData cd(robot.model, robot.coupling);
+  const int base = robot.model.FindFrame("robotiq_arg2f_base_link");
+  const int left = robot.model.FindFrame("left_inner_finger_pad"), right = robot.model.FindFrame("right_inner_finger_pad");
+  ASSERT_GE(base, 0);
+  ASSERT_GE(left, 0);
+  ASSERT_GE(right, 0);
+  Eigen::Matrix3d half_turn = Eigen::Vector3d(-1, -1, 1).asDiagonal();
+  const Eigen::MatrixXd q = Rows(r["q"]);
+  ASSERT_EQ(q.cols(), 8);
+  double finger_moved = 0;
+  for (Eigen::Index k = 0; k < q.rows(); ++k) {
+    CoupledFramesForwardKinematics(robot.model, robot.coupling, cd, q.row(k).transpose());
+    const SE3 Tb = cd.full.oMf[base];
+    const Eigen::Vector3d pl = Tb.R.transpose() * (cd.full.oMf[left].p - Tb.p);
+    const Eigen::Vector3d pr = Tb.R.transpose() * (cd.full.oMf[right].p - Tb.p);
+    EXPECT_LT((pr - half_turn * pl).norm(), 1e-12) << "record " << k;
+    finger_moved = std::max(finger_moved, std::abs(q(k, 7) - 0.4));
+  }
+  EXPECT_GT(finger_moved, 1e-3);  // the fingers swung, so the symmetry is not that of a rest
+  for (const auto& f : {r["frames"][0], r["frames"][5]}) {
+    auto png = s.Client().Get(f.get<std::string>());
+    ASSERT_TRUE(png);
+    EXPECT_EQ(png->status, 200) << png->body.substr(0, 300);
+    EXPECT_EQ(png->body.substr(1, 3), "PNG");
+  }
 }
 
 }  // namespace

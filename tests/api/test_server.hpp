@@ -40,6 +40,23 @@ inline std::string Planar2R(const std::string& name = "planar2r") {
          "<origin xyz=\"" + std::to_string(kL2) + " 0 0\"/></joint></robot>";
 }
 
+// A 3-joint arm, gravity on; with `mimic`, joint c follows b: q_c = -0.7 q_b + 0.3.
+inline std::string ThreeJointArm(bool mimic) {
+  std::string x = "<robot name=\"arm3\"><link name=\"base\"/>";
+  const char* names[] = {"a", "b", "c"};
+  for (int i = 0; i < 3; ++i) {
+    const std::string l = std::string("l") + names[i], p = i == 0 ? "base" : std::string("l") + names[i - 1];
+    x += "<link name=\"" + l + "\"><inertial><origin xyz=\"0.2 0.01 0.02\"/><mass value=\"" +
+         std::to_string(1.5 - 0.4 * i) + "\"/><inertia ixx=\"0.02\" iyy=\"0.03\" izz=\"0.025\" ixy=\"0.001\" "
+         "ixz=\"0\" iyz=\"0.002\"/></inertial></link><joint name=\"" + names[i] + "\" type=\"revolute\"><parent link=\"" +
+         p + "\"/><child link=\"" + l + "\"/><origin xyz=\"0.3 0 0.1\" rpy=\"0.2 0 0\"/><axis xyz=\"" +
+         (i == 1 ? "0 1 0" : "0 0 1") + "\"/><limit lower=\"-3\" upper=\"3\" effort=\"10\" velocity=\"1\"/>" +
+         (mimic && i == 2 ? "<mimic joint=\"b\" multiplier=\"-0.7\" offset=\"0.3\"/>" : "") + "</joint>";
+  }
+  return x + "<link name=\"tool\"/><joint name=\"t\" type=\"fixed\"><parent link=\"lc\"/><child link=\"tool\"/>"
+             "<origin xyz=\"0.25 0 0\"/></joint></robot>";
+}
+
 class TestServer {
  public:
   // A server on `robots` (a folder of URDFs) and `data`; both created if missing.

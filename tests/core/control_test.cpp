@@ -12,6 +12,7 @@
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wrestrict"
 #include "dyn_robots.hpp"  // includes test_robots.hpp
+#include "mimic_models.hpp"
 #pragma GCC diagnostic pop
 
 namespace chaindyn {
@@ -344,6 +345,60 @@ TEST(Control, BadArguments) {
   opt.simulation.dt = 1e-3;
   opt.Kd = -1;
   EXPECT_EQ(ArgumentOf([&] { SimulateControl(model, data, z, z, ref, opt); }), "Kd");
+}
+
+// Mimic joints: computed torque on the independent coordinates with the plant's own (coupled)
+// model tracks a quintic exactly, like the plain robot; its recorded torque is
+// G^T tau_full(G q + o, G qd, G a) by hand; PD with gravity compensation holds a set point.
+TEST(SimulateControl, CoupledComputedTorqueTracksAndIsGTransposeOfTheFullTree) {
+  Model model = test::RandomTree(7, 11);
+  model.joints[2].damping = 0.3;
+  model.joints[6].friction = 0.05;
+  const JointCoupling coupling(model, test::TreeMimics());
+  const MatrixXd G = test::TreeMimicG();
+  const VectorXd o = test::TreeMimicOffset();
+  CoupledData cd(model, coupling);
+  const Eigen::Vector3d qs(0.1, -0.3, 0.2), qe(0.6, 0.4, -0.5);
+  const QuinticJointTrajectory ref(qs, qe, 1.0);
+  ControlOptions opt;
+  opt.simulation.dt = 1e-3;
+  opt.simulation.steps = 1200;
+  opt.simulation.integrator = Integrator::kRK4;
+  opt.simulation.loads = Loads::Of(model);
+  const ControlResult r = SimulateControl(model, coupling, cd, qs, VectorXd::Zero(3), ref, opt);
+  ASSERT_TRUE(r.simulation.ok) << r.simulation.message;
+  ASSERT_EQ(r.error.cols(), 3);
+  EXPECT_LT(r.max_error, 1e-6);
+  Data full(model);
+  VectorXd q_d(3), qd_d(3), qdd_d(3);
+  for (int k = 0; k <= 1200; k += 300) {
+    ref.Evaluate(r.simulation.t[k], q_d, qd_d, qdd_d);
+    const VectorXd q = r.simulation.q.row(k).transpose(), qd = r.simulation.qd.row(k).transpose();
+    const VectorXd a = qdd_d + 100 * (q_d - q) + 20 * (qd_d - qd);
+    const VectorXd qdf = G * qd;
+    VectorXd fric = VectorXd::Zero(7);
+    for (int j = 0; j < 7; ++j)
+      fric[j] = model.joints[j].damping * qdf[j] + model.joints[j].friction * (qdf[j] > 0 ? 1 : (qdf[j] < 0 ? -1 : 0));
+    const VectorXd by_hand =
+        G.transpose() * (InverseDynamics(model, full, G * q + o, qdf, G * a, Loads::Of(model)) + fric);
+    EXPECT_LT((r.simulation.tau.row(k).transpose() - by_hand).norm(), 1e-9 * std::max(1.0, by_hand.norm())) << k;
+  }
+  // PD + gravity compensation on a wrong-free model holds a set point against gravity
+  ControlOptions pd = opt;
+  pd.controller = ControllerKind::kPD;
+  pd.Kp = 50;
+  pd.Kd = 10;
+  pd.simulation.steps = 4000;
+  const QuinticJointTrajectory hold(qs, qs, 1.0);
+  const ControlResult h = SimulateControl(model, coupling, cd, qs, VectorXd::Zero(3), hold, pd);
+  ASSERT_TRUE(h.simulation.ok) << h.simulation.message;
+  EXPECT_LT(h.error.bottomRows<1>().cwiseAbs().maxCoeff(), 1e-6);
+  // a controller model with another number of coordinates is refused
+  const Model other = test::PlanarArm({0.5, 0.4}, {1.0, 0.8});
+  ControlOptions wrong = opt;
+  wrong.controller_model = &other;
+  EXPECT_EQ(ArgumentOf([&] { SimulateControl(model, coupling, cd, qs, VectorXd::Zero(3), ref, wrong); }),
+            "controller_model");
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "mimic_models.hpp"
 
 namespace chaindyn {
@@ -84,6 +86,82 @@ TEST(JointCoupling, RejectsCyclesSelfMimicsAndDuplicates) {
   EXPECT_NE(Fault(model, {{2, 1, 1.0, 0.0}, {2, 0, 1.0, 0.0}}).find("two <mimic>"), std::string::npos);
   EXPECT_NE(Fault(model, {{2, 9, 1.0, 0.0}}).find("not a moving joint"), std::string::npos);
   EXPECT_NE(Fault(model, {{2, 1, NAN, 0.0}}).find("finite"), std::string::npos);
+}
+
+// The coordinates of TreeMimics (j0, j1, j5 drive {j0, j3}, {j1, j2, j4}, {j5, j6}) as joints:
+// each full joint's limits mapped through q_k = m_k q_a + o_k by hand and intersected, the
+// velocity limit v_k / |m_k|, damping sum m_k^2 d_k, friction sum |m_k| f_k.
+TEST(CoordinateJoints, LimitsDampingAndFrictionThroughTheCoupling) {
+  Model model = test::RandomTree(7, 11);
+  auto set = [&](int k, double lo, double hi, double vel, double effort, double d, double f) {
+    model.joints[k].limits = {lo, hi, vel, effort};
+    model.joints[k].damping = d;
+    model.joints[k].friction = f;
+  };
+  set(0, -2.0, 2.0, 3.0, 50, 0.1, 0.2);
+  set(3, -0.05, 0.2, 0.5, 10, 4.0, 1.0);    // j3 = 0.05 j0 + 0.01: j0 in [-1.2, 3.8]; |qd_0| <= 10
+  set(1, -1.0, 1.0, 2.0, 40, 0.0, 0.0);
+  set(2, -0.5, 0.5, 1.0, 20, 1.0, 0.5);     // j2 = -0.7 j1 + 0.2: j1 in [-3/7, 1]; |qd_1| <= 1/0.7
+  set(4, 0.0, 0.0, 0.0, 0, 2.0, 0.0);       // j4 = -1.05 j1 + 0.2: lower = upper = 0 limits nothing
+  set(5, -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(), 0.0, 0, 0.0, 0.0);
+  set(6, -1.0, 3.0, 4.0, 5, 0.25, 0.1);     // j6 = 2 j5: j5 in [-0.5, 1.5]; |qd_5| <= 2
+  const JointCoupling c(model, test::TreeMimics());
+  const std::vector<Joint> j = CoordinateJoints(model, c);
+  ASSERT_EQ(j.size(), 3u);
+  EXPECT_EQ(j[0].name, "j0");
+  EXPECT_EQ(j[1].name, "j1");
+  EXPECT_EQ(j[2].name, "j5");
+  const double tol = 1e-14;
+  EXPECT_NEAR(j[0].limits.lower, -1.2, tol);
+  EXPECT_NEAR(j[0].limits.upper, 2.0, tol);
+  EXPECT_NEAR(j[0].limits.velocity, 3.0, tol);
+  EXPECT_EQ(j[0].limits.effort, 50);  // the independent joint's own
+  EXPECT_NEAR(j[0].damping, 0.1 + 0.05 * 0.05 * 4.0, tol);
+  EXPECT_NEAR(j[0].friction, 0.2 + 0.05 * 1.0, tol);
+  EXPECT_NEAR(j[1].limits.lower, -3.0 / 7.0, tol);
+  EXPECT_NEAR(j[1].limits.upper, 1.0, tol);
+  EXPECT_NEAR(j[1].limits.velocity, 1.0 / 0.7, tol);
+  EXPECT_NEAR(j[1].damping, 0.49 * 1.0 + 1.05 * 1.05 * 2.0, tol);
+  EXPECT_NEAR(j[1].friction, 0.7 * 0.5, tol);
+  EXPECT_NEAR(j[2].limits.lower, -0.5, tol);
+  EXPECT_NEAR(j[2].limits.upper, 1.5, tol);
+  EXPECT_NEAR(j[2].limits.velocity, 2.0, tol);
+  EXPECT_NEAR(j[2].damping, 4 * 0.25, tol);
+  EXPECT_NEAR(j[2].friction, 2 * 0.1, tol);
+  // Inside the coordinate's range every full joint is inside its own; just outside, one is not.
+  for (int a = 0; a < 3; ++a)
+    for (double edge : {j[a].limits.lower, j[a].limits.upper})
+      for (double step : {-1e-9, 1e-9}) {
+        VectorXd q = VectorXd::Zero(3), q_full(7);
+        q[a] = edge + step;
+        c.ToFull(q, q_full);
+        bool inside = true;
+        for (int k = 0; k < 7; ++k) {
+          const JointLimits& l = model.joints[k].limits;
+          if (l.lower < l.upper) inside = inside && q_full[k] >= l.lower && q_full[k] <= l.upper;
+        }
+        const bool within = q[a] >= j[a].limits.lower && q[a] <= j[a].limits.upper;
+        EXPECT_EQ(inside, within) << "coordinate " << a << " at " << q[a];
+      }
+  // the identity coupling: the model's joints as they are
+  const std::vector<Joint> same = CoordinateJoints(model, JointCoupling(model.dof()));
+  ASSERT_EQ(same.size(), 7u);
+  EXPECT_EQ(same[4].limits.upper, 0.0);
+  EXPECT_EQ(same[3].damping, 4.0);
+}
+
+TEST(CoordinateJoints, DisjointRangesNameTheIndependentJoint) {
+  Model model = test::RandomTree(7, 11);
+  model.joints[1].limits = {-1.0, 1.0, 1.0, 1.0};
+  model.joints[2].limits = {0.95, 1.0, 1.0, 1.0};  // j2 = -0.7 j1 + 0.2 >= 0.95 needs j1 < -1
+  const JointCoupling c(model, test::TreeMimics());
+  try {
+    CoordinateJoints(model, c);
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "j1");
+    EXPECT_NE(std::string(e.what()).find("no range"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -8,7 +8,9 @@
 #include "core/energy.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/inverse_dynamics.hpp"
+#include "core/mass_matrix.hpp"
 #include "dyn_robots.hpp"  // includes test_robots.hpp
+#include "mimic_models.hpp"
 
 namespace chaindyn {
 namespace {
@@ -590,6 +592,147 @@ TEST(Trajectories, ForwardThenInverseRoundTrip) {
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_EQ(e.argument(), "taumat");
+  }
+}
+
+// ---- mimic joints: the coupled run over the independent coordinates ----
+
+// The mimic tree (mimic_models.hpp) with viscous damping on three full joints.
+Model DampedMimicTree() {
+  Model model = test::RandomTree(7, 11);
+  model.joints[0].damping = 0.1;
+  model.joints[2].damping = 0.3;  // a mimic of j1 (m = -0.7)
+  model.joints[6].damping = 0.2;  // a mimic of j5 (m = 2)
+  return model;
+}
+
+// qdd of the coupled system written out with the dense G and the full tree's algorithms:
+//   qdd = (G^T M_full(q_full) G)^-1 (tau - G^T (b_full(q_full, qd_full) + D qd_full))
+VectorXd CoupledQddByHand(const Model& model, Data& full, const MatrixXd& G, const VectorXd& o, const Loads& loads,
+                          const VectorXd& q, const VectorXd& qd, const VectorXd& tau) {
+  const VectorXd qf = G * q + o, qdf = G * qd;
+  VectorXd damping(model.dof());
+  for (int k = 0; k < model.dof(); ++k) damping[k] = model.joints[k].damping;
+  const VectorXd b = InverseDynamics(model, full, qf, qdf, VectorXd::Zero(model.dof()), loads);
+  const MatrixXd M = G.transpose() * MassMatrix(model, full, qf) * G;
+  return M.llt().solve(tau - G.transpose() * (b + damping.cwiseProduct(qdf)));
+}
+
+// The coupled run is the reduced ODE: RK4 by hand on (q, qd) with CoupledQddByHand, the energy
+// the full tree's at (G q + o, G qd); a driven, damped run with a tip wrench balances its energy.
+TEST(SimulateCoupled, IsTheReducedOdeByHand) {
+  const Model model = DampedMimicTree();
+  const JointCoupling coupling(model, test::TreeMimics());
+  const MatrixXd G = test::TreeMimicG();
+  const VectorXd o = test::TreeMimicOffset();
+  CoupledData cd(model, coupling);
+  SimulationOptions opt;
+  opt.dt = 1e-3;
+  opt.steps = 400;
+  opt.integrator = Integrator::kRK4;
+  opt.loads = Loads::Of(model);
+  opt.loads.f_tip << 0.1, -0.2, 0.05, 1.0, 0.5, -0.5;
+  const auto tau_of = [](double t) { return Eigen::Vector3d(std::sin(2 * t), 0.5 * std::cos(3 * t), -0.3); };
+  const TorqueFunction torque = [&](double t, const VectorXd&, const VectorXd&, VectorXd& tau) { tau = tau_of(t); };
+  const Eigen::Vector3d q0(0.3, -0.4, 0.8), qd0(0.5, -0.2, 0.1);
+  const SimulationResult r = Simulate(model, coupling, cd, q0, qd0, opt, torque);
+  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_EQ(r.q.cols(), 3);
+  ASSERT_EQ(r.q.rows(), 401);
+
+  Data full(model);
+  Loads loads = opt.loads;
+  loads.tip_frame = model.tip_frame;
+  const auto f = [&](double t, const VectorXd& q, const VectorXd& qd) {
+    return CoupledQddByHand(model, full, G, o, loads, q, qd, tau_of(t));
+  };
+  VectorXd q = q0, qd = qd0;
+  const double h = opt.dt;
+  for (int k = 0; k <= opt.steps; ++k) {
+    const double scale = std::max(1.0, q.norm());
+    EXPECT_LT((r.q.row(k).transpose() - q).norm(), 1e-11 * scale) << "record " << k;
+    EXPECT_LT((r.qd.row(k).transpose() - qd).norm(), 1e-10 * std::max(1.0, qd.norm())) << "record " << k;
+    const double E = KineticEnergy(model, full, G * q + o, G * qd) + PotentialEnergy(model, full, G * q + o, loads.gravity);
+    EXPECT_NEAR(r.energy[k], E, 1e-11 * std::max(1.0, std::abs(E))) << "record " << k;
+    const double t = k * h;
+    const VectorXd k1v = f(t, q, qd);
+    const VectorXd q2 = q + 0.5 * h * qd, v2 = qd + 0.5 * h * k1v, k2v = f(t + 0.5 * h, q2, v2);
+    const VectorXd q3 = q + 0.5 * h * v2, v3 = qd + 0.5 * h * k2v, k3v = f(t + 0.5 * h, q3, v3);
+    const VectorXd q4 = q + h * v3, v4 = qd + h * k3v, k4v = f(t + h, q4, v4);
+    q += h / 6 * (qd + 2 * v2 + 2 * v3 + v4);
+    qd += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+  }
+  // The balance's trapezoid quadrature of the powers is second order in dt: 1e-7 of the energy
+  // moved at this dt, far below the friction loss and the tip's work it accounts for.
+  const EnergyBalance& b = r.energy_balance;
+  EXPECT_LT(std::abs(b.mismatch), 1e-6 * b.scale) << b.mismatch << " of " << b.scale;
+  EXPECT_GT(b.loss_friction, 1000 * std::abs(b.mismatch));
+  EXPECT_GT(std::abs(b.work_tip), 100 * std::abs(b.mismatch));
+}
+
+// Under enforce every full joint's own position limits hold through q_full = G q + o: j2 =
+// -0.7 j1 + 0.2 in [-0.5, 0.5] stops j1 at 1 (its own limit is 2); the stop is an event of
+// coordinate 1; q0 outside a mimic's range is refused naming the independent joint.
+TEST(SimulateCoupled, EveryJointsLimitsHoldThroughTheCoupling) {
+  Model model = test::RandomTree(7, 11);
+  for (Joint& j : model.joints) j.limits = {-2.0, 2.0, 100.0, 1e6};
+  model.joints[2].limits = {-0.5, 0.5, 100.0, 1e6};
+  const JointCoupling coupling(model, test::TreeMimics());
+  const MatrixXd G = test::TreeMimicG();
+  const VectorXd o = test::TreeMimicOffset();
+  CoupledData cd(model, coupling);
+  SimulationOptions opt;
+  opt.dt = 1e-3;
+  opt.steps = 1500;
+  opt.integrator = Integrator::kRK4;
+  opt.loads = Loads::Of(model);
+  opt.loads.gravity.setZero();
+  opt.joint_limits = JointLimitMode::kEnforce;
+  const TorqueFunction push = [](double, const VectorXd&, const VectorXd&, VectorXd& tau) { tau << 0, 20, 0; };
+  const SimulationResult r = Simulate(model, coupling, cd, VectorXd::Zero(3), VectorXd::Zero(3), opt, push);
+  ASSERT_TRUE(r.ok) << r.message;
+  for (Eigen::Index k = 0; k < r.q.rows(); ++k) {
+    const VectorXd qf = G * r.q.row(k).transpose() + o;
+    for (int j = 0; j < 7; ++j) {
+      EXPECT_GE(qf[j], model.joints[j].limits.lower - 1e-12) << "record " << k << " joint " << j;
+      EXPECT_LE(qf[j], model.joints[j].limits.upper + 1e-12) << "record " << k << " joint " << j;
+    }
+  }
+  EXPECT_NEAR(r.q(r.q.rows() - 1, 1), 1.0, 1e-9);  // at j2's stop, not j1's own (2)
+  bool stop_of_1 = false;
+  for (const LimitEvent& e : r.events) stop_of_1 = stop_of_1 || (e.joint == 1 && e.kind == LimitEventKind::kPosition);
+  EXPECT_TRUE(stop_of_1);
+  try {
+    Simulate(model, coupling, cd, Eigen::Vector3d(0, 1.2, 0), VectorXd::Zero(3), opt, push);
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "q");
+    EXPECT_NE(std::string(e.what()).find("'j1'"), std::string::npos) << e.what();
+  }
+}
+
+// The identity coupling is the plain run, bit for bit (ABA, not the coupled Cholesky).
+TEST(SimulateCoupled, IdentityCouplingIsThePlainRun) {
+  const Model model = test::RandomTree(5, 4);
+  const JointCoupling identity(model.dof());
+  CoupledData cd(model, identity);
+  Data data(model);
+  SimulationOptions opt;
+  opt.steps = 200;
+  opt.integrator = Integrator::kRK4;
+  opt.loads = Loads::Of(model);
+  std::mt19937 rng(5);
+  const VectorXd q0 = test::RandomVector(5, rng), qd0 = test::RandomVector(5, rng);
+  const SimulationResult a = Simulate(model, identity, cd, q0, qd0, opt, kNoTorque);
+  const SimulationResult b = Simulate(model, data, q0, qd0, opt, kNoTorque);
+  EXPECT_TRUE(a.q == b.q);
+  EXPECT_TRUE(a.qd == b.qd);
+  EXPECT_EQ(a.energy, b.energy);
+  try {
+    Simulate(model, identity, cd, VectorXd::Zero(4), qd0, opt, kNoTorque);
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "q");
   }
 }
 

@@ -168,6 +168,34 @@ TEST_F(NoAllocation, SimulateStepsDoNotAllocate) {
   }
 }
 
+// The coupled run (mimic joints) likewise: the same count for 10 and 2000 steps, with a mimic's
+// limit enforced as a stop of its independent coordinate.
+TEST_F(NoAllocation, CoupledSimulateStepsDoNotAllocate) {
+  Model model = test::RandomTree(7, 11);
+  model.joints[2].limits = {-0.5, 0.5, 10.0, 100.0};
+  model.joints[6].damping = 0.2;
+  const JointCoupling coupling(model, test::TreeMimics());
+  CoupledData cd(model, coupling);
+  const TorqueFunction push = [](double t, const VectorXd&, const VectorXd&, VectorXd& tau) {
+    tau << std::sin(t), 20, -0.5;
+  };
+  for (Integrator integ : {Integrator::kEuler, Integrator::kRK4}) {
+    SimulationOptions opt;
+    opt.integrator = integ;
+    opt.loads = Loads::Of(model);
+    opt.joint_limits = JointLimitMode::kEnforce;
+    auto count = [&](int steps) {
+      opt.steps = steps;
+      bool ok = false;
+      const long a = Allocations([&] { ok = Simulate(model, coupling, cd, VectorXd::Zero(3), VectorXd::Zero(3), opt, push).ok; });
+      EXPECT_TRUE(ok);
+      return a;
+    };
+    const long short_run = count(10), long_run = count(2000);
+    EXPECT_EQ(short_run, long_run) << IntegratorName(integ);
+  }
+}
+
 // The same with the joint limits enforced on a robot that hits its stops and saturates: the
 // stops (clamp, LCP, impulse) and the events allocate nothing per step either.
 TEST_F(NoAllocation, SimulateStopsDoNotAllocate) {
