@@ -3,8 +3,10 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/checks.hpp"
+#include "core/coupled_dynamics.hpp"
 #include "core/forward_kinematics.hpp"
 #include "core/rigid_body_motions.hpp"
 
@@ -104,9 +106,37 @@ bool IKinSpace(const Matrix6Xd& Slist, const Matrix4d& M, const Matrix4d& T, Vec
       [&](const VectorXd& th) { return JacobianSpace(Slist, th); });
 }
 
-IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matrix4d& T_target, VecIn q0,
-                           const IKOptions& options) {
-  const int n = model.dof();
+namespace {
+
+// What the Newton iteration moves: the model's joints, or the independent coordinates of a
+// joint coupling (core/joint_coupling.hpp): FK at q_full = G q + o and J = J_full G.
+struct IkChain {
+  const Model& model;
+  Data& data;                       // the model's workspace (coupled: cd->full)
+  const JointCoupling* coupling;    // nullptr: no coupling
+  CoupledData* cd;                  // nullptr: no coupling
+  std::vector<Joint> joints;        // the coordinates' limits (CoordinateJoints)
+
+  int dof() const { return static_cast<int>(joints.size()); }
+  // Leaves data.oMi at q (the full tree's at q_full).
+  void Kinematics(const VectorXd& q) {
+    if (!coupling) return ForwardKinematics(model, data, q);
+    coupling->ToFull(q, cd->q_full);
+    ForwardKinematics(model, data, cd->q_full);
+  }
+  // J (6 x n) from the kinematics of the last Kinematics() call.
+  const Matrix6Xd& Jacobian(int frame, JacobianKind kind) {
+    detail::FrameJacobianFromKinematics(model, data, frame, kind);
+    if (!coupling) return data.J;
+    coupling->ProjectColumns(data.J, cd->J);
+    return cd->J;
+  }
+};
+
+IKResult Solve(IkChain& chain, int frame, const Matrix4d& T_target, VecIn q0, const IKOptions& options) {
+  const Model& model = chain.model;
+  Data& data = chain.data;
+  const int n = chain.dof();
   CheckFrameIndex("frame", model, frame);
   CheckJointVector("q0", q0, n);
   CheckTarget("T_target", T_target);
@@ -119,7 +149,7 @@ IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matr
   const auto clamp = [&](VectorXd& q) {
     if (!options.clamp_to_limits) return;
     for (int i = 0; i < n; ++i)
-      q[i] = std::clamp(q[i], model.joints[i].limits.lower, model.joints[i].limits.upper);
+      q[i] = std::clamp(q[i], chain.joints[i].limits.lower, chain.joints[i].limits.upper);
   };
   clamp(result.q);
   const SE3 Td(T_target);
@@ -127,7 +157,7 @@ IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matr
   // The error twist at result.q: [V_b] = log(T_{0,f}^-1 T_d); V_s = [Ad_{T_{0,f}}] V_b.
   // Leaves data.oMi at result.q for the Jacobian.
   const auto error = [&]() -> Vector6d {
-    ForwardKinematics(model, data, result.q);
+    chain.Kinematics(result.q);
     const Frame& f = model.frames[frame];
     const SE3 oMf = f.body < 0 ? f.placement : data.oMi[f.body] * f.placement;
     const Vector6d Vb = se3ToVec(MatrixLog6((oMf.inverse() * Td).matrix()));
@@ -145,8 +175,7 @@ IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matr
   result.success = converged();
   while (!result.success && result.iterations < options.max_iterations) {
     // q <- q + J^+ V  (or the damped step J^T (J J^T + lambda^2 I)^-1 V), J at the current q
-    detail::FrameJacobianFromKinematics(model, data, frame, options.kind);
-    svd.compute(data.J);
+    svd.compute(chain.Jacobian(frame, options.kind));
     SvdStep(svd, V, options.damping, dq);
     result.q += dq;
     clamp(result.q);
@@ -156,6 +185,23 @@ IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matr
     result.success = converged();
   }
   return result;
+}
+
+}  // namespace
+
+IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matrix4d& T_target, VecIn q0,
+                           const IKOptions& options) {
+  IkChain chain{model, data, nullptr, nullptr, model.joints};
+  return Solve(chain, frame, T_target, q0, options);
+}
+
+IKResult InverseKinematics(const Model& model, const JointCoupling& coupling, CoupledData& data, int frame,
+                           const Matrix4d& T_target, VecIn q0, const IKOptions& options) {
+  if (coupling.full_dof() != model.dof() || data.n != coupling.dof() || data.full.n != model.dof())
+    throw InvalidArgument("coupling", "the joint coupling, the model and the workspace do not belong together");
+  if (coupling.identity()) return InverseKinematics(model, data.full, frame, T_target, q0, options);
+  IkChain chain{model, data.full, &coupling, &data, CoordinateJoints(model, coupling)};
+  return Solve(chain, frame, T_target, q0, options);
 }
 
 }  // namespace chaindyn

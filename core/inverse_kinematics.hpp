@@ -15,6 +15,7 @@
 // Units: theta (rad | m), eomg (rad), ev (m), lambda (same units as the singular values of J).
 #pragma once
 
+#include "core/coupled_dynamics.hpp"
 #include "core/data.hpp"
 #include "core/jacobian.hpp"
 
@@ -53,5 +54,15 @@ struct IKResult {
 // Throws InvalidArgument naming "frame", "q0", "T_target", "eomg", "ev", "max_iterations", "damping".
 IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matrix4d& T_target, VecIn q0,
                            const IKOptions& options = {});
+
+// The same for a robot with mimic joints (core/joint_coupling.hpp), over its independent
+// coordinates q (n = coupling.dof()): the pose T_{0,f}(G q + o) and the Newton step with the
+// coupled Jacobian J = J_full(G q + o) G (6 x n; core/coupled_dynamics.hpp (C.5)), so
+//   q <- q + (J_full G)^+ V.
+// The mimic joints move with their leaders; clamp_to_limits clamps each coordinate to the range
+// where every joint it drives is inside its own limits (CoordinateJoints). Uses data.full and
+// data.q_full, data.J. With the identity coupling this is InverseKinematics(model, data.full, ...).
+IKResult InverseKinematics(const Model& model, const JointCoupling& coupling, CoupledData& data, int frame,
+                           const Matrix4d& T_target, VecIn q0, const IKOptions& options = {});
 
 }  // namespace chaindyn

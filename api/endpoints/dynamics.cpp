@@ -389,10 +389,8 @@ void Jacobian(Call& call) {
 void InverseKinematics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
-  if (!CouplingOf(qr).identity())
-    throw ApiError(422, "unsupported", "not supported for mimic joints",
-                   "inverse kinematics of a robot with mimic joints is not implemented (robot \"" + qr.robot->name +
-                       "\"); forward kinematics and the Jacobian are", "/robot");
+  // A robot with mimic joints: the Newton step over its independent joints with J = J_full G.
+  CoupledData* cd = CoupledOf(qr);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   IKOptions opt;
@@ -417,7 +415,8 @@ void InverseKinematics(Call& call) {
     else q0 = VectorXd::Zero(n);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
-    const IKResult r = chaindyn::InverseKinematics(*qr.model, data, frame, T, q0, opt);
+    const IKResult r = cd ? chaindyn::InverseKinematics(*qr.model, CouplingOf(qr), *cd, frame, T, q0, opt)
+                          : chaindyn::InverseKinematics(*qr.model, data, frame, T, q0, opt);
     RequireFinite(r.q, at, "q");
     RequireFinite(Eigen::Vector2d(r.error_omega, r.error_v), at, "the pose error");
     w.BeginObject(6);

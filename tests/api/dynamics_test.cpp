@@ -292,5 +292,29 @@ TEST_F(Dynamics, MimicRobotIsTheFreeRobotProjectedByG) {
        400);
 }
 
+// Inverse kinematics of the mimic robot over its 2 independent joints (Newton with J_full G):
+// the pose of its tool at q* is reached again from a nearby guess, and the mimic-free robot at
+// q_full = G q + o of the answer (G applied here) has that pose.
+TEST_F(Dynamics, MimicRobotInverseKinematicsWorksOverTheIndependentJoints) {
+  const json mimic = {{"urdf", ThreeJointArm(true)}}, free = {{"urdf", ThreeJointArm(false)}};
+  Eigen::MatrixXd G(3, 2);
+  G << 1, 0, 0, 1, 0, -0.7;
+  const Eigen::Vector3d o(0, 0, 0.3);
+  const json fk = Post("/forward-kinematics", {{"robot", mimic}, {"q", {0.4, -0.9}}, {"frame", "tool"}});
+  for (const char* kind : {"body", "space"}) {
+    const json ik = Post("/inverse-kinematics", {{"robot", mimic}, {"target", fk["transform"]}, {"q0", {0.3, -0.7}},
+                                                 {"frame", "tool"}, {"kind", kind}, {"eomg", 1e-9}, {"ev", 1e-9}});
+    ASSERT_TRUE(ik["success"].get<bool>()) << ik.dump();
+    ASSERT_EQ(ik["q"].size(), 2u);
+    const Eigen::VectorXd q = Vec(ik["q"]);
+    EXPECT_LT((q - Eigen::Vector2d(0.4, -0.9)).norm(), 1e-8) << kind;
+    const json fkf = Post("/forward-kinematics", {{"robot", free}, {"q", Arr(G * q + o)}, {"frame", "tool"}});
+    ExpectClose(Mat(fkf["transform"]), Mat(fk["transform"]), kind);
+  }
+  // a guess over the full tree is refused naming q0
+  EXPECT_EQ(Post("/inverse-kinematics", {{"robot", mimic}, {"target", fk["transform"]}, {"q0", {0.3, -0.7, 0.8}}}, 400)["pointer"],
+            "/q0");
+}
+
 }  // namespace
 }  // namespace chaindyn::api::test

@@ -10,7 +10,7 @@
 // test::RandomTree (GCC bug 105329).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wrestrict"
-#include "test_robots.hpp"
+#include "mimic_models.hpp"  // includes test_robots.hpp
 #pragma GCC diagnostic pop
 
 namespace chaindyn {
@@ -267,6 +267,64 @@ TEST(InverseKinematics, BadArguments) {
   theta = Eigen::Vector3d(1, 2, 3);
   EXPECT_EQ(ArgumentOf([&] { IKinBody(ex.Blist, ex.M, bad, theta, 0.01, 0.001); }), "T");
   EXPECT_EQ(ArgumentOf([&] { IKinSpace(ex.Slist, ex.M, ex.T, theta, 0.01, 0.001, -1); }), "max_iterations");
+}
+
+// Mimic joints: IK over the independent coordinates of the mimic tree (mimic_models.hpp) reaches
+// a pose the coupled robot can take (the FK of frame "tool" at q* = some coordinates), and the
+// full tree at q_full = G q + o of the answer has that pose; with clamp_to_limits the answer
+// keeps every full joint (mimics too) inside its own limits. The identity coupling is the plain
+// solver bit for bit.
+TEST(InverseKinematicsCoupled, ReachesAPoseOfTheCoupledRobotOverItsCoordinates) {
+  Model model = test::RandomTree(7, 11);
+  const JointCoupling coupling(model, test::TreeMimics());
+  const MatrixXd G = test::TreeMimicG();
+  const VectorXd o = test::TreeMimicOffset();
+  CoupledData cd(model, coupling);
+  Data full(model);
+  const int tool = model.FindFrame("tool"), b4 = model.FindFrame("b4");  // b4 moves with j4 = f(coordinate 1)
+  const Eigen::Vector3d q_star(0.4, -0.3, 0.6);
+  FramesForwardKinematics(model, full, G * q_star + o);
+  Matrix4d target;
+  for (int frame : {tool, b4})
+    for (JacobianKind kind : {JacobianKind::kBody, JacobianKind::kSpace}) {
+      IKOptions opt;
+      opt.kind = kind;
+      opt.eomg = opt.ev = 1e-10;
+      FramesForwardKinematics(model, full, G * q_star + o);
+      target = full.oMf[frame].matrix();
+      const IKResult r = InverseKinematics(model, coupling, cd, frame, target, Eigen::Vector3d(0.3, -0.2, 0.5), opt);
+      ASSERT_TRUE(r.success) << r.error_omega << " " << r.error_v;
+      ASSERT_EQ(r.q.size(), 3);
+      FramesForwardKinematics(model, full, G * r.q + o);
+      EXPECT_LT(PoseError(full.oMf[frame].matrix(), target).norm(), 1e-9);
+      EXPECT_LT(r.iterations, 20);
+    }
+  // clamp_to_limits clamps to the range every driven joint allows: j2 = -0.7 j1 + 0.2 in
+  // [-0.4, 0.4] keeps j1 in [-2/7, 6/7]; a target at j1 = 0.8 inside, from a guess past the range
+  for (Joint& j : model.joints) j.limits = {-3.0, 3.0, 1.0, 1.0};
+  model.joints[2].limits = {-0.4, 0.4, 1.0, 1.0};
+  FramesForwardKinematics(model, full, G * Eigen::Vector3d(0.4, 0.8, 0.6) + o);
+  IKOptions clamp;
+  clamp.clamp_to_limits = true;
+  clamp.eomg = clamp.ev = 1e-10;
+  const IKResult c = InverseKinematics(model, coupling, cd, b4, full.oMf[b4].matrix(), Eigen::Vector3d(0.4, 1.5, 0.6), clamp);
+  EXPECT_TRUE(c.success);
+  EXPECT_LE(c.q[1], 6.0 / 7.0 + 1e-12);
+  EXPECT_NEAR(c.q[1], 0.8, 1e-8);
+  EXPECT_EQ(ArgumentOf([&] { InverseKinematics(model, coupling, cd, tool, target, VectorXd::Zero(7), clamp); }), "q0");
+}
+
+TEST(InverseKinematicsCoupled, IdentityCouplingIsThePlainSolver) {
+  const Model model = test::RandomTree(6, 2, true);
+  const JointCoupling identity(model.dof());
+  CoupledData cd(model, identity);
+  Data data(model);
+  FramesForwardKinematics(model, data, VectorXd::Constant(6, 0.3));
+  const Matrix4d target = data.oMf[model.tip_frame].matrix();
+  const IKResult a = InverseKinematics(model, identity, cd, model.tip_frame, target, VectorXd::Constant(6, 0.2));
+  const IKResult b = InverseKinematics(model, data, model.tip_frame, target, VectorXd::Constant(6, 0.2));
+  EXPECT_TRUE(a.q == b.q);
+  EXPECT_EQ(a.iterations, b.iterations);
 }
 
 }  // namespace
