@@ -87,7 +87,11 @@ std::vector<Setting> Table() {
   std::vector<Setting> t = {
       TextRow<&O::host>("host", "ADDR", "address to listen on (0.0.0.0 in a container)", ""),
       NumberRow<&O::port, 0>("port", "PORT", "TCP port (0: any free port)"),
-      TextRow<&O::robots_dir>("robots", "DIR", "folder of bundled robots (<dir>/<name>.urdf or <dir>/<name>/<name>.urdf)",
+      TextRow<&O::robots_dir>("robots", "DIR",
+                              "folder of robots and their packages: every <dir>/*.urdf, <dir>/*/*.urdf and "
+                              "<dir>/*/urdf/*.urdf is a robot named by the file's stem; package:// URIs resolve to "
+                              "the packages under <dir> (by package.xml name or folder name) and --package-path; "
+                              "meshes are converted at start-up, as for an upload (docs/urdf.md)",
                               "robots/ next to the binary's source tree"),
       Setting{"package-path", "DIRS", "extra roots for package:// mesh URIs, ':'-separated", "(none)",
               [](const Options& o) {

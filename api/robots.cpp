@@ -15,6 +15,7 @@
 #include "api/problem.hpp"
 #include "core/urdf/mesh_uri.hpp"
 #include "meshconv/client.hpp"
+#include "render/mesh_cache.hpp"
 
 namespace fs = std::filesystem;
 
@@ -106,16 +107,15 @@ std::string MapUploadedParts(const std::string& urdf_text, std::vector<UploadFil
   return table;
 }
 
-// Converts every mesh of an upload in the confined converter (meshconv/client.hpp) into a
-// scratch file that is removed again; the renderer converts through its own cache. Throws a
-// 422 naming the file the converter failed on.
+// Converts every mesh of an upload in the confined converter (meshconv/client.hpp), once: into
+// the renderer's converted-file cache under the name the robot's folder will have (`final`; the
+// rename into place keeps each file's identity), so drawing it reads that conversion
+// (render/mesh_cache.hpp ConvertIntoCache). Throws a 422 naming the file the converter failed on.
 // `meshes`: stored path -> the name the client gave the file.
-void ConvertUploadedMeshes(const fs::path& dir, const std::vector<std::pair<fs::path, std::string>>& meshes) {
+void ConvertUploadedMeshes(const fs::path& dir, const fs::path& final,
+                           const std::vector<std::pair<fs::path, std::string>>& meshes) {
   for (const auto& [m, given] : meshes) {
-    const fs::path out = dir / (".convert-" + RandomHex(8) + ".cdm");
-    const meshconv::ConvertResult r = meshconv::ConvertMesh(dir / m, out, meshconv::ConvertLimits{});
-    std::error_code ec;
-    fs::remove(out, ec);
+    const meshconv::ConvertResult r = render::ConvertIntoCache(dir / m, final / m);
     if (!r.ok)
       throw ApiError(422, "mesh-conversion-failed", "mesh conversion failed",
                      "file \"" + given + "\": " + (r.reason.empty() ? r.error : r.reason));
@@ -125,17 +125,22 @@ void ConvertUploadedMeshes(const fs::path& dir, const std::vector<std::pair<fs::
 
 RobotRegistry::RobotRegistry(const Options& options) : options_(options) {}
 
+// The package roots of bundled and inline robots: --package-path, then --robots. Never the
+// uploads folder: one upload's files are not another robot's packages.
 urdf::LoadOptions RobotRegistry::load_options() const {
   urdf::LoadOptions lo;
   lo.package_paths = options_.package_paths;
   if (!options_.robots_dir.empty()) lo.package_paths.push_back(options_.robots_dir);
-  if (!options_.data_dir.empty()) lo.package_paths.push_back(uploads_dir());
   lo.max_bytes = options_.limits.max_urdf_bytes;
   return lo;
 }
 
+// An uploaded robot is self-contained: its meshes are the files it was uploaded with (the parts
+// table; relative URIs inside its folder), no package root of the server, so a mesh the upload
+// lacks is a mesh_missing warning whatever the server has installed.
 urdf::LoadOptions RobotRegistry::UploadLoadOptions(const fs::path& dir, bool strict) const {
   urdf::LoadOptions lo = load_options();
+  lo.package_paths.clear();
   lo.strict = strict;
   std::ifstream in(dir / kMeshPartsFile);
   std::string line;
@@ -177,12 +182,22 @@ std::vector<std::string> RobotRegistry::LoadBundled() {
     if (fs::is_directory(d.path() / "urdf")) add_urdfs(d.path() / "urdf");
   }
   std::sort(files.begin(), files.end());
+  // As an upload of the folder as a package archive: the packages under --robots (and
+  // --package-path) resolve package:// URIs, and every mesh goes through the confined converter
+  // now (once: a later start finds its conversion in the cache); a robot with a mesh the
+  // converter refuses is reported and skipped, as such an upload is refused.
   const urdf::LoadOptions lo = load_options();
   for (const auto& f : files) {
     const std::string name = f.stem().string();
     if (!ValidRobotName(name) || bundled_.count(name)) continue;
     try {
-      auto entry = Make(name, RobotSource::kBundled, urdf::LoadUrdfFile(f, lo), f);
+      urdf::Robot robot = urdf::LoadUrdfFile(f, lo);
+      for (const fs::path& mesh : robot.meshes) {
+        const meshconv::ConvertResult r = render::EnsureConverted(mesh);
+        if (!r.ok) throw std::runtime_error("mesh '" + mesh.lexically_relative(options_.robots_dir).generic_string() +
+                                            "' cannot be converted: " + r.reason);
+      }
+      auto entry = Make(name, RobotSource::kBundled, std::move(robot), f);
       std::unique_lock lock(mutex_);
       bundled_[name] = entry;
     } catch (const std::exception& e) {
@@ -327,7 +342,7 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
     std::vector<std::pair<fs::path, std::string>> meshes;
     for (const auto& f : files)
       if (IsMeshExtension(LowerExtension(f.stored))) meshes.emplace_back(f.stored, f.path);
-    ConvertUploadedMeshes(tmp, meshes);
+    ConvertUploadedMeshes(tmp, uploads_dir() / name, meshes);
   });
 }
 
@@ -343,12 +358,12 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
   std::vector<UploadFile> files;
   for (auto& e : entries) files.push_back({e.path, std::move(e.content), std::string(kArchiveFolder) + e.path});
   return Store(name, urdf_text, files, strict, [&](const fs::path& tmp) {
-    // The packages of the archive are the first package root: the URDF loads from its place in
+    // The packages of the archive are its only package root: the URDF loads from its place in
     // the archive, and each mesh it resolves is kept as a parts-table row, so robot.urdf beside
     // the table loads the same files.
     urdf::LoadOptions lo = load_options();
     lo.strict = strict;
-    lo.package_paths.insert(lo.package_paths.begin(), tmp / kArchiveFolder);
+    lo.package_paths = {tmp / kArchiveFolder};
     const urdf::Robot robot = urdf::LoadUrdfFile(tmp / kArchiveFolder / urdf_in_archive, lo);
     const fs::path base = fs::canonical(tmp);
     std::map<std::string, std::string> table;
@@ -366,7 +381,7 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
     std::string text;
     for (const auto& [uri, rel] : table) text += uri + '\t' + rel + '\n';
     WriteFileSynced(tmp / kMeshPartsFile, text);
-    ConvertUploadedMeshes(tmp, meshes);
+    ConvertUploadedMeshes(tmp, uploads_dir() / name, meshes);
   });
 }
 
@@ -433,10 +448,12 @@ void RobotRegistry::Delete(const std::string& name) {
     throw NotFound("no uploaded robot called \"" + name + "\"");
   const fs::path trash = uploads_dir() / (".trash-" + RandomHex(8));
   std::error_code ec;
+  const fs::path folder = fs::weakly_canonical(uploads_dir() / name, ec);  // as its meshes were read
   fs::rename(uploads_dir() / name, trash, ec);
   if (ec) throw NotFound("no uploaded robot called \"" + name + "\"");
   SyncDir(uploads_dir());
   fs::remove_all(trash, ec);
+  render::PruneMeshCache(folder);  // its converted meshes go with it
   std::unique_lock lock(mutex_);
   uploaded_.erase(name);
 }

@@ -49,7 +49,9 @@ class RobotRegistry {
  public:
   explicit RobotRegistry(const Options& options);
 
-  // Loads every bundled robot; returns the names that failed and why (logged by the caller).
+  // Loads every bundled robot (--robots DIR: DIR/*.urdf, DIR/*/*.urdf, DIR/*/urdf/*.urdf, named
+  // by the file's stem) with DIR and --package-path as package roots, and converts their meshes;
+  // returns the files that failed and why (logged by the caller; those robots are skipped).
   std::vector<std::string> LoadBundled();
 
   // Bundled or uploaded robot called `name`, or nullptr.
@@ -67,7 +69,7 @@ class RobotRegistry {
   RobotPtr Upload(const std::string& name, const std::string& urdf, std::vector<UploadFile> files,
                   bool strict = false);
   // The same for a whole package archive (api/archive.hpp): its files stored under archive/,
-  // `urdf_in_archive` loaded from its place there with the archive's packages as the first
+  // `urdf_in_archive` loaded from its place there with the archive's packages as the only
   // package root; the mesh files it resolves become the parts table of robot.urdf (a copy of
   // that URDF, untouched). 400 if the archive has no such file.
   RobotPtr UploadArchive(const std::string& name, const std::string& urdf_in_archive, std::vector<ArchiveFile> entries,

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <system_error>
@@ -116,37 +117,150 @@ std::shared_ptr<const Mesh> ReadConvertedMesh(const fs::path& path, const MeshLi
   }
 }
 
+namespace {
+
+fs::path CacheDir(const MeshLimits& limits) {
+  return limits.cache_dir.empty() ? DefaultMeshCacheDir() : limits.cache_dir;
+}
+
+// The cache entry of a source file with the identity `stamp`, read as `source` (canonical).
+struct CacheEntry {
+  std::string key;      // identity key: see the header
+  std::string source;   // "source <canonical path>\n": the .key's line after the key (PruneMeshCache)
+  fs::path cdm, key_file;
+};
+
+CacheEntry EntryOf(const fs::path& dir, const fs::path& source, const std::string& stamp, const MeshLimits& limits) {
+  CacheEntry e;
+  e.key = "file " + stamp + "\nformat " + std::to_string(meshconv::kFormatVersion) + "\ntriangles " +
+          std::to_string(limits.max_triangles) + "\n";
+  e.source = "source " + source.string() + "\n";
+  char name[17];
+  std::snprintf(name, sizeof name, "%016llx", static_cast<unsigned long long>(Fnv1a(e.key)));
+  e.cdm = dir / (std::string(name) + ".cdm");
+  e.key_file = dir / (std::string(name) + ".key");
+  return e;
+}
+
+// Converts `source` into the entry: the .cdm, then the .key (the key, then the conversion's
+// warnings), then bounds the folder.
+meshconv::ConvertResult ConvertEntry(const fs::path& source, const CacheEntry& e, const MeshLimits& limits) {
+  const meshconv::ConvertResult r = meshconv::ConvertMesh(source, e.cdm, ConverterLimits(limits));
+  if (!r.ok) return r;
+  std::string text = e.key + e.source;
+  for (const std::string& w : r.warnings) text += w + "\n";
+  WriteFileAtomically(e.key_file, text);
+  BoundMeshCache(limits);
+  return r;
+}
+
+}  // namespace
+
 std::shared_ptr<const Mesh> LoadMesh(const fs::path& path, const MeshLimits& limits) {
   std::error_code ec;
   if (!meshconv::IsSupportedMeshExtension(path.extension().string()))
     throw MeshError(path, "unsupported mesh format '" + path.extension().string() + "' (STL, OBJ, DAE and PLY are supported)");
   if (!fs::is_regular_file(path, ec)) throw MeshError(path, "file does not exist or is not a regular file");
-  const fs::path canonical = fs::weakly_canonical(path, ec);
-  const fs::path dir = limits.cache_dir.empty() ? DefaultMeshCacheDir() : limits.cache_dir;
+  const fs::path dir = CacheDir(limits);
   fs::create_directories(dir, ec);
   if (ec) throw MeshError(path, "cannot create the mesh cache folder " + dir.string() + ": " + ec.message());
-  // identity key: see the header
-  const std::string key = canonical.string() + "\n" + FileStamp(path) + "\nformat " +
-                          std::to_string(meshconv::kFormatVersion) + "\ntriangles " + std::to_string(limits.max_triangles) + "\n";
-  char name[17];
-  std::snprintf(name, sizeof name, "%016llx", static_cast<unsigned long long>(Fnv1a(key)));
-  const fs::path cdm = dir / (std::string(name) + ".cdm"), key_file = dir / (std::string(name) + ".key");
-  const std::string stored = ReadFile(key_file, 1 << 20);
+  const CacheEntry e = EntryOf(dir, fs::weakly_canonical(path, ec), FileStamp(path), limits);
+  const std::string stored = ReadFile(e.key_file, 1 << 20);
+  std::shared_ptr<Mesh> mesh;
   std::vector<std::string> warnings;
-  if (stored.rfind(key, 0) != 0 || !fs::exists(cdm, ec)) {  // miss: convert
-    const meshconv::ConvertResult r = meshconv::ConvertMesh(path, cdm, ConverterLimits(limits));
+  if (stored.rfind(e.key, 0) == 0 && fs::exists(e.cdm, ec)) {  // hit (converted here or at upload)
+    try {
+      mesh = std::const_pointer_cast<Mesh>(ReadConvertedMesh(e.cdm, limits));
+      warnings = SplitLines(stored.substr(stored.find('\n', e.key.size()) + 1));  // after the source line
+      fs::last_write_time(e.key_file, fs::file_time_type::clock::now(), ec);  // recently used (BoundMeshCache)
+    } catch (const MeshError&) {
+      mesh = nullptr;  // pruned or replaced meanwhile: convert again
+    }
+  }
+  if (!mesh) {  // miss: convert
+    const meshconv::ConvertResult r = ConvertEntry(path, e, limits);
     if (!r.ok) throw MeshError(path, r.reason);
     warnings = r.warnings;
-    std::string text = key;
-    for (const std::string& w : warnings) text += w + "\n";
-    WriteFileAtomically(key_file, text);  // the key, then the conversion's warnings
-  } else {
-    warnings = SplitLines(stored.substr(key.size()));
+    mesh = std::const_pointer_cast<Mesh>(ReadConvertedMesh(e.cdm, limits));
   }
-  auto mesh = std::const_pointer_cast<Mesh>(ReadConvertedMesh(cdm, limits));
   mesh->path = path;
   mesh->warnings = std::move(warnings);
   return mesh;
+}
+
+meshconv::ConvertResult ConvertIntoCache(const fs::path& source, const fs::path& read_as, const MeshLimits& limits) {
+  std::error_code ec, no_dir;
+  const fs::path dir = CacheDir(limits);
+  fs::create_directories(dir, no_dir);
+  if (no_dir) {  // no cache folder: convert for the check only (the renderer converts again)
+    const fs::path scratch = source.string() + ".check.cdm";
+    meshconv::ConvertResult r = meshconv::ConvertMesh(source, scratch, ConverterLimits(limits));
+    fs::remove(scratch, ec);
+    return r;
+  }
+  return ConvertEntry(source, EntryOf(dir, fs::weakly_canonical(read_as, ec), FileStamp(source), limits), limits);
+}
+
+meshconv::ConvertResult EnsureConverted(const fs::path& path, const MeshLimits& limits) {
+  std::error_code ec;
+  const fs::path dir = CacheDir(limits);
+  const CacheEntry e = EntryOf(dir, fs::weakly_canonical(path, ec), FileStamp(path), limits);
+  meshconv::ConvertResult hit;
+  hit.ok = true;
+  if (ReadFile(e.key_file, 1 << 20).rfind(e.key, 0) == 0 && fs::exists(e.cdm, ec)) return hit;
+  return ConvertIntoCache(path, path, limits);
+}
+
+std::size_t PruneMeshCache(const fs::path& folder, const MeshLimits& limits) {
+  std::error_code ec;
+  const fs::path under = fs::weakly_canonical(folder, ec);
+  const std::string prefix = "source " + under.string() + "/";
+  std::size_t removed = 0;
+  for (const auto& f : fs::directory_iterator(CacheDir(limits), ec)) {
+    if (f.path().extension() != ".key") continue;
+    const std::string key = ReadFile(f.path(), 1 << 20);
+    if (key.find("\n" + prefix) == std::string::npos) continue;  // the source line names the folder
+    fs::path cdm = f.path();
+    cdm.replace_extension(".cdm");
+    std::error_code e2;
+    fs::remove(cdm, e2);
+    fs::remove(f.path(), e2);
+    ++removed;
+  }
+  return removed;
+}
+
+void BoundMeshCache(const MeshLimits& limits) {
+  struct Item {
+    fs::file_time_type used;
+    fs::path key;
+    std::uintmax_t bytes;
+  };
+  std::vector<Item> items;
+  std::uintmax_t total = 0;
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(CacheDir(limits), ec)) {
+    if (f.path().extension() != ".key") continue;
+    fs::path cdm = f.path();
+    cdm.replace_extension(".cdm");
+    std::error_code e2;
+    const std::uintmax_t b = fs::file_size(cdm, e2);
+    const std::uintmax_t bytes = (e2 ? 0 : b) + f.file_size(e2);
+    items.push_back({f.last_write_time(e2), f.path(), bytes});
+    total += bytes;
+  }
+  if (total <= limits.max_disk_cache_bytes) return;
+  // least recently used (written, or read by LoadMesh) first
+  std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.used < b.used; });
+  for (const Item& it : items) {
+    if (total <= limits.max_disk_cache_bytes) break;
+    fs::path cdm = it.key;
+    cdm.replace_extension(".cdm");
+    std::error_code e2;
+    fs::remove(it.key, e2);
+    fs::remove(cdm, e2);
+    total -= it.bytes;
+  }
 }
 
 namespace {

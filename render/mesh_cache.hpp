@@ -9,10 +9,14 @@
 // stated in meshconv/import.hpp.
 //
 // The converted-file cache (MeshLimits::cache_dir, default <tmp>/chaindyn-mesh-cache-<uid>): the
-// file <h>.cdm holds the conversion of the source whose identity key (canonical path, device,
-// inode, size, mtime, format version, triangle limit) hashes to h, and <h>.key holds that key; a
-// hit needs both and an equal key, so a replaced source is converted again and a hash collision
-// is a miss. Several processes may share the folder: files are written whole and renamed.
+// file <h>.cdm holds the conversion of the source whose identity key (device, inode, size, mtime
+// of the file, format version, triangle limit) hashes to h, and <h>.key holds that key, then the
+// source's canonical path as it was converted, then the conversion's warnings; a hit needs both
+// files and an equal key, so a replaced source is converted again and a hash collision is a
+// miss. The key names the file, not its path: a renamed file, or a hard link to it, is a hit. Several processes may share the folder: files are written whole and renamed.
+// An upload is converted once, at upload, straight into its entry (ConvertIntoCache); a deleted
+// robot's entries are removed with it (PruneMeshCache); the folder is bounded by
+// MeshLimits::max_disk_cache_bytes, least recently used entries first (BoundMeshCache).
 //
 // Colours: a submesh's material diffuse colour (used when the URDF gives no colour; a URDF
 // <material> on the visual wins, as in rviz) and its opacity as the alpha; STL has no colour.
@@ -40,6 +44,7 @@ struct MeshLimits {
   std::uintmax_t max_file_bytes = 128u << 20;  // 128 MiB (a 2.5M-triangle binary STL)
   std::size_t max_triangles = 2'000'000;       // per mesh file
   std::size_t max_cache_bytes = 512u << 20;    // MeshCache: meshes kept in memory (LRU beyond this)
+  std::uintmax_t max_disk_cache_bytes = 1ull << 30;  // the converted-file folder (LRU beyond this)
   // The converter's memory, CPU and wall-clock caps (its max_input_bytes and max_triangles are
   // taken from the two fields above).
   meshconv::ConvertLimits convert;
@@ -83,6 +88,21 @@ class MeshError : public std::runtime_error {
 // Converts (through the converted-file cache) and reads one source mesh file, without the
 // in-memory cache. Throws MeshError; a crash or hang of the converter is a MeshError too.
 std::shared_ptr<const Mesh> LoadMesh(const std::filesystem::path& path, const MeshLimits& limits = {});
+// Converts `source` into the cache entry of the file the renderer will read as `read_as` (an
+// upload converted in its temporary folder, then renamed into place: the rename keeps the file's
+// identity, so LoadMesh(read_as) is a hit and the mesh is converted once). The result as the
+// converter gave it (ok, reason, warnings).
+meshconv::ConvertResult ConvertIntoCache(const std::filesystem::path& source, const std::filesystem::path& read_as,
+                                         const MeshLimits& limits = {});
+// LoadMesh's conversion without reading the result: converts `path` unless its entry exists
+// (ok with no warnings then).
+meshconv::ConvertResult EnsureConverted(const std::filesystem::path& path, const MeshLimits& limits = {});
+// Removes the cache entries of every source under `folder` (a deleted robot's folder, as it was
+// named when its meshes were read). Returns how many.
+std::size_t PruneMeshCache(const std::filesystem::path& folder, const MeshLimits& limits = {});
+// Removes the least recently used entries until the folder holds at most
+// limits.max_disk_cache_bytes (called after every conversion).
+void BoundMeshCache(const MeshLimits& limits = {});
 // Reads and validates one converted (.cdm) file. Throws MeshError naming `path`.
 std::shared_ptr<const Mesh> ReadConvertedMesh(const std::filesystem::path& path, const MeshLimits& limits = {});
 

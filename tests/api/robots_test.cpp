@@ -5,6 +5,7 @@
 #include <iterator>
 #include <set>
 
+#include "render/mesh_cache.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -203,6 +204,76 @@ TEST(Robots, PartsNamedByTheUrdfsUrisAndMissingMeshesWarn) {
   ASSERT_EQ(rr->status, 201) << rr->body;
   EXPECT_EQ(json::parse(rr->body)["meshes"], json({"a.stl"}));
   EXPECT_TRUE(Kinds(json::parse(rr->body)["warnings"]).empty()) << rr->body;
+}
+
+// An upload with none of its meshes: the upload succeeds and every mesh its URDF names is a
+// mesh_missing warning in GET /robots/{name} and in /render's Chaindyn-Warnings, although an
+// earlier upload stored a package of that name and the bundled robots have one too: an upload's
+// meshes are only its own files.
+TEST(Robots, AnUploadWithoutItsMeshesListsEveryOneAsMissing) {
+  TestServer s(TestRobotsDir(), TempDir("data-bare"));
+  httplib::MultipartFormDataItems with = {{"urdf", ChainUrdf({"package://p/meshes/a.stl"}), "robot.urdf", "application/xml"},
+                                          {"m", TriangleStl(0.1), "package://p/meshes/a.stl", "model/stl"}};
+  ASSERT_EQ(s.Client().Post("/robots?name=with_meshes", with)->status, 201);
+  const std::vector<std::string> uris = {"package://p/meshes/a.stl", "package://ur5/meshes/base.stl", "meshes/b.stl",
+                                         "package://nowhere/c.dae"};
+  httplib::MultipartFormDataItems bare = {{"urdf", ChainUrdf(uris), "robot.urdf", "application/xml"}};
+  auto r = s.Client().Post("/robots?name=bare", bare);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const json d = json::parse(s.Client().Get("/robots/bare")->body);
+  EXPECT_TRUE(d["meshes"].empty()) << d["meshes"].dump();
+  auto missing = [&](const json& warnings) {
+    std::set<std::string> named;
+    for (const auto& w : warnings)
+      if (w["kind"] == "mesh_missing")
+        for (const auto& u : uris)
+          if (w["detail"].get<std::string>().find("'" + u + "'") != std::string::npos) named.insert(u);
+    return named;
+  };
+  const std::set<std::string> all(uris.begin(), uris.end());
+  EXPECT_EQ(missing(d["warnings"]), all) << d["warnings"].dump();
+  EXPECT_EQ(missing(json::parse(r->body)["warnings"]), all) << r->body;
+  const json q = {{"robot", "bare"}, {"q", {0, 0, 0, 0}}, {"width", 48}, {"height", 36}};
+  auto png = s.Client().Post("/render", q.dump(), "application/json");
+  ASSERT_EQ(png->status, 200) << png->body;
+  EXPECT_EQ(missing(json::parse(png->get_header_value("Chaindyn-Warnings"))), all)
+      << png->get_header_value("Chaindyn-Warnings");
+  // the robot that has the package still draws its own mesh
+  EXPECT_TRUE(Kinds(json::parse(s.Client().Get("/robots/with_meshes")->body)["warnings"]).empty());
+}
+
+// A mesh is converted once, at upload, into the renderer's cache under the robot's folder name;
+// deleting the robot removes that conversion from the cache.
+TEST(Robots, AnUploadsConversionIsCachedAndLeavesWithTheRobot) {
+  const auto data = TempDir("data-conversions");
+  TestServer s(TestRobotsDir(), data);
+  httplib::MultipartFormDataItems with = {{"urdf", ChainUrdf({"package://p/meshes/a.stl"}), "robot.urdf", "application/xml"},
+                                          {"m", TriangleStl(0.17), "package://p/meshes/a.stl", "model/stl"}};
+  ASSERT_EQ(s.Client().Post("/robots?name=converted", with)->status, 201);
+  const std::string folder = std::filesystem::canonical(data / "robots" / "converted").string() + "/";
+  auto entries = [&] {
+    int n = 0;
+    for (const auto& f : std::filesystem::directory_iterator(render::DefaultMeshCacheDir())) {
+      if (f.path().extension() != ".key") continue;
+      std::ifstream in(f.path());
+      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      n += text.find("\nsource " + folder) != std::string::npos;
+    }
+    return n;
+  };
+  EXPECT_EQ(entries(), 1);  // converted at upload, under the name the renderer reads
+  // drawn from that conversion: with the converter unavailable the mesh still draws
+  const std::filesystem::path converter = meshconv::ConverterPath();
+  meshconv::SetConverterPath(data / "no-such-converter");
+  const json q = {{"robot", "converted"}, {"q", {0}}, {"width", 32}, {"height", 24}};
+  auto png = s.Client().Post("/render", q.dump(), "application/json");
+  meshconv::SetConverterPath(converter);
+  ASSERT_EQ(png->status, 200);
+  EXPECT_TRUE(json::parse(png->get_header_value("Chaindyn-Warnings")).empty()) << png->get_header_value("Chaindyn-Warnings");
+  EXPECT_EQ(entries(), 1);
+  EXPECT_EQ(s.Client().Delete("/robots/converted")->status, 204);
+  EXPECT_EQ(entries(), 0);
 }
 
 TEST(Robots, AConverterCrashIsA422NamingTheFileAndTheServerLivesOn) {

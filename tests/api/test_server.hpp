@@ -118,8 +118,13 @@ inline std::filesystem::path TestRobotsDir() {
     const auto d = TempDir("robots");
     const std::filesystem::path src = std::filesystem::path(CHAINDYN_SOURCE_DIR) / "robots";
     std::error_code ec;
-    if (std::filesystem::is_directory(src))
-      std::filesystem::copy(src, d, std::filesystem::copy_options::recursive, ec);
+    // Hard links where the file system allows (the tests never write into this folder): the
+    // converted-mesh cache knows a mesh by its file, so every test process finds the bundled
+    // robots' meshes converted once instead of converting its own copies at start-up.
+    if (std::filesystem::is_directory(src)) {
+      std::filesystem::copy(src, d, std::filesystem::copy_options::recursive | std::filesystem::copy_options::create_hard_links, ec);
+      if (ec) std::filesystem::copy(src, d, std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing, ec);
+    }
     std::ofstream(d / "planar2r.urdf") << Planar2R();
     return d;
   }();

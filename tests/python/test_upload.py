@@ -117,7 +117,6 @@ def test_upload_sends_the_urdf_strings_then_what_the_server_takes(client, monkey
     client.delete_robot("gen3_spy")
 
 
-@pytest.mark.xfail(strict=True, reason="open bug (issue 11): a URDF uploaded with none of its meshes lists no mesh_missing warnings")
 def test_upload_allow_missing_meshes(client, tmp_path):
     urdf = tmp_path / "gen3.urdf"  # no package.xml around it: the meshes cannot be found
     shutil.copy(GEN3, urdf)

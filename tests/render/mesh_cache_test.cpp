@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <thread>
 
 #include "render_test_robots.hpp"
@@ -256,6 +257,59 @@ TEST_F(MeshFiles, CacheIsBoundedLeastRecentlyUsedFirst) {
   for (int i = 0; i < 5000; ++i) EXPECT_THROW(cache.Get(dir / ("missing-" + std::to_string(i) + ".stl")), MeshError);
   EXPECT_LE(cache.bytes(), limits.max_cache_bytes);
   EXPECT_LT(cache.size(), 5000u);
+}
+
+// Converted once: a file converted in a temporary folder under the name it will have after a
+// rename (ConvertIntoCache) is a cache hit for LoadMesh at the new name (proved with the
+// converter made unavailable); PruneMeshCache of that folder removes its entries (a miss then);
+// BoundMeshCache keeps the folder within max_disk_cache_bytes, the least recently used going first.
+TEST_F(MeshFiles, UploadConversionIsReusedPrunedWithItsFolderAndBounded) {
+  MeshLimits limits;
+  limits.cache_dir = dir / "cache";
+  const fs::path tmp = dir / ".tmp-robot", final = dir / "robot";
+  fs::create_directories(tmp / "m");
+  test::WriteBinaryStl(tmp / "m" / "a.stl", test::BoxTriangles(Vector3d(0, 0, 0), Vector3d(1, 2, 3)));
+  ASSERT_TRUE(ConvertIntoCache(tmp / "m" / "a.stl", final / "m" / "a.stl", limits).ok);
+  fs::rename(tmp, final);
+  const fs::path converter = meshconv::ConverterPath();
+  meshconv::SetConverterPath(dir / "no-such-converter");
+  std::shared_ptr<const Mesh> mesh;
+  EXPECT_NO_THROW(mesh = LoadMesh(final / "m" / "a.stl", limits));  // a hit: no conversion
+  ASSERT_TRUE(mesh);
+  EXPECT_EQ(mesh->triangles, 12u);
+  EXPECT_TRUE(EnsureConverted(final / "m" / "a.stl", limits).ok);
+  EXPECT_EQ(PruneMeshCache(dir / "elsewhere", limits), 0u);
+  EXPECT_EQ(PruneMeshCache(final, limits), 1u);
+  EXPECT_FALSE(EnsureConverted(final / "m" / "a.stl", limits).ok);  // a miss, and no converter
+  EXPECT_NE(LoadError(final / "m" / "a.stl", limits), "");
+  meshconv::SetConverterPath(converter);
+
+  // three ~700-byte conversions in a folder bounded to two of them
+  for (const char* n : {"b.stl", "c.stl", "d.stl"})
+    test::WriteBinaryStl(final / n, test::BoxTriangles(Vector3d(0, 0, 0), Vector3d(1, 1, 1)));
+  ASSERT_TRUE(EnsureConverted(final / "b.stl", limits).ok);
+  std::uintmax_t one = 0;
+  for (const auto& f : fs::directory_iterator(limits.cache_dir)) one += fs::file_size(f.path());
+  limits.max_disk_cache_bytes = 2 * one + one / 2;
+  ASSERT_TRUE(EnsureConverted(final / "c.stl", limits).ok);
+  // b used again after c: d's conversion then drops c, the least recently used
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(LoadMesh(final / "b.stl", limits));
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(EnsureConverted(final / "d.stl", limits).ok);
+  std::uintmax_t total = 0;
+  int keys = 0;
+  for (const auto& f : fs::directory_iterator(limits.cache_dir)) {
+    total += fs::file_size(f.path());
+    keys += f.path().extension() == ".key";
+  }
+  EXPECT_LE(total, limits.max_disk_cache_bytes);
+  EXPECT_EQ(keys, 2);
+  meshconv::SetConverterPath(dir / "no-such-converter");
+  EXPECT_NO_THROW(LoadMesh(final / "b.stl", limits));
+  EXPECT_NO_THROW(LoadMesh(final / "d.stl", limits));
+  EXPECT_FALSE(EnsureConverted(final / "c.stl", limits).ok);
+  meshconv::SetConverterPath(converter);
 }
 
 TEST_F(MeshFiles, RobotMeshesUsePlaceholdersUnlessStrict) {
