@@ -5,8 +5,13 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <map>
 
+#include "core/coupled_dynamics.hpp"
+#include "core/energy.hpp"
+#include "core/mass_matrix.hpp"
 #include "tests/core/test_robots.hpp"
 #include "tests/urdf/urdf_test_util.hpp"
 
@@ -29,6 +34,11 @@ const std::vector<Expected>& Bundled() {
                     "panda_joint7", "panda_finger_joint1", "panda_finger_joint2"}, "panda_hand_tcp"},
       {"iiwa14", 7, {"iiwa_joint_1", "iiwa_joint_2", "iiwa_joint_3", "iiwa_joint_4", "iiwa_joint_5", "iiwa_joint_6", "iiwa_joint_7"}, "iiwa_link_ee"},
       {"scara", 4, {"shoulder", "elbow", "quill", "wrist"}, "tool0"},
+      // the full tree's joints (Model::joints): the 7 arm joints, finger_joint and its 5 mimics
+      {"gen3_robotiq_2f_85", 13, {"joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6", "joint_7",
+                                  "finger_joint", "left_inner_finger_joint", "left_inner_knuckle_joint",
+                                  "right_outer_knuckle_joint", "right_inner_finger_joint", "right_inner_knuckle_joint"},
+       "left_inner_finger_pad"},
   };
   return list;
 }
@@ -120,7 +130,11 @@ TEST(BundledRobots, DocumentedLimits) {
 TEST(BundledRobots, MeshFormatsCovered) {
   std::set<std::string> ext;
   for (const auto& e : Bundled())
-    for (const auto& m : LoadBundled(e.name).meshes) ext.insert(m.extension().string());
+    for (const auto& m : LoadBundled(e.name).meshes) {
+      std::string x = m.extension().string();  // the Gen3's vendor meshes are ".STL"
+      for (char& c : x) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      ext.insert(x);
+    }
   EXPECT_EQ(ext, (std::set<std::string>{".dae", ".obj", ".stl"}));
 }
 
@@ -204,6 +218,62 @@ TEST(BundledRobots, MrExampleGravityAtZeroByHand) {
     double expect = 0;
     for (int j = i; j < 3; ++j) expect -= w[i].dot((c[j] - a[i]).cross(m[j] * g));
     EXPECT_NEAR(tau[i], expect, 1e-12) << i;
+  }
+}
+
+// The Gen3 + Robotiq 2F-85 as published (mimic fingers) against independent truths: the same
+// URDF with its <mimic> elements removed (13 free joints) and the coupling G written here by
+// hand from the five multipliers: tau = G^T tau_free(G q, G qd, G qdd), M = G^T M_free(G q) G;
+// and the gravity torques g(q) = dP/dq of the coupled robot by central differences of the full
+// tree's potential energy at G q.
+TEST(BundledRobots, Gen3Robotiq2F85IsTheMimicFreeRobotWithGByHand) {
+  const urdf::Robot r = LoadBundled("gen3_robotiq_2f_85");
+  ASSERT_EQ(r.coupling.dof(), 8);
+  EXPECT_EQ(r.joints.back(), "finger_joint");
+  std::string text = r.urdf;
+  for (std::size_t p; (p = text.find("<mimic ")) != std::string::npos;) text.erase(p, text.find("/>", p) + 2 - p);
+  urdf::LoadOptions opt;
+  opt.package_paths = {RobotsDir()};
+  const urdf::Robot free = urdf::LoadUrdfString(text, RobotsDir() / "gen3_robotiq_2f_85", opt);
+  ASSERT_EQ(free.model.dof(), 13);
+  ASSERT_TRUE(free.coupling.identity());
+  // G (13 x 8): the arm and finger_joint are coordinates 0..7; the mimics follow finger_joint
+  const std::map<std::string, double> follows = {{"left_inner_finger_joint", -1}, {"left_inner_knuckle_joint", 1},
+                                                 {"right_outer_knuckle_joint", 1}, {"right_inner_finger_joint", -1},
+                                                 {"right_inner_knuckle_joint", 1}};
+  MatrixXd G = MatrixXd::Zero(13, 8);
+  for (int k = 0; k < 13; ++k) {
+    const std::string& name = free.model.joints[k].name;
+    if (follows.count(name)) G(k, 7) = follows.at(name);
+    else G(k, std::find(r.joints.begin(), r.joints.end(), name) - r.joints.begin()) = 1;
+  }
+  CoupledData cd(r.model, r.coupling);
+  Data fd(free.model);
+  const Loads loads = Loads::Of(r.model);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-1, 1), F(0, 0.8);
+  for (int trial = 0; trial < 10; ++trial) {
+    VectorXd q(8), qd(8), qdd(8);
+    for (int a = 0; a < 8; ++a) q[a] = a == 7 ? F(rng) : 1.5 * U(rng);
+    for (int a = 0; a < 8; ++a) qd[a] = U(rng), qdd[a] = 2 * U(rng);
+    const VectorXd tau = CoupledInverseDynamics(r.model, r.coupling, cd, q, qd, qdd, loads);
+    const VectorXd tau_hand = G.transpose() * InverseDynamics(free.model, fd, G * q, G * qd, G * qdd, loads);
+    EXPECT_LT((tau - tau_hand).norm(), 1e-12 * tau_hand.norm()) << trial;
+    const MatrixXd M = CoupledMassMatrix(r.model, r.coupling, cd, q);
+    const MatrixXd M_hand = G.transpose() * MassMatrix(free.model, fd, G * q) * G;
+    EXPECT_LT((M - M_hand).norm(), 1e-12 * M_hand.norm()) << trial;
+    // g_a = dP/dq_a, P = P_full(G q), by central differences (step 1e-6: error ~1e-10 of g)
+    const VectorXd g = CoupledGravityForces(r.model, r.coupling, cd, q, loads.gravity);
+    VectorXd g_fd(8);
+    for (int a = 0; a < 8; ++a) {
+      const double h = 1e-6;
+      VectorXd qp = q, qm = q;
+      qp[a] += h;
+      qm[a] -= h;
+      g_fd[a] = (PotentialEnergy(free.model, fd, G * qp, loads.gravity) -
+                 PotentialEnergy(free.model, fd, G * qm, loads.gravity)) / (2 * h);
+    }
+    EXPECT_LT((g - g_fd).norm(), 1e-7 * std::max(1.0, g.norm())) << trial << "\n" << g.transpose() << "\n" << g_fd.transpose();
   }
 }
 
