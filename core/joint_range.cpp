@@ -59,4 +59,38 @@ std::vector<LimitViolation> WrapIntoJointRanges(const Model& model, VecIn q0, Ei
   return outside;
 }
 
+namespace {
+
+// Whether a whole turn of coordinate a is a whole number of turns of every joint it drives.
+bool Periodic(const Joint& coordinate, int a, const Model& model, const JointCoupling& coupling) {
+  if (coordinate.type == JointType::kPrismatic) return false;
+  for (int k = 0; k < coupling.full_dof(); ++k) {
+    if (coupling.independent_of(k) != a || coupling.multiplier(k) == 0) continue;
+    const Joint& jk = model.joints[static_cast<std::size_t>(k)];
+    if (jk.type == JointType::kPrismatic) return false;
+    const double turns = coupling.multiplier(k) * jk.scale / coordinate.scale;  // turns of k per turn of a
+    if (std::abs(turns - std::round(turns)) > 1e-12) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<LimitViolation> WrapIntoJointRanges(const std::vector<Joint>& coordinates, const Model& model,
+                                                const JointCoupling& coupling, VecIn q0, Eigen::Ref<VectorXd> q) {
+  const int n = coupling.dof();
+  CheckJointVector("q", q, n);
+  CheckJointVector("q0", q0, n);
+  std::vector<LimitViolation> outside;
+  for (int a = 0; a < n; ++a) {
+    Joint j = coordinates[static_cast<std::size_t>(a)];
+    if (j.type == JointType::kContinuous && (HasLowerLimit(j.limits) || HasUpperLimit(j.limits)))
+      j.type = JointType::kRevolute;
+    bool inside = true;
+    q[a] = Periodic(j, a, model, coupling) ? WrapJointValue(j, q[a], q0[a], inside) : OntoRange(j.limits, q[a], inside);
+    if (!inside) outside.push_back({a, q[a], j.limits.lower, j.limits.upper});
+  }
+  return outside;
+}
+
 }  // namespace chaindyn

@@ -24,6 +24,7 @@
 
 #include <vector>
 
+#include "core/joint_coupling.hpp"
 #include "core/joint_limits.hpp"
 #include "core/model.hpp"
 
@@ -40,5 +41,15 @@ double WrapJointValue(const Joint& joint, double q, double q0, bool& inside);
 // in joint order; empty when q is within every range.
 // Throws InvalidArgument("q" | "q0") for a wrong size or a non-finite entry.
 std::vector<LimitViolation> WrapIntoJointRanges(const Model& model, VecIn q0, Eigen::Ref<VectorXd> q);
+
+// A robot with mimic joints (core/joint_coupling.hpp, q_full = G q + o): wraps its independent
+// coordinates q (n x 1) the same way, against `coordinates` = CoordinateJoints(model, coupling)
+// (every driven joint's own limits mapped through the coupling). A whole turn of coordinate a
+// must be a whole number of turns of every joint k it drives: m_k scale_k / scale_a an integer
+// and no prismatic follower; otherwise the coordinate has no period and is only checked (put on
+// a limit within kJointRangeTolerance, reported outside it). A continuous coordinate that its
+// followers give a range is wrapped into that range like a revolute one.
+std::vector<LimitViolation> WrapIntoJointRanges(const std::vector<Joint>& coordinates, const Model& model,
+                                                const JointCoupling& coupling, VecIn q0, Eigen::Ref<VectorXd> q);
 
 }  // namespace chaindyn

@@ -391,7 +391,7 @@ void Jacobian(Call& call) {
 
 // Why an IK answer is not a success ("" when it is): the tolerances not met within the
 // iterations, or joints outside their limits even after whole turns (core/joint_range.hpp).
-std::string IkFailure(const Model& model, const IKResult& r, const IKOptions& opt,
+std::string IkFailure(const std::vector<Joint>& joints, const IKResult& r, const IKOptions& opt,
                       const std::vector<LimitViolation>& outside) {
   if (!r.success) {
     char text[320];
@@ -405,19 +405,20 @@ std::string IkFailure(const Model& model, const IKResult& r, const IKOptions& op
   if (outside.empty()) return "";
   std::string text = "the pose is reached, but outside the joint limits (revolute joints taken whole turns into "
                      "their range where possible): ";
-  for (std::size_t k = 0; k < outside.size(); ++k) text += (k ? "; " : "") + DescribeViolation(model, outside[k]);
+  for (std::size_t k = 0; k < outside.size(); ++k) text += (k ? "; " : "") + DescribeViolation(joints, outside[k]);
   return text;
 }
 
 void InverseKinematics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
-  if (!CouplingOf(qr).identity())
-    throw ApiError(422, "unsupported", "not supported for mimic joints",
-                   "inverse kinematics of a robot with mimic joints is not implemented (robot \"" + qr.robot->name +
-                       "\"); forward kinematics and the Jacobian are", "/robot");
+  // A robot with mimic joints: the Newton step over its independent joints with J = J_full G.
+  CoupledData* cd = CoupledOf(qr);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  // The ranges a solution is wrapped into and checked against: of a mimic robot, its
+  // independent joints' with every follower's limits mapped through the coupling.
+  const std::vector<Joint> coordinates = cd ? CoordinateJoints(*qr.model, CouplingOf(qr)) : std::vector<Joint>{};
   IKOptions opt;
   const std::string kind_name = top.String("kind", std::string("body"));
   if (kind_name != "space" && kind_name != "body")
@@ -440,11 +441,13 @@ void InverseKinematics(Call& call) {
     else q0 = VectorXd::Zero(n);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
-    IKResult r = chaindyn::InverseKinematics(*qr.model, data, frame, T, q0, opt);
+    IKResult r = cd ? chaindyn::InverseKinematics(*qr.model, CouplingOf(qr), *cd, frame, T, q0, opt)
+                    : chaindyn::InverseKinematics(*qr.model, data, frame, T, q0, opt);
     RequireFinite(r.q, at, "q");
     RequireFinite(Eigen::Vector2d(r.error_omega, r.error_v), at, "the pose error");
-    const std::vector<LimitViolation> outside = WrapIntoJointRanges(*qr.model, q0, r.q);
-    const std::string reason = IkFailure(*qr.model, r, opt, outside);
+    const std::vector<LimitViolation> outside =
+        cd ? WrapIntoJointRanges(coordinates, *qr.model, CouplingOf(qr), q0, r.q) : WrapIntoJointRanges(*qr.model, q0, r.q);
+    const std::string reason = IkFailure(cd ? coordinates : qr.model->joints, r, opt, outside);
     w.BeginObject(reason.empty() ? 6 : 7);
     w.Key("q");
     w.Vector(r.q);

@@ -332,23 +332,6 @@ TEST_F(Dynamics, MethodsAgree) {
   EXPECT_EQ(Post("/mass-matrix", m, 400)["pointer"], "/method");
 }
 
-// A 3-joint arm, gravity on; with `mimic`, joint c follows b: q_c = -0.7 q_b + 0.3.
-std::string ThreeJointArm(bool mimic) {
-  std::string x = "<robot name=\"arm3\"><link name=\"base\"/>";
-  const char* names[] = {"a", "b", "c"};
-  for (int i = 0; i < 3; ++i) {
-    const std::string l = std::string("l") + names[i], p = i == 0 ? "base" : std::string("l") + names[i - 1];
-    x += "<link name=\"" + l + "\"><inertial><origin xyz=\"0.2 0.01 0.02\"/><mass value=\"" +
-         std::to_string(1.5 - 0.4 * i) + "\"/><inertia ixx=\"0.02\" iyy=\"0.03\" izz=\"0.025\" ixy=\"0.001\" "
-         "ixz=\"0\" iyz=\"0.002\"/></inertial></link><joint name=\"" + names[i] + "\" type=\"revolute\"><parent link=\"" +
-         p + "\"/><child link=\"" + l + "\"/><origin xyz=\"0.3 0 0.1\" rpy=\"0.2 0 0\"/><axis xyz=\"" +
-         (i == 1 ? "0 1 0" : "0 0 1") + "\"/><limit lower=\"-3\" upper=\"3\" effort=\"10\" velocity=\"1\"/>" +
-         (mimic && i == 2 ? "<mimic joint=\"b\" multiplier=\"-0.7\" offset=\"0.3\"/>" : "") + "</joint>";
-  }
-  return x + "<link name=\"tool\"/><joint name=\"t\" type=\"fixed\"><parent link=\"lc\"/><child link=\"tool\"/>"
-             "<origin xyz=\"0.25 0 0\"/></joint></robot>";
-}
-
 Eigen::VectorXd Vec(const json& a) {
   Eigen::VectorXd v(static_cast<Eigen::Index>(a.size()));
   for (std::size_t i = 0; i < a.size(); ++i) v[static_cast<Eigen::Index>(i)] = a[i].get<double>();
@@ -402,6 +385,30 @@ TEST_F(Dynamics, MimicRobotIsTheFreeRobotProjectedByG) {
   Post("/mass-matrix", {{"robot", mimic}, {"q", Arr(qf)}}, 400);
   Post("/inverse-dynamics", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}, {"qdd", Arr(qdd)}, {"explain", true}},
        400);
+}
+
+// Inverse kinematics of the mimic robot over its 2 independent joints (Newton with J_full G):
+// the pose of its tool at q* is reached again from a nearby guess, and the mimic-free robot at
+// q_full = G q + o of the answer (G applied here) has that pose.
+TEST_F(Dynamics, MimicRobotInverseKinematicsWorksOverTheIndependentJoints) {
+  const json mimic = {{"urdf", ThreeJointArm(true)}}, free = {{"urdf", ThreeJointArm(false)}};
+  Eigen::MatrixXd G(3, 2);
+  G << 1, 0, 0, 1, 0, -0.7;
+  const Eigen::Vector3d o(0, 0, 0.3);
+  const json fk = Post("/forward-kinematics", {{"robot", mimic}, {"q", {0.4, -0.9}}, {"frame", "tool"}});
+  for (const char* kind : {"body", "space"}) {
+    const json ik = Post("/inverse-kinematics", {{"robot", mimic}, {"target", fk["transform"]}, {"q0", {0.3, -0.7}},
+                                                 {"frame", "tool"}, {"kind", kind}, {"eomg", 1e-9}, {"ev", 1e-9}});
+    ASSERT_TRUE(ik["success"].get<bool>()) << ik.dump();
+    ASSERT_EQ(ik["q"].size(), 2u);
+    const Eigen::VectorXd q = Vec(ik["q"]);
+    EXPECT_LT((q - Eigen::Vector2d(0.4, -0.9)).norm(), 1e-8) << kind;
+    const json fkf = Post("/forward-kinematics", {{"robot", free}, {"q", Arr(G * q + o)}, {"frame", "tool"}});
+    ExpectClose(Mat(fkf["transform"]), Mat(fk["transform"]), kind);
+  }
+  // a guess over the full tree is refused naming q0
+  EXPECT_EQ(Post("/inverse-kinematics", {{"robot", mimic}, {"target", fk["transform"]}, {"q0", {0.3, -0.7, 0.8}}}, 400)["pointer"],
+            "/q0");
 }
 
 }  // namespace

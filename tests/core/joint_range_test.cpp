@@ -6,6 +6,7 @@
 #include <random>
 
 #include "core/joint.hpp"
+#include "test_robots.hpp"
 
 namespace chaindyn {
 namespace {
@@ -241,6 +242,48 @@ TEST(JointRange, RefusesWrongSizesAndNonFiniteValues) {
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_EQ(e.argument(), "q");
+  }
+}
+
+// Mimic robots: a coordinate is wrapped by whole turns only when a turn of it is a whole number
+// of turns of every joint it drives (m = 2 here), so the full joint vector G q + o moves by whole
+// turns; with m = 0.5 a turn of the leader is half a turn of its follower: not wrapped, checked.
+TEST(JointRange, CoupledCoordinatesWrapOnlyWhenEveryFollowerTurnsWhole) {
+  Model model = test::RandomTree(3, 4, true);  // three revolute joints, |omega| = 1
+  model.joints[0].limits.lower = -1, model.joints[0].limits.upper = 1;
+  model.joints[1].limits.lower = -3, model.joints[1].limits.upper = 3;
+  model.joints[2].limits.lower = model.joints[2].limits.upper = 0;  // no limit
+  const VectorXd seed = VectorXd::Zero(2);
+  {
+    const JointCoupling coupling(model, {{1, 0, 2.0, 0.1}});
+    const std::vector<Joint> coordinates = CoordinateJoints(model, coupling);
+    VectorXd q(2);
+    q << 0.5 + 2 * kPi, 7.0;
+    const VectorXd before = q;
+    EXPECT_TRUE(WrapIntoJointRanges(coordinates, model, coupling, seed, q).empty());
+    EXPECT_NEAR(q[0], 0.5, 1e-12);
+    EXPECT_NEAR(q[1], 7.0 - 2 * kPi, 1e-12);
+    VectorXd full_before(3), full_after(3);
+    coupling.ToFull(before, full_before);
+    coupling.ToFull(q, full_after);
+    for (int k = 0; k < 3; ++k) {
+      const double turns = (full_before[k] - full_after[k]) / (2 * kPi);
+      EXPECT_NEAR(turns, std::round(turns), 1e-12) << "joint " << k;
+    }
+  }
+  {
+    const JointCoupling coupling(model, {{1, 0, 0.5, 0.1}});
+    const std::vector<Joint> coordinates = CoordinateJoints(model, coupling);
+    VectorXd q(2);
+    q << 0.5 + 2 * kPi, 7.0;
+    const std::vector<LimitViolation> outside = WrapIntoJointRanges(coordinates, model, coupling, seed, q);
+    ASSERT_EQ(outside.size(), 1u);
+    EXPECT_EQ(outside[0].joint, 0);
+    EXPECT_EQ(q[0], 0.5 + 2 * kPi);  // not wrapped: half a turn of j1 would change the pose
+    EXPECT_NEAR(q[1], 7.0 - 2 * kPi, 1e-12);
+    q << 1 + 1e-10, 0;  // within the tolerance of the limit: put on it
+    EXPECT_TRUE(WrapIntoJointRanges(coordinates, model, coupling, seed, q).empty());
+    EXPECT_EQ(q[0], 1.0);
   }
 }
 
