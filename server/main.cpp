@@ -5,6 +5,7 @@
 // them all with their defaults, `--help-markdown` prints them as the README's table. SIGTERM/SIGINT: stop accepting, finish the requests in
 // flight, exit 0.
 #include "api/http.hpp"
+#include <malloc.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -23,6 +24,21 @@
 #include "api/service.hpp"
 
 namespace {
+
+// glibc's malloc serves blocks above its mmap threshold (dynamic, from 128 KB) with fresh
+// mmap()s and returns freed memory above its trim threshold to the kernel, so every large
+// request (a 6 MB body, its decoded tree, a 2 MB answer) touches new pages: one page fault per
+// 4 KB, which costs more than decoding the body on a virtual machine. A fixed mmap threshold of
+// 32 MB (the largest glibc takes) and a trim threshold of 256 MB keep freed blocks in the
+// arenas for the next request. Left as glibc has it when the environment tunes malloc itself.
+void KeepFreedMemoryMapped() {
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  if ((tunables && std::strstr(tunables, "glibc.malloc.")) || std::getenv("MALLOC_MMAP_THRESHOLD_") ||
+      std::getenv("MALLOC_TRIM_THRESHOLD_"))
+    return;
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+}
 
 // The robots/ folder of the source tree, found from the binary's location (build/server/..).
 std::filesystem::path DefaultRobotsDir(const char* argv0) {
@@ -100,6 +116,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "chaindyn-server: %s (--help lists the flags)\n", e.what());
     return 2;
   }
+
+  KeepFreedMemoryMapped();
 
   // Block the stop signals in every thread; one thread waits for them and stops the server.
   sigset_t stop_signals;

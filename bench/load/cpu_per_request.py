@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""The server's CPU time per request for the 10,000-state Panda /inverse-dynamics batch and the
+10 s RK4 /simulate, by stage (standard library only). CPU time survives a loaded machine where
+wall-clock time does not: it is the sum over the server's threads of the time they ran
+(/proc/PID/task/*/schedstat, ns), read before and after `runs` identical requests; wall-clock
+medians (client side) are printed beside it.
+Stages (each a request that shares everything with the next but one stage):
+  receive  the body behind one invalid first byte: decoding stops at byte 0 (400)
+  parse    the body with an unknown robot: 404 after the whole document is decoded
+  full     the real batch (read the fields, compute, write, send), answer as JSON or CBOR
+Usage: cpu_per_request.py http://127.0.0.1:PORT SERVER_PID [runs] [--only=json,cbor,typed,gzip,simulate]"""
+import gzip, http.client, json, os, random, statistics, struct, sys, time
+from urllib.parse import urlparse
+
+base = urlparse(sys.argv[1])
+pid = int(sys.argv[2])
+runs = int(sys.argv[3]) if len(sys.argv) > 3 and not sys.argv[3].startswith("--") else 10
+only = next((a.split("=", 1)[1].split(",") for a in sys.argv if a.startswith("--only=")),
+            ["json", "cbor", "typed", "gzip", "simulate"])
+conn = http.client.HTTPConnection(base.hostname, base.port)
+conn.request("GET", "/robots/panda")
+panda = json.loads(conn.getresponse().read())
+n = panda["dof"]
+# The simulation starts at rest in the middle of every joint's range (limits are enforced).
+q0 = [(j["limits"]["lower"] + j["limits"]["upper"]) / 2 if "lower" in j.get("limits", {}) else 0.0
+      for j in panda["joints"] if j["type"] != "fixed"][:n]
+random.seed(1)
+
+
+def cbor_head(major, v):
+    if v < 24: return bytes([major << 5 | v])
+    if v < 256: return bytes([major << 5 | 24, v])
+    if v < 65536: return bytes([major << 5 | 25]) + struct.pack(">H", v)
+    return bytes([major << 5 | 26]) + struct.pack(">I", v)
+
+
+class Typed(list):
+    """A list of doubles sent as an RFC 8746 typed array (tag 86: float64, little endian)."""
+
+
+def cbor(x):
+    if isinstance(x, str):
+        b = x.encode(); return cbor_head(3, len(b)) + b
+    if isinstance(x, float): return b"\xfb" + struct.pack(">d", x)
+    if isinstance(x, Typed):
+        b = struct.pack("<%dd" % len(x), *x); return b"\xd8\x56" + cbor_head(2, len(b)) + b
+    if isinstance(x, list): return cbor_head(4, len(x)) + b"".join(cbor(e) for e in x)
+    if isinstance(x, dict): return cbor_head(5, len(x)) + b"".join(cbor(k) + cbor(v) for k, v in x.items())
+    raise TypeError(x)
+
+
+def vec(): return [random.uniform(-1, 1) for _ in range(n)]
+states = [{"q": vec(), "qd": vec(), "qdd": vec()} for _ in range(10000)]
+typed_states = [{k: Typed(v) for k, v in s.items()} for s in states]
+media = {"json": "application/json", "cbor": "application/cbor"}
+
+
+def cpu_ns():
+    total = 0
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/schedstat") as f: total += int(f.read().split()[0])
+        except OSError: pass  # a thread that ended between listdir and open
+    return total
+
+
+def measure(label, path, data, fmt_in, fmt_out, status, extra=None):
+    global conn
+    conn.close()  # a fresh keep-alive connection: building the bodies outlasts the idle timeout
+    conn = http.client.HTTPConnection(base.hostname, base.port)
+    headers = {"Content-Type": media[fmt_in], "Accept": media[fmt_out], **(extra or {})}
+    def once():
+        conn.request("POST", path, body=data, headers=headers)
+        r = conn.getresponse(); payload = r.read()
+        assert r.status == status, (label, r.status, payload[:300])
+        return payload
+    payload = once()  # warm-up: thread-local workspaces, the allocator's arenas
+    wall = []
+    c0 = cpu_ns()
+    for _ in range(runs):
+        t0 = time.perf_counter(); once(); wall.append((time.perf_counter() - t0) * 1e3)
+    cpu = (cpu_ns() - c0) / runs / 1e6
+    print(f"| {label} | {len(data)/1e6:.2f} MB | {len(payload)/1e6:.2f} MB | {cpu:.1f} ms | {statistics.median(wall):.1f} ms |",
+          flush=True)
+
+
+print(f"runs per row: {runs}; load average at start: {os.getloadavg()[0]:.1f}")
+print("| request | body | answer | server CPU / request | wall median |")
+print("|---|---|---|---|---|")
+for fmt in ("json", "cbor", "typed"):
+    if fmt not in only: continue
+    wire = "cbor" if fmt == "typed" else fmt
+    enc = (lambda b: json.dumps(b).encode()) if fmt == "json" else cbor
+    st = typed_states if fmt == "typed" else states
+    body, bad = enc({"robot": "panda", "states": st}), enc({"robot": "no-such-robot", "states": st})
+    name = {"json": "JSON", "cbor": "CBOR", "typed": "CBOR typed arrays"}[fmt]
+    measure(f"{name}: receive (400 at byte 0)", "/inverse-dynamics", b"\xff" + body[1:], wire, wire, 400)
+    measure(f"{name}: receive + parse (404)", "/inverse-dynamics", bad, wire, wire, 404)
+    measure(f"{name} in, JSON out", "/inverse-dynamics", body, wire, "json", 200)
+    measure(f"{name} in, CBOR out", "/inverse-dynamics", body, wire, "cbor", 200)
+if "gzip" in only:
+    body = json.dumps({"robot": "panda", "states": states}).encode()
+    measure("JSON gzip in, JSON out", "/inverse-dynamics", gzip.compress(body, 6), "json", "json", 200,
+            {"Content-Encoding": "gzip"})
+if "simulate" in only:
+    sim = json.dumps({"robot": "panda", "q0": q0, "qd0": [0.0] * n, "dt": 0.001, "duration": 10.0,
+                      "integrator": "rk4"}).encode()
+    measure("/simulate 10 s RK4, JSON out", "/simulate", sim, "json", "json", 200)
+    measure("/simulate 10 s RK4, CBOR out", "/simulate", sim, "json", "cbor", 200)
