@@ -31,6 +31,24 @@ const Value* Value::find(std::string_view key) const {
   return nullptr;
 }
 
+void DecodeError::PrependKey(std::string_view key) {
+  std::string token = "/";
+  for (char c : key) {
+    if (c == '~') token += "~0";
+    else if (c == '/') token += "~1";
+    else token += c;
+  }
+  token += pointer_;
+  pointer_ = std::move(token);
+}
+
+void DecodeError::PrependIndex(std::size_t index) {
+  std::string token = "/";
+  token += std::to_string(index);
+  token += pointer_;
+  pointer_ = std::move(token);
+}
+
 void* Document::AllocateBytes(std::size_t bytes, std::size_t align) {
   if (bytes == 0) return nullptr;
   if (!chunks_.empty()) {
@@ -295,7 +313,13 @@ class JsonParser {
     } else {
       while (true) {
         SkipWs();
-        Value item = ParseValue(depth);
+        Value item;
+        try {
+          item = ParseValue(depth);
+        } catch (DecodeError& e) {
+          e.PrependIndex(items_[depth].size());
+          throw;
+        }
         items_[depth].push_back(item);  // re-index: the recursion may have grown items_
         SkipWs();
         if (Eof()) Fail("unterminated array");
@@ -336,7 +360,13 @@ class JsonParser {
         if (Eof() || s_[pos_] != ':') Fail("':' expected");
         ++pos_;
         SkipWs();
-        Value item = ParseValue(depth);
+        Value item;
+        try {
+          item = ParseValue(depth);
+        } catch (DecodeError& e) {
+          e.PrependKey(key);
+          throw;
+        }
         members_[depth].push_back(Member{key, item});
         SkipWs();
         if (Eof()) Fail("unterminated object");
@@ -464,7 +494,42 @@ class CborParser : BinaryReader {
   Member MapEntry(int depth) {
     const Value k = Item(depth + 1, false);
     if (!k.is_string()) Fail("map keys must be text strings");
-    return Member{k.str(), Item(depth + 1, false)};
+    try {
+      return Member{k.str(), Item(depth + 1, false)};
+    } catch (DecodeError& e) {
+      e.PrependKey(k.str());
+      throw;
+    }
+  }
+
+  // RFC 8746 tag 86 wraps a byte string of little-endian IEEE 754 doubles: an array of
+  // len / 8 numbers, read without a tree node per element on the wire.
+  Value Float64LittleEndianArray() {
+    const std::uint8_t ib = Byte();
+    if (ib >> 5 != 2) Fail("tag 86 (a typed array of float64, little endian) must wrap a byte string");
+    if ((ib & 0x1f) == 31) Fail("indefinite-length byte strings are not supported");
+    const std::uint64_t len = Argument(ib & 0x1f);
+    if (len > Remaining()) Fail("typed array of " + std::to_string(len) + " bytes, but only " +
+                                std::to_string(Remaining()) + " remain");
+    if (len % 8 != 0)
+      Fail("typed array (tag 86) of " + std::to_string(len) + " bytes: not a whole number of float64s (8 bytes each)");
+    const std::size_t n = len / 8;
+    const auto* b = reinterpret_cast<const unsigned char*>(s_.data() + pos_);
+    Value* out = doc_.Allocate<Value>(n);
+    for (std::size_t i = 0; i < n; ++i, b += 8) {
+      std::uint64_t bits = 0;
+      for (int k = 7; k >= 0; --k) bits = bits << 8 | b[k];
+      double d;
+      std::memcpy(&d, &bits, 8);
+      new (out + i) Value(Number(d, false));
+    }
+    pos_ += len;
+    doc_.note_typed_array();
+    Value v;
+    v.kind = Kind::kArray;
+    v.size = static_cast<std::uint32_t>(n);
+    v.ptr = out;
+    return v;
   }
   Value Map(const Member* m, std::size_t n) {
     if (const auto* dup = DuplicateKey(m, n)) Fail("duplicate key \"" + std::string(*dup) + "\"");
@@ -498,7 +563,12 @@ class CborParser : BinaryReader {
         if (depth + 1 > max_depth_) Fail("nesting deeper than " + std::to_string(max_depth_));
         if (ai == 31) {
           std::vector<Value> tmp;
-          while (!AtBreak()) tmp.push_back(Item(depth + 1, false));
+          try {
+            while (!AtBreak()) tmp.push_back(Item(depth + 1, false));
+          } catch (DecodeError& e) {
+            e.PrependIndex(tmp.size());
+            throw;
+          }
           ++pos_;
           Value v;
           v.kind = Kind::kArray;
@@ -514,7 +584,13 @@ class CborParser : BinaryReader {
         v.kind = Kind::kArray;
         v.size = static_cast<std::uint32_t>(n);
         Value* out = doc_.Allocate<Value>(n);
-        for (std::uint64_t i = 0; i < n; ++i) new (out + i) Value(Item(depth + 1, false));
+        std::uint64_t i = 0;
+        try {
+          for (; i < n; ++i) new (out + i) Value(Item(depth + 1, false));
+        } catch (DecodeError& e) {
+          e.PrependIndex(i);
+          throw;
+        }
         v.ptr = out;
         return v;
       }
@@ -529,10 +605,15 @@ class CborParser : BinaryReader {
         for (std::uint64_t i = 0; i < n; ++i) new (out + i) Member(MapEntry(depth));
         return Map(out, n);
       }
-      case 6:  // tag: ignored, the tagged item is decoded as is
-        Argument(ai);
+      case 6: {  // tag: 86 is a typed array of float64; other typed arrays are refused; the rest ignored
+        const std::uint64_t tag = Argument(ai);
         if (depth + 1 > max_depth_) Fail("nesting deeper than " + std::to_string(max_depth_));
+        if (tag == 86) return Float64LittleEndianArray();
+        if (tag >= 64 && tag <= 87)
+          Fail("typed array tag " + std::to_string(tag) +
+               " is not accepted: send float64 little endian (tag 86) or an array of numbers");
         return Item(depth + 1, false);
+      }
       default: {  // 7: simple values and floats
         Value v;
         switch (ai) {

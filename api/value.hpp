@@ -5,6 +5,8 @@
 // per-document arena: a 10,000-state batch decodes without one allocation per array.
 // Numbers are doubles (integers are exact up to 2^53); `integral` says the wire form was an
 // integer. Strings are views into the document (escapes already decoded).
+// A CBOR typed array of float64 (RFC 8746, tag 86: little endian) decodes to an array of
+// numbers like any other, and the document remembers that the client sent one.
 #pragma once
 
 #include <cstddef>
@@ -49,14 +51,20 @@ struct Member {
   Value value;
 };
 
-// Thrown by the decoders: `offset` is the byte position in the body where decoding failed.
+// Thrown by the decoders: `offset` is the byte position in the body where decoding failed,
+// `pointer` the JSON pointer of the value being decoded there ("" = the document itself).
 class DecodeError : public std::runtime_error {
  public:
   DecodeError(std::size_t offset, const std::string& what) : std::runtime_error(what), offset_(offset) {}
   std::size_t offset() const noexcept { return offset_; }
+  const std::string& pointer() const noexcept { return pointer_; }
+  // The enclosing containers add their member key or index on the way out.
+  void PrependKey(std::string_view key);
+  void PrependIndex(std::size_t index);
 
  private:
   std::size_t offset_;
+  std::string pointer_;
 };
 
 enum class Format { kJson, kCbor, kMsgpack };
@@ -81,6 +89,9 @@ class Document {
   }
   char* CopyString(std::string_view s);
   void set_root(const Value& v) { root_ = v; }
+  // True once the body held a CBOR typed array (tag 86): the answer then uses them too.
+  bool typed_arrays() const { return typed_arrays_; }
+  void note_typed_array() { typed_arrays_ = true; }
 
  private:
   void* AllocateBytes(std::size_t bytes, std::size_t align);
@@ -90,6 +101,7 @@ class Document {
   };
   std::vector<Chunk> chunks_;
   Value root_;
+  bool typed_arrays_ = false;
 };
 
 }  // namespace chaindyn::api

@@ -137,6 +137,22 @@ void Writer::Number(double d) {
 }
 
 void Writer::Numbers(const double* p, std::size_t n, std::size_t stride) {
+  if (typed_arrays_) {
+    // Tag 86 (0xd8 0x56), then a byte string of n little-endian doubles.
+    BeforeValue();
+    out_ += static_cast<char>(0xd8);
+    out_ += static_cast<char>(0x56);
+    Head(2, 8 * n);
+    const std::size_t at = out_.size();
+    out_.resize(at + 8 * n);
+    auto* b = reinterpret_cast<unsigned char*>(out_.data() + at);
+    for (std::size_t i = 0; i < n; ++i, b += 8) {
+      std::uint64_t bits;
+      std::memcpy(&bits, p + i * stride, 8);
+      for (int k = 0; k < 8; ++k) b[k] = static_cast<unsigned char>(bits >> (8 * k));
+    }
+    return;
+  }
   BeginArray(n);
   if (format_ == Format::kJson) {
     // Hot path for big arrays: no per-element bookkeeping.

@@ -4,7 +4,8 @@
 // double), so a 10,000 x 7 trajectory is written without building a tree first. CBOR and
 // MessagePack containers whose size is not given up front get a 4-byte count that End()
 // patches (valid, if not the shortest, encoding). Non-finite doubles become null in JSON
-// (they are never part of a successful answer; see docs/api.md).
+// (they are never part of a successful answer; see docs/api.md). With typed arrays on, CBOR
+// writes every Numbers() array as an RFC 8746 typed array (tag 86: float64, little endian).
 #pragma once
 
 #include <cstddef>
@@ -27,6 +28,8 @@ class Writer {
   explicit Writer(Format format, std::size_t reserve = 256);
 
   Format format() const { return format_; }
+  // CBOR only (the other formats ignore it): Numbers() arrays as tag 86 typed arrays.
+  void set_typed_arrays(bool on) { typed_arrays_ = on && format_ == Format::kCbor; }
   const char* content_type() const;
 
   void BeginObject(std::size_t members = kUnknown);
@@ -80,6 +83,7 @@ class Writer {
   std::string out_;
   std::vector<Open> stack_;
   bool after_key_ = false;
+  bool typed_arrays_ = false;
 };
 
 // The Format for a media type (application/json, application/cbor, application/msgpack,

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <vector>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -166,6 +168,116 @@ TEST(Codec, MediaTypes) {
   EXPECT_TRUE(FormatFromMediaType("application/x-msgpack", f));
   EXPECT_EQ(f, Format::kMsgpack);
   EXPECT_FALSE(FormatFromMediaType("text/html", f));
+}
+
+}  // namespace
+}  // namespace chaindyn::api
+
+namespace chaindyn::api {
+namespace {
+
+// n doubles as the payload of an RFC 8746 typed array (tag 86: float64, little endian), made
+// byte by byte (independent of the host's byte order and of the decoder under test).
+std::vector<std::uint8_t> LittleEndianDoubles(const std::vector<double>& x) {
+  std::vector<std::uint8_t> b;
+  for (double d : x) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &d, 8);
+    for (int k = 0; k < 8; ++k) b.push_back(static_cast<std::uint8_t>(bits >> (8 * k)));
+  }
+  return b;
+}
+
+// nlohmann writes a binary value with subtype 86 as tag 86 + byte string: an independent encoder.
+json TypedArray(const std::vector<double>& x) { return json::binary(LittleEndianDoubles(x), 86); }
+
+std::string Cbor(const json& j) {
+  const std::vector<std::uint8_t> v = json::to_cbor(j);
+  return std::string(v.begin(), v.end());
+}
+
+TEST(Codec, CborTypedArraysDecodeToNumbers) {
+  const std::vector<double> q = {0.1, -2.5e-300, 1e300, -0.0, 3.0, std::nextafter(1.0, 2.0)};
+  const std::string body = Cbor({{"q", TypedArray(q)}, {"plain", {1.5, 2.5}}, {"empty", TypedArray({})}});
+  const Document doc = Document::Parse(body, Format::kCbor);
+  EXPECT_TRUE(doc.typed_arrays());
+  const Value* v = doc.root().find("q");
+  ASSERT_TRUE(v && v->is_array());
+  ASSERT_EQ(v->size, q.size());
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    ASSERT_TRUE((*v)[i].is_number());
+    EXPECT_FALSE((*v)[i].integral);
+    EXPECT_EQ(std::memcmp(&(*v)[i].number, &q[i], 8), 0) << i;  // bit for bit, -0.0 included
+  }
+  EXPECT_EQ(doc.root().find("empty")->size, 0u);
+  EXPECT_FALSE(Document::Parse(Cbor({{"plain", {1.5, 2.5}}}), Format::kCbor).typed_arrays());
+}
+
+// Where decoding fails, the error names the value (a JSON pointer) besides the byte offset.
+std::string PointerOf(const std::string& body, Format f) {
+  try {
+    Document::Parse(body, f);
+  } catch (const DecodeError& e) {
+    return e.pointer() + " | " + e.what();
+  }
+  return "decoded";
+}
+
+TEST(Codec, TypedArrayErrorsNameTheField) {
+  const json states = {{{"q", TypedArray({1, 2})}}, {{"q", TypedArray({1, 2})}, {"qd", TypedArray({1, 2, 3})}}};
+  std::string body = Cbor({{"states", states}});
+  // Truncated: the last typed array's byte string runs past the end of the body.
+  std::string cut = body.substr(0, body.size() - 5);
+  EXPECT_EQ(PointerOf(cut, Format::kCbor).substr(0, 20), "/states/1/qd | malfo");
+  EXPECT_NE(PointerOf(cut, Format::kCbor).find("typed array of 24 bytes, but only 19 remain"), std::string::npos);
+  // A byte count that is not a multiple of 8.
+  json odd = {{"q", json::binary(std::vector<std::uint8_t>(12, 0), 86)}};
+  EXPECT_NE(PointerOf(Cbor(odd), Format::kCbor).find("/q | malformed CBOR at byte 5: typed array (tag 86) of 12 bytes"),
+            std::string::npos);
+  // Other typed arrays (tag 85: float32 little endian) are refused, not misread.
+  json f32 = {{"q", json::binary(std::vector<std::uint8_t>(8, 0), 85)}};
+  EXPECT_NE(PointerOf(Cbor(f32), Format::kCbor).find("/q | malformed CBOR at byte 4: typed array tag 85 is not accepted"),
+            std::string::npos);
+  // Tag 86 around something other than a byte string; a byte string without the tag.
+  EXPECT_NE(PointerOf(std::string("\xa1\x61q\xd8\x56\x82\x01\x02", 9), Format::kCbor).find("/q | "), std::string::npos);
+  EXPECT_NE(PointerOf(Cbor({{"a", {json::binary({1, 2, 3})}}}), Format::kCbor).find("/a/0 | "), std::string::npos);
+  // JSON errors name the value too; the escapes of RFC 6901 in keys.
+  EXPECT_EQ(PointerOf(R"({"states":[{"q":[1,2]},{"q":[1,x]}]})", Format::kJson).substr(0, 14), "/states/1/q/1 ");
+  EXPECT_EQ(PointerOf(R"({"a/b~c":[tru]})", Format::kJson).substr(0, 12), "/a~1b~0c/0 |");
+  EXPECT_EQ(PointerOf("[1,2", Format::kJson).substr(0, 2), " |");
+}
+
+TEST(Codec, WriterWritesTypedArraysWhenAsked) {
+  const std::vector<double> x = {0.25, -1e-310, 7.0, -3.5};
+  for (bool typed : {false, true}) {
+    Writer w(Format::kCbor);
+    w.set_typed_arrays(typed);
+    w.BeginObject();
+    w.Key("tau");
+    w.Numbers(x.data(), x.size());
+    w.Key("every_other");
+    w.Numbers(x.data(), 2, 2);
+    w.MemberInt("n", 4);
+    w.End();
+    const std::string& out = w.buffer();
+    const json j = json::from_cbor(out, true, true, json::cbor_tag_handler_t::store);
+    if (!typed) {
+      EXPECT_EQ(j["tau"], json(x));
+      continue;
+    }
+    ASSERT_TRUE(j["tau"].is_binary());
+    EXPECT_EQ(j["tau"].get_binary().subtype(), 86u);
+    EXPECT_EQ(std::vector<std::uint8_t>(j["tau"].get_binary()), LittleEndianDoubles(x));
+    EXPECT_EQ(std::vector<std::uint8_t>(j["every_other"].get_binary()), LittleEndianDoubles({0.25, 7.0}));
+    EXPECT_EQ(j["n"], 4);
+    // and our own decoder reads it back to the same doubles
+    const Document doc = Document::Parse(out, Format::kCbor);
+    for (std::size_t i = 0; i < x.size(); ++i) EXPECT_EQ(doc.root().find("tau")->items()[i].number, x[i]);
+  }
+  Writer json_writer(Format::kJson);
+  json_writer.set_typed_arrays(true);  // JSON has no typed arrays: ignored
+  json_writer.Numbers(x.data(), 2);
+  EXPECT_EQ(json_writer.buffer(), "[0.25,-1e-310]");
 }
 
 }  // namespace
