@@ -4,6 +4,8 @@ find_package(nlohmann_json 3.11 REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # libarchive reads uploaded package archives (.tar.gz, .zip) from memory (api/archive.hpp).
 pkg_check_modules(LIBARCHIVE REQUIRED IMPORTED_TARGET libarchive)
+# zlib: the gzip coding of request bodies (api/gzip.hpp).
+find_package(ZLIB REQUIRED)
 
 file(GLOB API_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/endpoints/*.cpp)
 add_library(chaindyn_api ${API_SOURCES})
@@ -13,5 +15,5 @@ target_include_directories(chaindyn_api PUBLIC ${PROJECT_SOURCE_DIR})
 # without them Request/ClientImpl have a different layout from the compiled library's.
 target_link_libraries(chaindyn_api PUBLIC chaindyn::core chaindyn::urdf chaindyn::render
                                           nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
-                                   PRIVATE PkgConfig::LIBARCHIVE)
+                                   PRIVATE PkgConfig::LIBARCHIVE ZLIB::ZLIB)
 set_target_properties(chaindyn_api PROPERTIES POSITION_INDEPENDENT_CODE ON)

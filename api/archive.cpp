@@ -71,7 +71,7 @@ std::string ReadEntry(archive* a, const std::string& name, std::uint64_t& total,
 
 }  // namespace
 
-std::vector<ArchiveFile> ReadArchive(const std::string& bytes, const ArchiveLimits& limits) {
+std::vector<ArchiveFile> ReadArchive(std::string_view bytes, const ArchiveLimits& limits) {
   std::unique_ptr<archive, decltype(&archive_read_free)> a(archive_read_new(), archive_read_free);
   archive_read_support_filter_gzip(a.get());
   archive_read_support_filter_bzip2(a.get());

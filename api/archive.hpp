@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace chaindyn::api {
@@ -30,6 +31,6 @@ struct ArchiveFile {
 
 // The regular files of the archive `bytes` (tar, optionally gzip/bzip2/xz-compressed, or zip).
 // Throws ApiError (see above).
-std::vector<ArchiveFile> ReadArchive(const std::string& bytes, const ArchiveLimits& limits);
+std::vector<ArchiveFile> ReadArchive(std::string_view bytes, const ArchiveLimits& limits);
 
 }  // namespace chaindyn::api

@@ -11,6 +11,7 @@
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "api/limits.hpp"
@@ -38,16 +39,25 @@ struct Call {
 
   // The decoded body (JSON, CBOR or MessagePack by Content-Type). Throws 400/415.
   const Value& Body();
+  // The body's bytes, inflated when the request says Content-Encoding: gzip (at most
+  // --max-body-bytes inflated: 413 beyond). Throws 400/413.
+  std::string_view RawBody();
   // Sends what the writer holds (its content type) with `status`.
   void Reply(Writer& w, int status = 200);
   void ReplyText(std::string body, const char* content_type, int status = 200);
   // A writer in the negotiated format, with room reserved.
-  Writer MakeWriter(std::size_t reserve = 512) const { return Writer(out, reserve); }
+  // A CBOR answer to a request that sent typed arrays (RFC 8746) writes its arrays as them.
+  Writer MakeWriter(std::size_t reserve = 512) const {
+    Writer w(out, reserve);
+    w.set_typed_arrays(doc_ && doc_->typed_arrays());
+    return w;
+  }
   // Throws 503 "timeout" once the compute deadline has passed.
   void CheckDeadline() const;
 
  private:
   std::optional<Document> doc_;
+  std::optional<std::string> inflated_;
 };
 
 using Handler = void (*)(Call&);

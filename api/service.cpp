@@ -10,6 +10,7 @@
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "api/gzip.hpp"
 #include "api/http.hpp"
 #include "api/problem.hpp"
 #include "api/request.hpp"
@@ -58,6 +59,7 @@ bool MatchTemplate(std::string_view tmpl, std::string_view path, std::vector<std
 
 thread_local int t_route = -1;
 thread_local bool t_streamed_problem = false;  // the answer's problem body is a content provider
+thread_local bool t_gzip_body = false;         // the request said Content-Encoding: gzip
 thread_local std::chrono::steady_clock::time_point t_start;
 
 // Quality-ordered media types from an Accept header: the first one we can write wins.
@@ -145,13 +147,32 @@ const Value& Call::Body() {
     throw ApiError(415, "unsupported-media-type", "unsupported media type",
                    "Content-Type " + ct + " is not accepted: use application/json, application/cbor or "
                    "application/msgpack");
-  if (req.body.empty()) throw Invalid("", "the request body is empty: a JSON object is expected");
+  const std::string_view body = RawBody();
+  if (body.empty()) throw Invalid("", "the request body is empty: a JSON object is expected");
   try {
-    doc_.emplace(Document::Parse(req.body, in, service.limits().max_json_depth));
+    doc_.emplace(Document::Parse(body, in, service.limits().max_json_depth));
   } catch (const DecodeError& e) {
-    throw Invalid("", e.what());
+    throw Invalid(e.pointer(), e.what());
   }
   return doc_->root();
+}
+
+std::string_view Call::RawBody() {
+  if (!t_gzip_body) return req.body;
+  if (inflated_) return *inflated_;
+  const std::size_t max_body = service.limits().max_body_bytes;
+  try {
+    inflated_.emplace(Gunzip(req.body, max_body));
+  } catch (const GzipError& e) {
+    if (!e.too_large()) throw Invalid("", std::string("the request body (Content-Encoding: gzip): ") + e.what());
+    ApiError err(413, "http-413", "payload too large",
+                 std::string("the request body (Content-Encoding: gzip) is larger than the limit (--max-body-bytes ") +
+                     std::to_string(max_body) + ") once inflated: " + e.what());
+    err.limit_name = "max-body-bytes";
+    err.limit_value = static_cast<double>(max_body);
+    throw err;
+  }
+  return *inflated_;
 }
 
 void Call::Reply(Writer& w, int status) {
@@ -389,6 +410,7 @@ void Service::Attach(httplib::Server& server) {
     t_start = std::chrono::steady_clock::now();
     t_route = -1;
     t_streamed_problem = false;
+    t_gzip_body = false;
     // httplib 0.11 applies --max-body-bytes to a Content-Length body only: a chunked body is read
     // into memory whatever its size. This runs before the body is read, so a body without a
     // Content-Length is refused here.
@@ -424,6 +446,28 @@ void Service::Attach(httplib::Server& server) {
         RefuseAndClose(res, e, req.path);
         return httplib::Server::HandlerResponse::Handled;
       }
+      // httplib appends the body in 4 KB reads: room for all of it up front spares the string's
+      // ~20 regrowths (a copy of everything read so far each, into fresh pages). The Request is
+      // httplib's own non-const object; the handlers are given it as const.
+      if (const std::uint64_t length = std::stoull(cl); length <= max_body)
+        const_cast<httplib::Request&>(req).body.reserve(length);
+    }
+    // httplib inflates a Content-Encoding: gzip body itself, without bound (a 200 KB body
+    // becomes 200 MB). The header is taken off here, before the body is read, so httplib keeps
+    // the body as sent and Call::RawBody() inflates it up to --max-body-bytes.
+    if (req.has_header("Content-Encoding")) {
+      const std::string ce = req.get_header_value("Content-Encoding");
+      const bool gzip = strcasecmp(ce.c_str(), "gzip") == 0 || strcasecmp(ce.c_str(), "x-gzip") == 0;
+      if ((!gzip && strcasecmp(ce.c_str(), "identity") != 0) || req.get_header_value_count("Content-Encoding") > 1 ||
+          (gzip && req.is_multipart_form_data())) {
+        RefuseAndClose(res, ApiError(415, "unsupported-media-type", "unsupported media type",
+                                     "Content-Encoding " + ce + " is not accepted: send gzip or identity (gzip is "
+                                     "not accepted for multipart bodies)"),
+                       req.path);
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      t_gzip_body = gzip;
+      const_cast<httplib::Request&>(req).headers.erase("Content-Encoding");
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });

@@ -19,6 +19,7 @@ BUILD_PKGS=(
   libseccomp-dev
   libarchive-dev
   libpng-dev
+  zlib1g-dev
   libgtest-dev libgmock-dev
   locales
 )
@@ -40,7 +41,7 @@ TOOL_PKGS=(
 # by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm and by
 # tests/deploy/image.sh). tini: PID 1 of the image (forwards SIGTERM, reaps children).
 RUNTIME_PKGS=(
-  liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16 libseccomp2 libarchive13
+  liburdfdom-model3.0 libcpp-httplib0.11 libosmesa6 libassimp5 libpng16-16 libseccomp2 libarchive13 zlib1g
   tini
 )
 

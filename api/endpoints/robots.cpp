@@ -128,7 +128,7 @@ void UploadArchive(Call& call, const std::string& name) {
     throw Invalid("", "an archive upload names its URDF with ?urdf=path/inside/archive.urdf");
   const Limits& l = call.service.limits();
   const ArchiveLimits limits{l.max_archive_bytes, l.max_archive_entry_bytes, l.max_archive_files, l.max_archive_ratio};
-  std::vector<ArchiveFile> entries = ReadArchive(req.body, limits);
+  std::vector<ArchiveFile> entries = ReadArchive(call.RawBody(), limits);
   RobotPtr r;
   try {
     r = call.service.robots().UploadArchive(name, req.get_param_value("urdf"), std::move(entries), StrictParam(req));
@@ -174,7 +174,7 @@ void UploadRobot(Call& call) {
       throw ApiError(415, "unsupported-media-type", "unsupported media type",
                      "upload a URDF as application/xml, multipart/form-data with a \"urdf\" part and mesh files, "
                      "or a package as application/gzip (.tar.gz) or application/zip with ?urdf=");
-    urdf_text = req.body;
+    urdf_text = call.RawBody();
   }
   if (urdf_text.empty()) throw Invalid("", "the URDF is empty");
   RobotPtr r;

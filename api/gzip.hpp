@@ -1,0 +1,30 @@
+// chaindyn/api/gzip.hpp — the gzip coding (RFC 1952) of request bodies and answers, with zlib.
+//
+// Gunzip inflates into at most `max_size` bytes and stops there: a small body that inflates to
+// gigabytes (a "gzip bomb") costs no more memory than the body limit allows.
+#pragma once
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace chaindyn::api {
+
+class GzipError : public std::runtime_error {
+ public:
+  GzipError(bool too_large, const std::string& what) : std::runtime_error(what), too_large_(too_large) {}
+  // True when the data is valid so far but inflates to more than max_size bytes.
+  bool too_large() const noexcept { return too_large_; }
+
+ private:
+  bool too_large_;
+};
+
+// The inflated bytes of one gzip member `in` (nothing may follow it). Throws GzipError.
+std::string Gunzip(std::string_view in, std::size_t max_size);
+
+// `in` as one gzip member at zlib's compression `level` (1 fastest .. 9 smallest).
+std::string Gzip(std::string_view in, int level = 6);
+
+}  // namespace chaindyn::api
