@@ -136,6 +136,22 @@ BatchData& ThreadBatchData(const RobotEntry& robot) {
   return *slots[0].data;
 }
 
+// A state vector field of n entries straight into column `out` of a batch matrix: no pointer
+// string is built unless the field is wrong (then StateVector names it).
+void StateColumn(ObjectReader& s, const char* key, int n, double* out, VectorXd& scratch) {
+  const Value& v = s.Require(key);
+  if (v.is_array() && static_cast<int>(v.size) == n) {
+    const Value* it = v.items();
+    bool ok = true;
+    for (int i = 0; i < n; ++i) {
+      ok = ok && it[i].is_number() && std::isfinite(it[i].number);
+      out[i] = it[i].number;
+    }
+    if (ok) return;
+  }
+  StateVector(s, key, n, scratch);  // throws: the field's pointer and what is wrong with it
+}
+
 // A "states" batch of inverse dynamics through InverseDynamicsBatch (core/batch.hpp):
 //   tau_s = M(q_s) qdd_s + c(q_s, qd_s) + g(q_s) + J^T(q_s) F_tip
 // All entries are read into n x count matrices first (column s = entry s; a bad field answers
@@ -149,14 +165,10 @@ void InverseDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
   std::vector<std::pair<std::uint32_t, Vector6d>> own_f_tip;
   VectorXd x;
   for (std::uint32_t i = 0; i < states.size; ++i) {
-    const std::string prefix = "/states/" + std::to_string(i);
-    ObjectReader s(states[i], prefix);
-    StateVector(s, "q", n, x);
-    Q.col(i) = x;
-    StateVector(s, "qd", n, x);
-    Qd.col(i) = x;
-    StateVector(s, "qdd", n, x);
-    Qdd.col(i) = x;
+    ObjectReader s(states[i], "/states/" + std::to_string(i));
+    StateColumn(s, "q", n, Q.col(i).data(), x);
+    StateColumn(s, "qd", n, Qd.col(i).data(), x);
+    StateColumn(s, "qdd", n, Qdd.col(i).data(), x);
     if (const Value* f = s.Get("f_tip")) own_f_tip.emplace_back(i, ReadVector6(*f, s.Pointer("f_tip"), "f_tip"));
     s.Finish();
     if ((i & 1023) == 1023) call.CheckDeadline();
@@ -432,27 +444,42 @@ void InverseKinematics(Call& call) {
   });
 }
 
+// What every query route's body may be besides plain JSON (docs/api.md, "Formats"): CBOR with
+// RFC 8746 typed arrays, and the gzip content coding.
+json WireForms(json op) {
+  op["requestBody"]["description"] =
+      "JSON, CBOR or MessagePack (Content-Type). In CBOR any array of numbers may be an RFC 8746 typed array "
+      "(tag 86: float64, little endian); a request that sends one is answered with typed arrays in CBOR. "
+      "Content-Encoding: gzip is accepted; the inflated body counts against --max-body-bytes (413 beyond).";
+  op["parameters"] = {{{"name", "Content-Encoding"},
+                       {"in", "header"},
+                       {"required", false},
+                       {"description", "gzip (inflated by the server) or identity; anything else: 415"},
+                       {"schema", {{"enum", {"gzip", "identity"}}}}}};
+  return op;
+}
+
 json InverseDynamicsOperation(const Limits&) {
   json common = LoadFields();
   common["explain"] = {{"type", "boolean"}, {"description", "also return every term of the recursion per link"}};
   const json q = JointVector("joint positions (rad | m)"), qd = JointVector("joint velocities (rad/s | m/s)");
   const json qdd = JointVector("joint accelerations (rad/s^2 | m/s^2)");
   const json tau = JointVector("joint torques/forces (N m | N)");
-  return {{"requestBody",
+  return WireForms({{"requestBody",
            JsonRequestBody(QueryBody(common, {{"q", q}, {"qd", qd}, {"qdd", qdd}, {"f_tip", LoadFields()["f_tip"]}},
                                      {"q", "qd", "qdd"}))},
           {"responses",
            {{"200", JsonOk(QueryAnswer(
-                        Obj({{"tau", tau}, {"links", {{"type", "array"}, {"items", Ref("LinkTerms")}}}}, {"tau"})))}}}};
+                        Obj({{"tau", tau}, {"links", {{"type", "array"}, {"items", Ref("LinkTerms")}}}}, {"tau"})))}}}});
 }
 
 json MassMatrixOperation(const Limits&) {
-  return {{"requestBody",
+  return WireForms({{"requestBody",
            JsonRequestBody(QueryBody({{"robot", RobotField()},
                                       {"method", {{"enum", {"crba", "newton_euler"}}, {"default", "crba"}}}},
                                      {{"q", JointVector("joint positions (rad | m)")}}, {"q"}))},
           {"responses",
-           {{"200", JsonOk(QueryAnswer(Obj({{"mass_matrix", Rows("M(q), n x n, row-major")}}, {"mass_matrix"})))}}}};
+           {{"200", JsonOk(QueryAnswer(Obj({{"mass_matrix", Rows("M(q), n x n, row-major")}}, {"mass_matrix"})))}}}});
 }
 
 json ForwardDynamicsOperation(const Limits&) {
@@ -460,44 +487,44 @@ json ForwardDynamicsOperation(const Limits&) {
   const json tau = JointVector("joint torques/forces (N m | N)");
   json top = LoadFields();
   top["method"] = {{"enum", {"aba", "newton_euler"}}, {"default", "aba"}};
-  return {{"requestBody", JsonRequestBody(QueryBody(top,
+  return WireForms({{"requestBody", JsonRequestBody(QueryBody(top,
                                                     {{"q", q}, {"qd", qd}, {"tau", tau}, {"f_tip", LoadFields()["f_tip"]}},
                                                     {"q", "qd", "tau"}))},
           {"responses",
-           {{"200", JsonOk(QueryAnswer(Obj({{"qdd", JointVector("joint accelerations (rad/s^2 | m/s^2)")}}, {"qdd"})))}}}};
+           {{"200", JsonOk(QueryAnswer(Obj({{"qdd", JointVector("joint accelerations (rad/s^2 | m/s^2)")}}, {"qdd"})))}}}});
 }
 
 json BiasForcesOperation(const Limits&) {
   const json q = JointVector("joint positions (rad | m)"), qd = JointVector("joint velocities (rad/s | m/s)");
-  return {{"requestBody",
+  return WireForms({{"requestBody",
            JsonRequestBody(QueryBody(LoadFields(), {{"q", q}, {"qd", qd}, {"f_tip", LoadFields()["f_tip"]}}, {"q", "qd"}))},
           {"responses",
            {{"200", JsonOk(QueryAnswer(Obj({{"c", Vec("c(q, qd): VelQuadraticForces")},
                                             {"g", Vec("g(q): GravityForces")},
                                             {"jt_f", Vec("J^T(q) F_tip: EndEffectorForces")}},
-                                           {"c", "g", "jt_f"})))}}}};
+                                           {"c", "g", "jt_f"})))}}}});
 }
 
 json ForwardKinematicsOperation(const Limits&) {
   const json common = {{"robot", RobotField()}, {"frame", FrameField()}};
-  return {{"requestBody", JsonRequestBody(QueryBody(
+  return WireForms({{"requestBody", JsonRequestBody(QueryBody(
                               common, {{"q", JointVector("joint positions (rad | m)")}, {"frame", FrameField()}}, {"q"}))},
           {"responses",
            {{"200", JsonOk(QueryAnswer(Obj({{"frame", {{"type", "string"}}},
                                             {"transform", Rows("4 x 4 pose T_{0,frame} in the base frame")}},
-                                           {"frame", "transform"})))}}}};
+                                           {"frame", "transform"})))}}}});
 }
 
 json JacobianOperation(const Limits&) {
   json common = {{"robot", RobotField()}, {"frame", FrameField()}};
   common["kind"] = {{"enum", {"space", "body"}}, {"default", "space"}};
-  return {{"requestBody", JsonRequestBody(QueryBody(
+  return WireForms({{"requestBody", JsonRequestBody(QueryBody(
                               common, {{"q", JointVector("joint positions (rad | m)")}, {"frame", FrameField()}}, {"q"}))},
           {"responses",
            {{"200", JsonOk(QueryAnswer(Obj({{"frame", {{"type", "string"}}},
                                             {"kind", {{"type", "string"}}},
                                             {"jacobian", Rows("6 x n; rows 0-2 angular, 3-5 linear")}},
-                                           {"jacobian"})))}}}};
+                                           {"jacobian"})))}}}});
 }
 
 json InverseKinematicsOperation(const Limits& l) {
@@ -509,7 +536,7 @@ json InverseKinematicsOperation(const Limits& l) {
   common["max_iterations"] = {{"type", "integer"}, {"default", 100}, {"maximum", l.max_ik_iterations}};
   common["damping"] = {{"type", "number"}, {"default", 0}};
   common["clamp_to_limits"] = {{"type", "boolean"}, {"default", false}};
-  return {{"requestBody",
+  return WireForms({{"requestBody",
            JsonRequestBody(QueryBody(
                common, {{"target", Rows("4 x 4 target pose of the frame")}, {"q0", q}, {"frame", FrameField()}},
                {"target"}))},
@@ -520,7 +547,7 @@ json InverseKinematicsOperation(const Limits& l) {
                                             {"error_omega", {{"type", "number"}}},
                                             {"error_v", {{"type", "number"}}},
                                             {"frame", {{"type", "string"}}}},
-                                           {"q", "success"})))}}}};
+                                           {"q", "success"})))}}}});
 }
 
 #define CHAINDYN_JSON_POST "-H 'Content-Type: application/json' -d "

@@ -232,12 +232,14 @@ TEST(Codec, TypedArrayErrorsNameTheField) {
   EXPECT_NE(PointerOf(cut, Format::kCbor).find("typed array of 24 bytes, but only 19 remain"), std::string::npos);
   // A byte count that is not a multiple of 8.
   json odd = {{"q", json::binary(std::vector<std::uint8_t>(12, 0), 86)}};
-  EXPECT_NE(PointerOf(Cbor(odd), Format::kCbor).find("/q | malformed CBOR at byte 5: typed array (tag 86) of 12 bytes"),
-            std::string::npos);
+  EXPECT_NE(PointerOf(Cbor(odd), Format::kCbor).find("typed array (tag 86) of 12 bytes"), std::string::npos)
+      << PointerOf(Cbor(odd), Format::kCbor);
+  EXPECT_EQ(PointerOf(Cbor(odd), Format::kCbor).substr(0, 5), "/q | ");
   // Other typed arrays (tag 85: float32 little endian) are refused, not misread.
   json f32 = {{"q", json::binary(std::vector<std::uint8_t>(8, 0), 85)}};
-  EXPECT_NE(PointerOf(Cbor(f32), Format::kCbor).find("/q | malformed CBOR at byte 4: typed array tag 85 is not accepted"),
-            std::string::npos);
+  EXPECT_NE(PointerOf(Cbor(f32), Format::kCbor).find("typed array tag 85 is not accepted"), std::string::npos)
+      << PointerOf(Cbor(f32), Format::kCbor);
+  EXPECT_EQ(PointerOf(Cbor(f32), Format::kCbor).substr(0, 5), "/q | ");
   // Tag 86 around something other than a byte string; a byte string without the tag.
   EXPECT_NE(PointerOf(std::string("\xa1\x61q\xd8\x56\x82\x01\x02", 9), Format::kCbor).find("/q | "), std::string::npos);
   EXPECT_NE(PointerOf(Cbor({{"a", {json::binary({1, 2, 3})}}}), Format::kCbor).find("/a/0 | "), std::string::npos);

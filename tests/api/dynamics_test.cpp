@@ -6,8 +6,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <vector>
 
+#include "api/gzip.hpp"
 #include "core/inverse_dynamics.hpp"
 #include "test_server.hpp"
 
@@ -307,6 +310,100 @@ TEST_F(Dynamics, MimicRobotIsTheFreeRobotProjectedByG) {
   Post("/mass-matrix", {{"robot", mimic}, {"q", Arr(qf)}}, 400);
   Post("/inverse-dynamics", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}, {"qdd", Arr(qdd)}, {"explain", true}},
        400);
+}
+
+// The data plane's wire forms give the same numbers as JSON: a batch sent as CBOR with RFC
+// 8746 typed arrays (tag 86) is answered with typed arrays holding the very doubles of the JSON
+// answer (which round-trips exactly), and a gzip-coded JSON body (httplib's client compresses
+// it: an independent encoder) is the same request as the plain one.
+json RandomPandaStates(int count, unsigned seed, bool typed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-2, 2);
+  json states = json::array();
+  for (int k = 0; k < count; ++k) {
+    json s = json::object();
+    for (const char* key : {"q", "qd", "qdd"}) {
+      std::vector<double> v(9);
+      for (double& x : v) x = U(rng);
+      if (!typed) {
+        s[key] = v;
+        continue;
+      }
+      std::vector<std::uint8_t> b(72);
+      for (int i = 0; i < 9; ++i) {
+        std::uint64_t bits;
+        std::memcpy(&bits, &v[static_cast<std::size_t>(i)], 8);
+        for (int j = 0; j < 8; ++j) b[static_cast<std::size_t>(8 * i + j)] = static_cast<std::uint8_t>(bits >> (8 * j));
+      }
+      s[key] = json::binary(b, 86);  // nlohmann writes subtype 86 as CBOR tag 86
+    }
+    states.push_back(s);
+  }
+  return states;
+}
+
+TEST_F(Dynamics, TypedArrayBatchAnswersTheSameDoublesAsJson) {
+  const json plain = {{"robot", "panda"}, {"states", RandomPandaStates(300, 11, false)}};
+  const json typed = {{"robot", "panda"}, {"states", RandomPandaStates(300, 11, true)}};
+  const json as_json = Post("/inverse-dynamics", plain);
+  auto c = server_->Client();
+  const std::vector<std::uint8_t> body = json::to_cbor(typed);
+  auto r = c.Post("/inverse-dynamics", {{"Accept", "application/cbor"}}, std::string(body.begin(), body.end()),
+                  "application/cbor");
+  ASSERT_TRUE(r && r->status == 200) << (r ? r->body : "");
+  EXPECT_EQ(r->get_header_value("Content-Type"), "application/cbor");
+  const json got = json::from_cbor(r->body, true, true, json::cbor_tag_handler_t::store);
+  ASSERT_EQ(got["results"].size(), 300u);
+  for (std::size_t k = 0; k < 300; ++k) {
+    const json& tau = got["results"][k]["tau"];
+    ASSERT_TRUE(tau.is_binary() && tau.get_binary().subtype() == 86 && tau.get_binary().size() == 72) << k;
+    for (std::size_t i = 0; i < 9; ++i) {
+      std::uint64_t bits = 0;
+      for (int j = 7; j >= 0; --j) bits = bits << 8 | tau.get_binary()[8 * i + static_cast<std::size_t>(j)];
+      double d;
+      std::memcpy(&d, &bits, 8);
+      ASSERT_EQ(d, as_json["results"][k]["tau"][i].get<double>()) << "state " << k << " joint " << i;
+    }
+  }
+  // A typed array one byte short of its length: 400 naming the field.
+  std::string cut(body.begin(), body.end());
+  cut.resize(cut.size() - 1);
+  r = c.Post("/inverse-dynamics", cut, "application/cbor");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+  EXPECT_EQ(json::parse(r->body)["pointer"], "/states/299/qdd") << r->body;
+}
+
+TEST_F(Dynamics, GzipBodiesAreInflatedUpToTheBodyLimit) {
+  const json batch = {{"robot", "panda"}, {"states", RandomPandaStates(200, 5, false)}};
+  const json plain = Post("/inverse-dynamics", batch);
+  auto c = server_->Client();
+  c.set_compress(true);  // httplib gzips the body and says Content-Encoding: gzip
+  auto r = c.Post("/inverse-dynamics", batch.dump(), "application/json");
+  ASSERT_TRUE(r && r->status == 200) << (r ? r->body : "");
+  EXPECT_EQ(json::parse(r->body), plain);
+
+  Limits small;
+  small.max_body_bytes = 1 << 20;
+  TestServer s(TestRobotsDir(), TempDir("data-gzip"), small);
+  auto sc = s.Client();
+  // 8 MB of spaces in ~8 KB: refused once 1 MB has been inflated, not after 8 MB.
+  const std::string bomb = Gzip("{\"robot\":\"panda\"" + std::string(8u << 20, ' ') + "}", 9);
+  ASSERT_LT(bomb.size(), 64u << 10);
+  r = sc.Post("/inverse-dynamics", {{"Content-Encoding", "gzip"}}, bomb, "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 413) << r->body;
+  EXPECT_EQ(json::parse(r->body)["limit"]["name"], "max-body-bytes");
+  // A truncated stream (the first half of a small one) is a 400.
+  const std::string small_gz = Gzip(batch.dump());
+  r = sc.Post("/inverse-dynamics", {{"Content-Encoding", "gzip"}}, small_gz.substr(0, small_gz.size() / 2),
+              "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400) << r->body;
+  EXPECT_NE(json::parse(r->body)["detail"].get<std::string>().find("truncated"), std::string::npos);
+  r = sc.Post("/inverse-dynamics", {{"Content-Encoding", "br"}}, "{}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 415) << r->body;
 }
 
 }  // namespace
