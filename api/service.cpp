@@ -152,7 +152,8 @@ const Value& Call::Body() {
   try {
     doc_.emplace(Document::Parse(body, in, service.limits().max_json_depth));
   } catch (const DecodeError& e) {
-    throw Invalid(e.pointer(), e.what());
+    // "#": the decoder gave the pointer up (too deep, or a huge key): the document as a whole.
+    throw Invalid(e.pointer() == "#" ? std::string() : e.pointer(), e.what());
   }
   return doc_->root();
 }

@@ -31,7 +31,22 @@ const Value* Value::find(std::string_view key) const {
   return nullptr;
 }
 
+namespace {
+// Past 16 levels, or for a key longer than 128 bytes, the pointer is given up: it becomes "#"
+// (not a JSON pointer; Call::Body() answers "" for it, the document), so a hostile document
+// cannot make building the pointer cost more than decoding it did.
+bool GivesUpPointer(std::string& pointer, std::size_t key_size) {
+  if (!pointer.empty() && pointer[0] != '/') return true;
+  if (key_size > 128 || std::count(pointer.begin(), pointer.end(), '/') >= 16) {
+    pointer = "#";
+    return true;
+  }
+  return false;
+}
+}  // namespace
+
 void DecodeError::PrependKey(std::string_view key) {
+  if (GivesUpPointer(pointer_, key.size())) return;
   std::string token = "/";
   for (char c : key) {
     if (c == '~') token += "~0";
@@ -43,6 +58,7 @@ void DecodeError::PrependKey(std::string_view key) {
 }
 
 void DecodeError::PrependIndex(std::size_t index) {
+  if (GivesUpPointer(pointer_, 0)) return;
   std::string token = "/";
   token += std::to_string(index);
   token += pointer_;

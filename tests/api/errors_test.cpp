@@ -47,7 +47,8 @@ TestServer* Errors::server_ = nullptr;
 const std::string kGood = R"("robot":"planar2r","q":[0,0],"qd":[0,0],"qdd":[0,0])";
 
 TEST_F(Errors, MalformedJson) {
-  const json p = Problem("/inverse-dynamics", "{\"robot\": \"planar2r\", \"q\": [0, 0", 400, "");
+  // A decoding error names the value it was reading ("/q": the array cut short).
+  const json p = Problem("/inverse-dynamics", "{\"robot\": \"planar2r\", \"q\": [0, 0", 400, "/q");
   EXPECT_NE(p["detail"].get<std::string>().find("malformed JSON"), std::string::npos);
   Problem("/inverse-dynamics", "", 400, "");
   Problem("/inverse-dynamics", "{" + kGood + "} trailing", 400, "");
@@ -71,8 +72,8 @@ TEST_F(Errors, WrongVectorLengthsNameTheField) {
 
 TEST_F(Errors, NonFiniteNumbers) {
   // JSON has no NaN/Infinity literals, and 1e999 is not a finite double.
-  Problem("/inverse-dynamics", R"({"robot":"planar2r","q":[NaN,0],"qd":[0,0],"qdd":[0,0]})", 400, "");
-  Problem("/inverse-dynamics", R"({"robot":"planar2r","q":[1e999,0],"qd":[0,0],"qdd":[0,0]})", 400, "");
+  Problem("/inverse-dynamics", R"({"robot":"planar2r","q":[NaN,0],"qd":[0,0],"qdd":[0,0]})", 400, "/q/0");
+  Problem("/inverse-dynamics", R"({"robot":"planar2r","q":[1e999,0],"qd":[0,0],"qdd":[0,0]})", 400, "/q/0");
   // CBOR can carry a NaN: it is caught at the field.
   json body = {{"robot", "planar2r"}, {"q", {0, 0}}, {"qd", {0, 0}}, {"qdd", {std::nan(""), 0}}};
   const auto cbor = json::to_cbor(body);
