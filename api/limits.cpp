@@ -103,7 +103,9 @@ std::vector<Setting> Table() {
       TextRow<&O::data_dir>("data", "DIR", "uploaded robots and simulation results (shared by replicas)",
                             "(none: results in memory)"),
       NumberRow<&O::threads, 1>("threads", "N",
-                                "worker threads; one serves a keep-alive connection, so >= concurrent connections"),
+                                "worker threads: requests served at once (idle and slow-sending connections hold none)"),
+      NumberRow<&O::shutdown_grace_s, 0.0>("shutdown-grace", "SECONDS",
+                                           "on SIGTERM, requests in flight get this long to finish, then the server exits"),
       NumberRow<&O::renderers, 1>(
           "renderers", "N",
           "OpenGL (OSMesa) contexts shared by all requests that draw; more than the cores only costs memory (~14 MB each)",
@@ -133,6 +135,13 @@ std::vector<Setting> Table() {
       NumberRow<&L::read_timeout_s, 1>("read-timeout", "SECONDS", "a client sending slower than this is cut off"),
       NumberRow<&L::write_timeout_s, 1>("write-timeout", "SECONDS", "a client reading slower than this is cut off"),
       NumberRow<&L::keep_alive_timeout_s, 1>("keep-alive-timeout", "SECONDS", "idle keep-alive connections close after this"),
+      NumberRow<&L::header_timeout_s, 1>("header-timeout", "SECONDS",
+                                         "a request header must arrive whole within this (408 and close otherwise)"),
+      NumberRow<&L::max_client_connections, std::size_t{1}>(
+          "max-client-connections", "N", "connections of one client address waiting for their header (429 above)"),
+      NumberRow<&L::max_client_workers, std::size_t{1}>(
+          "max-client-workers", "N",
+          "requests of one client address served at once; more wait unread (behind a proxy: set to --threads)"),
       NumberRow<&L::keep_alive_max, std::size_t{1}>("keep-alive-max", "N", "requests per keep-alive connection"),
       NumberRow<&L::inline_robot_cache, std::size_t{1}>("inline-robot-cache", "N", "inline URDFs kept parsed (LRU)"),
       NumberRow<&L::result_cache, std::size_t{1}>("result-cache", "N", "simulation results kept in memory (LRU)"),

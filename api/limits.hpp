@@ -28,6 +28,9 @@ struct Limits {
   int read_timeout_s = 10;                     // a client that sends too slowly is cut off
   int write_timeout_s = 10;                    // a client that reads too slowly is cut off
   int keep_alive_timeout_s = 5;                // idle keep-alive connection closed after this
+  int header_timeout_s = 10;                   // a request header must be complete within this
+  std::size_t max_client_connections = 128;    // connections of one address waiting for a header
+  std::size_t max_client_workers = 16;         // requests of one address served at once
   std::size_t keep_alive_max = 100000;         // requests per keep-alive connection
   std::size_t inline_robot_cache = 32;         // parsed inline URDFs kept (LRU)
   std::size_t result_cache = 16;               // simulation results kept in memory (LRU)
@@ -41,7 +44,8 @@ struct Options {
   std::filesystem::path robots_dir;            // bundled robots (read-only)
   std::vector<std::filesystem::path> package_paths;  // extra package:// roots for meshes
   std::filesystem::path data_dir;              // uploads and simulation results (read-write)
-  int threads = 64;                            // pool threads (>= concurrent connections)
+  int threads = 64;                            // pool threads (requests computed at once)
+  double shutdown_grace_s = 10;                // SIGTERM: requests in flight get this long
   int renderers = 0;                           // shared OSMesa renderers (0 = 2 x hardware threads)
   std::string access_log = "-";                // "-" = stderr, "off", or a file path
   std::string api_key;                         // non-empty: every route but /healthz needs it

@@ -319,6 +319,24 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
   }
 }
 
+std::string LogField(std::string_view text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    const auto b = static_cast<unsigned char>(ch);
+    if (b > 0x20 && b < 0x7f && b != '\\') {
+      out += ch;
+    } else {
+      out += "\\x";
+      out += kHex[b >> 4];
+      out += kHex[b & 15];
+    }
+  }
+  if (out.empty()) out = "-";
+  return out;
+}
+
 void Service::Log(const httplib::Request& req, const httplib::Response& res) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   metrics_.Observe(t_route, res.status, secs);
@@ -334,11 +352,11 @@ void Service::Log(const httplib::Request& req, const httplib::Response& res) {
   line.reserve(128);
   line += ts;
   line += ' ';
-  line += req.remote_addr;
+  line += LogField(req.remote_addr);
   line += ' ';
-  line += req.method;
+  line += LogField(req.method);
   line += ' ';
-  line += req.path;
+  line += LogField(req.path);
   line += ' ';
   line += std::to_string(res.status);
   line += ' ';
@@ -451,8 +469,6 @@ void Service::Attach(httplib::Server& server) {
   server.set_read_timeout(l.read_timeout_s, 0);
   server.set_write_timeout(l.write_timeout_s, 0);
   server.set_payload_max_length(l.max_body_bytes);
-  const int threads = options_.threads;
-  server.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
 }
 
 }  // namespace chaindyn::api

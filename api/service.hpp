@@ -57,6 +57,11 @@ class Service {
   bool log_enabled_ = true;
 };
 
+// A field of the access log: bytes outside printable ASCII, space and backslash as \xHH, so a
+// logged field never ends the line, splits into two fields, or sends a terminal escape;
+// empty as "-". One request is one line.
+std::string LogField(std::string_view text);
+
 // The problem document for an ApiError, written into res.
 class ApiError;
 void SetProblem(httplib::Response& res, const ApiError& e, std::string_view instance = {});

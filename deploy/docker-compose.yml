@@ -8,7 +8,9 @@ services:
       context: ..
       dockerfile: Dockerfile
     image: chaindyn:latest
-    command: ["--host", "0.0.0.0", "--port", "8080", "--threads", "64"]
+    # Behind nginx every request comes from nginx's address: one client may use every worker.
+    command: ["--host", "0.0.0.0", "--port", "8080", "--threads", "64", "--max-client-workers", "64",
+              "--max-client-connections", "4096"]
     volumes:
       - chaindyn-data:/var/lib/chaindyn/data
     deploy:

@@ -2,8 +2,8 @@
 //
 //   chaindyn-server [--host ADDR] [--port N] [--robots DIR] [--data DIR] [--threads N] ...
 // Every flag also reads CHAINDYN_<FLAG> from the environment (flags win); `--help` lists
-// them all with their defaults, `--help-markdown` prints them as the README's table. SIGTERM/SIGINT: stop accepting, finish the requests in
-// flight, exit 0.
+// them all with their defaults, `--help-markdown` prints them as the README's table. SIGTERM/SIGINT: stop accepting, close the connections
+// waiting for a request, finish the requests in flight (up to --shutdown-grace), exit 0.
 #include "api/http.hpp"
 #include <netinet/in.h>
 #include <signal.h>
@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "api/atomic_file.hpp"
+#include "api/gate.hpp"
 #include "api/limits.hpp"
 #include "api/service.hpp"
 
@@ -119,7 +120,7 @@ int main(int argc, char** argv) {
       const std::size_t swept = SweepStaleTemps(options.data_dir, std::chrono::hours(1), 3);
       if (swept > 0) std::fprintf(stderr, "chaindyn-server: removed %zu stale temp entries from %s\n", swept, options.data_dir.c_str());
     }
-    httplib::Server server;
+    GatedServer server(options);
     service.Attach(server);
 
     int port = options.port;
@@ -146,6 +147,14 @@ int main(int argc, char** argv) {
     if (waiter.joinable()) {
       pthread_kill(waiter.native_handle(), SIGTERM);
       waiter.join();
+    }
+    if (!server.drained()) {
+      // Requests still running after --shutdown-grace: exit without them (their threads would
+      // otherwise keep the process alive past the orchestrator's kill deadline).
+      std::fprintf(stderr, "chaindyn-server: requests still running after --shutdown-grace %g s, exiting\n",
+                   options.shutdown_grace_s);
+      std::fflush(stderr);
+      std::_Exit(0);
     }
     std::fprintf(stderr, "chaindyn-server: stopped\n");
   } catch (const std::exception& e) {

@@ -29,11 +29,12 @@ spec:
         runAsNonRoot: true
         runAsUser: 10001
         fsGroup: 10001
-      terminationGracePeriodSeconds: 30
+      # --shutdown-grace (10 s) for the requests in flight + 5 s margin for the exit.
+      terminationGracePeriodSeconds: 15
       containers:
         - name: chaindyn
           image: chaindyn:latest
-          args: ["--host", "0.0.0.0", "--port", "8080", "--threads", "64"]
+          args: ["--host", "0.0.0.0", "--port", "8080", "--threads", "64", "--shutdown-grace", "10"]
           ports:
             - {name: http, containerPort: 8080}
           env:

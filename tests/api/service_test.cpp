@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "test_server.hpp"
@@ -174,6 +176,35 @@ TEST_F(ServiceTest, SlowClientIsCutOffAndOthersAreServed) {
   while ((got = ::recv(fd, buf, sizeof buf, 0)) > 0) answer.append(buf, static_cast<std::size_t>(got));
   EXPECT_EQ(got, 0) << "the server did not close the stalled connection";
   ::close(fd);
+}
+
+// A percent-decoded path with a line feed, a carriage return or an ESC byte cannot forge a
+// line of the access log or reach the terminal that shows it: one request, one line.
+TEST(ServiceLog, ControlBytesInThePathNeverSplitOrColourTheAccessLog) {
+  const auto dir = TempDir("data-log");
+  Options o = TestServer::MakeOptions(TestRobotsDir(), dir);
+  o.access_log = (dir / "access.log").string();
+  {
+    TestServer server(o);
+    auto c = server.Client();
+    ASSERT_TRUE(c.Get("/robots/x%0a2026-01-01T00:00:00Z%20127.0.0.1%20DELETE%20/robots/ur5%20204"));
+    ASSERT_TRUE(c.Get("/robots/%1b[31mred%0d"));
+    ASSERT_TRUE(c.Get("/healthz"));
+  }
+  std::ifstream in(dir / "access.log");
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_NE(lines[0].find(" GET /robots/x\\x0a2026-01-01T00:00:00Z\\x20127.0.0.1\\x20DELETE\\x20/robots/ur5\\x20204 404 "),
+            std::string::npos) << lines[0];
+  EXPECT_NE(lines[1].find(" GET /robots/\\x1b[31mred\\x0d 404 "), std::string::npos) << lines[1];
+  for (const auto& l : lines) {
+    std::istringstream fields(l);
+    std::vector<std::string> f;
+    for (std::string w; fields >> w;) f.push_back(w);
+    EXPECT_EQ(f.size(), 7u) << l;  // time address method path status bytes duration
+    for (const char ch : l) EXPECT_FALSE(static_cast<unsigned char>(ch) < 0x20) << l;
+  }
 }
 
 }  // namespace

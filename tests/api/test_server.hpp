@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "api/gate.hpp"
 #include "api/service.hpp"
 
 namespace chaindyn::api::test {
@@ -49,13 +50,14 @@ class TestServer {
   explicit TestServer(const Options& o) {
     service_ = std::make_unique<Service>(o);
     service_->Start();
-    service_->Attach(server_);
-    port_ = server_.bind_to_any_port("127.0.0.1");
-    thread_ = std::thread([this] { server_.listen_after_bind(); });
-    for (int i = 0; i < 2000 && !server_.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    server_ = std::make_unique<GatedServer>(o);
+    service_->Attach(*server_);
+    port_ = server_->bind_to_any_port("127.0.0.1");
+    thread_ = std::thread([this] { server_->listen_after_bind(); });
+    for (int i = 0; i < 2000 && !server_->is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   ~TestServer() {
-    server_.stop();
+    server_->stop();
     thread_.join();
   }
   static Options MakeOptions(const std::filesystem::path& robots, const std::filesystem::path& data,
@@ -71,6 +73,7 @@ class TestServer {
   }
   int port() const { return port_; }
   Service& service() { return *service_; }
+  GatedServer& server() { return *server_; }
   httplib::Client Client() const {
     httplib::Client c("127.0.0.1", port_);
     c.set_read_timeout(60, 0);
@@ -80,7 +83,7 @@ class TestServer {
 
  private:
   std::unique_ptr<Service> service_;
-  httplib::Server server_;
+  std::unique_ptr<GatedServer> server_;
   int port_ = 0;
   std::thread thread_;
 };

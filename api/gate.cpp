@@ -1,0 +1,303 @@
+// The poll() front and the worker pool of GatedServer (gate.hpp).
+#include "api/gate.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+
+namespace chaindyn::api {
+
+using Clock = std::chrono::steady_clock;
+
+// A header larger than this is handed to httplib as it is, which refuses it (its lines are
+// limited to 8 KiB); the front never buffers more per connection.
+constexpr std::size_t kMaxHeaderBytes = 64 * 1024;
+
+struct GatedServer::Connection {
+  int fd = -1;
+  std::string ip;
+  std::string buf;               // received, not yet consumed by httplib
+  std::size_t served = 0;        // requests answered on this connection
+  Clock::time_point first_byte;  // the first byte of the next request is due by then
+  Clock::time_point header;      // the whole header is due by then (set at the first byte)
+  bool started = false;          // a byte of the next request has arrived
+  ~Connection() {
+    if (fd >= 0) {
+      ::shutdown(fd, SHUT_RDWR);
+      ::close(fd);
+    }
+  }
+  bool HeaderComplete() const {
+    return buf.find("\r\n\r\n") != std::string::npos || buf.find("\n\n") != std::string::npos ||
+           buf.size() >= kMaxHeaderBytes;
+  }
+};
+
+namespace {
+
+std::string PeerAddress(int fd) {
+  sockaddr_storage a{};
+  socklen_t len = sizeof a;
+  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) return "";
+  char text[INET6_ADDRSTRLEN] = "";
+  if (a.ss_family == AF_INET) ::inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(&a)->sin_addr, text, sizeof text);
+  if (a.ss_family == AF_INET6) ::inet_ntop(AF_INET6, &reinterpret_cast<sockaddr_in6*>(&a)->sin6_addr, text, sizeof text);
+  return text;
+}
+
+void AddressOf(int fd, bool peer, std::string& ip, int& port) {
+  sockaddr_storage a{};
+  socklen_t len = sizeof a;
+  const int rc = peer ? ::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &len)
+                      : ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  if (rc != 0) return;
+  char text[INET6_ADDRSTRLEN] = "";
+  if (a.ss_family == AF_INET) {
+    const auto* in = reinterpret_cast<sockaddr_in*>(&a);
+    ::inet_ntop(AF_INET, &in->sin_addr, text, sizeof text);
+    port = ntohs(in->sin_port);
+  } else if (a.ss_family == AF_INET6) {
+    const auto* in = reinterpret_cast<sockaddr_in6*>(&a);
+    ::inet_ntop(AF_INET6, &in->sin6_addr, text, sizeof text);
+    port = ntohs(in->sin6_port);
+  }
+  ip = text;
+}
+
+// A last word to a connection the front gives up on; never blocks (the socket buffer of a
+// fresh connection has room for it, and if not the client gets only the close).
+void SayAndClose(GatedServer::Connection& c, const char* status) {
+  const std::string text = std::string("HTTP/1.1 ") + status +
+                           "\r\nContent-Length: 0\r\nConnection: close\r\n\r\n";
+  [[maybe_unused]] auto n = ::send(c.fd, text.data(), text.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+}
+
+int Milliseconds(Clock::duration d) {
+  return static_cast<int>(std::clamp<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(d).count(), 0, 60000));
+}
+
+// httplib's stream over a connection: the front's buffer first, then the socket, with
+// httplib's read and write timeouts per call. Bytes read beyond the request stay in the
+// buffer for the next request on the connection (pipelining).
+class ConnectionStream : public httplib::Stream {
+ public:
+  ConnectionStream(GatedServer::Connection& c, int read_timeout_s, int write_timeout_s)
+      : c_(c), read_ms_(read_timeout_s * 1000), write_ms_(write_timeout_s * 1000) {}
+  ~ConnectionStream() override { c_.buf.erase(0, pos_); }
+  bool is_readable() const override { return pos_ < c_.buf.size() || Wait(POLLIN, read_ms_); }
+  bool is_writable() const override { return Wait(POLLOUT, write_ms_); }
+  ssize_t read(char* ptr, size_t size) override {
+    if (pos_ >= c_.buf.size()) {
+      c_.buf.erase(0, pos_);
+      pos_ = 0;
+      if (!Wait(POLLIN, read_ms_)) return -1;
+      char chunk[16384];
+      const ssize_t n = ::recv(c_.fd, chunk, sizeof chunk, 0);
+      if (n <= 0) return n;
+      c_.buf.append(chunk, static_cast<std::size_t>(n));
+    }
+    const std::size_t n = std::min(size, c_.buf.size() - pos_);
+    std::memcpy(ptr, c_.buf.data() + pos_, n);
+    pos_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, size_t size) override {
+    if (!Wait(POLLOUT, write_ms_)) return -1;
+    return ::send(c_.fd, ptr, size, MSG_NOSIGNAL);
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override { AddressOf(c_.fd, true, ip, port); }
+  void get_local_ip_and_port(std::string& ip, int& port) const override { AddressOf(c_.fd, false, ip, port); }
+  socket_t socket() const override { return c_.fd; }
+
+ private:
+  bool Wait(short events, int ms) const {
+    pollfd p{c_.fd, events, 0};
+    int rc;
+    do rc = ::poll(&p, 1, ms);
+    while (rc < 0 && errno == EINTR);
+    return rc > 0 && (p.revents & (events | POLLHUP | POLLERR));
+  }
+  GatedServer::Connection& c_;
+  std::size_t pos_ = 0;
+  int read_ms_, write_ms_;
+};
+
+}  // namespace
+
+// httplib's task queue: it runs each accepted socket's task inline on the accept thread, where
+// process_and_close_socket() only passes the socket to the front; shutdown() drains.
+class GatedServer::Queue : public httplib::TaskQueue {
+ public:
+  explicit Queue(GatedServer& s) : s_(s) {}
+  void enqueue(std::function<void()> fn) override { fn(); }
+  void shutdown() override { s_.Shutdown(); }
+
+ private:
+  GatedServer& s_;
+};
+
+GatedServer::GatedServer(const api::Options& options) : options_(options) {
+  if (::pipe2(wake_, O_CLOEXEC | O_NONBLOCK) != 0) throw std::runtime_error("pipe2 failed");
+  new_task_queue = [this] { return new Queue(*this); };
+  front_ = std::thread([this] { FrontLoop(); });
+  for (int i = 0; i < std::max(1, options_.threads); ++i) workers_.emplace_back([this] { WorkerLoop(); });
+}
+
+GatedServer::~GatedServer() {
+  stop();
+  Shutdown();
+  // Workers still busy after the grace period are detached: the process is about to exit.
+  for (auto& t : workers_)
+    if (t.joinable()) drained_ ? t.join() : t.detach();
+  ::close(wake_[0]);
+  ::close(wake_[1]);
+}
+
+bool GatedServer::process_and_close_socket(socket_t sock) {
+  auto c = std::make_unique<Connection>();
+  c->fd = sock;
+  c->ip = PeerAddress(sock);
+  if (stopping_) return false;  // ~Connection closes it
+  Admit(std::move(c));
+  return true;
+}
+
+void GatedServer::Admit(std::unique_ptr<Connection> c) {
+  const auto now = Clock::now();
+  c->started = !c->buf.empty();
+  c->first_byte = now + std::chrono::seconds(keep_alive_timeout_sec_);
+  c->header = now + std::chrono::seconds(options_.limits.header_timeout_s);
+  {
+    std::lock_guard lock(front_mutex_);
+    incoming_.push_back(std::move(c));
+  }
+  const char b = 1;
+  [[maybe_unused]] auto n = ::write(wake_[1], &b, 1);
+}
+
+void GatedServer::FrontLoop() {
+  std::vector<std::unique_ptr<Connection>> conns;
+  std::vector<pollfd> fds;
+  const std::size_t cap = options_.limits.max_client_connections;
+  const std::size_t worker_cap = options_.limits.max_client_workers;
+  while (!stopping_) {
+    std::map<std::string, std::size_t> per_address;
+    for (const auto& c : conns) ++per_address[c->ip];
+    {
+      std::lock_guard lock(front_mutex_);
+      for (auto& c : incoming_) {
+        if (c->served == 0 && ++per_address[c->ip] > cap) {
+          SayAndClose(*c, "429 Too Many Requests");  // too many connections waiting for a header
+          continue;
+        }
+        conns.push_back(std::move(c));
+      }
+      incoming_.clear();
+    }
+    // Complete headers go to a worker; expired ones are cut off.
+    const auto now = Clock::now();
+    auto next = now + std::chrono::seconds(60);
+    for (auto& c : conns) {
+      if (c->HeaderComplete()) {
+        // An address may keep at most --max-client-workers workers busy (slow readers of big
+        // answers would otherwise hold them all); its next request waits here, unread.
+        std::unique_lock lock(pool_mutex_);
+        if (busy_by_address_[c->ip] >= worker_cap) continue;
+        ++busy_by_address_[c->ip];
+        ready_.push_back(std::move(c));
+        lock.unlock();
+        pool_cv_.notify_one();
+        continue;
+      }
+      const auto due = c->started ? c->header : std::min(c->first_byte, c->header);
+      if (now >= due && !c->HeaderComplete()) {
+        if (c->started) SayAndClose(*c, "408 Request Timeout");
+        c.reset();
+        continue;
+      }
+      next = std::min(next, due);
+    }
+    std::erase(conns, nullptr);
+    waiting_ = conns.size();
+    fds.assign(1, pollfd{wake_[0], POLLIN, 0});
+    for (const auto& c : conns) fds.push_back(pollfd{c->fd, static_cast<short>(c->HeaderComplete() ? 0 : POLLIN), 0});
+    if (::poll(fds.data(), fds.size(), Milliseconds(next - now) + 1) < 0 && errno != EINTR) break;
+    char drain[256];
+    while (::read(wake_[0], drain, sizeof drain) > 0) {
+    }
+    for (std::size_t i = 1; i < fds.size(); ++i) {
+      if (!fds[i].revents) continue;
+      Connection& c = *conns[i - 1];
+      char chunk[16384];
+      const ssize_t n = ::recv(c.fd, chunk, std::min(sizeof chunk, kMaxHeaderBytes - c.buf.size()), MSG_DONTWAIT);
+      if (n > 0) {
+        c.buf.append(chunk, static_cast<std::size_t>(n));
+        c.started = true;
+      } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
+        conns[i - 1].reset();  // the client closed
+      }
+    }
+    std::erase(conns, nullptr);
+  }
+  waiting_ = 0;  // stopping: connections without a complete request close unanswered
+}
+
+void GatedServer::WorkerLoop() {
+  for (;;) {
+    std::unique_ptr<Connection> c;
+    {
+      std::unique_lock lock(pool_mutex_);
+      pool_cv_.wait(lock, [&] { return !ready_.empty() || pool_exit_; });
+      if (ready_.empty()) return;
+      c = std::move(ready_.front());
+      ready_.pop_front();
+      ++busy_;
+    }
+    const std::string ip = c->ip;
+    Serve(std::move(c));
+    {
+      std::lock_guard lock(pool_mutex_);
+      --busy_;
+      if (--busy_by_address_[ip] == 0) busy_by_address_.erase(ip);
+    }
+    idle_cv_.notify_all();
+    const char b = 1;  // the front may hold a request of this address
+    [[maybe_unused]] auto n = ::write(wake_[1], &b, 1);
+  }
+}
+
+void GatedServer::Serve(std::unique_ptr<Connection> c) {
+  const bool last = stopping_ || c->served + 1 >= keep_alive_max_count_;
+  bool closed = false;
+  bool ok = false;
+  {
+    ConnectionStream stream(*c, static_cast<int>(read_timeout_sec_), static_cast<int>(write_timeout_sec_));
+    ok = process_request(stream, last, closed, nullptr);
+  }
+  ++c->served;
+  if (ok && !closed && !last && !stopping_) Admit(std::move(c));
+}
+
+void GatedServer::Shutdown() {
+  std::call_once(shutdown_once_, [this] {
+    stopping_ = true;
+    const char b = 1;
+    [[maybe_unused]] auto n = ::write(wake_[1], &b, 1);
+    if (front_.joinable()) front_.join();
+    {
+      std::unique_lock lock(pool_mutex_);
+      const auto grace = std::chrono::duration<double>(options_.shutdown_grace_s);
+      drained_ = idle_cv_.wait_for(lock, grace, [&] { return ready_.empty() && busy_ == 0; });
+      pool_exit_ = true;
+    }
+    pool_cv_.notify_all();
+  });
+}
+
+}  // namespace chaindyn::api

@@ -1,0 +1,166 @@
+// The poll() front of GatedServer (api/gate.cpp): idle, slowloris and keep-alive connections
+// hold no worker; header deadlines, per-address caps, pipelining, stop with hostile clients.
+#include "api/gate.hpp"
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "test_server.hpp"
+
+namespace chaindyn::api::test {
+namespace {
+
+// A raw TCP connection to 127.0.0.1:port (source address `from`), closed on destruction.
+struct RawSocket {
+  explicit RawSocket(int port, const char* from = "127.0.0.1") {
+    fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in src{};
+    src.sin_family = AF_INET;
+    ::inet_pton(AF_INET, from, &src.sin_addr);
+    ::bind(fd, reinterpret_cast<sockaddr*>(&src), sizeof src);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    ::inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    connected = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+  }
+  ~RawSocket() { ::close(fd); }
+  RawSocket(const RawSocket&) = delete;
+  void Send(const std::string& s) const { [[maybe_unused]] auto n = ::send(fd, s.data(), s.size(), MSG_NOSIGNAL); }
+  // Everything the server sends until it closes or `seconds` pass.
+  std::string ReadAll(double seconds) const {
+    std::string out;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
+      pollfd p{fd, POLLIN, 0};
+      if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) return out;
+      char buf[4096];
+      const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+      if (n <= 0) return out;
+      out.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  int fd;
+  bool connected = false;
+};
+
+Options FewWorkers(const char* tag, int threads) {
+  Options o = TestServer::MakeOptions(TestRobotsDir(), TempDir(tag));
+  o.threads = threads;
+  return o;
+}
+
+// Before the front, each of these connections held one of the 2 workers until its timeout.
+TEST(Gate, HealthzAnswersBesideIdleSlowlorisAndKeptAliveConnections) {
+  TestServer server(FewWorkers("gate-idle", 2));
+  std::vector<std::unique_ptr<RawSocket>> hostile;
+  for (int i = 0; i < 40; ++i) hostile.push_back(std::make_unique<RawSocket>(server.port()));  // idle
+  for (int i = 0; i < 40; ++i) {
+    hostile.push_back(std::make_unique<RawSocket>(server.port()));
+    hostile.back()->Send("GET /healthz HTTP/1.1\r\nHost: x\r\nX-Slow:");  // header never ends
+  }
+  auto kept = server.Client();  // a keep-alive connection left open after its request
+  kept.set_keep_alive(true);
+  ASSERT_EQ(kept.Get("/healthz")->status, 200);
+  for (const auto& s : hostile) ASSERT_TRUE(s->connected);
+  auto probe = server.Client();
+  probe.set_connection_timeout(2, 0);
+  probe.set_read_timeout(2, 0);  // the old server answered only after the hostile ones timed out
+  for (const char* path : {"/healthz", "/robots"}) {
+    auto r = probe.Get(path);
+    ASSERT_TRUE(r) << path << ": " << httplib::to_string(r.error());
+    EXPECT_EQ(r->status, 200) << path;
+  }
+  EXPECT_GE(server.server().waiting(), 80u);
+  ASSERT_EQ(kept.Get("/healthz")->status, 200);  // the kept connection still works
+}
+
+TEST(Gate, AnIncompleteHeaderIsCutOffAtTheHeaderDeadline) {
+  Options o = FewWorkers("gate-deadline", 2);
+  o.limits.header_timeout_s = 1;
+  TestServer server(o);
+  RawSocket slow(server.port());
+  slow.Send("GET /healthz HTTP/1.1\r\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string answer = slow.ReadAll(5);
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(answer.rfind("HTTP/1.1 408", 0), 0u) << answer;
+  EXPECT_LT(waited, 4.0);  // closed at the deadline (1 s), not at the ReadAll limit (5 s)
+}
+
+TEST(Gate, AnAddressWithTooManyWaitingConnectionsGets429AndOthersAreServed) {
+  Options o = FewWorkers("gate-cap", 2);
+  o.limits.max_client_connections = 3;
+  TestServer server(o);
+  std::vector<std::unique_ptr<RawSocket>> idle;
+  for (int i = 0; i < 3; ++i) idle.push_back(std::make_unique<RawSocket>(server.port()));
+  for (int i = 0; i < 200 && server.server().waiting() < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  RawSocket fourth(server.port());
+  EXPECT_EQ(fourth.ReadAll(3).rfind("HTTP/1.1 429", 0), 0u);
+  RawSocket other(server.port(), "127.0.0.2");  // another client is not affected
+  other.Send("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(other.ReadAll(3).rfind("HTTP/1.1 200", 0), 0u);
+}
+
+TEST(Gate, PipelinedRequestsOnOneConnectionAreAllAnswered) {
+  TestServer server(FewWorkers("gate-pipe", 1));
+  RawSocket s(server.port());
+  s.Send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\nGET /nope HTTP/1.1\r\nHost: x\r\n\r\n"
+         "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  const std::string all = s.ReadAll(5);
+  std::vector<std::string> statuses;
+  for (std::size_t at = all.find("HTTP/1.1 "); at != std::string::npos; at = all.find("HTTP/1.1 ", at + 1))
+    statuses.push_back(all.substr(at + 9, 3));
+  EXPECT_EQ(statuses, (std::vector<std::string>{"200", "404", "200"})) << all;
+}
+
+TEST(Gate, OneAddressKeepsAtMostItsShareOfWorkersBusy) {
+  Options o = FewWorkers("gate-share", 4);
+  o.limits.max_client_workers = 1;
+  TestServer server(o);
+  // A slow uploader holds its worker inside the body read (Content-Length promised, not sent).
+  RawSocket uploader(server.port());
+  uploader.Send("POST /fk HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{");
+  RawSocket second(server.port());  // same address: waits for the first, unread
+  second.Send("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(second.ReadAll(1), "");
+  RawSocket other(server.port(), "127.0.0.2");
+  other.Send("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(other.ReadAll(3).rfind("HTTP/1.1 200", 0), 0u);
+}
+
+TEST(Gate, StopEndsPromptlyWithSlowlorisClientsOpen) {
+  auto server = std::make_unique<TestServer>(FewWorkers("gate-stop", 2));
+  std::vector<std::unique_ptr<RawSocket>> slow;
+  for (int i = 0; i < 5; ++i) {
+    slow.push_back(std::make_unique<RawSocket>(server->port()));
+    slow.back()->Send("GET /healthz HTTP/1.1\r\n");
+  }
+  for (int i = 0; i < 200 && server->server().waiting() < 5; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const auto t0 = std::chrono::steady_clock::now();
+  server.reset();  // stop(): accepting ends, waiting connections close, the pool drains
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(took, 3.0);  // the header deadline (10 s) and the read timeout (10 s) are not waited for
+  for (const auto& s : slow) EXPECT_EQ(s->ReadAll(1), "");  // closed
+}
+
+TEST(Gate, LogFieldEscapesEveryByteThatCouldForgeALine) {
+  EXPECT_EQ(LogField("/robots/ur5"), "/robots/ur5");
+  EXPECT_EQ(LogField("/robots/x\n2026-01-01T00:00:00Z 1.2.3.4 DELETE /robots/ur5 204"),
+            "/robots/x\\x0a2026-01-01T00:00:00Z\\x201.2.3.4\\x20DELETE\\x20/robots/ur5\\x20204");
+  EXPECT_EQ(LogField("a\x1b[31mb\r\\"), "a\\x1b[31mb\\x0d\\x5c");
+  EXPECT_EQ(LogField(std::string("n\0l\x7f\xc3\xa9", 6)), "n\\x00l\\x7f\\xc3\\xa9");
+  EXPECT_EQ(LogField(""), "-");
+}
+
+}  // namespace
+}  // namespace chaindyn::api::test
