@@ -15,6 +15,7 @@ option(CHAINDYN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitiz
 option(CHAINDYN_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CHAINDYN_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(CHAINDYN_WITH_DART "Compare against DART (libdart-dev) in chaindyn_bench" ON)
+option(CHAINDYN_WITH_MUJOCO "Compare against MuJoCo (libmujoco-dev) in chaindyn_bench" ON)
 option(CHAINDYN_FUZZ "Build libFuzzer targets (clang)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
@@ -40,7 +41,7 @@ find_package(PkgConfig REQUIRED)
 
 # ---- the parts, bottom-up (arrows only point down, see docs/ARCHITECTURE.md) ----------
 # Each part owns its CMakeLists.txt; a part appears in the build once its folder has one.
-foreach(part core core/urdf render api server tools)
+foreach(part core core/urdf meshconv render api server tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -1,5 +1,5 @@
 # N chaindyn replicas behind nginx, sharing one data volume.
-#   docker compose -f deploy/docker-compose.yml up --build --scale chaindyn=4
+#   DOCKER_BUILDKIT=1 docker compose -f deploy/docker-compose.yml up --build --scale chaindyn=4
 # Any replica can serve any simulation's frames and any uploaded robot: all durable state is
 # in the shared data volume (atomic writes), nothing is kept only in a replica's memory.
 services:
@@ -8,9 +8,13 @@ services:
       context: ..
       dockerfile: Dockerfile
     image: chaindyn:latest
-    # Behind nginx every request comes from nginx's address: one client may use every worker.
-    command: ["--host", "0.0.0.0", "--port", "8080", "--threads", "64", "--max-client-workers", "64",
-              "--max-client-connections", "4096"]
+    environment:   # configuration by environment: CHAINDYN_<FLAG> (chaindyn-server --help)
+      CHAINDYN_PORT: "8080"
+      CHAINDYN_THREADS: "64"
+      # Behind nginx every request comes from nginx's address: one client may use every worker.
+      CHAINDYN_MAX_CLIENT_WORKERS: "64"
+      CHAINDYN_MAX_CLIENT_CONNECTIONS: "4096"
+    stop_grace_period: 15s   # the server's 10 s shutdown grace + margin
     volumes:
       - chaindyn-data:/var/lib/chaindyn/data
     deploy:

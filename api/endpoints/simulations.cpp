@@ -506,13 +506,13 @@ void GetView(Call& call) {
   SimulationPtr s = LoadSimulation(call);
   render::ViewerPageOptions o;
   o.title = "chaindyn: " + s->robot + " simulation " + s->id.substr(0, 8);
-  for (int k = 0; k < s->frame_count; ++k) o.frame_urls.push_back(s->id + "/frames/" + std::to_string(k) + ".png");
+  o.frame_urls = render::SimulationFrameUrls(s->frame_count);
   o.fps = s->fps;
   o.t0 = s->t.empty() ? 0 : s->t.front();
-  o.plot_url = s->id + "/plot.svg";
+  o.plot_url = render::kSimulationPlotUrl;
   o.width = s->width;
   o.height = s->height;
-  // Relative URLs resolve against /simulations/{id}/view -> /simulations/: "ID/frames/k.png".
+  // The URLs are relative to the page's own route /simulations/{id}/view: "frames/k.png".
   call.ReplyText(render::ViewerPage(o), "text/html; charset=utf-8");
 }
 

@@ -1,4 +1,4 @@
-// The core algorithms must not touch the heap once their Data exists (DESIGN.md). This is a
+// The core algorithms must not touch the heap once their Data exists (docs/architecture.md). This is a
 // separate executable because it replaces malloc/calloc/realloc (which operator new and Eigen's
 // dynamic matrices both end in) with counting wrappers around glibc's own allocator.
 #include <gtest/gtest.h>
@@ -6,11 +6,14 @@
 #include <atomic>
 #include <cstddef>
 
+#include "core/coupled_dynamics.hpp"
+#include "core/batch.hpp"
 #include "core/energy.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/mass_matrix.hpp"
 #include "core/simulate.hpp"
 #include "../dyn_robots.hpp"  // includes test_robots.hpp
+#include "../mimic_models.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 #define CHAINDYN_COUNT_ALLOCATIONS 0  // the sanitizer owns malloc
@@ -97,6 +100,46 @@ TEST_F(NoAllocation, MassMatrixAndForwardDynamics) {
   }
 }
 
+// The coupled (mimic) dynamics reuse their CoupledData: no allocation per call.
+TEST_F(NoAllocation, CoupledDynamics) {
+  const Model model = test::RandomTree(7, 11);
+  const JointCoupling coupling(model, test::TreeMimics());
+  CoupledData cd(model, coupling);
+  std::mt19937 rng(3);
+  const VectorXd q = test::RandomVector(3, rng, 2), qd = test::RandomVector(3, rng, 1), tau = test::RandomVector(3, rng, 3);
+  const Loads loads = Loads::Of(model);
+  double sink = 0;
+  EXPECT_EQ(Allocations([&] {
+              for (int k = 0; k < 20; ++k) {
+                sink += CoupledForwardDynamics(model, coupling, cd, q, qd, tau, loads)[0];
+                sink += CoupledInverseDynamics(model, coupling, cd, q, qd, tau, loads)[0];
+                sink += CoupledMassMatrix(model, coupling, cd, q)(0, 0);
+                sink += CoupledFrameJacobian(model, coupling, cd, q, model.tip_frame, JacobianKind::kSpace)(0, 0);
+              }
+            }),
+            0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+// The batch entry point allocates nothing per call, for every ISA this CPU has and any count.
+TEST_F(NoAllocation, InverseDynamicsBatch) {
+  for (const Model& model : {test::PandaLike(), test::AxisTree(12, 4)}) {
+    const int n = model.dof();
+    std::mt19937 rng(3);
+    const MatrixXd Q = MatrixXd::Random(n, 37), Qd = MatrixXd::Random(n, 37), Qdd = MatrixXd::Random(n, 37);
+    MatrixXd tau(n, 37);
+    for (const BatchIsa isa : {BatchIsa::kBaseline, BatchIsa::kAvx2, BatchIsa::kAvx512}) {
+      if (!BatchIsaSupported(isa)) continue;
+      BatchData bd(model, isa);
+      EXPECT_EQ(Allocations([&] {
+                  for (int count : {1, 9, 37}) InverseDynamicsBatch(model, bd, Q.leftCols(count), Qd.leftCols(count), Qdd.leftCols(count), tau.leftCols(count));
+                }),
+                0)
+          << BatchIsaName(isa);
+    }
+  }
+}
+
 // Simulate allocates its result once; the steps themselves allocate nothing: the count is the
 // same for 10 and for 2000 steps, for every integrator.
 TEST_F(NoAllocation, SimulateStepsDoNotAllocate) {
@@ -120,8 +163,34 @@ TEST_F(NoAllocation, SimulateStepsDoNotAllocate) {
     };
     const long short_run = count(10), long_run = count(2000);
     EXPECT_EQ(short_run, long_run) << IntegratorName(integ);
-    EXPECT_LE(long_run, 8) << IntegratorName(integ);  // the result's vectors and matrices
+    // the result's vectors and matrices and the run's workspace (stage vectors, stop buffers)
+    EXPECT_LE(long_run, 40) << IntegratorName(integ);
   }
+}
+
+// The same with the joint limits enforced on a robot that hits its stops and saturates: the
+// stops (clamp, LCP, impulse) and the events allocate nothing per step either.
+TEST_F(NoAllocation, SimulateStopsDoNotAllocate) {
+  const Model model = test::PandaWithLimits(0.05);
+  Data data(model);
+  VectorXd q0(9);
+  q0 << 0.3, 0.5, -0.4, -1.2, 0.2, 1.6, 0.8, 0.02, 0.02;
+  const TorqueFunction push = [](double, const VectorXd&, const VectorXd&, VectorXd& tau) { tau.setConstant(30.0); };
+  SimulationOptions opt;
+  opt.loads = Loads::Of(model);
+  opt.joint_limits = JointLimitMode::kEnforce;
+  auto count = [&](int steps, int* events) {
+    opt.steps = steps;
+    SimulationResult r;
+    const long a = Allocations([&] { r = Simulate(model, data, q0, VectorXd::Zero(9), opt, push); });
+    EXPECT_TRUE(r.ok) << r.message;
+    *events = static_cast<int>(r.events.size());
+    return a;
+  };
+  int few = 0, many = 0;
+  const long short_run = count(10, &few), long_run = count(2000, &many);
+  EXPECT_GT(many, few);  // stops and saturation happened in the long run
+  EXPECT_EQ(short_run, long_run);
 }
 
 }  // namespace
