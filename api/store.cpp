@@ -44,10 +44,49 @@ fs::file_time_type MTime(const fs::path& p) {
   return ec ? fs::file_time_type::min() : t;
 }
 
+nlohmann::json WarningsJson(const std::vector<SimWarning>& ws) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& w : ws) a.push_back({{"kind", w.kind}, {"detail", w.detail}});
+  return a;
+}
+
+nlohmann::json EventsJson(const std::vector<SimEvent>& es) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& e : es) a.push_back({e.step, e.t, e.joint, e.kind});
+  return a;
+}
+
+nlohmann::json BalanceJson(const EnergyBalance& b) {
+  return {b.start, b.end, b.work_applied, b.work_tip, b.loss_friction, b.loss_impacts, b.mismatch, b.scale};
+}
+
+// The fields of meta.json that describe the run (limits, warnings, events, energy account);
+// results written before joint limits have string warnings and no events (and ran "ignore").
+void ReadRunFields(const nlohmann::json& m, StoredSimulation& s) {
+  for (const auto& w : m.at("warnings")) {
+    if (w.is_string()) s.warnings.push_back({"robot", w.get<std::string>()});
+    else s.warnings.push_back({w.at("kind").get<std::string>(), w.at("detail").get<std::string>()});
+  }
+  if (!m.contains("events")) return;
+  for (const auto& e : m.at("events"))
+    s.events.push_back({e.at(0).get<int>(), e.at(1).get<double>(), e.at(2).get<int>(), e.at(3).get<std::string>()});
+  s.joint_limits = m.at("joint_limits").get<std::string>();
+  s.restitution = m.at("restitution").get<double>();
+  s.dynamics = m.at("dynamics").get<std::string>();
+  s.status = m.at("status").get<std::string>();
+  const auto& b = m.at("energy_balance");
+  EnergyBalance& e = s.energy_balance;
+  for (auto [k, p] : {std::pair{0, &e.start}, {1, &e.end}, {2, &e.work_applied}, {3, &e.work_tip},
+                      {4, &e.loss_friction}, {5, &e.loss_impacts}, {6, &e.mismatch}, {7, &e.scale}})
+    *p = b.at(k).get<double>();
+  s.controlled = m.at("controlled").get<bool>();
+}
+
 // The bytes a result takes in memory (memory mode), roughly: its arrays and texts.
 std::uint64_t MemoryBytes(const StoredSimulation& s) {
   return sizeof(StoredSimulation) + s.urdf.size() + (s.t.size() + s.energy.size()) * 8 +
-         static_cast<std::uint64_t>(s.q.size() + s.qd.size() + s.qdd.size() + s.tau.size()) * 8;
+         static_cast<std::uint64_t>(s.q.size() + s.qd.size() + s.qdd.size() + s.tau.size() + s.q_ref.size() +
+                                    s.qd_ref.size() + s.error.size()) * 8;
 }
 }  // namespace
 
@@ -58,9 +97,17 @@ ResultStore::ResultStore(fs::path data_dir, StoreOptions options)
       return std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch())
           .count();
     };
+  JobOptions jo;
+  jo.max_jobs = options_.max_jobs;
+  jo.max_queued = options_.max_queued_jobs;
+  jo.lease_s = options_.job_lease_s;
+  jo.ttl_s = options_.ttl_s;
+  jo.now = options_.now;
+  jobs_ = std::make_unique<JobQueue>(data_dir.empty() ? fs::path() : data_dir / "jobs", std::move(jo));
 }
 
 ResultStore::~ResultStore() {
+  jobs_.reset();  // cancels and joins the jobs, which save into this store
   {
     std::lock_guard lock(sweeper_mutex_);
     stopping_ = true;
@@ -129,6 +176,8 @@ bool ResultStore::RemoveFolder(const std::string& id) {
 
 void ResultStore::Save(StoredSimulation& s) {
   s.created = Now();
+  s.created_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                     std::chrono::system_clock::now().time_since_epoch()).count();
   s.expires = options_.ttl_s > 0 ? s.created + options_.ttl_s : 0;
   nlohmann::json meta = {{"id", s.id},
                          {"robot", s.robot},
@@ -142,7 +191,14 @@ void ResultStore::Save(StoredSimulation& s) {
                          {"ok", s.ok},
                          {"failed_step", s.failed_step},
                          {"message", s.message},
-                         {"warnings", s.warnings},
+                         {"warnings", WarningsJson(s.warnings)},
+                         {"events", EventsJson(s.events)},
+                         {"joint_limits", s.joint_limits},
+                         {"restitution", s.restitution},
+                         {"dynamics", s.dynamics},
+                         {"status", s.status},
+                         {"energy_balance", BalanceJson(s.energy_balance)},
+                         {"controlled", s.controlled},
                          {"render", s.render},
                          {"fps", s.fps},
                          {"width", s.width},
@@ -150,6 +206,7 @@ void ResultStore::Save(StoredSimulation& s) {
                          {"camera", s.camera_json},
                          {"frame_count", s.frame_count},
                          {"created", s.created},
+                         {"created_ns", s.created_ns},
                          {"expires", s.expires}};
   std::string meta_text;
   std::string bin;
@@ -158,13 +215,15 @@ void ResultStore::Save(StoredSimulation& s) {
     meta_text = meta.dump();
     const auto rows = static_cast<std::uint32_t>(s.t.size());
     const auto n = static_cast<std::uint32_t>(s.q.cols());
-    bin.reserve(16 + (2 + 4 * static_cast<std::size_t>(n)) * rows * 8);
+    bin.reserve(16 + (2 + 7 * static_cast<std::size_t>(n)) * rows * 8);
     bin.append(kMagic, 8);
     bin.append(reinterpret_cast<const char*>(&rows), 4);
     bin.append(reinterpret_cast<const char*>(&n), 4);
     Put(bin, s.t.data(), rows);
     Put(bin, s.energy.data(), rows);
     for (const MatrixXd* m : {&s.q, &s.qd, &s.qdd, &s.tau}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
+    if (s.controlled)
+      for (const MatrixXd* m : {&s.q_ref, &s.qd_ref, &s.error}) Put(bin, m->data(), static_cast<std::size_t>(m->size()));
     need = bin.size() + meta_text.size();
   } else {
     need = MemoryBytes(s);
@@ -175,7 +234,7 @@ void ResultStore::Save(StoredSimulation& s) {
   auto reserve = [&] {
     std::lock_guard lock(mutex_);
     if (options_.max_bytes != 0 && bytes_ + need > options_.max_bytes) return false;
-    Remember(s.id, Entry{s.expires, need, ++seq_, {}});
+    Remember(s.id, Entry{s.expires, need, ++seq_, {}, s.robot, s.steps, s.created, s.created_ns});
     return true;
   };
   if (!reserve()) {
@@ -270,7 +329,7 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
     s->ok = m.at("ok").get<bool>();
     s->failed_step = m.at("failed_step").get<int>();
     s->message = m.at("message").get<std::string>();
-    s->warnings = m.at("warnings").get<std::vector<std::string>>();
+    ReadRunFields(m, *s);
     s->render = m.at("render").get<bool>();
     s->fps = m.at("fps").get<double>();
     s->width = m.at("width").get<int>();
@@ -280,6 +339,7 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
     if (m.contains("created")) {
       s->created = m.at("created").get<std::int64_t>();
       s->expires = m.at("expires").get<std::int64_t>();
+      s->created_ns = m.value("created_ns", s->created * std::int64_t{1000000000});
     } else {  // written before results had an expiry: kept for a TTL from when it was written
       s->created = UnixSeconds(MTime(dir_ / id / "meta.json"));
       s->expires = options_.ttl_s > 0 ? s->created + options_.ttl_s : 0;
@@ -292,7 +352,7 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
   std::uint32_t rows, n;
   std::memcpy(&rows, bin.data() + 8, 4);
   std::memcpy(&n, bin.data() + 12, 4);
-  const std::size_t expect = 16 + (2 + 4 * static_cast<std::size_t>(n)) * rows * 8;
+  const std::size_t expect = 16 + (2 + (s->controlled ? 7 : 4) * static_cast<std::size_t>(n)) * rows * 8;
   if (bin.size() != expect) return nullptr;
   if (expired(s->expires)) return nullptr;
   const char* p = bin.data() + 16;
@@ -304,12 +364,15 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
   s->energy.resize(rows);
   take(s->t.data(), rows);
   take(s->energy.data(), rows);
-  for (MatrixXd* mat : {&s->q, &s->qd, &s->qdd, &s->tau}) {
+  for (MatrixXd* mat : {&s->q, &s->qd, &s->qdd, &s->tau, &s->q_ref, &s->qd_ref, &s->error}) {
+    if (!s->controlled && (mat == &s->q_ref || mat == &s->qd_ref || mat == &s->error)) break;
     mat->resize(rows, n);
     take(mat->data(), static_cast<std::size_t>(rows) * n);
   }
   std::lock_guard lock(mutex_);
-  if (!index_.count(id)) Remember(id, Entry{s->expires, meta_text.size() + bin.size(), ++seq_, {}});
+  if (!index_.count(id))
+    Remember(id, Entry{s->expires, meta_text.size() + bin.size(), ++seq_, {}, s->robot, s->steps, s->created,
+                       s->created_ns});
   cache_.push_front(s);
   while (cache_.size() > options_.memory_cache) cache_.pop_back();
   f = Found::kYes;
@@ -380,9 +443,14 @@ std::size_t ResultStore::Sweep() {
     Entry e;
     try {
       const auto m = nlohmann::json::parse(meta_text);
+      const std::int64_t written = UnixSeconds(MTime(it->path() / "meta.json"));
       e.expires = m.contains("expires") ? m.at("expires").get<std::int64_t>()
-                  : options_.ttl_s > 0  ? UnixSeconds(MTime(it->path() / "meta.json")) + options_.ttl_s
+                  : options_.ttl_s > 0  ? written + options_.ttl_s
                                         : 0;
+      e.robot = m.value("robot", std::string());
+      e.steps = m.value("steps", 0);
+      e.created = m.value("created", written);
+      e.created_ns = m.value("created_ns", e.created * std::int64_t{1000000000});
     } catch (const std::exception&) {
       continue;  // not ours to judge: Load refuses it, an operator may look at it
     }
@@ -406,7 +474,11 @@ std::size_t ResultStore::Sweep() {
     present[s.id] = true;
     auto it = index_.find(s.id);
     if (it == index_.end()) {
-      if (!s.known) Remember(s.id, Entry{s.entry.expires, s.entry.bytes, ++seq_, s.entry.frames_mtime});
+      if (!s.known) {
+        Entry e = s.entry;
+        e.seq = ++seq_;
+        Remember(s.id, e);
+      }
     } else {
       bytes_ = bytes_ - it->second.bytes + s.entry.bytes;
       it->second.bytes = s.entry.bytes;
@@ -433,6 +505,36 @@ std::string Rfc3339(std::int64_t unix_seconds) {
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;
+}
+
+bool ResultStore::Delete(const std::string& id) {
+  if (!ValidId(id)) return false;
+  bool had = false;
+  {
+    std::lock_guard lock(mutex_);
+    had = index_.count(id) > 0 || memory_.count(id) > 0;
+    Forget(id);
+  }
+  if (enabled()) had = RemoveFolder(id) || had;
+  return had;
+}
+
+std::vector<ResultStore::Listed> ResultStore::List() {
+  std::map<std::string, Listed> all;
+  for (const JobInfo& j : jobs_->List())
+    all[j.id] = Listed{j.id, j.robot, j.status, j.created, j.expires, j.created_ns, j.steps, j.progress};
+  const std::int64_t now = Now();
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, e] : index_)
+      if (!Expired(e.expires, now)) all[id] = Listed{id, e.robot, "done", e.created, e.expires, e.created_ns, e.steps, 1.0};
+  }
+  std::vector<Listed> out;
+  for (auto& [id, l] : all) out.push_back(std::move(l));
+  std::sort(out.begin(), out.end(), [](const Listed& a, const Listed& b) {
+    return a.created_ns != b.created_ns ? a.created_ns > b.created_ns : a.id > b.id;
+  });
+  return out;
 }
 
 fs::path ResultStore::FramePath(const std::string& id, int k) const {

@@ -1,7 +1,8 @@
 // chaindyn/api/store.hpp — simulation results, kept until their documented expiry.
 //
 // Layout: <data>/simulations/<id>/meta.json      (robot, options, status, created, expires)
-//                                 trajectory.bin (t, energy, q, qd, qdd, tau as doubles)
+//                                 trajectory.bin (t, energy, q, qd, qdd, tau as doubles;
+//                                                 then q_ref, qd_ref, error for controller runs)
 //                                 frames/<k>.png (rendered on first request)
 // A result is written into a temp folder (files fsynced) and renamed into place, so a
 // reader sees it completely or not at all, and an acknowledged id survives a crash.
@@ -36,10 +37,24 @@
 #include <thread>
 #include <vector>
 
+#include "api/jobs.hpp"
 #include "api/limits.hpp"
+#include "core/energy.hpp"
 #include "core/types.hpp"
 
 namespace chaindyn::api {
+
+// A warning of a run: kind ("energy_drift", "limits_capped", "diverged", "robot", ...) and text.
+struct SimWarning {
+  std::string kind, detail;
+};
+// A limit event: the first step of a run of steps at a limit (core/simulate.hpp LimitEvent).
+struct SimEvent {
+  int step = 0;
+  double t = 0;
+  int joint = 0;     // index into joints
+  std::string kind;  // position_limit | effort_limit | velocity_limit
+};
 
 struct StoredSimulation {
   std::string id;
@@ -51,10 +66,17 @@ struct StoredSimulation {
   int steps = 0;                     // steps requested
   int record_every = 1;
   std::string integrator;
+  std::string joint_limits = "ignore";  // enforce | ignore (results stored before limits: ignore)
+  double restitution = 0;
+  std::string dynamics = "aba";         // aba | newton_euler
   bool ok = true;
+  std::string status = "done";          // how the run ended (core SimulationStatusName)
   int failed_step = -1;
   std::string message;
-  std::vector<std::string> warnings;
+  std::vector<SimWarning> warnings;
+  std::vector<SimEvent> events;
+  EnergyBalance energy_balance;
+  bool controlled = false;              // a controller run: q_ref, qd_ref, error are filled
   // frames: drawn at fps (requested, or 30 by default); `render` = rendering was requested
   bool render = false;
   double fps = 30;
@@ -64,9 +86,11 @@ struct StoredSimulation {
   // retention, Unix seconds (set by ResultStore::Save); expires == 0: kept forever
   std::int64_t created = 0;
   std::int64_t expires = 0;
+  std::int64_t created_ns = 0;       // for newest-first listing (set by Save)
   // trajectory: rows = records
   std::vector<double> t, energy;
   MatrixXd q, qd, qdd, tau;
+  MatrixXd q_ref, qd_ref, error;  // controller runs only (else 0 x 0)
 };
 using SimulationPtr = std::shared_ptr<const StoredSimulation>;
 
@@ -74,6 +98,9 @@ struct StoreOptions {
   std::int64_t ttl_s = Limits{}.result_ttl_s;            // --result-ttl: seconds a result is kept (0 = forever)
   std::uint64_t max_bytes = Limits{}.max_result_bytes;   // --max-result-bytes: bound of the whole store (0 = none)
   std::size_t memory_cache = Limits{}.result_cache;      // --result-cache: results of the data dir kept parsed (LRU)
+  int max_jobs = Limits{}.max_jobs;                      // --max-jobs: simulation job workers
+  std::size_t max_queued_jobs = Limits{}.max_queued_jobs; // --max-queued-jobs: jobs waiting beyond them
+  double job_lease_s = Limits{}.job_lease_s;             // --job-lease: a job without heartbeat this long failed
   // The clock (Unix seconds); tests replace it.
   std::function<std::int64_t()> now;
 };
@@ -123,6 +150,22 @@ class ResultStore {
   };
   Usage usage() const;
 
+  // Deletes a result (and its frames); false if there was none.
+  bool Delete(const std::string& id);
+
+  // One line of GET /simulations: a stored result (status "done") or a job.
+  struct Listed {
+    std::string id, robot, status;
+    std::int64_t created = 0, expires = 0, created_ns = 0;
+    int steps = 0;
+    double progress = 0;
+  };
+  // Results and jobs, newest first.
+  std::vector<Listed> List();
+
+  // The simulation jobs (async runs), saving into this store.
+  JobQueue& jobs() { return *jobs_; }
+
   std::filesystem::path FramePath(const std::string& id, int k) const;
   bool ReadFrame(const std::string& id, int k, std::string& png) const;
   // Caches a rendered frame (skipped while the store is at its bound). Throws on I/O errors.
@@ -134,6 +177,9 @@ class ResultStore {
     std::uint64_t bytes = 0;
     std::uint64_t seq = 0;                         // when it was added (see Sweep)
     std::filesystem::file_time_type frames_mtime;  // frames/ as last counted
+    std::string robot;                             // for the listing
+    int steps = 0;
+    std::int64_t created = 0, created_ns = 0;
   };
   std::int64_t Now() const;
   bool Expired(std::int64_t expires, std::int64_t now) const { return expires != 0 && now >= expires; }
@@ -156,6 +202,7 @@ class ResultStore {
   std::condition_variable sweeper_cv_;
   bool stopping_ = false;
   std::thread sweeper_;
+  std::unique_ptr<JobQueue> jobs_;  // last: destroyed (workers joined) before what they use
 };
 
 }  // namespace chaindyn::api

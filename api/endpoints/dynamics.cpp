@@ -2,11 +2,16 @@
 // the book's algorithms in core/ and back. Each takes one state at the top level or a batch
 // under "states" (RunStates, api/query.hpp).
 #include <cmath>
+#include <memory>
+#include <utility>
+#include <vector>
 
 #include "api/endpoints/families.hpp"
 #include "api/openapi.hpp"
 #include "api/query.hpp"
+#include "core/batch.hpp"
 #include "core/bias_forces.hpp"
+#include "core/coupled_dynamics.hpp"
 #include "core/forward_dynamics.hpp"
 #include "core/forward_kinematics.hpp"
 #include "core/inverse_dynamics.hpp"
@@ -20,7 +25,14 @@ namespace {
 
 using namespace openapi;
 
-int dof(const Query& q) { return q.model->dof(); }
+// A robot with <mimic> joints: its coordinates are the independent joints (q, n x 1) and every
+// route goes through core's coupled entry points (core/coupled_dynamics.hpp); without mimics
+// the coupling is the identity and the routes call the tree algorithms directly.
+const JointCoupling& CouplingOf(const Query& q) { return q.robot->robot->coupling; }
+int dof(const Query& q) { return CouplingOf(q).dof(); }
+CoupledData* CoupledOf(const Query& q) {
+  return CouplingOf(q).identity() ? nullptr : &ThreadCoupledData(*q.robot);
+}
 
 // Finite inputs can still overflow a double (qdd = 1e308 gives tau = M(q) qdd = inf): answer a
 // 422 at the state (its pointer: "" or "/states/k"), never a result with nulls in it.
@@ -42,6 +54,14 @@ void StateVector(ObjectReader& s, const char* key, int n, VectorXd& out) {
 Vector6d StateFtip(ObjectReader& s, const Query& qr) {
   if (const Value* f = s.Get("f_tip")) return ReadVector6(*f, s.Pointer("f_tip"), "f_tip");
   return qr.loads.f_tip;
+}
+
+// "method": `fast` (the default) or `naive` (the seed's n inverse-dynamics calls); true for naive.
+bool NaiveMethod(ObjectReader& top, const char* fast, const char* naive) {
+  const std::string m = top.String("method", std::string(fast));
+  if (m != fast && m != naive)
+    throw Invalid("/method", std::string("method must be \"") + fast + "\" or \"" + naive + "\", not \"" + m + "\"");
+  return m == naive;
 }
 
 int FrameOf(ObjectReader& s, const Query& qr, const char* key = "frame") {
@@ -96,6 +116,79 @@ Matrix4d ReadTransform(const Value& v, const std::string& pointer) {
   return T;
 }
 
+// The calling thread's BatchData for `robot` (a small LRU per thread, like ThreadData): the
+// lane-group workspace is made once per thread and robot, not per request.
+BatchData& ThreadBatchData(const RobotEntry& robot) {
+  struct Slot {
+    std::uint64_t id;
+    std::shared_ptr<const urdf::Robot> keep;  // the BatchData holds this model's joints
+    std::unique_ptr<BatchData> data;
+  };
+  static thread_local std::vector<Slot> slots;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (slots[i].id == robot.id) {
+      if (i != 0) std::swap(slots[i], slots[0]);
+      return *slots[0].data;
+    }
+  }
+  if (slots.size() >= 8) slots.pop_back();
+  slots.insert(slots.begin(), Slot{robot.id, robot.robot, std::make_unique<BatchData>(robot.robot->model)});
+  return *slots[0].data;
+}
+
+// A "states" batch of inverse dynamics through InverseDynamicsBatch (core/batch.hpp):
+//   tau_s = M(q_s) qdd_s + c(q_s, qd_s) + g(q_s) + J^T(q_s) F_tip
+// All entries are read into n x count matrices first (column s = entry s; a bad field answers
+// its /states/s pointer), then computed at once under the query's loads. The batch shares one
+// F_tip, so an entry with its own "f_tip" is recomputed by the single-state InverseDynamics.
+void InverseDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
+  const Value& states = BatchStates(call, top);
+  const int n = dof(qr);
+  const Eigen::Index count = states.size;
+  MatrixXd Q(n, count), Qd(n, count), Qdd(n, count), Tau(n, count);
+  std::vector<std::pair<std::uint32_t, Vector6d>> own_f_tip;
+  VectorXd x;
+  for (std::uint32_t i = 0; i < states.size; ++i) {
+    const std::string prefix = "/states/" + std::to_string(i);
+    ObjectReader s(states[i], prefix);
+    StateVector(s, "q", n, x);
+    Q.col(i) = x;
+    StateVector(s, "qd", n, x);
+    Qd.col(i) = x;
+    StateVector(s, "qdd", n, x);
+    Qdd.col(i) = x;
+    if (const Value* f = s.Get("f_tip")) own_f_tip.emplace_back(i, ReadVector6(*f, s.Pointer("f_tip"), "f_tip"));
+    s.Finish();
+    if ((i & 1023) == 1023) call.CheckDeadline();
+  }
+  try {
+    InverseDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q, Qd, Qdd, qr.loads, Tau);
+  } catch (const chaindyn::InvalidArgument& e) {
+    throw Invalid(ArgumentPointer("", e.argument()), e.what());
+  }
+  Data& data = ThreadData(*qr.robot);
+  for (const auto& [i, f_tip] : own_f_tip) {
+    Loads loads = qr.loads;
+    loads.f_tip = f_tip;
+    Tau.col(i) = chaindyn::InverseDynamics(*qr.model, data, Q.col(i), Qd.col(i), Qdd.col(i), loads);
+  }
+  Writer w = call.MakeWriter(64 + (24 * static_cast<std::size_t>(n) + 16) * states.size);
+  w.BeginObject(1);
+  w.Key("results");
+  w.BeginArray(states.size);
+  for (Eigen::Index s = 0; s < count; ++s) {
+    if (!Tau.col(s).allFinite()) RequireFinite(Tau.col(s), "/states/" + std::to_string(s), "tau");
+    w.BeginObject(1);
+    w.Key("tau");
+    w.Numbers(Tau.col(s).data(), static_cast<std::size_t>(n));
+    w.End();
+  }
+  w.End();
+  w.End();
+  call.service.metrics().batch_states.fetch_add(states.size, std::memory_order_relaxed);
+  call.Reply(w);
+}
+
 void InverseDynamics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, true);
@@ -107,8 +200,14 @@ void InverseDynamics(Call& call) {
     throw Invalid("/explain", "explain is for at most " + std::to_string(kMaxExplainStates) +
                                   " states (each lists every term of every body); this batch has " +
                                   std::to_string(st->size) + ": split it, or leave explain out");
+  // The vectorised batch knows no joint coupling: robots with mimic joints keep the per-state path.
+  if (!explain && !CoupledOf(qr) && top.Has("states")) return InverseDynamicsStates(call, top, qr);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
+  if (cd && explain)
+    throw Invalid("/explain", "explain lists the terms of the tree's recursion, defined per joint of the full tree; "
+                              "robot \"" + qr.robot->name + "\" has mimic joints: leave explain out");
   VectorXd q, qd, qdd;
   InverseDynamicsTerms terms;
   RunStates(
@@ -121,7 +220,8 @@ void InverseDynamics(Call& call) {
         loads.f_tip = StateFtip(s, qr);
         s.Finish();
         const VectorXd& tau =
-            chaindyn::InverseDynamics(*qr.model, data, q, qd, qdd, loads, explain ? &terms : nullptr);
+            cd ? CoupledInverseDynamics(*qr.model, CouplingOf(qr), *cd, q, qd, qdd, loads)
+               : chaindyn::InverseDynamics(*qr.model, data, q, qd, qdd, loads, explain ? &terms : nullptr);
         RequireFinite(tau, at, "tau");
         w.BeginObject(explain ? 2 : 1);
         w.Key("tau");
@@ -135,15 +235,20 @@ void InverseDynamics(Call& call) {
 void MassMatrix(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
+  const bool naive = NaiveMethod(top, "crba", "newton_euler");
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
   VectorXd q;
   RunStates(
       call, top,
       [&](ObjectReader& s, const std::string& at, Writer& w) {
         StateVector(s, "q", n, q);
         s.Finish();
-        const MatrixXd& M = chaindyn::MassMatrix(*qr.model, data, q);
+        // A robot with mimic joints: M = G^T M_full G over its independent joints (core/coupled_dynamics).
+        const MatrixXd& M = cd      ? CoupledMassMatrix(*qr.model, CouplingOf(qr), *cd, q)
+                            : naive ? MassMatrixNaive(*qr.model, data, q)
+                                    : chaindyn::MassMatrix(*qr.model, data, q);
         RequireFinite(M, at, "the mass matrix");
         w.BeginObject(1);
         w.Key("mass_matrix");
@@ -156,8 +261,10 @@ void MassMatrix(Call& call) {
 void ForwardDynamics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, true);
+  const bool naive = NaiveMethod(top, "aba", "newton_euler");
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
   if (qr.robot->robot->mass_matrix_singular)
     throw ApiError(422, "singular-mass-matrix", "singular mass matrix",
                    "robot \"" + qr.robot->name + "\" has a massless moving body: M(q) is singular, so forward "
@@ -172,7 +279,9 @@ void ForwardDynamics(Call& call) {
         Loads loads = qr.loads;
         loads.f_tip = StateFtip(s, qr);
         s.Finish();
-        const VectorXd& qdd = chaindyn::ForwardDynamics(*qr.model, data, q, qd, tau, loads);
+        const VectorXd& qdd = cd      ? CoupledForwardDynamics(*qr.model, CouplingOf(qr), *cd, q, qd, tau, loads)
+                              : naive ? ForwardDynamicsNaive(*qr.model, data, q, qd, tau, loads)
+                                      : chaindyn::ForwardDynamics(*qr.model, data, q, qd, tau, loads);
         RequireFinite(qdd, at, "qdd");
         w.BeginObject(1);
         w.Key("qdd");
@@ -187,6 +296,7 @@ void BiasForces(Call& call) {
   const Query qr = ReadQuery(call, top, true);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
   VectorXd q, qd, c, g;
   RunStates(
       call, top,
@@ -195,9 +305,12 @@ void BiasForces(Call& call) {
         StateVector(s, "qd", n, qd);
         const Vector6d f_tip = StateFtip(s, qr);
         s.Finish();
-        c = VelQuadraticForces(*qr.model, data, q, qd);
-        g = GravityForces(*qr.model, data, q, qr.loads.gravity);
-        const VectorXd& jt_f = EndEffectorForces(*qr.model, data, q, f_tip, qr.loads.tip_frame);
+        const Model& m = *qr.model;
+        const JointCoupling& G = CouplingOf(qr);
+        c = cd ? CoupledVelQuadraticForces(m, G, *cd, q, qd) : VelQuadraticForces(m, data, q, qd);
+        g = cd ? CoupledGravityForces(m, G, *cd, q, qr.loads.gravity) : GravityForces(m, data, q, qr.loads.gravity);
+        const VectorXd& jt_f = cd ? CoupledEndEffectorForces(m, G, *cd, q, f_tip, qr.loads.tip_frame)
+                                  : EndEffectorForces(m, data, q, f_tip, qr.loads.tip_frame);
         RequireFinite(c, at, "c");
         RequireFinite(g, at, "g");
         RequireFinite(jt_f, at, "jt_f");
@@ -218,6 +331,7 @@ void ForwardKinematics(Call& call) {
   const Query qr = ReadQuery(call, top, false);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
+  CoupledData* cd = CoupledOf(qr);
   VectorXd q;
   const bool batch = top.Has("states");
   const int top_frame = batch ? FrameOf(top, qr) : -1;
@@ -225,7 +339,13 @@ void ForwardKinematics(Call& call) {
     StateVector(s, "q", n, q);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
-    const Matrix4d T = FramePose(*qr.model, data, q, frame);
+    Matrix4d T;
+    if (cd) {
+      CoupledFramesForwardKinematics(*qr.model, CouplingOf(qr), *cd, q);
+      T = cd->full.oMf[static_cast<std::size_t>(frame)].matrix();
+    } else {
+      T = FramePose(*qr.model, data, q, frame);
+    }
     RequireFinite(T, at, "the transform");
     w.BeginObject(2);
     w.Member("frame", qr.model->frames[static_cast<std::size_t>(frame)].name);
@@ -244,6 +364,7 @@ void Jacobian(Call& call) {
   if (kind_name != "space" && kind_name != "body")
     throw Invalid("/kind", "kind must be \"space\" or \"body\", not \"" + kind_name + "\"");
   const JacobianKind kind = ParseJacobianKind(kind_name);
+  CoupledData* cd = CoupledOf(qr);
   const bool batch = top.Has("states");
   const int top_frame = batch ? FrameOf(top, qr) : -1;
   VectorXd q;
@@ -251,7 +372,8 @@ void Jacobian(Call& call) {
     StateVector(s, "q", n, q);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
-    const Matrix6Xd& J = FrameJacobian(*qr.model, data, q, frame, kind);
+    const Matrix6Xd& J = cd ? CoupledFrameJacobian(*qr.model, CouplingOf(qr), *cd, q, frame, kind)
+                            : FrameJacobian(*qr.model, data, q, frame, kind);
     RequireFinite(J, at, "the Jacobian");
     w.BeginObject(3);
     w.Member("frame", qr.model->frames[static_cast<std::size_t>(frame)].name);
@@ -267,6 +389,10 @@ void Jacobian(Call& call) {
 void InverseKinematics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
+  if (!CouplingOf(qr).identity())
+    throw ApiError(422, "unsupported", "not supported for mimic joints",
+                   "inverse kinematics of a robot with mimic joints is not implemented (robot \"" + qr.robot->name +
+                       "\"); forward kinematics and the Jacobian are", "/robot");
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   IKOptions opt;
@@ -322,7 +448,9 @@ json InverseDynamicsOperation(const Limits&) {
 
 json MassMatrixOperation(const Limits&) {
   return {{"requestBody",
-           JsonRequestBody(QueryBody({{"robot", RobotField()}}, {{"q", JointVector("joint positions (rad | m)")}}, {"q"}))},
+           JsonRequestBody(QueryBody({{"robot", RobotField()},
+                                      {"method", {{"enum", {"crba", "newton_euler"}}, {"default", "crba"}}}},
+                                     {{"q", JointVector("joint positions (rad | m)")}}, {"q"}))},
           {"responses",
            {{"200", JsonOk(QueryAnswer(Obj({{"mass_matrix", Rows("M(q), n x n, row-major")}}, {"mass_matrix"})))}}}};
 }
@@ -330,7 +458,9 @@ json MassMatrixOperation(const Limits&) {
 json ForwardDynamicsOperation(const Limits&) {
   const json q = JointVector("joint positions (rad | m)"), qd = JointVector("joint velocities (rad/s | m/s)");
   const json tau = JointVector("joint torques/forces (N m | N)");
-  return {{"requestBody", JsonRequestBody(QueryBody(LoadFields(),
+  json top = LoadFields();
+  top["method"] = {{"enum", {"aba", "newton_euler"}}, {"default", "aba"}};
+  return {{"requestBody", JsonRequestBody(QueryBody(top,
                                                     {{"q", q}, {"qd", qd}, {"tau", tau}, {"f_tip", LoadFields()["f_tip"]}},
                                                     {"q", "qd", "tau"}))},
           {"responses",

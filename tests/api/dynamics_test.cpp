@@ -4,6 +4,7 @@
 // endpoints (FD(ID(qdd)) = qdd, ID = M qdd + c + g).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -83,20 +84,59 @@ TEST_F(Dynamics, InverseDynamicsIsBitIdenticalToTheCore) {
   EXPECT_EQ(r["tau"][1].get<double>(), tau[1]);
 }
 
-TEST_F(Dynamics, BatchAnswersInOrderAndEqualsSingleQueries) {
-  json states = json::array();
+// The batch runs through InverseDynamicsBatch (states in SIMD lanes, vector sin/cos), the single
+// query through the single-state recursion: the same torques to 1e-13 of their size, in order,
+// for entries with and without their own f_tip, under a query-level f_tip and gravity.
+TEST_F(Dynamics, BatchOf1000EqualsSingleQueries) {
+  constexpr int kStates = 1000;
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> U(-2, 2);
-  for (int k = 0; k < 50; ++k)
-    states.push_back({{"q", {U(rng), U(rng)}}, {"qd", {U(rng), U(rng)}}, {"qdd", {U(rng), U(rng)}}});
-  const json batch = Post("/inverse-dynamics", {{"robot", "planar2r"}, {"states", states}});
-  ASSERT_EQ(batch["results"].size(), 50u);
-  for (int k : {0, 17, 49}) {
-    json single = states[k];
-    single["robot"] = "planar2r";
-    const json one = Post("/inverse-dynamics", single);
-    EXPECT_EQ(batch["results"][k]["tau"], one["tau"]) << k;
+  auto random = [&](int n, double scale) {
+    json v = json::array();
+    for (int i = 0; i < n; ++i) v.push_back(scale * U(rng));
+    return v;
+  };
+  const json gravity = {0.5, -1.0, -9.81}, f_tip = {0.1, -0.2, 0.3, 1.5, -2.5, 3.5};
+  json states = json::array();
+  for (int k = 0; k < kStates; ++k) {
+    json s = {{"q", random(9, 1)}, {"qd", random(9, 1)}, {"qdd", random(9, 2.5)}};
+    if (k % 7 == 3) s["f_tip"] = random(6, 5);
+    states.push_back(s);
   }
+  const json batch = Post("/inverse-dynamics",
+                          {{"robot", "panda"}, {"gravity", gravity}, {"f_tip", f_tip}, {"states", states}});
+  ASSERT_EQ(batch["results"].size(), static_cast<std::size_t>(kStates));
+  auto c = server_->Client();
+  for (int k = 0; k < kStates; ++k) {
+    json single = states[k];
+    single["robot"] = "panda";
+    single["gravity"] = gravity;
+    if (!single.contains("f_tip")) single["f_tip"] = f_tip;
+    auto r = c.Post("/inverse-dynamics", single.dump(), "application/json");
+    ASSERT_TRUE(r && r->status == 200) << k;
+    const json one = json::parse(r->body)["tau"];
+    const json& got = batch["results"][k]["tau"];
+    ASSERT_EQ(got.size(), 9u) << k;
+    double size = 1;
+    for (const json& t : one) size = std::max(size, std::abs(t.get<double>()));
+    for (int i = 0; i < 9; ++i)
+      ASSERT_NEAR(got[i].get<double>(), one[i].get<double>(), 1e-13 * size) << "state " << k << " joint " << i;
+  }
+}
+
+// A batch reads every entry before computing: a bad field, or an entry whose torque overflows,
+// still answers that entry's pointer.
+TEST_F(Dynamics, BatchErrorsNameTheEntry) {
+  json states = json::array();
+  for (int k = 0; k < 10; ++k) states.push_back({{"q", {0.1 * k, 0.2}}, {"qd", {0, 0}}, {"qdd", {1, 1}}});
+  json bad = states;
+  bad[6]["qd"] = {0, "x"};
+  json r = Post("/inverse-dynamics", {{"robot", "planar2r"}, {"states", bad}}, 400);
+  EXPECT_EQ(r["pointer"], "/states/6/qd/1") << r.dump();
+  json huge = states;
+  huge[4]["qdd"] = {1e308, 1e308};
+  r = Post("/inverse-dynamics", {{"robot", "planar2r"}, {"states", huge}}, 422);
+  EXPECT_EQ(r["pointer"], "/states/4") << r.dump();
 }
 
 TEST_F(Dynamics, ExplainGivesTheTermsOfTheRecursion) {
@@ -167,6 +207,106 @@ TEST_F(Dynamics, InlineRobotGivesTheSameAnswerAsTheNamedOne) {
   named["robot"] = "planar2r";
   inl["robot"] = {{"urdf", Planar2R()}};
   EXPECT_EQ(Post("/inverse-dynamics", named)["tau"], Post("/inverse-dynamics", inl)["tau"]);
+}
+
+// "method": the seed's n inverse-dynamics calls agree with CRBA / ABA to 1e-10 (Panda, 9 joints).
+TEST_F(Dynamics, MethodsAgree) {
+  const std::vector<double> q = {0.3, -0.7, 0.2, -2.0, 0.4, 1.3, -0.5, 0.01, 0.03};
+  const std::vector<double> qd = {0.5, -0.2, 0.9, 0.1, -0.7, 0.3, 0.6, 0.02, -0.01};
+  const std::vector<double> tau = {1, -2, 3, -4, 0.5, -0.6, 0.7, 5, -5};
+  json m = {{"robot", "panda"}, {"q", q}};
+  const json crba = Post("/mass-matrix", m);
+  m["method"] = "newton_euler";
+  const json ne = Post("/mass-matrix", m);
+  for (std::size_t i = 0; i < 9; ++i)
+    for (std::size_t j = 0; j < 9; ++j) {
+      const double a = crba["mass_matrix"][i][j], b = ne["mass_matrix"][i][j];
+      EXPECT_NEAR(a, b, 1e-10 * (1 + std::abs(a)));
+    }
+  json f = {{"robot", "panda"}, {"q", q}, {"qd", qd}, {"tau", tau}, {"f_tip", {0.1, 0.2, 0.3, 1, 2, 3}}};
+  const json aba = Post("/forward-dynamics", f);
+  f["method"] = "newton_euler";
+  const json nf = Post("/forward-dynamics", f);
+  for (std::size_t i = 0; i < 9; ++i) {
+    const double a = aba["qdd"][i], b = nf["qdd"][i];
+    EXPECT_NEAR(a, b, 1e-10 * (1 + std::abs(a)));
+  }
+  f["method"] = "crba";
+  EXPECT_EQ(Post("/forward-dynamics", f, 400)["pointer"], "/method");
+  m["method"] = "aba";
+  EXPECT_EQ(Post("/mass-matrix", m, 400)["pointer"], "/method");
+}
+
+// A 3-joint arm, gravity on; with `mimic`, joint c follows b: q_c = -0.7 q_b + 0.3.
+std::string ThreeJointArm(bool mimic) {
+  std::string x = "<robot name=\"arm3\"><link name=\"base\"/>";
+  const char* names[] = {"a", "b", "c"};
+  for (int i = 0; i < 3; ++i) {
+    const std::string l = std::string("l") + names[i], p = i == 0 ? "base" : std::string("l") + names[i - 1];
+    x += "<link name=\"" + l + "\"><inertial><origin xyz=\"0.2 0.01 0.02\"/><mass value=\"" +
+         std::to_string(1.5 - 0.4 * i) + "\"/><inertia ixx=\"0.02\" iyy=\"0.03\" izz=\"0.025\" ixy=\"0.001\" "
+         "ixz=\"0\" iyz=\"0.002\"/></inertial></link><joint name=\"" + names[i] + "\" type=\"revolute\"><parent link=\"" +
+         p + "\"/><child link=\"" + l + "\"/><origin xyz=\"0.3 0 0.1\" rpy=\"0.2 0 0\"/><axis xyz=\"" +
+         (i == 1 ? "0 1 0" : "0 0 1") + "\"/><limit lower=\"-3\" upper=\"3\" effort=\"10\" velocity=\"1\"/>" +
+         (mimic && i == 2 ? "<mimic joint=\"b\" multiplier=\"-0.7\" offset=\"0.3\"/>" : "") + "</joint>";
+  }
+  return x + "<link name=\"tool\"/><joint name=\"t\" type=\"fixed\"><parent link=\"lc\"/><child link=\"tool\"/>"
+             "<origin xyz=\"0.25 0 0\"/></joint></robot>";
+}
+
+Eigen::VectorXd Vec(const json& a) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(a.size()));
+  for (std::size_t i = 0; i < a.size(); ++i) v[static_cast<Eigen::Index>(i)] = a[i].get<double>();
+  return v;
+}
+Eigen::MatrixXd Mat(const json& rows) {
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows[0].size()));
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < rows[r].size(); ++c) m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c].get<double>();
+  return m;
+}
+json Arr(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+void ExpectClose(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const char* what) {
+  ASSERT_EQ(a.rows(), b.rows()) << what;
+  ASSERT_EQ(a.cols(), b.cols()) << what;
+  EXPECT_LE((a - b).cwiseAbs().maxCoeff(), 1e-9 * (1 + b.cwiseAbs().maxCoeff())) << what << "\n" << a << "\n\n" << b;
+}
+
+// The mimic robot through HTTP (q over its 2 independent joints) against the mimic-free
+// robot (3 joints) with q_full = G q + o and G = [1 0; 0 1; 0 -0.7] applied here by hand.
+TEST_F(Dynamics, MimicRobotIsTheFreeRobotProjectedByG) {
+  const json mimic = {{"urdf", ThreeJointArm(true)}}, free = {{"urdf", ThreeJointArm(false)}};
+  Eigen::MatrixXd G(3, 2);
+  G << 1, 0, 0, 1, 0, -0.7;
+  const Eigen::Vector3d o(0, 0, 0.3);
+  const Eigen::Vector2d q(0.4, -0.9), qd(0.7, 1.3), qdd(-0.5, 2.1);
+  const Eigen::VectorXd qf = G * q + o, qdf = G * qd, qddf = G * qdd;
+  const json id = Post("/inverse-dynamics", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}, {"qdd", Arr(qdd)}});
+  const json idf = Post("/inverse-dynamics", {{"robot", free}, {"q", Arr(qf)}, {"qd", Arr(qdf)}, {"qdd", Arr(qddf)}});
+  ExpectClose(Vec(id["tau"]), G.transpose() * Vec(idf["tau"]), "tau = G^T tau_full");
+  const json mm = Post("/mass-matrix", {{"robot", mimic}, {"q", Arr(q)}});
+  const json mmf = Post("/mass-matrix", {{"robot", free}, {"q", Arr(qf)}});
+  ExpectClose(Mat(mm["mass_matrix"]), G.transpose() * Mat(mmf["mass_matrix"]) * G, "M = G^T M_full G");
+  const json bias = Post("/bias-forces", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}});
+  const json biasf = Post("/bias-forces", {{"robot", free}, {"q", Arr(qf)}, {"qd", Arr(qdf)}});
+  for (const char* k : {"c", "g", "jt_f"}) ExpectClose(Vec(bias[k]), G.transpose() * Vec(biasf[k]), k);
+  const json fd = Post("/forward-dynamics", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}, {"tau", id["tau"]}});
+  ExpectClose(Vec(fd["qdd"]), qdd, "FD(ID(qdd)) = qdd");
+  for (const char* kind : {"space", "body"}) {
+    const json j = Post("/jacobian", {{"robot", mimic}, {"q", Arr(q)}, {"kind", kind}});
+    const json jf = Post("/jacobian", {{"robot", free}, {"q", Arr(qf)}, {"kind", kind}});
+    ExpectClose(Mat(j["jacobian"]), Mat(jf["jacobian"]) * G, kind);
+  }
+  for (const char* frame : {"tool", "lc", "lb"}) {
+    const json fk = Post("/forward-kinematics", {{"robot", mimic}, {"q", Arr(q)}, {"frame", frame}});
+    const json fkf = Post("/forward-kinematics", {{"robot", free}, {"q", Arr(qf)}, {"frame", frame}});
+    ExpectClose(Mat(fk["transform"]), Mat(fkf["transform"]), frame);
+  }
+  // Vectors over the full tree are refused: the coordinates are the independent joints.
+  Post("/mass-matrix", {{"robot", mimic}, {"q", Arr(qf)}}, 400);
+  Post("/inverse-dynamics", {{"robot", mimic}, {"q", Arr(q)}, {"qd", Arr(qd)}, {"qdd", Arr(qdd)}, {"explain", true}},
+       400);
 }
 
 }  // namespace
