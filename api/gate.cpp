@@ -159,6 +159,14 @@ GatedServer::~GatedServer() {
   ::close(wake_[1]);
 }
 
+int GatedServer::Bind(const std::string& host, int port, int backlog) {
+  if (port == 0) port = bind_to_any_port(host);
+  else if (!bind_to_port(host, port)) port = -1;
+  if (port < 0) return -1;
+  if (::listen(svr_sock_, backlog) != 0) return -1;
+  return port;
+}
+
 bool GatedServer::process_and_close_socket(socket_t sock) {
   auto c = std::make_unique<Connection>();
   c->fd = sock;

@@ -41,17 +41,51 @@ class GatedServer : public httplib::Server {
   GatedServer(const GatedServer&) = delete;
   GatedServer& operator=(const GatedServer&) = delete;
 
+  // Binds host:port (port 0: any free port) and widens the listen backlog to `backlog`;
+  // returns the port, or -1. httplib 0.11 listens with a backlog of 5 (compiled into Debian's
+  // library): a burst of connects overflows it, and the connects past it wait for SYN or
+  // SYN-ACK retries (1 s, 3 s, ...) before the front even sees them. Linux lets listen(2) be
+  // called again on a listening socket to change its backlog (capped at net.core.somaxconn).
+  int Bind(const std::string& host, int port, int backlog = 4096);
+
   // After listen_after_bind() returned: true if every request in flight finished within the
   // grace period, false if some were still running (the caller then exits without them).
   bool drained() const { return drained_; }
   // Connections waiting in the front for a header (for tests and metrics).
   std::size_t waiting() const { return waiting_.load(); }
+  // Workers inside a request (for tests and metrics).
+  std::size_t busy() const {
+    std::lock_guard lock(pool_mutex_);
+    return busy_;
+  }
 
   struct Connection;
 
  private:
   class Queue;
   // Called by httplib's accept loop (through Queue, on the accept thread) for each new socket.
+  //
+  // Overriding a private virtual is sound here because of how Debian's cpp-httplib 0.11.4 is
+  // built, checked against /usr/include/httplib.h and libcpp-httplib.so.0.11.4:
+  // - C++ lets a derived class override a virtual whatever its access; `override` makes the
+  //   compiler check the signature against the header's `virtual bool
+  //   process_and_close_socket(socket_t)` (SSLServer overrides it the same way).
+  // - The library is compiled (the header only declares), so what matters is that its code
+  //   calls through the vtable: Server's vtable is {~Server, ~Server (deleting), is_valid,
+  //   process_and_close_socket}, and the task listen_internal() enqueues for each accepted
+  //   socket is a lambda whose body loads this->vptr and tail-jumps through slot 3 (offset
+  //   0x18), never a direct call (objdump -d of the .so: no call site names the function).
+  //   Our class is compiled from the same header with the same -D flags (pkg-config's), so
+  //   its vtable has the same layout.
+  // - listen_internal() ignores the return value and does nothing with the socket after the
+  //   task: closing it is ours (~Connection). Before the task it sets SO_RCVTIMEO/SO_SNDTIMEO
+  //   from the read/write timeouts; the front reads with MSG_DONTWAIT, so they bound only the
+  //   workers' blocking calls.
+  // - What we call instead, `process_request(strm, close, closed, nullptr)`, is protected and
+  //   is exactly what the library's own process_and_close_socket calls per request (with a
+  //   null setup callback), on any Stream: ours replays the front's buffer, then the socket.
+  // If another httplib build stopped dispatching through this slot, connections would bypass
+  // the front: tests/api/gate_test.cpp (Gate.*: waiting() counts, 408, 429) then fails.
   bool process_and_close_socket(socket_t sock) override;
   void FrontLoop();
   void Admit(std::unique_ptr<Connection> c);        // a connection enters (or returns to) the front
@@ -69,7 +103,7 @@ class GatedServer : public httplib::Server {
   std::vector<std::unique_ptr<Connection>> incoming_;  // handed to the front thread
   std::thread front_;
 
-  std::mutex pool_mutex_;
+  mutable std::mutex pool_mutex_;
   std::condition_variable pool_cv_, idle_cv_;
   std::deque<std::unique_ptr<Connection>> ready_;  // complete header, waiting for a worker
   std::size_t busy_ = 0;

@@ -108,7 +108,7 @@ std::vector<Setting> Table() {
                             "(none: results in memory)"),
       NumberRow<&O::threads, 1>("threads", "N",
                                 "worker threads: requests served at once (idle and slow-sending connections hold none)"),
-      NumberRow<&O::shutdown_grace_s, 0.0>("shutdown-grace", "SECONDS",
+      NumberRow<&O::shutdown_grace_s, 0>("shutdown-grace", "SECONDS",
                                            "on SIGTERM, requests in flight get this long to finish, then the server exits"),
       NumberRow<&O::renderers, 1>(
           "renderers", "N",

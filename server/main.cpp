@@ -5,9 +5,7 @@
 // them all with their defaults, `--help-markdown` prints them as the README's table. SIGTERM/SIGINT: stop accepting, close the connections
 // waiting for a request, finish the requests in flight (up to --shutdown-grace), exit 0.
 #include "api/http.hpp"
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 
 #include <chrono>
 #include <cstdio>
@@ -35,32 +33,6 @@ std::filesystem::path DefaultRobotsDir(const char* argv0) {
     if (std::filesystem::is_directory(p / "share/chaindyn/robots")) return p / "share/chaindyn/robots";
   }
   return "robots";
-}
-
-// cpp-httplib 0.11 listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG, compiled into
-// Debian's library): a burst of new connections (a load balancer reopening its pool) overflows
-// the accept queue and some are reset or stall on SYN retries.
-// Linux lets listen(2) be called again on a listening socket to change its backlog, so find
-// our listening socket among the open descriptors (SO_ACCEPTCONN, bound to `port`) and widen
-// it (the kernel caps it at net.core.somaxconn). Returns the backlog set, or 0 if not found.
-int WidenListenBacklog(int port, int backlog) {
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator("/proc/self/fd", ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
-    const int fd = std::stoi(name);
-    int listening = 0;
-    socklen_t len = sizeof listening;
-    if (::getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &listening, &len) != 0 || !listening) continue;
-    sockaddr_storage addr{};
-    socklen_t alen = sizeof addr;
-    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &alen) != 0) continue;
-    int p = -1;
-    if (addr.ss_family == AF_INET) p = ntohs(reinterpret_cast<sockaddr_in*>(&addr)->sin_port);
-    else if (addr.ss_family == AF_INET6) p = ntohs(reinterpret_cast<sockaddr_in6*>(&addr)->sin6_port);
-    if (p == port && ::listen(fd, backlog) == 0) return backlog;
-  }
-  return 0;
 }
 
 }  // namespace
@@ -123,15 +95,8 @@ int main(int argc, char** argv) {
     GatedServer server(options);
     service.Attach(server);
 
-    int port = options.port;
-    if (port == 0) {
-      port = server.bind_to_any_port(options.host);
-      if (port < 0) throw std::runtime_error("cannot bind " + options.host);
-    } else if (!server.bind_to_port(options.host, port)) {
-      throw std::runtime_error("cannot listen on " + options.host + ":" + std::to_string(port));
-    }
-    if (WidenListenBacklog(port, 4096) == 0)
-      std::fprintf(stderr, "chaindyn-server: could not widen the listen backlog (httplib's 5 applies)\n");
+    const int port = server.Bind(options.host, options.port);  // the listen backlog widened to 4096
+    if (port < 0) throw std::runtime_error("cannot listen on " + options.host + ":" + std::to_string(options.port));
     std::fprintf(stderr, "chaindyn-server: listening on http://%s:%d (robots %s, data %s, %d threads)\n",
                  options.host.c_str(), port, options.robots_dir.c_str(), options.data_dir.c_str(), options.threads);
 

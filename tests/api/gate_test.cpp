@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "test_server.hpp"
@@ -18,10 +19,12 @@
 namespace chaindyn::api::test {
 namespace {
 
-// A raw TCP connection to 127.0.0.1:port (source address `from`), closed on destruction.
+// A raw TCP connection to 127.0.0.1:port (source address `from`, receive buffer `rcvbuf` bytes
+// if not 0), closed on destruction.
 struct RawSocket {
-  explicit RawSocket(int port, const char* from = "127.0.0.1") {
+  explicit RawSocket(int port, const char* from = "127.0.0.1", int rcvbuf = 0) {
     fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    if (rcvbuf > 0) ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
     sockaddr_in src{};
     src.sin_family = AF_INET;
     ::inet_pton(AF_INET, from, &src.sin_addr);
@@ -59,29 +62,82 @@ Options FewWorkers(const char* tag, int threads) {
   return o;
 }
 
-// Before the front, each of these connections held one of the 2 workers until its timeout.
+// Waits up to `seconds` for the front to hold at least `n` connections; returns how many it holds.
+std::size_t AwaitWaiting(GatedServer& server, std::size_t n, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (server.waiting() < n && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return server.waiting();
+}
+
+// GET `path` on a fresh connection from 127.0.0.1; the seconds it took (a failure fails the test).
+double TimedGet(const TestServer& server, const char* path) {
+  auto probe = server.Client();
+  probe.set_connection_timeout(2, 0);
+  probe.set_read_timeout(2, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto r = probe.Get(path);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_TRUE(r) << path << ": " << httplib::to_string(r.error());
+  if (r) EXPECT_EQ(r->status, 200) << path;
+  return took;
+}
+
+// Issue 14, item 4: /healthz and a small query answer within 1 s beside 200 idle and slowloris
+// connections. Before the front, each of these connections held one of the 2 workers until its
+// timeout. The hostile clients come from two other addresses (100 each, under the per-address
+// cap of 128 waiting connections).
 TEST(Gate, HealthzAnswersBesideIdleSlowlorisAndKeptAliveConnections) {
-  TestServer server(FewWorkers("gate-idle", 2));
+  Options o = FewWorkers("gate-idle", 2);
+  o.limits.keep_alive_timeout_s = 60;  // the idle ones stay for the whole test, however slow the machine
+  o.limits.header_timeout_s = 60;
+  TestServer server(o);
   std::vector<std::unique_ptr<RawSocket>> hostile;
-  for (int i = 0; i < 40; ++i) hostile.push_back(std::make_unique<RawSocket>(server.port()));  // idle
-  for (int i = 0; i < 40; ++i) {
-    hostile.push_back(std::make_unique<RawSocket>(server.port()));
-    hostile.back()->Send("GET /healthz HTTP/1.1\r\nHost: x\r\nX-Slow:");  // header never ends
+  for (const char* from : {"127.0.0.2", "127.0.0.3"}) {
+    for (int i = 0; i < 50; ++i) hostile.push_back(std::make_unique<RawSocket>(server.port(), from));  // idle
+    for (int i = 0; i < 50; ++i) {
+      hostile.push_back(std::make_unique<RawSocket>(server.port(), from));
+      hostile.back()->Send("GET /healthz HTTP/1.1\r\nHost: x\r\nX-Slow:");  // header never ends
+    }
   }
   auto kept = server.Client();  // a keep-alive connection left open after its request
   kept.set_keep_alive(true);
   ASSERT_EQ(kept.Get("/healthz")->status, 200);
   for (const auto& s : hostile) ASSERT_TRUE(s->connected);
-  auto probe = server.Client();
-  probe.set_connection_timeout(2, 0);
-  probe.set_read_timeout(2, 0);  // the old server answered only after the hostile ones timed out
-  for (const char* path : {"/healthz", "/robots"}) {
-    auto r = probe.Get(path);
-    ASSERT_TRUE(r) << path << ": " << httplib::to_string(r.error());
-    EXPECT_EQ(r->status, 200) << path;
-  }
-  EXPECT_GE(server.server().waiting(), 80u);
+  // All of them (and the kept one) are in the front, none in a worker, when the probes run.
+  ASSERT_GE(AwaitWaiting(server.server(), 201, 10), 201u);
+  for (const char* path : {"/healthz", "/robots", "/healthz"}) EXPECT_LT(TimedGet(server, path), 1.0) << path;
+  EXPECT_GE(server.server().waiting(), 201u);
   ASSERT_EQ(kept.Get("/healthz")->status, 200);  // the kept connection still works
+}
+
+// Slow readers hold a worker each (inside a write), but one address at most
+// --max-client-workers of them: the other clients keep the rest.
+TEST(Gate, HealthzAnswersBesideSlowReaders) {
+  Options o = FewWorkers("gate-slowread", 4);
+  o.limits.max_client_workers = 2;
+  TestServer server(o);
+  auto openapi = server.Client().Get("/openapi.json");
+  ASSERT_TRUE(openapi);
+  // 100 answers per connection (~8 MB) are more than the loopback socket buffers take (the
+  // server's send buffer grows to net.ipv4.tcp_wmem's maximum, 4 MiB here), so each
+  // connection's worker ends up blocked in a write.
+  ASSERT_GT(openapi->body.size(), 65536u);
+  std::string pipelined;
+  for (int i = 0; i < 100; ++i) pipelined += "GET /openapi.json HTTP/1.1\r\nHost: x\r\n\r\n";
+  std::vector<std::unique_ptr<RawSocket>> hostile;
+  for (int i = 0; i < 20; ++i) {
+    hostile.push_back(std::make_unique<RawSocket>(server.port(), "127.0.0.2", 4096));
+    hostile.back()->Send(pipelined);  // never read
+  }
+  // The address's share of workers fills and stays full (blocked writes).
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (server.server().busy() < 2 && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_EQ(server.server().busy(), 2u);
+  for (const char* path : {"/healthz", "/robots", "/healthz"}) EXPECT_LT(TimedGet(server, path), 1.0) << path;
+  EXPECT_EQ(server.server().busy(), 2u);  // still held by the slow readers
 }
 
 TEST(Gate, AnIncompleteHeaderIsCutOffAtTheHeaderDeadline) {

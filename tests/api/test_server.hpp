@@ -52,7 +52,7 @@ class TestServer {
     service_->Start();
     server_ = std::make_unique<GatedServer>(o);
     service_->Attach(*server_);
-    port_ = server_->bind_to_any_port("127.0.0.1");
+    port_ = server_->Bind("127.0.0.1", 0);
     thread_ = std::thread([this] { server_->listen_after_bind(); });
     for (int i = 0; i < 2000 && !server_->is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
