@@ -130,14 +130,17 @@ TEST(Gate, HealthzAnswersBesideSlowReaders) {
     hostile.push_back(std::make_unique<RawSocket>(server.port(), "127.0.0.2", 4096));
     hostile.back()->Send(pipelined);  // never read
   }
-  // The address's share of workers fills and stays full (blocked writes).
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (server.server().busy() < 2 && std::chrono::steady_clock::now() < end)
+  // The address's share of workers fills and stays full (blocked writes): busy() == 2 for
+  // 0.5 s on end. Until the socket buffers are full, a connection goes back to the front
+  // between its answers and busy() dips.
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  for (int steady = 0; steady < 50 && std::chrono::steady_clock::now() < end;) {
+    steady = server.server().busy() == 2 ? steady + 1 : 0;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
   ASSERT_EQ(server.server().busy(), 2u);
   for (const char* path : {"/healthz", "/robots", "/healthz"}) EXPECT_LT(TimedGet(server, path), 1.0) << path;
-  EXPECT_EQ(server.server().busy(), 2u);  // still held by the slow readers
+  EXPECT_GE(server.server().busy(), 2u);  // still held by the slow readers (the last probe may not have left)
 }
 
 TEST(Gate, AnIncompleteHeaderIsCutOffAtTheHeaderDeadline) {
