@@ -126,6 +126,9 @@ std::vector<Setting> Table() {
       NumberRow<&L::max_body_bytes, std::size_t{1}>("max-body-bytes", "BYTES", "largest request body (413 above)"),
       NumberRow<&L::max_batch, std::size_t{1}>("max-batch", "N", "largest \"states\" batch"),
       NumberRow<&L::max_steps_dof, std::size_t{1}>("max-steps-dof", "N", "largest simulation: steps * dof"),
+      NumberRow<&L::max_response_bytes, std::uint64_t{1}>(
+          "max-response-bytes", "BYTES",
+          "largest answer, estimated before computing it (batch states x result, records x dof; 413 above)"),
       NumberRow<&L::max_frames, std::size_t{1}>("max-frames", "N", "most frames of one simulation (duration * fps)"),
       NumberRow<&L::max_pixels, std::size_t{1}>("max-pixels", "N", "largest image: width * height"),
       NumberRow<&L::max_image_side, 1>("max-image-side", "PX", "largest image width or height"),

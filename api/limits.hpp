@@ -16,6 +16,7 @@ struct Limits {
   std::size_t max_body_bytes = 64u << 20;      // request body (413 above)
   std::size_t max_batch = 100000;              // entries of "states"
   std::size_t max_steps_dof = 4000000;         // simulation steps * dof
+  std::uint64_t max_response_bytes = 256ull << 20;  // an answer whose size is known before computing it
   std::size_t max_frames = 2000;               // frames of one simulation (duration * fps)
   std::size_t max_pixels = 1920u * 1080u;      // width * height of one image
   int max_image_side = 4096;                   // width and height each

@@ -7,6 +7,7 @@
 // entries carry their index ("/states/3/q").
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -47,6 +48,18 @@ inline ApiError LimitExceeded(const std::string& pointer, const std::string& det
   ApiError e(400, "limit-exceeded", "limit exceeded", detail, pointer);
   e.limit_name = limit;
   e.limit_value = value;
+  return e;
+}
+// 413 "response too large": an answer estimated at `estimate` bytes before it is computed,
+// over --max-response-bytes `cap`.
+inline ApiError ResponseTooLarge(const std::string& pointer, const std::string& detail, std::uint64_t estimate,
+                                 std::uint64_t cap) {
+  ApiError e(413, "response-too-large", "response too large",
+             detail + ": about " + std::to_string(estimate) + " bytes, more than --max-response-bytes " +
+                 std::to_string(cap),
+             pointer);
+  e.limit_name = "max-response-bytes";
+  e.limit_value = static_cast<double>(cap);
   return e;
 }
 // A write to the data dir that failed with `error` (errno): 507 "storage" for a full disk or

@@ -33,6 +33,8 @@ const Value& BatchStates(Call& call, ObjectReader& top);
 // answer written as an object at the root) or once per entry of "states" (answer
 // {"results": [...]} in the same order). `state` reads its fields, calls reader.Finish(),
 // computes and writes one result object. Core InvalidArguments are mapped to the entry.
+// The answer's size is estimated from the first state's (every state has the same shape):
+// over --max-response-bytes it is refused (413) before the other states are computed.
 template <class StateFn>
 void RunStates(Call& call, ObjectReader& top, StateFn&& state, std::size_t reserve_per_state = 256) {
   if (!top.Has("states")) {
@@ -58,6 +60,9 @@ void RunStates(Call& call, ObjectReader& top, StateFn&& state, std::size_t reser
     } catch (const chaindyn::InvalidArgument& e) {
       throw Invalid(ArgumentPointer(prefix, e.argument()), e.what());
     }
+    if (i == 0)
+      call.CheckResponseSize(0, "/states", "the answer of " + std::to_string(states.size) + " states",
+                             static_cast<double>(w.buffer().size()) * states.size);
     if ((i & 255) == 255) call.CheckDeadline();
   }
   w.End();

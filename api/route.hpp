@@ -45,6 +45,10 @@ struct Call {
   Writer MakeWriter(std::size_t reserve = 512) const { return Writer(out, reserve); }
   // Throws 503 "timeout" once the compute deadline has passed.
   void CheckDeadline() const;
+  // Throws 413 "response-too-large" (at `pointer`, `what` the answer) if an answer of `numbers`
+  // doubles plus `other_bytes` would exceed --max-response-bytes in the negotiated format.
+  void CheckResponseSize(double numbers, const std::string& pointer, const std::string& what,
+                         double other_bytes = 0) const;
 
  private:
   std::optional<Document> doc_;

@@ -6,6 +6,7 @@
 #include <strings.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
@@ -172,6 +173,17 @@ void Call::CheckDeadline() const {
     throw ApiError(503, "timeout", "computation timed out",
                    "the computation ran longer than the limit (--compute-timeout " +
                        std::to_string(service.limits().compute_timeout_s) + " s)");
+}
+
+// A double takes at most 25 bytes in JSON ("-2.2250738585072014e-308,") and 9 in CBOR or
+// MessagePack, so the estimate is an upper bound (typical JSON numbers are ~19 bytes).
+void Call::CheckResponseSize(double numbers, const std::string& pointer, const std::string& what,
+                             double other_bytes) const {
+  const double per_number = out == Format::kJson ? 25 : 9;
+  const double estimate = numbers * per_number + other_bytes;
+  const std::uint64_t cap = service.limits().max_response_bytes;
+  if (estimate > static_cast<double>(cap))
+    throw ResponseTooLarge(pointer, what, static_cast<std::uint64_t>(std::min(estimate, 1.8e19)), cap);
 }
 
 // ------------------------------------------------------------------------- Service ----

@@ -144,6 +144,7 @@ BatchData& ThreadBatchData(const RobotEntry& robot) {
 void InverseDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
   const Value& states = BatchStates(call, top);
   const int n = dof(qr);
+  call.CheckResponseSize(double(states.size) * n, "/states", "the answer of " + std::to_string(states.size) + " states");
   const Eigen::Index count = states.size;
   MatrixXd Q(n, count), Qd(n, count), Qdd(n, count), Tau(n, count);
   std::vector<std::pair<std::uint32_t, Vector6d>> own_f_tip;

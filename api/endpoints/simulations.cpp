@@ -601,9 +601,18 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
   call.Reply(w, 202);
 }
 
+// The numbers of a simulation's answer: per record t, energy and q, qd, qdd, tau (and q_ref,
+// qd_ref, error of a controller run), n each.
+double SimulationNumbers(double records, Eigen::Index n, bool controlled) {
+  return records * (2 + (controlled ? 7.0 : 4.0) * static_cast<double>(n));
+}
+
 void Simulate(Call& call) {
   SimulateRequest rq = ReadSimulateRequest(call);
   if (rq.async) return SubmitSimulation(call, std::move(rq));
+  call.CheckResponseSize(
+      SimulationNumbers(rq.options.steps / rq.options.record_every + 1, rq.q0.size(), rq.torques.controller), "",
+      "the answer (\"async\": true stores the run; GET /simulations/{id}?fields= then reads some of its arrays)");
   const auto deadline = [&call](double) {
     call.CheckDeadline();
     return true;
@@ -662,6 +671,9 @@ void GetSimulation(Call& call) {
       return call.Reply(w);
     }
   SimulationPtr s = LoadSimulation(call);
+  if (fields.empty())
+    call.CheckResponseSize(SimulationNumbers(double(s->t.size()), s->q.cols(), s->controlled), "",
+                           "the whole result (?fields=t,q asks for some of its arrays)");
   Writer w = call.MakeWriter(SimulationReserve(*s));
   if (call.req.has_param("fields")) WriteFields(w, *s, fields);
   else WriteSimulation(w, *s);

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "api/store.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -205,6 +206,60 @@ TEST(ServiceLog, ControlBytesInThePathNeverSplitOrColourTheAccessLog) {
     EXPECT_EQ(f.size(), 7u) << l;  // time address method path status bytes duration
     for (const char ch : l) EXPECT_FALSE(static_cast<unsigned char>(ch) < 0x20) << l;
   }
+}
+
+// Issue 14, item 2: an answer whose size is known before computing it (batch states x the first
+// state's bytes, vectorised batches states x dof, simulation records x dof) is refused over
+// --max-response-bytes with 413, naming the estimate and the cap; smaller ones are answered.
+TEST(ServiceLimits, AnAnswerOverMaxResponseBytesIsRefusedBeforeComputing) {
+  Limits l;
+  l.max_response_bytes = 20000;
+  TestServer server(TestRobotsDir(), TempDir("data-response"), l);
+  auto c = server.Client();
+  auto states = [](int count, const char* fields) {
+    std::string s = "[";
+    for (int i = 0; i < count; ++i) s += std::string(i ? "," : "") + "{" + fields + "}";
+    return s + "]";
+  };
+  auto post = [&](const char* path, const std::string& body) {
+    return c.Post(path, body, "application/json");
+  };
+  auto expect_413 = [](const httplib::Result& r, const char* estimate_at_least) {
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 413) << r->body;
+    const json p = json::parse(r->body);
+    EXPECT_EQ(p["type"], "urn:chaindyn:problem:response-too-large");
+    EXPECT_EQ(p["limit"]["name"], "max-response-bytes") << p.dump();
+    EXPECT_EQ(p["limit"]["value"], 20000) << p.dump();
+    const std::string d = p["detail"];
+    EXPECT_NE(d.find("more than --max-response-bytes 20000"), std::string::npos) << d;
+    const auto at = d.find("about ");
+    ASSERT_NE(at, std::string::npos) << d;
+    EXPECT_GE(std::stod(d.substr(at + 6)), std::stod(estimate_at_least)) << d;
+  };
+  const char* mm = "\"q\":[0.1,0.2]";
+  // /mass-matrix (RunStates): 2 x 2 per state, ~80 bytes of JSON each
+  EXPECT_EQ(post("/mass-matrix", "{\"robot\":\"planar2r\",\"states\":" + states(20, mm) + "}")->status, 200);
+  expect_413(post("/mass-matrix", "{\"robot\":\"planar2r\",\"states\":" + states(1000, mm) + "}"), "20000");
+  // /inverse-dynamics (the vectorised batch): 1000 states x 2 joints x 25 bytes = 50,000
+  const char* id = "\"q\":[0.1,0.2],\"qd\":[0,0],\"qdd\":[0,0]";
+  EXPECT_EQ(post("/inverse-dynamics", "{\"robot\":\"planar2r\",\"states\":" + states(100, id) + "}")->status, 200);
+  expect_413(post("/inverse-dynamics", "{\"robot\":\"planar2r\",\"states\":" + states(1000, id) + "}"), "50000");
+  // /simulate: 1001 records x (2 + 4 x 2) numbers x 25 bytes = 250,250; nothing is stored
+  const std::string sim = "{\"robot\":\"planar2r\",\"q0\":[0,0],\"dt\":0.001,\"steps\":";
+  expect_413(post("/simulate", sim + "1000}"), "250250");
+  EXPECT_EQ(server.service().store().usage().results, 0u);
+  // A stored result (a job) over the cap: the whole of it is 413, ?fields= of it is answered.
+  auto job = post("/simulate", sim + "1000,\"async\":true}");
+  ASSERT_EQ(job->status, 202) << job->body;
+  const std::string url = json::parse(job->body)["url"];
+  for (int i = 0; i < 500 && json::parse(c.Get(url)->body).contains("progress"); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  expect_413(c.Get(url), "250250");
+  auto some = c.Get(url + "?fields=t");
+  ASSERT_EQ(some->status, 200) << some->body;
+  EXPECT_EQ(json::parse(some->body)["t"].size(), 1001u);
+  EXPECT_EQ(post("/simulate", sim + "10}")->status, 200);
 }
 
 }  // namespace
