@@ -54,6 +54,10 @@ struct Call {
   }
   // Throws 503 "timeout" once the compute deadline has passed.
   void CheckDeadline() const;
+  // Throws 413 "response-too-large" (at `pointer`, `what` the answer) if an answer of `numbers`
+  // doubles plus `other_bytes` would exceed --max-response-bytes in the negotiated format.
+  void CheckResponseSize(double numbers, const std::string& pointer, const std::string& what,
+                         double other_bytes = 0) const;
 
  private:
   std::optional<Document> doc_;

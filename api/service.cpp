@@ -6,6 +6,7 @@
 #include <strings.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
@@ -196,6 +197,17 @@ void Call::CheckDeadline() const {
                        std::to_string(service.limits().compute_timeout_s) + " s)");
 }
 
+// A double takes at most 25 bytes in JSON ("-2.2250738585072014e-308,") and 9 in CBOR or
+// MessagePack, so the estimate is an upper bound (typical JSON numbers are ~19 bytes).
+void Call::CheckResponseSize(double numbers, const std::string& pointer, const std::string& what,
+                             double other_bytes) const {
+  const double per_number = out == Format::kJson ? 25 : 9;
+  const double estimate = numbers * per_number + other_bytes;
+  const std::uint64_t cap = service.limits().max_response_bytes;
+  if (estimate > static_cast<double>(cap))
+    throw ResponseTooLarge(pointer, what, static_cast<std::uint64_t>(std::min(estimate, 1.8e19)), cap);
+}
+
 // ------------------------------------------------------------------------- Service ----
 Service::Service(Options options)
     : options_(std::move(options)), robots_(options_), metrics_(RouteLabels()) {
@@ -345,6 +357,24 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
   }
 }
 
+std::string LogField(std::string_view text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    const auto b = static_cast<unsigned char>(ch);
+    if (b > 0x20 && b < 0x7f && b != '\\') {
+      out += ch;
+    } else {
+      out += "\\x";
+      out += kHex[b >> 4];
+      out += kHex[b & 15];
+    }
+  }
+  if (out.empty()) out = "-";
+  return out;
+}
+
 void Service::Log(const httplib::Request& req, const httplib::Response& res) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   metrics_.Observe(t_route, res.status, secs);
@@ -360,11 +390,11 @@ void Service::Log(const httplib::Request& req, const httplib::Response& res) {
   line.reserve(128);
   line += ts;
   line += ' ';
-  line += req.remote_addr;
+  line += LogField(req.remote_addr);
   line += ' ';
-  line += req.method;
+  line += LogField(req.method);
   line += ' ';
-  line += req.path;
+  line += LogField(req.path);
   line += ' ';
   line += std::to_string(res.status);
   line += ' ';
@@ -500,8 +530,6 @@ void Service::Attach(httplib::Server& server) {
   server.set_read_timeout(l.read_timeout_s, 0);
   server.set_write_timeout(l.write_timeout_s, 0);
   server.set_payload_max_length(l.max_body_bytes);
-  const int threads = options_.threads;
-  server.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
 }
 
 }  // namespace chaindyn::api

@@ -11,6 +11,9 @@ services:
     environment:   # configuration by environment: CHAINDYN_<FLAG> (chaindyn-server --help)
       CHAINDYN_PORT: "8080"
       CHAINDYN_THREADS: "64"
+      # Behind nginx every request comes from nginx's address: one client may use every worker.
+      CHAINDYN_MAX_CLIENT_WORKERS: "64"
+      CHAINDYN_MAX_CLIENT_CONNECTIONS: "4096"
     stop_grace_period: 15s   # the server's 10 s shutdown grace + margin
     volumes:
       - chaindyn-data:/var/lib/chaindyn/data

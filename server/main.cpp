@@ -2,13 +2,11 @@
 //
 //   chaindyn-server [--host ADDR] [--port N] [--robots DIR] [--data DIR] [--threads N] ...
 // Every flag also reads CHAINDYN_<FLAG> from the environment (flags win); `--help` lists
-// them all with their defaults, `--help-markdown` prints them as the README's table. SIGTERM/SIGINT: stop accepting, finish the requests in
-// flight, exit 0.
+// them all with their defaults, `--help-markdown` prints them as the README's table. SIGTERM/SIGINT: stop accepting, close the connections
+// waiting for a request, finish the requests in flight (up to --shutdown-grace), exit 0.
 #include "api/http.hpp"
 #include <malloc.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 
 #include <chrono>
 #include <cstdio>
@@ -20,6 +18,7 @@
 #include <thread>
 
 #include "api/atomic_file.hpp"
+#include "api/gate.hpp"
 #include "api/limits.hpp"
 #include "api/service.hpp"
 
@@ -50,32 +49,6 @@ std::filesystem::path DefaultRobotsDir(const char* argv0) {
     if (std::filesystem::is_directory(p / "share/chaindyn/robots")) return p / "share/chaindyn/robots";
   }
   return "robots";
-}
-
-// cpp-httplib 0.11 listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG, compiled into
-// Debian's library): a burst of new connections (a load balancer reopening its pool) overflows
-// the accept queue and some are reset or stall on SYN retries.
-// Linux lets listen(2) be called again on a listening socket to change its backlog, so find
-// our listening socket among the open descriptors (SO_ACCEPTCONN, bound to `port`) and widen
-// it (the kernel caps it at net.core.somaxconn). Returns the backlog set, or 0 if not found.
-int WidenListenBacklog(int port, int backlog) {
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator("/proc/self/fd", ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
-    const int fd = std::stoi(name);
-    int listening = 0;
-    socklen_t len = sizeof listening;
-    if (::getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &listening, &len) != 0 || !listening) continue;
-    sockaddr_storage addr{};
-    socklen_t alen = sizeof addr;
-    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &alen) != 0) continue;
-    int p = -1;
-    if (addr.ss_family == AF_INET) p = ntohs(reinterpret_cast<sockaddr_in*>(&addr)->sin_port);
-    else if (addr.ss_family == AF_INET6) p = ntohs(reinterpret_cast<sockaddr_in6*>(&addr)->sin6_port);
-    if (p == port && ::listen(fd, backlog) == 0) return backlog;
-  }
-  return 0;
 }
 
 }  // namespace
@@ -137,18 +110,11 @@ int main(int argc, char** argv) {
       const std::size_t swept = SweepStaleTemps(options.data_dir, std::chrono::hours(1), 3);
       if (swept > 0) std::fprintf(stderr, "chaindyn-server: removed %zu stale temp entries from %s\n", swept, options.data_dir.c_str());
     }
-    httplib::Server server;
+    GatedServer server(options);
     service.Attach(server);
 
-    int port = options.port;
-    if (port == 0) {
-      port = server.bind_to_any_port(options.host);
-      if (port < 0) throw std::runtime_error("cannot bind " + options.host);
-    } else if (!server.bind_to_port(options.host, port)) {
-      throw std::runtime_error("cannot listen on " + options.host + ":" + std::to_string(port));
-    }
-    if (WidenListenBacklog(port, 4096) == 0)
-      std::fprintf(stderr, "chaindyn-server: could not widen the listen backlog (httplib's 5 applies)\n");
+    const int port = server.Bind(options.host, options.port);  // the listen backlog widened to 4096
+    if (port < 0) throw std::runtime_error("cannot listen on " + options.host + ":" + std::to_string(options.port));
     std::fprintf(stderr, "chaindyn-server: listening on http://%s:%d (robots %s, data %s, %d threads)\n",
                  options.host.c_str(), port, options.robots_dir.c_str(), options.data_dir.c_str(), options.threads);
 
@@ -164,6 +130,14 @@ int main(int argc, char** argv) {
     if (waiter.joinable()) {
       pthread_kill(waiter.native_handle(), SIGTERM);
       waiter.join();
+    }
+    if (!server.drained()) {
+      // Requests still running after --shutdown-grace: exit without them (their threads would
+      // otherwise keep the process alive past the orchestrator's kill deadline).
+      std::fprintf(stderr, "chaindyn-server: requests still running after --shutdown-grace %g s, exiting\n",
+                   options.shutdown_grace_s);
+      std::fflush(stderr);
+      std::_Exit(0);
     }
     std::fprintf(stderr, "chaindyn-server: stopped\n");
   } catch (const std::exception& e) {

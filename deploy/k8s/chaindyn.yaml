@@ -41,6 +41,7 @@ spec:
           env:
             - {name: CHAINDYN_PORT, value: "8080"}
             - {name: CHAINDYN_THREADS, value: "64"}
+            - {name: CHAINDYN_SHUTDOWN_GRACE, value: "10"}
             - {name: LP_NUM_THREADS, value: "1"}
           ports:
             - {name: http, containerPort: 8080}
