@@ -86,12 +86,22 @@ TEST_F(ServiceTest, IndexHealthAndMetrics) {
   EXPECT_NE(index->body.find("curl "), std::string::npos);
   auto h = c.Get("/healthz");
   EXPECT_EQ(json::parse(h->body)["status"], "ok");
-  c.Post("/inverse-dynamics", R"({"robot":"planar2r","q":[0,0],"qd":[0,0],"qdd":[0,0]})", "application/json");
-  c.Post("/inverse-dynamics", R"({"robot":"planar2r"})", "application/json");
+  auto ok = c.Post("/inverse-dynamics", R"({"robot":"planar2r","q":[0,0],"qd":[0,0],"qdd":[0,0]})", "application/json");
+  ASSERT_TRUE(ok) << httplib::to_string(ok.error());
+  EXPECT_EQ(ok->status, 200) << ok->body;
+  auto bad = c.Post("/inverse-dynamics", R"({"robot":"planar2r"})", "application/json");
+  ASSERT_TRUE(bad) << httplib::to_string(bad.error());
+  EXPECT_EQ(bad->status, 400) << bad->body;
   // A request is counted by the access logger, which httplib calls after the response has been
-  // written: the client can see the answer before the count. Wait (bounded) for the 400 line.
+  // written: the client can see the answer before the count, and its next request (a new
+  // connection: this client does not keep connections alive) may be served and counted by
+  // another worker first. Wait (bounded) for both lines.
+  const auto counted = [](const httplib::Result& m) {
+    return m->body.find(R"(status="400")") != std::string::npos &&
+           m->body.find(R"(route="/inverse-dynamics",method="POST",status="200")") != std::string::npos;
+  };
   httplib::Result m = c.Get("/metrics");
-  for (int k = 0; k < 200 && m && m->body.find(R"(status="400")") == std::string::npos; ++k) {
+  for (int k = 0; k < 200 && m && !counted(m); ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     m = c.Get("/metrics");
   }
