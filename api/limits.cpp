@@ -96,10 +96,10 @@ Setting Secret(Setting s) {
   return s;
 }
 
-std::vector<Setting> Table() {
-  using L = Limits;
+// The server's own settings (address, folders, threads, logging, authentication).
+std::vector<Setting> ServerRows() {
   using O = Options;
-  std::vector<Setting> t = {
+  return {
       TextRow<&O::host>("host", "ADDR", "address to listen on (0.0.0.0 in a container)", ""),
       NumberRow<&O::port, 0>("port", "PORT", "TCP port (0: any free port)"),
       TextRow<&O::robots_dir>("robots", "DIR",
@@ -141,7 +141,12 @@ std::vector<Setting> Table() {
       TextRow<&O::cors_origin>("cors-origin", "ORIGIN",
                                "answer CORS requests from this origin ('*' for any); CORS is off when empty", "(off)"),
   };
-  const std::vector<Setting> limits = {
+}
+
+// The bounds on requests, answers, connections and stored results (Limits).
+std::vector<Setting> LimitRows() {
+  using L = Limits;
+  return {
       NumberRow<&L::max_body_bytes, std::size_t{1}>("max-body-bytes", "BYTES", "largest request body (413 above)"),
       NumberRow<&L::max_batch, std::size_t{1}>("max-batch", "N", "largest \"states\" batch"),
       NumberRow<&L::max_steps_dof, std::size_t{1}>("max-steps-dof", "N", "largest simulation: steps * dof"),
@@ -192,6 +197,11 @@ std::vector<Setting> Table() {
           "job-lease", "SECONDS",
           "a queued or running job whose record was not refreshed this long (its server died) reads failed"),
   };
+}
+
+std::vector<Setting> Table() {
+  std::vector<Setting> t = ServerRows();
+  const std::vector<Setting> limits = LimitRows();
   t.insert(t.end(), limits.begin(), limits.end());
   return t;
 }

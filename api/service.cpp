@@ -427,6 +427,79 @@ void RefuseAndClose(httplib::Response& res, const ApiError& e, const std::string
 }
 }  // namespace
 
+namespace {
+
+// Before the body is read: the request's timing and route state reset, and its framing
+// (Transfer-Encoding, Content-Length, Content-Encoding) screened; Handled when it is refused.
+httplib::Server::HandlerResponse ScreenRequestHead(const httplib::Request& req, httplib::Response& res,
+                                                   std::uint64_t max_body) {
+  t_start = std::chrono::steady_clock::now();
+  t_route = -1;
+  t_streamed_problem = false;
+  t_gzip_body = false;
+  // httplib 0.11 applies --max-body-bytes to a Content-Length body only: a chunked body is read
+  // into memory whatever its size. This runs before the body is read, so a body without a
+  // Content-Length is refused here.
+  if (req.has_header("Transfer-Encoding")) {
+    RefuseAndClose(res, ApiError(411, "length-required", "length required",
+                                 "request bodies need a Content-Length header (Transfer-Encoding " +
+                                     req.get_header_value("Transfer-Encoding") + " is not accepted)"),
+                   req.path);
+    return httplib::Server::HandlerResponse::Handled;
+  }
+  // httplib reads "Content-Length: abc" as 0 (the body is then parsed as the next request) and
+  // "-1" or 20 digits as 2^64 - 1 (it waits for the read timeout, then answers 413); two
+  // different lengths are the classic smuggling request. All are refused unread.
+  if (req.has_header("Content-Length")) {
+    const std::string cl = req.get_header_value("Content-Length");
+    if (req.get_header_value_count("Content-Length") > 1 || cl.empty() || cl.size() > 19 ||
+        cl.find_first_not_of("0123456789") != std::string::npos) {
+      RefuseAndClose(res, Invalid("", "Content-Length must be given once, as a number of bytes (got \"" + cl + "\"" +
+                                          (req.get_header_value_count("Content-Length") > 1 ? " and more" : "") + ")"),
+                     req.path);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // httplib reads (and discards) a body over the limit before its 413, so that the client,
+    // still sending, gets to see the answer; that holds a worker for as long as the client
+    // sends. Beyond twice the limit the request is refused unread and the connection closed
+    // (the client may then see a reset instead of the 413: it announced an absurd body).
+    if (std::stoull(cl) / 2 > max_body) {
+      ApiError e(413, "http-413", "payload too large",
+                 "the request body (Content-Length " + cl + ") is larger than the limit (--max-body-bytes " +
+                     std::to_string(max_body) + ")");
+      e.limit_name = "max-body-bytes";
+      e.limit_value = static_cast<double>(max_body);
+      RefuseAndClose(res, e, req.path);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // httplib appends the body in 4 KB reads: room for all of it up front spares the string's
+    // ~20 regrowths (a copy of everything read so far each, into fresh pages). The Request is
+    // httplib's own non-const object; the handlers are given it as const.
+    if (const std::uint64_t length = std::stoull(cl); length <= max_body)
+      const_cast<httplib::Request&>(req).body.reserve(length);
+  }
+  // httplib inflates a Content-Encoding: gzip body itself, without bound (a 200 KB body
+  // becomes 200 MB). The header is taken off here, before the body is read, so httplib keeps
+  // the body as sent and Call::RawBody() inflates it up to --max-body-bytes.
+  if (req.has_header("Content-Encoding")) {
+    const std::string ce = req.get_header_value("Content-Encoding");
+    const bool gzip = strcasecmp(ce.c_str(), "gzip") == 0 || strcasecmp(ce.c_str(), "x-gzip") == 0;
+    if ((!gzip && strcasecmp(ce.c_str(), "identity") != 0) || req.get_header_value_count("Content-Encoding") > 1 ||
+        (gzip && req.is_multipart_form_data())) {
+      RefuseAndClose(res, ApiError(415, "unsupported-media-type", "unsupported media type",
+                                   "Content-Encoding " + ce + " is not accepted: send gzip or identity (gzip is "
+                                   "not accepted for multipart bodies)"),
+                     req.path);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    t_gzip_body = gzip;
+    const_cast<httplib::Request&>(req).headers.erase("Content-Encoding");
+  }
+  return httplib::Server::HandlerResponse::Unhandled;
+}
+
+}  // namespace
+
 void Service::Attach(httplib::Server& server) {
   const Limits& l = options_.limits;
   auto dispatch = [this](const httplib::Request& req, httplib::Response& res) { Dispatch(req, res); };
@@ -438,69 +511,7 @@ void Service::Attach(httplib::Server& server) {
   server.Delete(".*", dispatch);
   server.Options(".*", dispatch);
   server.set_pre_routing_handler([max_body = l.max_body_bytes](const httplib::Request& req, httplib::Response& res) {
-    t_start = std::chrono::steady_clock::now();
-    t_route = -1;
-    t_streamed_problem = false;
-    t_gzip_body = false;
-    // httplib 0.11 applies --max-body-bytes to a Content-Length body only: a chunked body is read
-    // into memory whatever its size. This runs before the body is read, so a body without a
-    // Content-Length is refused here.
-    if (req.has_header("Transfer-Encoding")) {
-      RefuseAndClose(res, ApiError(411, "length-required", "length required",
-                                   "request bodies need a Content-Length header (Transfer-Encoding " +
-                                       req.get_header_value("Transfer-Encoding") + " is not accepted)"),
-                     req.path);
-      return httplib::Server::HandlerResponse::Handled;
-    }
-    // httplib reads "Content-Length: abc" as 0 (the body is then parsed as the next request) and
-    // "-1" or 20 digits as 2^64 - 1 (it waits for the read timeout, then answers 413); two
-    // different lengths are the classic smuggling request. All are refused unread.
-    if (req.has_header("Content-Length")) {
-      const std::string cl = req.get_header_value("Content-Length");
-      if (req.get_header_value_count("Content-Length") > 1 || cl.empty() || cl.size() > 19 ||
-          cl.find_first_not_of("0123456789") != std::string::npos) {
-        RefuseAndClose(res, Invalid("", "Content-Length must be given once, as a number of bytes (got \"" + cl + "\"" +
-                                            (req.get_header_value_count("Content-Length") > 1 ? " and more" : "") + ")"),
-                       req.path);
-        return httplib::Server::HandlerResponse::Handled;
-      }
-      // httplib reads (and discards) a body over the limit before its 413, so that the client,
-      // still sending, gets to see the answer; that holds a worker for as long as the client
-      // sends. Beyond twice the limit the request is refused unread and the connection closed
-      // (the client may then see a reset instead of the 413: it announced an absurd body).
-      if (std::stoull(cl) / 2 > max_body) {
-        ApiError e(413, "http-413", "payload too large",
-                   "the request body (Content-Length " + cl + ") is larger than the limit (--max-body-bytes " +
-                       std::to_string(max_body) + ")");
-        e.limit_name = "max-body-bytes";
-        e.limit_value = static_cast<double>(max_body);
-        RefuseAndClose(res, e, req.path);
-        return httplib::Server::HandlerResponse::Handled;
-      }
-      // httplib appends the body in 4 KB reads: room for all of it up front spares the string's
-      // ~20 regrowths (a copy of everything read so far each, into fresh pages). The Request is
-      // httplib's own non-const object; the handlers are given it as const.
-      if (const std::uint64_t length = std::stoull(cl); length <= max_body)
-        const_cast<httplib::Request&>(req).body.reserve(length);
-    }
-    // httplib inflates a Content-Encoding: gzip body itself, without bound (a 200 KB body
-    // becomes 200 MB). The header is taken off here, before the body is read, so httplib keeps
-    // the body as sent and Call::RawBody() inflates it up to --max-body-bytes.
-    if (req.has_header("Content-Encoding")) {
-      const std::string ce = req.get_header_value("Content-Encoding");
-      const bool gzip = strcasecmp(ce.c_str(), "gzip") == 0 || strcasecmp(ce.c_str(), "x-gzip") == 0;
-      if ((!gzip && strcasecmp(ce.c_str(), "identity") != 0) || req.get_header_value_count("Content-Encoding") > 1 ||
-          (gzip && req.is_multipart_form_data())) {
-        RefuseAndClose(res, ApiError(415, "unsupported-media-type", "unsupported media type",
-                                     "Content-Encoding " + ce + " is not accepted: send gzip or identity (gzip is "
-                                     "not accepted for multipart bodies)"),
-                       req.path);
-        return httplib::Server::HandlerResponse::Handled;
-      }
-      t_gzip_body = gzip;
-      const_cast<httplib::Request&>(req).headers.erase("Content-Encoding");
-    }
-    return httplib::Server::HandlerResponse::Unhandled;
+    return ScreenRequestHead(req, res, max_body);
   });
   // httplib's own errors (413 body too large, 400 bad request line, ...) get a problem body too.
   server.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {

@@ -51,12 +51,10 @@ std::filesystem::path DefaultRobotsDir(const char* argv0) {
   return "robots";
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The settings: the environment first, then the flags (which win). Returns -1 to go on, or the
+// exit code: 0 after --help / --help-markdown, 2 for a bad flag or value (named on stderr).
+int ReadSettings(int argc, char** argv, chaindyn::api::Options& options) {
   using namespace chaindyn::api;
-  Options options = ServerDefaults();
-  options.robots_dir = DefaultRobotsDir(argv[0]);
   const Options defaults = options;
   try {
     // Environment first, flags override.
@@ -89,6 +87,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "chaindyn-server: %s (--help lists the flags)\n", e.what());
     return 2;
   }
+  return -1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace chaindyn::api;
+  Options options = ServerDefaults();
+  options.robots_dir = DefaultRobotsDir(argv[0]);
+  if (const int code = ReadSettings(argc, argv, options); code >= 0) return code;
 
   KeepFreedMemoryMapped();
 
