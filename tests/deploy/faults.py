@@ -12,9 +12,9 @@ Cases (each prints PASS/FAIL/SKIP lines; the exit code is 1 if any case failed):
      simulations, earlier entries intact, no temp leftovers, writes work after freeing space.
   3. clients that disconnect mid-response (and clients that stop reading) while others
      query: the others all get 200, the server stays up, no 5xx, no crash in the log.
-  4. slow and oversized requests: a stalled header is cut off by --read-timeout; slowloris
-     clients below --threads do not block others; above --threads they do (the documented
-     limit of a thread-per-connection server); nginx in front cuts them off and serves others.
+  4. slow and oversized requests: a stalled header is cut off by --header-timeout; slowloris
+     clients below --threads do not block others; above --threads, what a direct client sees
+     is recorded; nginx in front cuts them off and serves others.
 """
 import argparse
 import hashlib
@@ -119,9 +119,10 @@ class Server:
             return f.read()
 
 
-def request(port, method, path, body=None, headers=None, timeout=60, host="127.0.0.1"):
-    """One request on a fresh connection: (status, headers dict (lower-case), body bytes)."""
-    c = http.client.HTTPConnection(host, port, timeout=timeout)
+def request(port, method, path, body=None, headers=None, timeout=60, host="127.0.0.1", source=None):
+    """One request on a fresh connection (from the address `source`, default the kernel's
+    choice): (status, headers dict (lower-case), body bytes)."""
+    c = http.client.HTTPConnection(host, port, timeout=timeout, source_address=(source, 0) if source else None)
     try:
         h = {"Connection": "close"}
         h.update(headers or {})
@@ -755,13 +756,16 @@ class SlowClients:
             s.close()
 
 
-def timed_requests(port, n, timeout):
+OTHER_CLIENT = "127.0.0.2"  # a second client address on the loopback (127.0.0.0/8)
+
+
+def timed_requests(port, n, timeout, source=None):
     """n sequential GET /robots on fresh connections: (number of 200s, worst latency or None)."""
     ok, worst = 0, 0.0
     for _ in range(n):
         t = time.time()
         try:
-            st, _, _ = request(port, "GET", "/robots", timeout=timeout)
+            st, _, _ = request(port, "GET", "/robots", timeout=timeout, source=source)
         except OSError:
             return ok, None
         if st == 200:
@@ -810,9 +814,12 @@ def case_slow(args):
     os.makedirs(data)
     notes = []
     rt = 2  # --read-timeout for this case
-    # 4a. A header that stops half-way is cut off after --read-timeout.
+    # 4a. A header that stops half-way is cut off after --header-timeout (the poll() front holds
+    #     it, not a worker: the whole header must arrive within that time).
     srv = Server(args.server, args.work, "slow", data, threads=128,
-                 extra=["--read-timeout", str(rt), "--max-body-bytes", str(1 << 20)]).start()
+                 extra=["--read-timeout", str(rt), "--header-timeout", str(rt), "--max-body-bytes", str(1 << 20),
+                        # every client here is 127.0.0.1: room for the burst of 200 below
+                        "--max-client-connections", "256"]).start()
     s = socket.create_connection(("127.0.0.1", srv.port))
     s.sendall(b"GET /healthz HTTP/1.1\r\nHo")
     s.settimeout(rt + 5)
@@ -820,13 +827,13 @@ def case_slow(args):
     try:
         s.recv(4096)
     except socket.timeout:
-        raise CaseFailed("a stalled header was not cut off within --read-timeout %d + 5 s" % rt)
+        raise CaseFailed("a stalled header was not cut off within --header-timeout %d + 5 s" % rt)
     except OSError:
         pass
     cut_after = time.time() - t
     s.close()
-    check(cut_after < rt + 2, "stalled header cut off after %.1f s (read timeout %d s)" % (cut_after, rt))
-    notes.append("stalled header cut off after %.1f s (--read-timeout %d)" % (cut_after, rt))
+    check(cut_after < rt + 2, "stalled header cut off after %.1f s (header timeout %d s)" % (cut_after, rt))
+    notes.append("stalled header cut off after %.1f s (--header-timeout %d)" % (cut_after, rt))
     # 4e. Oversized: a body over --max-body-bytes is refused before it is read, a huge header too.
     st, h, body = request(srv.port, "POST", "/inverse-dynamics", body=b"x" * (2 << 20),
                           headers={"Content-Type": "application/json"})
@@ -863,9 +870,11 @@ def case_slow(args):
     notes.append("burst of 200 connections at once: 200/200 answered in %.2f s (listen backlog %s)"
                  % (time.time() - t, backlog))
     # 4b. 80 slowloris clients (a byte a second: never silent for --read-timeout) below --threads 128.
+    # The normal client has its own address (127.0.0.2): the slow ones' address may hold only
+    # --max-client-workers workers, and its further requests wait for those.
     slow = SlowClients(srv.port, 80)
     time.sleep(1.5)
-    ok, worst = timed_requests(srv.port, 20, timeout=5)
+    ok, worst = timed_requests(srv.port, 20, timeout=5, source=OTHER_CLIENT)
     watch = 3 * rt
     time.sleep(max(0.0, watch - (time.time() - slow.t0)))
     still = 80 - slow.n_closed()
@@ -874,7 +883,7 @@ def case_slow(args):
     if os.environ.get("FAULTS_DEBUG"):
         log("    cut (index, s, bytes sent): %s" % [(i, round(c, 1), slow.pos[i]) for i, c in enumerate(slow.closed) if c is not None])
     slow.close()
-    check(ok == 20, "with 80 slow clients and --threads 128 only %d/20 normal requests succeeded" % ok)
+    check(ok == 20, "with 80 slow clients and --threads 128 only %d/20 normal requests of another address succeeded" % ok)
     notes.append("80 slow clients (a byte every 0.5 s, half headers, half bodies) with --threads 128: 20/20 normal requests "
                  "200, worst %.0f ms; %d/80 slow clients still connected after %.0f s (a byte more often than "
                  "--read-timeout never trips it: it bounds each read, not the request)" % (worst * 1e3, still, watch))
@@ -883,13 +892,13 @@ def case_slow(args):
     srv = Server(args.server, args.work, "slow16", data, threads=16, extra=["--read-timeout", str(rt)]).start()
     slow = SlowClients(srv.port, 80)
     time.sleep(1.5)
-    ok, worst = timed_requests(srv.port, 1, timeout=4)
+    ok, worst = timed_requests(srv.port, 1, timeout=4, source=OTHER_CLIENT)
     blocked = ok == 0
     slow.close()
     t = time.time()
     ok2, worst2 = timed_requests(srv.port, 5, timeout=10)
     check(ok2 == 5, "after the slow clients left, only %d/5 requests succeeded" % ok2)
-    notes.append("LIMIT: 80 slow clients with --threads 16 direct: a normal request %s; once they left, 5/5 "
+    notes.append("80 slow clients with --threads 16 direct: a normal request of another address %s; once they left, 5/5 "
                  "requests 200 within %.1f s" % ("timed out after 4 s (starved)" if blocked else
                                                  "still succeeded (%.0f ms)" % (worst * 1e3), time.time() - t))
     # 4d. The mitigation: nginx in front (as deploy/nginx.conf) buffers whole requests, cuts slow
