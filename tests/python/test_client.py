@@ -116,6 +116,13 @@ def test_inverse_kinematics_reaches_fk_targets(client):
     rb = client.inverse_kinematics("ur5", Ts, q0=qs + 0.05)
     assert rb.q.shape == (3, 6) and rb.success.all()
     np.testing.assert_allclose(client.forward_kinematics("ur5", rb.q), Ts, atol=1e-5)
+    assert r.reason == "" and rb.reason == ["", "", ""]
+    q, success, iterations, error_omega, error_v, frame = r  # still a 6-tuple
+    # A target 10 m away is out of the UR5's reach: no success, and the reason says so.
+    far = np.array(Ts[0])
+    far[:3, 3] = [10.0, 0.0, 0.0]
+    miss = client.inverse_kinematics("ur5", far, q0=qs[0], max_iterations=20)
+    assert not miss.success and "out of reach" in miss.reason
 
 
 def png_size(png):

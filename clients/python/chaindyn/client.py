@@ -12,8 +12,18 @@ from .simulation import Simulation
 
 BiasForces = namedtuple("BiasForces", "c g jt_f")
 BiasForces.__doc__ = "c(q, qd), g(q) and J^T(q) F_tip, so that tau = M qdd + c + g + jt_f."
-IKResult = namedtuple("IKResult", "q success iterations error_omega error_v frame")
-IKResult.__doc__ = "Newton-Raphson IK answer; for a batch every field but frame is an array."
+class IKResult(namedtuple("IKResult", "q success iterations error_omega error_v frame")):
+    """Newton-Raphson IK answer; for a batch every field but frame is an array.
+
+    The attribute reason (not a tuple field, so six-way unpacking keeps working) says why
+    success is false: the pose error left, or the joints outside their limits ("" on success;
+    for a batch a list of one string per target).
+    """
+
+    def __new__(cls, q, success, iterations, error_omega, error_v, frame, reason=""):
+        self = super().__new__(cls, q, success, iterations, error_omega, error_v, frame)
+        self.reason = reason
+        return self
 
 
 def _vec(x, name):
@@ -181,13 +191,13 @@ class Client:
         ans = self._query("/inverse-kinematics", top, st)
         if isinstance(ans, dict):
             return IKResult(np.asarray(ans["q"], dtype=float), bool(ans["success"]), int(ans["iterations"]),
-                            float(ans["error_omega"]), float(ans["error_v"]), ans.get("frame"))
+                            float(ans["error_omega"]), float(ans["error_v"]), ans.get("frame"), ans.get("reason", ""))
         return IKResult(np.asarray([a["q"] for a in ans], dtype=float),
                         np.asarray([a["success"] for a in ans], dtype=bool),
                         np.asarray([a["iterations"] for a in ans], dtype=int),
                         np.asarray([a["error_omega"] for a in ans], dtype=float),
                         np.asarray([a["error_v"] for a in ans], dtype=float),
-                        ans[0].get("frame") if ans else frame)
+                        ans[0].get("frame") if ans else frame, [a.get("reason", "") for a in ans])
 
     # ---- pictures -------------------------------------------------------------------------
     def render(self, robot, q, width=None, height=None, camera=None, grid=None, triads=None, **fields):
