@@ -5,8 +5,10 @@ but that stage:
   parse    the body with an unknown robot (404 after the whole document is decoded)
   full     the real batch (read the fields, compute, write, send), answer as JSON or CBOR
 Usage: batch_stages.py http://127.0.0.1:PORT [runs]"""
-import http.client, json, random, statistics, struct, sys, time
+import http.client, json, random, statistics, sys, time
 from urllib.parse import urlparse
+
+from cbor_min import cbor
 
 base = urlparse(sys.argv[1])
 runs = int(sys.argv[2]) if len(sys.argv) > 2 else 15
@@ -14,22 +16,6 @@ conn = http.client.HTTPConnection(base.hostname, base.port)
 conn.request("GET", "/robots/panda")
 n = json.loads(conn.getresponse().read())["dof"]
 random.seed(1)
-
-
-def cbor_head(major, v):
-    if v < 24: return bytes([major << 5 | v])
-    if v < 256: return bytes([major << 5 | 24, v])
-    if v < 65536: return bytes([major << 5 | 25]) + struct.pack(">H", v)
-    return bytes([major << 5 | 26]) + struct.pack(">I", v)
-
-
-def cbor(x):
-    if isinstance(x, str):
-        b = x.encode(); return cbor_head(3, len(b)) + b
-    if isinstance(x, float): return b"\xfb" + struct.pack(">d", x)
-    if isinstance(x, list): return cbor_head(4, len(x)) + b"".join(cbor(e) for e in x)
-    if isinstance(x, dict): return cbor_head(5, len(x)) + b"".join(cbor(k) + cbor(v) for k, v in x.items())
-    raise TypeError(x)
 
 
 def vec(): return [random.uniform(-1, 1) for _ in range(n)]

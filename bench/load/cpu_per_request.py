@@ -9,8 +9,10 @@ Stages (each a request that shares everything with the next but one stage):
   parse    the body with an unknown robot: 404 after the whole document is decoded
   full     the real batch (read the fields, compute, write, send), answer as JSON or CBOR
 Usage: cpu_per_request.py http://127.0.0.1:PORT SERVER_PID [runs] [--only=json,cbor,typed,gzip,simulate]"""
-import gzip, http.client, json, os, random, statistics, struct, sys, time
+import gzip, http.client, json, os, random, statistics, sys, time
 from urllib.parse import urlparse
+
+from cbor_min import Typed, cbor
 
 base = urlparse(sys.argv[1])
 pid = int(sys.argv[2])
@@ -25,28 +27,6 @@ n = panda["dof"]
 q0 = [(j["limits"]["lower"] + j["limits"]["upper"]) / 2 if "lower" in j.get("limits", {}) else 0.0
       for j in panda["joints"] if j["type"] != "fixed"][:n]
 random.seed(1)
-
-
-def cbor_head(major, v):
-    if v < 24: return bytes([major << 5 | v])
-    if v < 256: return bytes([major << 5 | 24, v])
-    if v < 65536: return bytes([major << 5 | 25]) + struct.pack(">H", v)
-    return bytes([major << 5 | 26]) + struct.pack(">I", v)
-
-
-class Typed(list):
-    """A list of doubles sent as an RFC 8746 typed array (tag 86: float64, little endian)."""
-
-
-def cbor(x):
-    if isinstance(x, str):
-        b = x.encode(); return cbor_head(3, len(b)) + b
-    if isinstance(x, float): return b"\xfb" + struct.pack(">d", x)
-    if isinstance(x, Typed):
-        b = struct.pack("<%dd" % len(x), *x); return b"\xd8\x56" + cbor_head(2, len(b)) + b
-    if isinstance(x, list): return cbor_head(4, len(x)) + b"".join(cbor(e) for e in x)
-    if isinstance(x, dict): return cbor_head(5, len(x)) + b"".join(cbor(k) + cbor(v) for k, v in x.items())
-    raise TypeError(x)
 
 
 def vec(): return [random.uniform(-1, 1) for _ in range(n)]

@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Times big requests against a running chaindyn-server (standard library only; CBOR encoded
 by hand: a map of arrays of float64 is all we need)."""
-import http.client, json, random, statistics, struct, sys, time
+import http.client, json, random, statistics, sys, time
 from urllib.parse import urlparse
+
+from cbor_min import cbor
 
 base = urlparse(sys.argv[1])
 conn = http.client.HTTPConnection(base.hostname, base.port)
@@ -10,21 +12,6 @@ robot = "panda"
 conn.request("GET", f"/robots/{robot}")
 n = json.loads(conn.getresponse().read())["dof"]
 random.seed(1)
-
-def cbor_head(major, v):
-    if v < 24: return bytes([major << 5 | v])
-    if v < 256: return bytes([major << 5 | 24, v])
-    if v < 65536: return bytes([major << 5 | 25]) + struct.pack(">H", v)
-    return bytes([major << 5 | 26]) + struct.pack(">I", v)
-
-def cbor(x):
-    if isinstance(x, str):
-        b = x.encode(); return cbor_head(3, len(b)) + b
-    if isinstance(x, float): return b"\xfb" + struct.pack(">d", x)
-    if isinstance(x, int): return cbor_head(0, x)
-    if isinstance(x, list): return cbor_head(4, len(x)) + b"".join(cbor(e) for e in x)
-    if isinstance(x, dict): return cbor_head(5, len(x)) + b"".join(cbor(k) + cbor(v) for k, v in x.items())
-    raise TypeError(x)
 
 def vec(): return [random.uniform(-1, 1) for _ in range(n)]
 states = [{"q": vec(), "qd": vec(), "qdd": vec()} for _ in range(10000)]
