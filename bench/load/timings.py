@@ -35,8 +35,10 @@ for name, data, ctype in (("JSON", as_json, "application/json"), ("CBOR", as_cbo
     print(f"10,000-state batch /inverse-dynamics {name}: request {len(data)/1e6:.2f} MB, answer {size/1e6:.2f} MB, "
           f"median {statistics.median(t):.1f} ms, p90 {t[int(0.9*len(t))-1]:.1f} ms, min {t[0]:.1f} ms (20 runs, client time)")
 
+# The book's equations alone (joint_limits "ignore"), as Simulate1000RK4 benchmarks them; q0 = 0 is
+# outside some Panda joint ranges, which "enforce" (the default) refuses.
 sim = json.dumps({"robot": robot, "q0": [0.0] * n, "qd0": [0.0] * n, "dt": 0.001, "duration": 10.0,
-                  "integrator": "rk4"}).encode()
+                  "integrator": "rk4", "joint_limits": "ignore"}).encode()
 t, size = timed("/simulate", sim, "application/json", "application/json", 10)
 print(f"POST /simulate 10 s at 1 kHz RK4 ({n} joints, 10,000 steps): answer {size/1e6:.2f} MB JSON, "
       f"median {statistics.median(t):.1f} ms, min {t[0]:.1f} ms (10 runs, client time, result stored with fsync)")
