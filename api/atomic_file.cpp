@@ -67,7 +67,8 @@ std::size_t SweepStaleTemps(const std::filesystem::path& root, std::chrono::seco
   return n;
 }
 
-void WriteFileSynced(const std::filesystem::path& path, std::string_view content) {
+namespace {
+void WriteFd(const std::filesystem::path& path, std::string_view content, bool sync) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) Fail("cannot create", path);
   const char* p = content.data();
@@ -84,13 +85,28 @@ void WriteFileSynced(const std::filesystem::path& path, std::string_view content
     p += w;
     left -= static_cast<std::size_t>(w);
   }
-  if (::fsync(fd) != 0) {
+  if (sync && ::fsync(fd) != 0) {
     const int e = errno;
     ::close(fd);
     errno = e;
     Fail("cannot fsync", path);
   }
   if (::close(fd) != 0) Fail("cannot close", path);
+}
+}  // namespace
+
+void WriteFileSynced(const std::filesystem::path& path, std::string_view content) { WriteFd(path, content, true); }
+
+void WriteFileReplace(const std::filesystem::path& path, std::string_view content) {
+  const std::filesystem::path tmp = path.parent_path() / (".tmp-" + RandomHex(8) + "-" + path.filename().string());
+  try {
+    WriteFd(tmp, content, false);
+    std::filesystem::rename(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
 }
 
 void SyncDir(const std::filesystem::path& dir) {

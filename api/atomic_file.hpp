@@ -27,6 +27,11 @@ bool IsDiskFull(int error) noexcept;
 // Writes `content` to `path` atomically (a temp file in the same folder, fsync, rename,
 // fsync of the folder). Throws FileError (a std::runtime_error) with errno text on failure.
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view content);
+// Replaces `path` with `content` atomically for concurrent readers (a temp file in the same
+// folder, renamed over it) but not durably: nothing is fsynced, so after a crash the file may be
+// missing, short or empty. For caches whose readers check what they read (the frame cache: a
+// whole PNG ends with its IEND chunk) and can make the content again.
+void WriteFileReplace(const std::filesystem::path& path, std::string_view content);
 // Writes a file and fsyncs it (for files inside a temp folder that is renamed afterwards).
 void WriteFileSynced(const std::filesystem::path& path, std::string_view content);
 // fsync of a folder (makes renames and creations inside it durable).

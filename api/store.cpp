@@ -7,6 +7,7 @@
 #include <ctime>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string_view>
 
 #include "api/atomic_file.hpp"
 
@@ -638,8 +639,19 @@ fs::path ResultStore::FramePath(const std::string& id, int k) const {
   return dir_ / id / "frames" / (std::to_string(k) + ".png");
 }
 
+namespace {
+// A PNG from its signature to its IEND chunk (length 0, type, CRC): what a whole file holds.
+bool WholePng(const std::string& png) {
+  static constexpr char kSignature[] = "\x89PNG\r\n\x1a\n";
+  static constexpr char kIend[] = "\0\0\0\0IEND\xae\x42\x60\x82";
+  const std::string_view v(png);
+  return v.size() >= 8 + 12 && v.substr(0, 8) == std::string_view(kSignature, 8) &&
+         v.substr(v.size() - 12) == std::string_view(kIend, 12);
+}
+}  // namespace
+
 bool ResultStore::ReadFrame(const std::string& id, int k, std::string& png) const {
-  return enabled() && ReadFile(FramePath(id, k), png);
+  return enabled() && ReadFile(FramePath(id, k), png) && WholePng(png);
 }
 
 void ResultStore::WriteFrame(const std::string& id, int k, const std::string& png) {
@@ -653,7 +665,7 @@ void ResultStore::WriteFrame(const std::string& id, int k, const std::string& pn
     bytes_ += png.size();
   }
   // No create_directories: a result deleted meanwhile must not come back as an empty folder.
-  WriteFileAtomic(FramePath(id, k), png);
+  WriteFileReplace(FramePath(id, k), png);
 }
 
 }  // namespace chaindyn::api

@@ -3,7 +3,8 @@
 // Layout: <data>/simulations/<id>/meta.json      (robot, options, status, created, expires)
 //                                 trajectory.bin (t, energy, q, qd, qdd, tau as doubles;
 //                                                 then q_ref, qd_ref, error for controller runs)
-//                                 frames/<k>.png (rendered on first request)
+//                                 frames/<k>.png (rendered on first request; a cache:
+//                                                 written without fsync, read only whole)
 // A result is written into a temp folder (files fsynced) and renamed into place, so a
 // reader sees it completely or not at all, and an acknowledged id survives a crash.
 // Ids are 32 hex characters (128 random bits). Without a data dir results live in memory.
@@ -168,8 +169,10 @@ class ResultStore {
   JobQueue& jobs() { return *jobs_; }
 
   std::filesystem::path FramePath(const std::string& id, int k) const;
+  // The cached frame k, false if absent or not a whole PNG (cut by a crash: drawn again).
   bool ReadFrame(const std::string& id, int k, std::string& png) const;
-  // Caches a rendered frame (skipped while the store is at its bound). Throws on I/O errors.
+  // Caches a rendered frame (skipped while the store is at its bound): replaced atomically for
+  // readers but not fsynced, since a lost frame is drawn again. Throws on I/O errors.
   void WriteFrame(const std::string& id, int k, const std::string& png);
 
  private:

@@ -130,10 +130,9 @@ Camera TrajectoryCamera(const urdf::Robot& robot, const RobotMeshes& meshes, con
   return DefaultCamera(hull, options.width, options.height);
 }
 
-namespace {
-// Options with the camera and the grid fixed for the whole trajectory.
-RenderOptions FixedFraming(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
-                           const RenderOptions& options) {
+RenderOptions TrajectoryFraming(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
+                                const RenderOptions& options) {
+  CheckRenderOptions(options);
   RenderOptions o = options;
   if (o.camera && o.frame_bounds) return o;
   AlignedBox3d box;
@@ -146,6 +145,7 @@ RenderOptions FixedFraming(const urdf::Robot& robot, const RobotMeshes& meshes, 
   return o;
 }
 
+namespace {
 std::string RenderOne(Renderer& renderer, const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
                       int k, const RenderOptions& fixed, Data& data, VectorXd& q) {
   frames.StateAt(k, q);
@@ -165,7 +165,7 @@ std::string RenderFramePng(const urdf::Robot& robot, const RobotMeshes& meshes, 
                            const RenderOptions& options) {
   frames.frame_time(k);  // checks k
   CheckRenderOptions(options);
-  const RenderOptions fixed = FixedFraming(robot, meshes, frames, options);
+  const RenderOptions fixed = TrajectoryFraming(robot, meshes, frames, options);
   Data data(robot.model);
   VectorXd q;
   return RenderOne(*AcquireRenderer(), robot, meshes, frames, k, fixed, data, q);
@@ -180,7 +180,7 @@ void RenderFramesPng(const urdf::Robot& robot, const RobotMeshes& meshes, const 
   CheckRenderOptions(options);
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::min(threads, std::max(1, last - first));
-  const RenderOptions fixed = FixedFraming(robot, meshes, frames, options);
+  const RenderOptions fixed = TrajectoryFraming(robot, meshes, frames, options);
 
   std::atomic<int> next{first};
   std::atomic<bool> failed{false};

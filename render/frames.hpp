@@ -71,6 +71,13 @@ AlignedBox3d TrajectoryBounds(const urdf::Robot& robot, const RobotMeshes& meshe
 Camera TrajectoryCamera(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
                         const RenderOptions& options);
 
+// `options` with the camera and the grid box fixed for every frame of this trajectory: unset
+// ones become TrajectoryCamera's camera and TrajectoryBounds's box (one sweep over every frame
+// for both). A caller that draws the frames of one trajectory over many calls computes this once
+// and passes it: RenderFramePng with both set draws without sweeping the trajectory again.
+RenderOptions TrajectoryFraming(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames,
+                                const RenderOptions& options);
+
 // Frame k as a PNG, on this thread's renderer. options.camera unset: TrajectoryCamera, so a
 // lone frame is the same picture as the same frame of RenderFramesPng.
 std::string RenderFramePng(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames, int k,

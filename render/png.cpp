@@ -54,7 +54,8 @@ std::string EncodePng(const std::uint8_t* rgba, int width, int height, bool bott
   }
   png_set_write_fn(png, &out, Append, NoFlush);
   png_set_compression_level(png, options.level);
-  if (options.sub_filter_only) png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
+  if (options.filter != PngFilter::kAdaptive)
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, options.filter == PngFilter::kSub ? PNG_FILTER_SUB : PNG_FILTER_NONE);
   png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
                options.keep_alpha ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);

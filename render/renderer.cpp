@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
+#include <latch>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <stdexcept>
 
@@ -510,6 +512,50 @@ RendererLease::~RendererLease() {
     }
   }
   s.cv.notify_one();
+}
+
+void WarmSharedRenderers(int count) {
+  count = std::min(count, SharedRendererCount());
+  if (count <= 0) return;
+  Scene scene;
+  Drawable box;
+  box.shape = Shape::kBox;
+  box.scale = Vector3d(0.2, 0.2, 0.2);
+  box.local_bounds = PrimitiveBounds(box.shape, box.scale);
+  box.has_color = true;
+  scene.drawables.push_back(box);
+  scene.bounds = box.local_bounds;
+  for (int c = 0; c < 8; ++c) scene.hull.push_back(box.local_bounds.corner(static_cast<AlignedBox3d::CornerType>(c)));
+  RenderOptions options;
+  options.caption = "t = 0.00 s";
+  const RobotMeshes no_meshes;
+  // Each thread holds its lease until every thread has one, so the `count` pictures are drawn
+  // on `count` different renderers (a lease returned early would be borrowed again).
+  std::latch all_leased(count);
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  std::vector<std::thread> threads;
+  for (int i = 0; i < count; ++i)
+    threads.emplace_back([&] {
+      auto keep = [&] {
+        std::lock_guard lock(error_mutex);
+        if (!error) error = std::current_exception();
+      };
+      std::optional<RendererLease> lease;
+      try {
+        lease.emplace(AcquireRenderer());
+      } catch (...) {
+        keep();
+      }
+      all_leased.arrive_and_wait();  // reached by every thread, leased or not
+      try {
+        if (lease) (*lease)->RenderPng(scene, no_meshes, options);
+      } catch (...) {
+        keep();
+      }
+    });
+  for (auto& t : threads) t.join();
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace chaindyn::render

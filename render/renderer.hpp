@@ -130,6 +130,12 @@ void SetSharedRendererCount(int count);
 int SharedRendererCount();
 // Borrows a shared renderer, waiting while all are in use; created on demand up to the bound.
 RendererLease AcquireRenderer();
+// Creates min(count, bound) shared renderers and draws one small picture (a box over the grid,
+// with a caption) on each, in parallel, then returns them to the idle set. A new OSMesa context
+// costs ~35-80 ms and its first picture another ~30-100 ms of llvmpipe code generation for the
+// pipeline's state (measured on the 2-core llvmpipe machine, docs/render.md): done at start-up,
+// the first requests do not pay it. Blocks until all are drawn; throws what the renderer throws.
+void WarmSharedRenderers(int count);
 
 // The camera a frame is drawn with when RenderOptions::camera and frame_bounds are not set:
 // AutoCamera of scene.hull at the image's aspect.

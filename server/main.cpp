@@ -8,6 +8,7 @@
 #include <malloc.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -21,6 +22,7 @@
 #include "api/gate.hpp"
 #include "api/limits.hpp"
 #include "api/service.hpp"
+#include "render/renderer.hpp"
 
 namespace {
 
@@ -118,6 +120,9 @@ int main(int argc, char** argv) {
       const std::size_t swept = SweepStaleTemps(options.data_dir, std::chrono::hours(1), 3);
       if (swept > 0) std::fprintf(stderr, "chaindyn-server: removed %zu stale temp entries from %s\n", swept, options.data_dir.c_str());
     }
+    // The first pictures pay a new context's set-up and code generation: paid here, before the
+    // health check answers, on as many renderers as there are cores.
+    chaindyn::render::WarmSharedRenderers(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
     GatedServer server(options);
     service.Attach(server);
 

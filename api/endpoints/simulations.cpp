@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 
 #include "api/atomic_file.hpp"
@@ -20,6 +22,7 @@
 #include "api/openapi.hpp"
 #include "api/plot_svg.hpp"
 #include "api/query.hpp"
+#include "api/single_flight.hpp"
 #include "api/store.hpp"
 #include "core/control.hpp"
 #include "core/simulate.hpp"
@@ -749,6 +752,60 @@ void DeleteSimulation(Call& call) {
   call.res.status = 204;
 }
 
+// The camera and grid box of every frame of a simulation: fixed by a sweep over the whole
+// trajectory (render::TrajectoryFraming), made once per simulation and kept here, not once per
+// frame request (the sweep is one scene per frame: O(frames) work for every frame fetched).
+// Bounded: past kMaxEntries it starts again empty. Ids are never reused, so an entry is never
+// stale; a deleted simulation's entry just waits for the next clear.
+class FramingCache {
+ public:
+  render::RenderOptions Framed(const std::string& id, const urdf::Robot& robot, const render::RobotMeshes& meshes,
+                               const render::FrameSampler& frames, const render::RenderOptions& options) {
+    {
+      std::lock_guard lock(mutex_);
+      if (auto it = framing_.find(id); it != framing_.end()) return it->second;
+    }
+    const render::RenderOptions fixed = render::TrajectoryFraming(robot, meshes, frames, options);
+    std::lock_guard lock(mutex_);
+    if (framing_.size() >= kMaxEntries) framing_.clear();
+    framing_.emplace(id, fixed);
+    return fixed;
+  }
+
+ private:
+  static constexpr std::size_t kMaxEntries = 4096;
+  std::mutex mutex_;
+  std::map<std::string, render::RenderOptions> framing_;
+};
+
+FramingCache& Framings() {
+  static FramingCache cache;
+  return cache;
+}
+
+// Frames being drawn: a second request for a frame in progress waits for that one.
+SingleFlight<std::string>& FrameFlights() {
+  static SingleFlight<std::string> flights;
+  return flights;
+}
+
+// Draws frame k of simulation s and caches it in the store.
+std::string DrawFrame(Call& call, const StoredSimulation& s, int k) {
+  RobotPtr robot = SimulationRobot(call, s);
+  CheckVisuals(call.service.limits(), *robot->robot, "");
+  const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
+  const render::FrameSampler sampler = Sampler(s);
+  const render::RenderOptions options = Framings().Framed(s.id, *robot->robot, meshes, sampler, FrameOptions(s));
+  std::string png = render::RenderFramePng(*robot->robot, meshes, sampler, k, options);
+  call.service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
+  try {
+    call.service.store().WriteFrame(s.id, k, png);
+  } catch (const std::exception&) {
+    // The cache is an optimisation: a full disk still serves the frame.
+  }
+  return png;
+}
+
 void GetFrame(Call& call) {
   SimulationPtr s = LoadSimulation(call);
   const std::string& ks = call.params.at(1);
@@ -757,18 +814,8 @@ void GetFrame(Call& call) {
       (k = std::stoi(ks)) >= s->frame_count)
     throw NotFound("simulation " + s->id + " has frames 0.." + std::to_string(s->frame_count - 1) + ", not " + ks);
   std::string png;
-  if (!call.service.store().ReadFrame(s->id, k, png)) {
-    RobotPtr robot = SimulationRobot(call, *s);
-    CheckVisuals(call.service.limits(), *robot->robot, "");
-    const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
-    png = render::RenderFramePng(*robot->robot, meshes, Sampler(*s), k, FrameOptions(*s));
-    call.service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
-    try {
-      call.service.store().WriteFrame(s->id, k, png);
-    } catch (const std::exception&) {
-      // The cache is an optimisation: a full disk still serves the frame.
-    }
-  }
+  if (!call.service.store().ReadFrame(s->id, k, png))
+    png = FrameFlights().Do(s->id + "/" + std::to_string(k), [&] { return DrawFrame(call, *s, k); });
   call.res.set_header("Cache-Control", "public, max-age=31536000, immutable");
   call.ReplyText(std::move(png), "image/png");
 }

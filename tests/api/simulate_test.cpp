@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
+#include <vector>
 
 #include "core/coupled_dynamics.hpp"
 #include "core/simulate.hpp"
@@ -237,6 +239,51 @@ TEST_F(Simulation, FramesPlotAndView) {
   EXPECT_NE(view->body.find("frames/0.png"), std::string::npos);
   EXPECT_EQ(view->body.find(id + "/frames/0.png"), std::string::npos);
   EXPECT_NE(view->body.find("plot.svg"), std::string::npos);
+}
+
+// Eight clients fetching one cold frame at once: it is drawn once (the others wait for that
+// drawing or read the cached file), and every client gets the same bytes.
+TEST_F(Simulation, ConcurrentFetchesOfAColdFrameDrawItOnce) {
+  json b = Swing(500);
+  b["render"] = {{"fps", 10}, {"width", 320}, {"height", 240}};
+  const json r = Post("/simulate", b);
+  const std::string url = r["frames"][2];
+  const auto before = server_->service().metrics().frames_rendered.load();
+  std::vector<std::string> bodies(8);
+  std::vector<std::thread> clients;
+  for (auto& body : bodies)
+    clients.emplace_back([&] {
+      auto c = server_->Client();
+      auto f = c.Get(url);
+      if (f && f->status == 200) body = f->body;
+    });
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(server_->service().metrics().frames_rendered.load(), before + 1);
+  for (const auto& body : bodies) {
+    ASSERT_EQ(body.substr(1, 3), "PNG");
+    EXPECT_EQ(body, bodies[0]);
+  }
+}
+
+// The frame cache is written without fsync, so a crash can leave a cut file: only a whole PNG
+// is served from it; anything else is drawn again (and the file replaced).
+TEST_F(Simulation, ACutCachedFrameIsDrawnAgain) {
+  json b = Swing(500);
+  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
+  const json r = Post("/simulate", b);
+  const std::string id = r["id"];
+  auto c = server_->Client();
+  auto f = c.Get(r["frames"][1].get<std::string>());
+  ASSERT_EQ(f->status, 200);
+  const auto file = *data_ / "simulations" / id / "frames" / "1.png";
+  ASSERT_TRUE(std::filesystem::exists(file));
+  std::filesystem::resize_file(file, f->body.size() / 2);
+  const auto before = server_->service().metrics().frames_rendered.load();
+  auto again = c.Get(r["frames"][1].get<std::string>());
+  ASSERT_EQ(again->status, 200);
+  EXPECT_EQ(again->body, f->body);
+  EXPECT_EQ(server_->service().metrics().frames_rendered.load(), before + 1);
+  EXPECT_EQ(std::filesystem::file_size(file), f->body.size());
 }
 
 // Passive runs of real robots under the default joint_limits "enforce": every record within

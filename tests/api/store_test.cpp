@@ -146,6 +146,12 @@ TEST(ResultStore, FullStoreRefusesInsteadOfEvictingLiveResults) {
   EXPECT_LE(st.usage().bytes, o.max_bytes);
 }
 
+// n bytes shaped as a whole PNG (signature, filler, the IEND chunk): what ReadFrame accepts.
+std::string FakePng(std::size_t n, char fill) {
+  const std::string signature("\x89PNG\r\n\x1a\n", 8), iend("\0\0\0\0IEND\xae\x42\x60\x82", 12);
+  return signature + std::string(n - signature.size() - iend.size(), fill) + iend;
+}
+
 TEST(ResultStore, FramesCountTowardsTheBoundAndAreNotCachedWhenFull) {
   Clock clock;
   const fs::path dir = TempDir("store-frames");
@@ -156,12 +162,12 @@ TEST(ResultStore, FramesCountTowardsTheBoundAndAreNotCachedWhenFull) {
   ResultStore st(dir, o);
   StoredSimulation s = Result(100);
   st.Save(s);
-  st.WriteFrame(s.id, 0, std::string(1000, 'x'));
+  st.WriteFrame(s.id, 0, FakePng(1000, 'x'));
   EXPECT_EQ(st.usage().bytes, one + 1000);
-  st.WriteFrame(s.id, 1, std::string(1000, 'y'));  // would exceed the bound: served, not cached
+  st.WriteFrame(s.id, 1, FakePng(1000, 'y'));  // would exceed the bound: served, not cached
   std::string png;
   EXPECT_TRUE(st.ReadFrame(s.id, 0, png));
-  EXPECT_EQ(png, std::string(1000, 'x'));
+  EXPECT_EQ(png, FakePng(1000, 'x'));
   EXPECT_FALSE(st.ReadFrame(s.id, 1, png));
   EXPECT_EQ(st.usage().bytes, one + 1000);
   // A rescan (as after a restart) counts the same bytes from the folder.

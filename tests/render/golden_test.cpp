@@ -74,7 +74,7 @@ void CheckGolden(const std::string& name, const urdf::Robot& robot, const RobotM
   const fs::path golden = kGoldenDir / (name + ".png");
   if (std::getenv("CHAINDYN_REGEN_GOLDENS")) {
     fs::create_directories(kGoldenDir);
-    std::ofstream(golden, std::ios::binary) << EncodePng(img.rgba.data(), kW, kH, false, PngOptions{9, false, false});
+    std::ofstream(golden, std::ios::binary) << EncodePng(img.rgba.data(), kW, kH, false, PngOptions{9, PngFilter::kAdaptive, false});
     std::cout << "wrote " << golden << "\n";
     return;
   }

@@ -16,16 +16,36 @@ std::vector<std::uint8_t> Noise(int w, int h, unsigned seed) {
   return px;
 }
 
-TEST(Png, RoundTripIsLosslessAtEveryLevel) {
+TEST(Png, RoundTripIsLosslessAtEveryLevelAndFilter) {
   const int w = 37, h = 23;  // odd sizes: no row-padding assumptions
   const auto px = Noise(w, h, 1);
-  for (int level : {0, 1, 6, 9}) {
+  for (PngFilter filter : {PngFilter::kNone, PngFilter::kSub, PngFilter::kAdaptive})
+    for (int level : {0, 1, 6, 9}) {
+      PngOptions o;
+      o.level = level;
+      o.filter = filter;
+      int W = 0, H = 0;
+      EXPECT_EQ(DecodePng(EncodePng(px.data(), w, h, false, o), W, H), px)
+          << "level " << level << ", filter " << static_cast<int>(filter);
+      EXPECT_EQ(W, w);
+      EXPECT_EQ(H, h);
+    }
+}
+
+// The filter is what the option says: PNG stores each row's filter type as the first byte of
+// the row in the inflated image data; with level 0 (stored blocks) those bytes can be read in
+// the IDAT payload directly. A 1-row image: IDAT = zlib header (2) + stored block header (5) +
+// filter byte + pixels.
+TEST(Png, RowFilterByteIsTheChosenOne) {
+  std::vector<std::uint8_t> px = {10, 20, 30, 255, 11, 21, 31, 255};
+  for (auto [filter, byte] : {std::pair{PngFilter::kNone, 0}, std::pair{PngFilter::kSub, 1}}) {
     PngOptions o;
-    o.level = level;
-    int W = 0, H = 0;
-    EXPECT_EQ(DecodePng(EncodePng(px.data(), w, h, false, o), W, H), px) << "level " << level;
-    EXPECT_EQ(W, w);
-    EXPECT_EQ(H, h);
+    o.level = 0;
+    o.filter = filter;
+    const std::string png = EncodePng(px.data(), 2, 1, false, o);
+    const std::size_t idat = png.find("IDAT");
+    ASSERT_NE(idat, std::string::npos);
+    EXPECT_EQ(static_cast<unsigned char>(png[idat + 4 + 2 + 5]), byte) << static_cast<int>(filter);
   }
 }
 

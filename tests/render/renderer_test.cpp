@@ -178,6 +178,28 @@ TEST(Renderer, SameSceneSamePixelsAcrossCallsAndThreads) {
   EXPECT_EQ(decoded, a.rgba);
 }
 
+// Warming at start-up: asked for more renderers than the bound, it makes the bound's worth
+// (it returns: a count over the bound would wait forever for a lease) and leaves them idle,
+// drawing the same pixels as a fresh renderer.
+TEST(Renderer, WarmedSharedRenderersAreIdleAndDrawTheSamePixels) {
+  const urdf::Robot robot = test::Arm3();
+  const Scene scene = BuildScene(robot, Eigen::Vector3d(0.2, -0.7, 1.1));
+  RenderOptions o;
+  o.width = 160;
+  o.height = 120;
+  const Image reference = Renderer().Render(scene, {}, o);
+  const int saved = SharedRendererCount();
+  SetSharedRendererCount(2);
+  WarmSharedRenderers(5);
+  {
+    RendererLease a = AcquireRenderer(), b = AcquireRenderer();  // both idle: no wait
+    EXPECT_NE(&*a, &*b);
+    EXPECT_EQ(a->Render(scene, {}, o).rgba, reference.rgba);
+    EXPECT_EQ(b->Render(scene, {}, o).rgba, reference.rgba);
+  }
+  SetSharedRendererCount(saved);
+}
+
 // The shared renderers: never more contexts than the bound however many threads draw, each
 // moved between threads (unbound and rebound) and still drawing the same pixels.
 TEST(Renderer, SharedRenderersAreBoundedAndMoveBetweenThreads) {
