@@ -22,6 +22,9 @@ constexpr std::size_t kMaxHeaderBytes = 64 * 1024;
 struct GatedServer::Connection {
   int fd = -1;
   std::string ip;
+  // Both ends' addresses, asked of the kernel once per connection (httplib asks per request).
+  std::string remote_ip, local_ip;
+  int remote_port = -1, local_port = -1;
   std::string buf;               // received, not yet consumed by httplib
   std::size_t served = 0;        // requests answered on this connection
   Clock::time_point first_byte;  // the first byte of the next request is due by then
@@ -85,18 +88,25 @@ int Milliseconds(Clock::duration d) {
 // httplib's stream over a connection: the front's buffer first, then the socket, with
 // httplib's read and write timeouts per call. Bytes read beyond the request stay in the
 // buffer for the next request on the connection (pipelining).
+//
+// Writes are gathered and sent when kWriteBatch bytes are pending, before any read (a client
+// waiting for "100 Continue" must get it before it sends the body) and by Flush() after the
+// request: httplib writes a response's header and body with separate calls, one send(2) each
+// otherwise. A send is tried without waiting first; poll(2) only when the socket is full.
 class ConnectionStream : public httplib::Stream {
  public:
+  static constexpr std::size_t kWriteBatch = 64 * 1024;
+
   ConnectionStream(GatedServer::Connection& c, int read_timeout_s, int write_timeout_s)
       : c_(c), read_ms_(read_timeout_s * 1000), write_ms_(write_timeout_s * 1000) {}
   ~ConnectionStream() override { c_.buf.erase(0, pos_); }
-  bool is_readable() const override { return pos_ < c_.buf.size() || Wait(POLLIN, read_ms_); }
-  bool is_writable() const override { return Wait(POLLOUT, write_ms_); }
+  bool is_readable() const override { return pos_ < c_.buf.size() || (Flush() && Wait(POLLIN, read_ms_)); }
+  bool is_writable() const override { return out_.size() < kWriteBatch || Wait(POLLOUT, write_ms_); }
   ssize_t read(char* ptr, size_t size) override {
     if (pos_ >= c_.buf.size()) {
       c_.buf.erase(0, pos_);
       pos_ = 0;
-      if (!Wait(POLLIN, read_ms_)) return -1;
+      if (!Flush() || !Wait(POLLIN, read_ms_)) return -1;
       char chunk[16384];
       const ssize_t n = ::recv(c_.fd, chunk, sizeof chunk, 0);
       if (n <= 0) return n;
@@ -108,11 +118,31 @@ class ConnectionStream : public httplib::Stream {
     return static_cast<ssize_t>(n);
   }
   ssize_t write(const char* ptr, size_t size) override {
-    if (!Wait(POLLOUT, write_ms_)) return -1;
-    return ::send(c_.fd, ptr, size, MSG_NOSIGNAL);
+    if (failed_) return -1;
+    out_.append(ptr, size);
+    if (out_.size() >= kWriteBatch && !Flush()) return -1;
+    return static_cast<ssize_t>(size);
   }
-  void get_remote_ip_and_port(std::string& ip, int& port) const override { AddressOf(c_.fd, true, ip, port); }
-  void get_local_ip_and_port(std::string& ip, int& port) const override { AddressOf(c_.fd, false, ip, port); }
+  // Sends what is pending; false if the connection failed or the write timeout passed.
+  bool Flush() const {
+    std::size_t sent = 0;
+    while (!failed_ && sent < out_.size()) {
+      const ssize_t n = ::send(c_.fd, out_.data() + sent, out_.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+      if (n > 0) sent += static_cast<std::size_t>(n);
+      else if (n < 0 && errno == EINTR) continue;
+      else if (!(n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) && Wait(POLLOUT, write_ms_))) failed_ = true;
+    }
+    out_.clear();
+    return !failed_;
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    if (c_.remote_port < 0) AddressOf(c_.fd, true, c_.remote_ip, c_.remote_port);
+    ip = c_.remote_ip, port = c_.remote_port;
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    if (c_.local_port < 0) AddressOf(c_.fd, false, c_.local_ip, c_.local_port);
+    ip = c_.local_ip, port = c_.local_port;
+  }
   socket_t socket() const override { return c_.fd; }
 
  private:
@@ -126,6 +156,8 @@ class ConnectionStream : public httplib::Stream {
   GatedServer::Connection& c_;
   std::size_t pos_ = 0;
   int read_ms_, write_ms_;
+  mutable std::string out_;  // written by httplib, not yet sent
+  mutable bool failed_ = false;
 };
 
 }  // namespace
@@ -268,28 +300,37 @@ void GatedServer::WorkerLoop() {
       ++busy_;
     }
     const std::string ip = c->ip;
-    Serve(std::move(c));
+    std::unique_ptr<Connection> next = Serve(std::move(c));
     {
       std::lock_guard lock(pool_mutex_);
       --busy_;
       if (--busy_by_address_[ip] == 0) busy_by_address_.erase(ip);
     }
     idle_cv_.notify_all();
-    const char b = 1;  // the front may hold a request of this address
-    [[maybe_unused]] auto n = ::write(wake_[1], &b, 1);
+    // One wake of the front either way: the connection returns (Admit wakes it), or the front
+    // may hold a request of this address waiting for this worker. The count above is lowered
+    // first, so the woken front sees the free worker.
+    if (next) {
+      Admit(std::move(next));
+    } else {
+      const char b = 1;
+      [[maybe_unused]] auto n = ::write(wake_[1], &b, 1);
+    }
   }
 }
 
-void GatedServer::Serve(std::unique_ptr<Connection> c) {
+std::unique_ptr<GatedServer::Connection> GatedServer::Serve(std::unique_ptr<Connection> c) {
   const bool last = stopping_ || c->served + 1 >= keep_alive_max_count_;
   bool closed = false;
   bool ok = false;
   {
     ConnectionStream stream(*c, static_cast<int>(read_timeout_sec_), static_cast<int>(write_timeout_sec_));
     ok = process_request(stream, last, closed, nullptr);
+    ok = stream.Flush() && ok;
   }
   ++c->served;
-  if (ok && !closed && !last && !stopping_) Admit(std::move(c));
+  if (ok && !closed && !last && !stopping_) return c;
+  return nullptr;
 }
 
 void GatedServer::Shutdown() {

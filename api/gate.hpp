@@ -89,7 +89,8 @@ class GatedServer : public httplib::Server {
   bool process_and_close_socket(socket_t sock) override;
   void FrontLoop();
   void Admit(std::unique_ptr<Connection> c);        // a connection enters (or returns to) the front
-  void Serve(std::unique_ptr<Connection> c);        // a worker: one request, httplib's processing
+  // A worker: one request, httplib's processing; returns the connection if it stays open.
+  std::unique_ptr<Connection> Serve(std::unique_ptr<Connection> c);
   void WorkerLoop();
   void Shutdown();                                  // from Queue::shutdown(): end front, drain workers
 
