@@ -182,6 +182,44 @@ TEST(Gate, PipelinedRequestsOnOneConnectionAreAllAnswered) {
   EXPECT_EQ(statuses, (std::vector<std::string>{"200", "404", "200"})) << all;
 }
 
+// Responses are gathered before they are sent: a client that asks "Expect: 100-continue" still
+// gets the interim answer before it sends the body (pending bytes go out before any read).
+TEST(Gate, ExpectContinueIsAnsweredBeforeTheBodyIsSent) {
+  TestServer server(FewWorkers("gate-continue", 2));
+  RawSocket s(server.port());
+  const std::string body = R"({"robot":"planar2r","q":[0.1,0.2],"qd":[0,0],"qdd":[0,0]})";
+  s.Send("POST /inverse-dynamics HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+         "Expect: 100-continue\r\nConnection: close\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n");
+  const std::string interim = s.ReadAll(1.0);
+  EXPECT_EQ(interim.rfind("HTTP/1.1 100 Continue\r\n", 0), 0u) << interim;
+  s.Send(body);
+  const std::string answer = s.ReadAll(5);
+  EXPECT_EQ(answer.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << answer.substr(0, 300);
+  EXPECT_NE(answer.find("\"tau\""), std::string::npos);
+}
+
+// An answer many times the write batch and the client's receive buffer arrives whole: the
+// gathered bytes go out in batches, waiting for room when the socket is full.
+TEST(Gate, AnAnswerLargerThanTheSocketBuffersArrivesWhole) {
+  TestServer server(FewWorkers("gate-large", 2));
+  nlohmann::json states = nlohmann::json::array();
+  for (int k = 0; k < 3000; ++k) states.push_back({{"q", {0.001 * k, -0.2}}, {"qd", {0.1, 0.2}}, {"qdd", {0.3, 0.4}}});
+  const std::string body = nlohmann::json{{"robot", "planar2r"}, {"states", states}}.dump();
+  RawSocket s(server.port(), "127.0.0.1", 4096);
+  s.Send("POST /inverse-dynamics HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nConnection: close\r\n"
+         "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
+  const std::string answer = s.ReadAll(10);
+  const std::size_t head_end = answer.find("\r\n\r\n");
+  ASSERT_NE(head_end, std::string::npos) << answer.substr(0, 300);
+  const std::size_t cl = answer.find("Content-Length: ");
+  ASSERT_LT(cl, head_end);
+  const std::size_t length = std::stoul(answer.substr(cl + 16));
+  EXPECT_GT(length, 2 * 64 * 1024u);
+  EXPECT_EQ(answer.size() - head_end - 4, length);
+  const auto results = nlohmann::json::parse(answer.substr(head_end + 4))["results"];
+  EXPECT_EQ(results.size(), 3000u);
+}
+
 TEST(Gate, OneAddressKeepsAtMostItsShareOfWorkersBusy) {
   Options o = FewWorkers("gate-share", 4);
   o.limits.max_client_workers = 1;
