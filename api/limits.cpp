@@ -159,6 +159,9 @@ std::vector<Setting> LimitRows() {
           "max-image-side", "PX", "largest image width or height (at most the default: the renderer's largest)"),
       NumberRow<&L::max_visuals, std::size_t{1}>("max-visuals", "N",
                                                  "most <visual> elements of a robot that is drawn (one draw call each)"),
+      NumberRow<&L::max_triangles, std::size_t{1}>(
+          "max-triangles", "N",
+          "most triangles of one picture (its meshes and shapes, counted before drawing; 422 above)"),
       NumberRow<&L::max_urdf_bytes, std::size_t{1}>("max-urdf-bytes", "BYTES", "largest URDF text"),
       NumberRow<&L::max_upload_files, std::size_t{1}>("max-upload-files", "N", "most mesh files in one robot upload"),
       NumberRow<&L::max_archive_bytes, std::uint64_t{1}>("max-archive-bytes", "BYTES",
@@ -170,7 +173,9 @@ std::vector<Setting> LimitRows() {
                                             "largest unpacked size of an archive over its own size (compression bombs)"),
       NumberRow<&L::max_json_depth, 2>("max-json-depth", "N", "deepest nesting of a request document"),
       NumberRow<&L::max_ik_iterations, 1>("max-ik-iterations", "N", "most inverse-kinematics iterations"),
-      NumberRow<&L::compute_timeout_s, 1, 1000>("compute-timeout", "SECONDS", "longest single computation (503 above)"),
+      NumberRow<&L::compute_timeout_s, 1, 1000>("compute-timeout", "SECONDS",
+                                                 "longest work of one request: a simulation, a batch, IK, a picture, the "
+                                                 "mesh conversions of an upload (503 above)"),
       NumberRow<&L::read_timeout_s, 1>("read-timeout", "SECONDS", "a client sending slower than this is cut off"),
       NumberRow<&L::write_timeout_s, 1>("write-timeout", "SECONDS", "a client reading slower than this is cut off"),
       NumberRow<&L::keep_alive_timeout_s, 1>("keep-alive-timeout", "SECONDS", "idle keep-alive connections close after this"),

@@ -23,6 +23,7 @@ struct Limits {
   std::size_t max_pixels = 1920u * 1080u;      // width * height of one image
   int max_image_side = render::kMaxImageSide;  // width and height each (at most the renderer's largest)
   std::size_t max_visuals = 1024;              // <visual>s of a robot drawn in one picture (~1.4 ms each)
+  std::size_t max_triangles = 4000000;         // triangles of one picture, summed before drawing
   std::size_t max_urdf_bytes = 8u << 20;       // one URDF text
   std::size_t max_upload_files = 256;          // mesh files of one upload (each written and fsynced)
   std::uint64_t max_archive_bytes = 256ull << 20;        // an uploaded package archive, unpacked
@@ -31,7 +32,7 @@ struct Limits {
   double max_archive_ratio = 200;                        // unpacked size / archive size (bombs)
   int max_json_depth = 64;                     // nesting of a request document
   int max_ik_iterations = 1000;                // inverse kinematics iterations
-  double compute_timeout_s = 30;               // a single computation (simulate, batch, IK)
+  double compute_timeout_s = 30;               // one request's work (simulate, batch, IK, pictures, upload conversion)
   int read_timeout_s = 10;                     // a client that sends too slowly is cut off
   int write_timeout_s = 10;                    // a client that reads too slowly is cut off
   int keep_alive_timeout_s = 5;                // idle keep-alive connection closed after this

@@ -50,6 +50,21 @@ inline ApiError LimitExceeded(const std::string& pointer, const std::string& det
   e.limit_value = value;
   return e;
 }
+// The compute deadline of the request this thread is answering, for work that is not given
+// its Call (the robot registry's mesh conversions): throws 503 "timeout" once it has passed.
+// Outside a request (start-up, a simulation job's thread) there is none.
+void CheckThreadDeadline();
+
+// 422 "too-many-triangles": a picture of `triangles` triangles, over --max-triangles `cap`.
+inline ApiError TooManyTriangles(std::size_t triangles, std::size_t cap) {
+  ApiError e(422, "too-many-triangles", "too many triangles",
+             "the picture has " + std::to_string(triangles) + " triangles (its meshes and shapes), more than " +
+                 "--max-triangles " + std::to_string(cap),
+             "/robot");
+  e.limit_name = "max-triangles";
+  e.limit_value = static_cast<double>(cap);
+  return e;
+}
 // 413 "response too large": an answer estimated at `estimate` bytes before it is computed,
 // over --max-response-bytes `cap`.
 inline ApiError ResponseTooLarge(const std::string& pointer, const std::string& detail, std::uint64_t estimate,

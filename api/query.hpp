@@ -63,7 +63,7 @@ void RunStates(Call& call, ObjectReader& top, StateFn&& state, std::size_t reser
     if (i == 0)
       call.CheckResponseSize(0, "/states", "the answer of " + std::to_string(states.size) + " states",
                              static_cast<double>(w.buffer().size()) * states.size);
-    if ((i & 255) == 255) call.CheckDeadline();
+    call.CheckDeadline();  // ~25 ns: every state (one of a long chain may take milliseconds)
   }
   w.End();
   w.End();

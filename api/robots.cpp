@@ -115,6 +115,7 @@ std::string MapUploadedParts(const std::string& urdf_text, std::vector<UploadFil
 void ConvertUploadedMeshes(const fs::path& dir, const fs::path& final,
                            const std::vector<std::pair<fs::path, std::string>>& meshes) {
   for (const auto& [m, given] : meshes) {
+    CheckThreadDeadline();  // the request's --compute-timeout, between files
     const meshconv::ConvertResult r = render::ConvertIntoCache(dir / m, final / m);
     if (!r.ok)
       throw ApiError(422, "mesh-conversion-failed", "mesh conversion failed",

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
@@ -62,6 +63,16 @@ thread_local int t_route = -1;
 thread_local bool t_streamed_problem = false;  // the answer's problem body is a content provider
 thread_local bool t_gzip_body = false;         // the request said Content-Encoding: gzip
 thread_local std::chrono::steady_clock::time_point t_start;
+// The compute deadline of the request this thread answers (max: none, e.g. a job's thread).
+thread_local std::chrono::steady_clock::time_point t_deadline = std::chrono::steady_clock::time_point::max();
+thread_local double t_timeout_s = 0;
+
+// 503 "timeout": the request's work ran past --compute-timeout.
+ApiError ComputeTimeout(double timeout_s) {
+  char text[160];
+  std::snprintf(text, sizeof text, "the computation ran longer than the limit (--compute-timeout %g s)", timeout_s);
+  return ApiError(503, "timeout", "computation timed out", text);
+}
 
 // Quality-ordered media types from an Accept header: the first one we can write wins.
 Format Negotiate(const std::string& accept, bool& acceptable) {
@@ -191,10 +202,11 @@ void Call::ReplyText(std::string body, const char* content_type, int status) {
 }
 
 void Call::CheckDeadline() const {
-  if (std::chrono::steady_clock::now() > deadline)
-    throw ApiError(503, "timeout", "computation timed out",
-                   "the computation ran longer than the limit (--compute-timeout " +
-                       std::to_string(service.limits().compute_timeout_s) + " s)");
+  if (std::chrono::steady_clock::now() > deadline) throw ComputeTimeout(service.limits().compute_timeout_s);
+}
+
+void CheckThreadDeadline() {
+  if (std::chrono::steady_clock::now() > t_deadline) throw ComputeTimeout(t_timeout_s);
 }
 
 // A double takes at most 25 bytes in JSON ("-2.2250738585072014e-308,") and 9 in CBOR or
@@ -340,6 +352,11 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
     call.out = Negotiate(req.get_header_value("Accept"), acceptable);
     call.deadline = std::chrono::steady_clock::now() +
                     std::chrono::microseconds(static_cast<long long>(options_.limits.compute_timeout_s * 1e6));
+    t_deadline = call.deadline;
+    t_timeout_s = options_.limits.compute_timeout_s;
+    struct Reset {
+      ~Reset() { t_deadline = std::chrono::steady_clock::time_point::max(); }
+    } reset_deadline;
     route->handler(call);
   } catch (const ApiError& e) {
     SetProblem(res, e, req.path);
@@ -347,6 +364,10 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
     SetProblem(res, Invalid("/" + PointerToken(e.argument()), e.what()), req.path);
   } catch (const chaindyn::NumericalError& e) {
     SetProblem(res, ApiError(422, "numerical-error", "numerical error", e.what()), req.path);
+  } catch (const render::RenderTimeout&) {
+    SetProblem(res, ComputeTimeout(options_.limits.compute_timeout_s), req.path);
+  } catch (const render::TooManyTriangles& e) {
+    SetProblem(res, TooManyTriangles(e.triangles(), e.limit()), req.path);
   } catch (const std::bad_alloc&) {
     SetProblem(res, ApiError(503, "out-of-memory", "out of memory", "the server ran out of memory for this request"),
                req.path);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <mutex>
@@ -90,14 +91,17 @@ const VectorXd& FullJoints(const urdf::Robot& robot, const VectorXd& q, VectorXd
 // other frames the points within kReachFactor R0 of the base origin, R0 the largest distance of
 // a frame-0 point from it. Base-fixed links are in every frame; a part that flies away (a
 // diverged run) is left out of the camera and the grid instead of shrinking the robot.
+// Throws RenderTimeout once `deadline` has passed (checked per frame).
 void Sweep(const urdf::Robot& robot, const RobotMeshes& meshes, const FrameSampler& frames, AlignedBox3d* box,
-           std::vector<Vector3d>* hull) {
+           std::vector<Vector3d>* hull,
+           std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max()) {
   CheckFrameColumns(robot, frames);
   const std::vector<AlignedBox3d>* mb = meshes.local_bounds.size() == robot.visuals.size() ? &meshes.local_bounds : nullptr;
   Data data(robot.model);
   VectorXd q, q_full;
   double reach = 0;
   for (int k = 0; k < frames.frame_count(); ++k) {
+    if (std::chrono::steady_clock::now() > deadline) throw RenderTimeout();
     frames.StateAt(k, q);
     const Scene s = BuildScene(robot, data, FullJoints(robot, q, q_full), mb);
     if (k == 0) {
@@ -126,7 +130,7 @@ Camera TrajectoryCamera(const urdf::Robot& robot, const RobotMeshes& meshes, con
   if (options.frame_bounds && !options.frame_bounds->isEmpty())
     return DefaultCamera(*options.frame_bounds, options.width, options.height);
   std::vector<Vector3d> hull;
-  Sweep(robot, meshes, frames, nullptr, &hull);
+  Sweep(robot, meshes, frames, nullptr, &hull, options.deadline);
   return DefaultCamera(hull, options.width, options.height);
 }
 
@@ -138,7 +142,7 @@ RenderOptions FixedFraming(const urdf::Robot& robot, const RobotMeshes& meshes, 
   if (o.camera && o.frame_bounds) return o;
   AlignedBox3d box;
   std::vector<Vector3d> hull;
-  Sweep(robot, meshes, frames, &box, &hull);
+  Sweep(robot, meshes, frames, &box, &hull, options.deadline);
   if (!o.camera)
     o.camera = o.frame_bounds && !o.frame_bounds->isEmpty() ? DefaultCamera(*o.frame_bounds, o.width, o.height)
                                                            : DefaultCamera(hull, o.width, o.height);

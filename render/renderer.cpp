@@ -2,8 +2,10 @@
 
 #include <GL/osmesa.h>
 #include <GL/gl.h>
+#include <malloc.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
@@ -18,6 +20,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxSupersampledPixels = 2048 * 2048;  // beyond: draw without supersampling
+constexpr std::size_t kTrimTriangles = 1'000'000;     // a heavier picture returns its memory (Release)
 
 // A unit shape as indexed triangles (positions, normals), built once.
 struct UnitShape {
@@ -289,8 +292,9 @@ void DrawDrawable(const Drawable& d, const Mesh* mesh, int pass) {
   glPopMatrix();
 }
 
-// Opaque first, then translucent (blended, no depth writes).
-void DrawDrawables(const Scene& scene, const RobotMeshes& meshes) {
+// Opaque first, then translucent (blended, no depth writes). Throws RenderTimeout before a
+// drawable once `deadline` has passed (the caller then drops the context and its queue).
+void DrawDrawables(const Scene& scene, const RobotMeshes& meshes, std::chrono::steady_clock::time_point deadline) {
   glEnableClientState(GL_VERTEX_ARRAY);
   glEnableClientState(GL_NORMAL_ARRAY);
   for (int pass = 0; pass < 2; ++pass) {
@@ -299,7 +303,10 @@ void DrawDrawables(const Scene& scene, const RobotMeshes& meshes) {
       glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
       glDepthMask(GL_FALSE);
     }
-    for (const Drawable& d : scene.drawables) DrawDrawable(d, MeshOf(d, meshes), pass);
+    for (const Drawable& d : scene.drawables) {
+      if (std::chrono::steady_clock::now() > deadline) throw RenderTimeout();
+      DrawDrawable(d, MeshOf(d, meshes), pass);
+    }
   }
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
@@ -369,7 +376,7 @@ int Renderer::Impl::Draw(const Scene& scene, const RobotMeshes& meshes, const Re
   glLoadMatrixd(V.data());
 
   if (o.grid) DrawGrid(f, o.background, s);
-  DrawDrawables(scene, meshes);
+  DrawDrawables(scene, meshes, o.deadline);
   if (o.triads) DrawTriads(scene, f.box, s);
   glFinish();  // the colour buffer now holds the frame (OSMesa: the same bytes as glReadPixels)
   DrawCaptionInto(buffer, W, H, s, o);
@@ -412,35 +419,63 @@ std::size_t SceneTriangles(const Scene& scene, const RobotMeshes& meshes) {
   return n;
 }
 
-void CheckTriangles(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
-  if (options.max_triangles == 0) return;
-  const std::size_t n = SceneTriangles(scene, meshes);
-  if (n > options.max_triangles) throw TooManyTriangles(n, options.max_triangles);
+// Impl::Draw within options.deadline. A timeout mid-picture leaves commands queued in the
+// context: it is destroyed with them and a fresh one made for the next picture.
+int Renderer::DrawWithin(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
+  CheckRenderOptions(options, limits_);
+  const std::size_t triangles = SceneTriangles(scene, meshes);
+  if (options.max_triangles != 0 && triangles > options.max_triangles)
+    throw TooManyTriangles(triangles, options.max_triangles);
+  if (std::chrono::steady_clock::now() > options.deadline) throw RenderTimeout();
+  heavy_ = triangles > kTrimTriangles;
+  try {
+    return impl_->Draw(scene, meshes, options);
+  } catch (const RenderTimeout&) {
+    heavy_ = true;
+    Release();
+    throw;
+  }
+}
+
+// After a picture of more than kTrimTriangles (or one given up mid-way) the context is replaced
+// and the C heap's free memory returned (malloc_trim): llvmpipe keeps the storage of its
+// largest draw in the context, and glibc keeps what it frees in the drawing thread's arena, so
+// a burst of heavy pictures would hold gigabytes for good (docs/load.md, "Memory after a burst
+// of pictures"). A new context costs ~1 ms, a heavy picture seconds.
+void Renderer::Release() {
+  if (!heavy_) return;
+  heavy_ = false;
+  impl_.reset();
+  impl_ = std::make_unique<Impl>();
+  malloc_trim(0);
 }
 
 Image Renderer::Render(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
-  CheckRenderOptions(options, limits_);
-  CheckTriangles(scene, meshes, options);
-  const int s = impl_->Draw(scene, meshes, options);
+  const int s = DrawWithin(scene, meshes, options);
   Image img;
   img.width = options.width;
   img.height = options.height;
   img.rgba.resize(static_cast<size_t>(img.width) * img.height * 4);
   impl_->Resolve(s, img.width, img.height, img.rgba.data());
+  Release();
   return img;
 }
 
 std::string Renderer::RenderPng(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
-  CheckRenderOptions(options, limits_);
-  CheckTriangles(scene, meshes, options);
-  const int s = impl_->Draw(scene, meshes, options);
-  if (s == 1) return EncodePng(impl_->buffer.data(), options.width, options.height, /*bottom_up=*/true);
-  Image& img = impl_->out;
-  img.width = options.width;
-  img.height = options.height;
-  img.rgba.resize(static_cast<size_t>(img.width) * img.height * 4);
-  impl_->Resolve(s, img.width, img.height, img.rgba.data());
-  return EncodePng(img.rgba.data(), img.width, img.height);
+  const int s = DrawWithin(scene, meshes, options);
+  std::string png;
+  if (s == 1) {
+    png = EncodePng(impl_->buffer.data(), options.width, options.height, /*bottom_up=*/true);
+  } else {
+    Image& img = impl_->out;
+    img.width = options.width;
+    img.height = options.height;
+    img.rgba.resize(static_cast<size_t>(img.width) * img.height * 4);
+    impl_->Resolve(s, img.width, img.height, img.rgba.data());
+    png = EncodePng(img.rgba.data(), img.width, img.height);
+  }
+  Release();
+  return png;
 }
 
 Renderer& ThreadRenderer() {

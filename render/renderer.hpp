@@ -13,6 +13,7 @@
 // ThreadRenderer() gives a thread its own.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -47,6 +48,16 @@ struct RenderOptions {
   // The most triangles one picture may draw (meshes plus primitives; 0: no cap), checked before
   // anything is drawn: over it, Render throws TooManyTriangles.
   std::size_t max_triangles = 0;
+  // The picture is given up once this time has passed (checked before each drawable is
+  // drawn): Render throws RenderTimeout. Default: no deadline.
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+};
+
+// A picture not drawn by RenderOptions::deadline. The renderer's context is recreated after
+// it (the commands already queued are dropped with the old one).
+class RenderTimeout : public std::runtime_error {
+ public:
+  RenderTimeout() : std::runtime_error("the picture was not drawn by its deadline") {}
 };
 
 // A picture over RenderOptions::max_triangles; the message names both numbers.
@@ -98,7 +109,10 @@ class Renderer {
 
  private:
   struct Impl;
+  int DrawWithin(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options);
+  void Release();  // after a heavy picture: a fresh context, free heap returned
   RenderLimits limits_;
+  bool heavy_ = false;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -175,12 +175,20 @@ void InverseDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
     StateColumn(s, "qdd", n, Qdd.col(i).data(), x);
     if (const Value* f = s.Get("f_tip")) own_f_tip.emplace_back(i, ReadVector6(*f, s.Pointer("f_tip"), "f_tip"));
     s.Finish();
-    if ((i & 1023) == 1023) call.CheckDeadline();
+    if ((i & 1023) == 1023) call.CheckDeadline();  // reading only: the batch is computed below
   }
-  try {
-    InverseDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q, Qd, Qdd, qr.loads, Tau);
-  } catch (const chaindyn::InvalidArgument& e) {
-    throw Invalid(ArgumentPointer("", e.argument()), e.what());
+  // In chunks of about 64k joint-states (a few ms), the compute deadline checked between them.
+  const Eigen::Index chunk = std::clamp<Eigen::Index>(65536 / std::max(n, 1), 16, 4096);
+  for (Eigen::Index c = 0; c < count; c += chunk) {
+    const Eigen::Index m = std::min(chunk, count - c);
+    try {
+      InverseDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q.middleCols(c, m), Qd.middleCols(c, m),
+                           Qdd.middleCols(c, m), qr.loads, Tau.middleCols(c, m));
+    } catch (const chaindyn::InvalidArgument& e) {
+      throw Invalid(ArgumentPointer("", e.argument()),
+                    std::string(e.what()) + (c > 0 ? " (columns counted from state " + std::to_string(c) + ")" : ""));
+    }
+    call.CheckDeadline();
   }
   Data& data = ThreadData(*qr.robot);
   for (const auto& [i, f_tip] : own_f_tip) {
@@ -422,6 +430,28 @@ std::string IkFailure(const std::vector<Joint>& joints, const IKResult& r, const
   return text;
 }
 
+// Newton-Raphson IK within the compute deadline: the iteration runs in chunks of kIkChunk
+// updates with the deadline checked between them. It carries nothing from one update to the
+// next but q, so resuming from a chunk's q is the same iteration as one uninterrupted call.
+IKResult SolveWithin(const Call& call, const Query& qr, CoupledData* cd, Data& data, int frame, const Matrix4d& T,
+                     const VectorXd& q0, IKOptions opt) {
+  constexpr int kIkChunk = 8;
+  const int total = opt.max_iterations;
+  IKResult r;
+  r.q = q0;
+  for (int done = 0;;) {
+    opt.max_iterations = std::min(kIkChunk, total - done);
+    const VectorXd start = std::move(r.q);
+    r = cd ? chaindyn::InverseKinematics(*qr.model, CouplingOf(qr), *cd, frame, T, start, opt)
+           : chaindyn::InverseKinematics(*qr.model, data, frame, T, start, opt);
+    const bool short_chunk = r.iterations < opt.max_iterations;  // converged, or q not finite
+    done += r.iterations;
+    r.iterations = done;
+    if (r.success || short_chunk || done >= total) return r;
+    call.CheckDeadline();
+  }
+}
+
 void InverseKinematics(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
@@ -454,8 +484,7 @@ void InverseKinematics(Call& call) {
     else q0 = VectorXd::Zero(n);
     const int frame = batch ? (s.Has("frame") ? FrameOf(s, qr) : top_frame) : FrameOf(s, qr);
     s.Finish();
-    IKResult r = cd ? chaindyn::InverseKinematics(*qr.model, CouplingOf(qr), *cd, frame, T, q0, opt)
-                    : chaindyn::InverseKinematics(*qr.model, data, frame, T, q0, opt);
+    IKResult r = SolveWithin(call, qr, cd, data, frame, T, q0, opt);
     RequireFinite(r.q, at, "q");
     RequireFinite(Eigen::Vector2d(r.error_omega, r.error_v), at, "the pose error");
     const std::vector<LimitViolation> outside =

@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "api/request.hpp"
+#include "api/service.hpp"
 #include "api/writer.hpp"
 
 namespace chaindyn::api::endpoints {
@@ -66,6 +67,11 @@ void CheckVisuals(const Limits& l, const urdf::Robot& robot, const std::string& 
                                  " visuals, more than the limit of " + std::to_string(l.max_visuals) +
                                  " for a picture (each is drawn on its own)",
                         "max-visuals", static_cast<double>(l.max_visuals));
+}
+
+void SetPictureBudget(const Call& call, render::RenderOptions& options) {
+  options.max_triangles = call.service.limits().max_triangles;
+  options.deadline = call.deadline;
 }
 
 void CheckImageSize(const Limits& l, int width, int height, const std::string& ptr) {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "api/limits.hpp"
+#include "api/route.hpp"
 #include "api/value.hpp"
 #include "core/urdf/robot.hpp"
 #include "render/renderer.hpp"
@@ -17,6 +18,9 @@ namespace chaindyn::api::endpoints {
 render::Camera ReadCamera(const Value& v, const std::string& ptr);
 // 400 limit-exceeded (max-visuals) for a robot with more <visual>s than a picture draws.
 void CheckVisuals(const Limits& l, const urdf::Robot& robot, const std::string& ptr);
+// The picture's bounds for `call`: --max-triangles (422 above, counted before drawing) and the
+// request's compute deadline (503 past it, checked before each drawable).
+void SetPictureBudget(const Call& call, render::RenderOptions& options);
 // 400 limit-exceeded (max-image-side, max-pixels) for width x height at `ptr`.
 void CheckImageSize(const Limits& l, int width, int height, const std::string& ptr);
 // A request value written back as JSON text (the camera object is stored verbatim).

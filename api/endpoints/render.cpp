@@ -39,12 +39,16 @@ void Render(Call& call) {
   o.grid = top.Bool("grid", true);
   o.triads = top.Bool("triads", false);
   top.Finish();
+  SetPictureBudget(call, o);
   const render::RobotMeshes meshes = render::LoadRobotMeshes(*qr.robot->robot, render::DefaultMeshCache(), false);
   Data& data = ThreadData(*qr.robot);
   // q over the independent joints; the scene poses the full tree at q_full = G q + o.
   VectorXd q_full(coupling.full_dof());
   coupling.ToFull(q, q_full);
   const render::Scene scene = render::BuildScene(*qr.robot->robot, data, q_full, &meshes.local_bounds);
+  // Counted before a renderer is borrowed: a refused picture does not wait for one.
+  if (const std::size_t n = render::SceneTriangles(scene, meshes); n > o.max_triangles)
+    throw TooManyTriangles(n, o.max_triangles);
   std::string png = render::AcquireRenderer()->RenderPng(scene, meshes, o);
   call.res.set_header("Chaindyn-Warnings", RenderWarnings(*qr.robot->robot, meshes));
   call.service.metrics().renders.fetch_add(1, std::memory_order_relaxed);

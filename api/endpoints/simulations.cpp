@@ -472,11 +472,13 @@ SimulateRequest ReadSimulateRequest(Call& call) {
   return rq;
 }
 
-// Runs the simulation; `check(fraction done)` runs every ~1% of the steps (at most every 1024):
-// it throws at the deadline, or returns false to cancel.
+// Runs the simulation; `check(fraction done)` runs every ~1% of the steps, at most every 1024
+// and every 65536 / n^2 (a step costs ~n^2 or more: a long chain's every step or few): it
+// throws at the deadline, or returns false to cancel.
 RunResult RunSimulation(Service& service, SimulateRequest& rq, const std::function<bool(double)>& check) {
   SimulationOptions& opt = rq.options;
-  opt.progress_every = std::clamp(opt.steps / 100, 1, 1024);
+  const int n = std::max<int>(1, static_cast<int>(rq.q0.size()));
+  opt.progress_every = std::clamp(opt.steps / 100, 1, std::clamp(65536 / (n * n), 1, 1024));
   const double steps = std::max(1, opt.steps);
   opt.progress = [&check, steps](int done) { return check(done / steps); };
   RunResult res;
@@ -761,7 +763,9 @@ void GetFrame(Call& call) {
     RobotPtr robot = SimulationRobot(call, *s);
     CheckVisuals(call.service.limits(), *robot->robot, "");
     const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
-    png = render::RenderFramePng(*robot->robot, meshes, Sampler(*s), k, FrameOptions(*s));
+    render::RenderOptions o = FrameOptions(*s);
+    SetPictureBudget(call, o);
+    png = render::RenderFramePng(*robot->robot, meshes, Sampler(*s), k, o);
     call.service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
     try {
       call.service.store().WriteFrame(s->id, k, png);
