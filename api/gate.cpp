@@ -82,25 +82,36 @@ int Milliseconds(Clock::duration d) {
   return static_cast<int>(std::clamp<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(d).count(), 0, 60000));
 }
 
+thread_local bool t_body_too_slow = false;  // this thread's request body was cut (gate.hpp)
+
 // httplib's stream over a connection: the front's buffer first, then the socket, with
 // httplib's read and write timeouts per call. Bytes read beyond the request stay in the
 // buffer for the next request on the connection (pipelining).
+//
+// The stream is made when the header is complete (it is in the buffer), so what it reads from
+// the socket is the body. The body's progress deadline: byte k of it must have arrived by
+//   start + body_timeout + k / min_rate,
+// so a slow body (1 byte/s) holds its worker for ~body_timeout, whatever length it announces;
+// a read that would wait past the deadline fails instead and the request is cut (408, closed).
 class ConnectionStream : public httplib::Stream {
  public:
-  ConnectionStream(GatedServer::Connection& c, int read_timeout_s, int write_timeout_s)
-      : c_(c), read_ms_(read_timeout_s * 1000), write_ms_(write_timeout_s * 1000) {}
+  ConnectionStream(GatedServer::Connection& c, const Limits& l)
+      : c_(c), read_ms_(l.read_timeout_s * 1000), write_ms_(l.write_timeout_s * 1000),
+        body_start_(Clock::now() + std::chrono::seconds(l.body_timeout_s)),
+        min_rate_(static_cast<double>(std::max<std::size_t>(1, l.min_body_rate))) {}
   ~ConnectionStream() override { c_.buf.erase(0, pos_); }
-  bool is_readable() const override { return pos_ < c_.buf.size() || Wait(POLLIN, read_ms_); }
+  bool is_readable() const override { return pos_ < c_.buf.size() || WaitForBody(); }
   bool is_writable() const override { return Wait(POLLOUT, write_ms_); }
   ssize_t read(char* ptr, size_t size) override {
     if (pos_ >= c_.buf.size()) {
       c_.buf.erase(0, pos_);
       pos_ = 0;
-      if (!Wait(POLLIN, read_ms_)) return -1;
+      if (!WaitForBody()) return -1;
       char chunk[16384];
       const ssize_t n = ::recv(c_.fd, chunk, sizeof chunk, 0);
       if (n <= 0) return n;
       c_.buf.append(chunk, static_cast<std::size_t>(n));
+      body_bytes_ += static_cast<std::size_t>(n);
     }
     const std::size_t n = std::min(size, c_.buf.size() - pos_);
     std::memcpy(ptr, c_.buf.data() + pos_, n);
@@ -116,6 +127,15 @@ class ConnectionStream : public httplib::Stream {
   socket_t socket() const override { return c_.fd; }
 
  private:
+  // Waits for body bytes up to the read timeout and the progress deadline; false at either.
+  bool WaitForBody() const {
+    const auto due = body_start_ + std::chrono::microseconds(static_cast<long long>(body_bytes_ / min_rate_ * 1e6));
+    const auto now = Clock::now();
+    const int ms = std::min(read_ms_, Milliseconds(due - now));
+    if (Wait(POLLIN, ms)) return true;
+    if (Clock::now() >= due) t_body_too_slow = true;
+    return false;
+  }
   bool Wait(short events, int ms) const {
     pollfd p{c_.fd, events, 0};
     int rc;
@@ -126,6 +146,9 @@ class ConnectionStream : public httplib::Stream {
   GatedServer::Connection& c_;
   std::size_t pos_ = 0;
   int read_ms_, write_ms_;
+  Clock::time_point body_start_;  // the body's deadline before the rate floor: body_timeout
+  double min_rate_;               // bytes/s
+  std::size_t body_bytes_ = 0;    // read from the socket so far
 };
 
 }  // namespace
@@ -193,7 +216,7 @@ void GatedServer::FrontLoop() {
   std::vector<std::unique_ptr<Connection>> conns;
   std::vector<pollfd> fds;
   const std::size_t cap = options_.limits.max_client_connections;
-  const std::size_t worker_cap = options_.limits.max_client_workers;
+  const std::size_t worker_cap = WorkersPerAddress(options_);
   while (!stopping_) {
     std::map<std::string, std::size_t> per_address;
     for (const auto& c : conns) ++per_address[c->ip];
@@ -284,12 +307,21 @@ void GatedServer::Serve(std::unique_ptr<Connection> c) {
   const bool last = stopping_ || c->served + 1 >= keep_alive_max_count_;
   bool closed = false;
   bool ok = false;
+  t_body_too_slow = false;
   {
-    ConnectionStream stream(*c, static_cast<int>(read_timeout_sec_), static_cast<int>(write_timeout_sec_));
+    ConnectionStream stream(*c, options_.limits);
     ok = process_request(stream, last, closed, nullptr);
   }
   ++c->served;
-  if (ok && !closed && !last && !stopping_) Admit(std::move(c));
+  // A cut body leaves its rest unread on the socket: the connection closes, never read on.
+  if (ok && !closed && !last && !stopping_ && !t_body_too_slow) Admit(std::move(c));
+}
+
+bool GatedServer::BodyTooSlow() { return t_body_too_slow; }
+
+std::size_t WorkersPerAddress(const api::Options& o) {
+  if (o.limits.max_client_workers > 0) return o.limits.max_client_workers;
+  return static_cast<std::size_t>(std::max(1, o.threads / 4));
 }
 
 void GatedServer::Shutdown() {

@@ -12,7 +12,9 @@
 // --keep-alive-timeout and its whole header within --header-timeout (408 and close
 // otherwise); an address may have at most --max-client-connections connections waiting for
 // their header (more get 429 and close), and at most --max-client-workers requests in a
-// worker (its further requests wait in the front, unread). Stop(): accepting ends, waiting connections close,
+// worker (its further requests wait in the front, unread). A body must arrive within
+// --body-timeout plus its bytes / --min-body-rate (408 and close otherwise), so slow bodies hold
+// a worker for a bounded time. Stop(): accepting ends, waiting connections close,
 // requests in a worker get up to --shutdown-grace to finish.
 #pragma once
 
@@ -34,6 +36,10 @@
 
 namespace chaindyn::api {
 
+// The workers one address may keep busy: --max-client-workers, or a quarter of --threads
+// (at least 1) when it is 0, so that one client never holds them all.
+std::size_t WorkersPerAddress(const api::Options& options);
+
 class GatedServer : public httplib::Server {
  public:
   explicit GatedServer(const api::Options& options);
@@ -53,6 +59,10 @@ class GatedServer : public httplib::Server {
   bool drained() const { return drained_; }
   // Connections waiting in the front for a header (for tests and metrics).
   std::size_t waiting() const { return waiting_.load(); }
+  // True while this thread answers a request whose body was cut for arriving too slowly
+  // (--body-timeout, --min-body-rate): httplib then answers 400, which the service's error
+  // handler turns into 408. Valid on a worker thread from the body read to the answer.
+  static bool BodyTooSlow();
   // Workers inside a request (for tests and metrics).
   std::size_t busy() const {
     std::lock_guard lock(pool_mutex_);

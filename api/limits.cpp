@@ -183,9 +183,15 @@ std::vector<Setting> LimitRows() {
                                          "a request header must arrive whole within this (408 and close otherwise)"),
       NumberRow<&L::max_client_connections, std::size_t{1}>(
           "max-client-connections", "N", "connections of one client address waiting for their header (429 above)"),
-      NumberRow<&L::max_client_workers, std::size_t{1}>(
+      NumberRow<&L::max_client_workers, std::size_t{0}>(
           "max-client-workers", "N",
-          "requests of one client address served at once; more wait unread (behind a proxy: set to --threads)"),
+          "requests of one client address served at once; more wait unread (behind a proxy: set to --threads)",
+          "--threads / 4 (at least 1)"),
+      NumberRow<&L::body_timeout_s, 1>(
+          "body-timeout", "SECONDS",
+          "a request body must arrive within this plus its bytes / --min-body-rate (408 and close otherwise)"),
+      NumberRow<&L::min_body_rate, std::size_t{1}>(
+          "min-body-rate", "BYTES", "bytes per second a request body must keep up after --body-timeout"),
       NumberRow<&L::keep_alive_max, std::size_t{1}>("keep-alive-max", "N", "requests per keep-alive connection"),
       NumberRow<&L::inline_robot_cache, std::size_t{1}>("inline-robot-cache", "N", "inline URDFs kept parsed (LRU)"),
       NumberRow<&L::result_cache, std::size_t{1}>("result-cache", "N", "simulation results kept in memory (LRU)"),

@@ -38,7 +38,9 @@ struct Limits {
   int keep_alive_timeout_s = 5;                // idle keep-alive connection closed after this
   int header_timeout_s = 10;                   // a request header must be complete within this
   std::size_t max_client_connections = 128;    // connections of one address waiting for a header
-  std::size_t max_client_workers = 16;         // requests of one address served at once
+  std::size_t max_client_workers = 0;          // requests of one address served at once (0: threads / 4)
+  int body_timeout_s = 10;                     // a request body gets this long before the rate floor applies
+  std::size_t min_body_rate = 8192;            // bytes/s a body must keep up after body_timeout_s (408 below)
   std::size_t keep_alive_max = 100000;         // requests per keep-alive connection
   std::size_t inline_robot_cache = 32;         // parsed inline URDFs kept (LRU)
   std::size_t result_cache = 16;               // simulation results kept in memory (LRU)

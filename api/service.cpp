@@ -12,6 +12,7 @@
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "api/gate.hpp"
 #include "api/gzip.hpp"
 #include "api/http.hpp"
 #include "api/problem.hpp"
@@ -535,8 +536,18 @@ void Service::Attach(httplib::Server& server) {
     return ScreenRequestHead(req, res, max_body);
   });
   // httplib's own errors (413 body too large, 400 bad request line, ...) get a problem body too.
-  server.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+  const std::string slow_body = "the request body arrived too slowly: it must be complete within --body-timeout " +
+                                std::to_string(l.body_timeout_s) + " s plus its bytes / --min-body-rate " +
+                                std::to_string(l.min_body_rate) + " bytes/s";
+  server.set_error_handler(httplib::Server::HandlerWithResponse([slow_body](const httplib::Request& req,
+                                                                            httplib::Response& res) {
     if (!res.body.empty() || t_streamed_problem) return httplib::Server::HandlerResponse::Unhandled;
+    if (GatedServer::BodyTooSlow()) {  // the front cut the body (gate.hpp): the connection closes
+      res.status = 408;
+      res.set_header("Connection", "close");
+      SetProblem(res, ApiError(408, "http-408", StatusTitle(408), slow_body), req.path);
+      return httplib::Server::HandlerResponse::Handled;
+    }
     std::string detail = StatusTitle(res.status);
     if (res.status == 413) detail = "the request body is larger than the limit (--max-body-bytes)";
     if (res.status == 400 && req.is_multipart_form_data())

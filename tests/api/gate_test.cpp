@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <string>
 #include <thread>
@@ -141,6 +142,65 @@ TEST(Gate, HealthzAnswersBesideSlowReaders) {
   ASSERT_EQ(server.server().busy(), 2u);
   for (const char* path : {"/healthz", "/robots", "/healthz"}) EXPECT_LT(TimedGet(server, path), 1.0) << path;
   EXPECT_GE(server.server().busy(), 2u);  // still held by the slow readers (the last probe may not have left)
+}
+
+// Slow request bodies (1 byte/s) hold a worker each, but one address at most a quarter of
+// --threads by default, and each only until its progress deadline: /healthz and a small query
+// of another address answer within 1 s beside 40 of them with 16 workers.
+TEST(Gate, HealthzAnswersBesideFortySlowBodiesOfOneAddress) {
+  Options o = FewWorkers("gate-slowbody", 16);
+  ASSERT_EQ(o.limits.max_client_workers, 0u);  // the default: threads / 4
+  EXPECT_EQ(WorkersPerAddress(o), 4u);
+  TestServer server(o);
+  std::vector<std::unique_ptr<RawSocket>> hostile;
+  for (int i = 0; i < 40; ++i) {
+    hostile.push_back(std::make_unique<RawSocket>(server.port(), "127.0.0.2"));
+    hostile.back()->Send("POST /forward-kinematics HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                         "Content-Length: 100000\r\n\r\n{");
+  }
+  std::atomic<bool> stop{false};
+  std::thread drip([&] {
+    while (!stop) {
+      for (const auto& h : hostile) h->Send(" ");
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+    }
+  });
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (server.server().busy() < 4 && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(server.server().busy(), 4u);  // the address's share, held by slow bodies
+  for (const char* path : {"/healthz", "/robots", "/healthz"}) EXPECT_LT(TimedGet(server, path), 1.0) << path;
+  stop = true;
+  drip.join();
+}
+
+TEST(Gate, ASlowBodyIsCutWith408AtItsProgressDeadline) {
+  Options o = FewWorkers("gate-bodycut", 2);
+  o.limits.body_timeout_s = 1;
+  o.limits.min_body_rate = 1000;
+  TestServer server(o);
+  RawSocket slow(server.port());
+  slow.Send("POST /forward-kinematics HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+            "Content-Length: 100000\r\n\r\n{\"robot\":");
+  // 10 bytes: due by 1 s + 10 / 1000 s; nothing more comes.
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string answer = slow.ReadAll(8);
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(answer.rfind("HTTP/1.1 408", 0), 0u) << answer;
+  EXPECT_NE(answer.find("--min-body-rate"), std::string::npos) << answer;
+  EXPECT_LT(waited, 4.0);  // cut at ~1 s and closed, not at the read timeout (10 s)
+  // A body that keeps up the rate is read whole: 2,000 bytes at ~4,000 bytes/s.
+  RawSocket steady(server.port());
+  const std::string head = "{\"robot\":\"planar2r\",\"q\":[0,0]";
+  const std::string body = head + std::string(1999 - head.size(), ' ') + "}";
+  ASSERT_EQ(body.size(), 2000u);
+  steady.Send("POST /forward-kinematics HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+              "Connection: close\r\nContent-Length: 2000\r\n\r\n");
+  for (std::size_t at = 0; at < body.size(); at += 100) {
+    steady.Send(body.substr(at, 100));
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  EXPECT_EQ(steady.ReadAll(5).rfind("HTTP/1.1 200", 0), 0u);
 }
 
 TEST(Gate, AnIncompleteHeaderIsCutOffAtTheHeaderDeadline) {

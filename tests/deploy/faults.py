@@ -13,8 +13,9 @@ Cases (each prints PASS/FAIL/SKIP lines; the exit code is 1 if any case failed):
   3. clients that disconnect mid-response (and clients that stop reading) while others
      query: the others all get 200, the server stays up, no 5xx, no crash in the log.
   4. slow and oversized requests: a stalled header is cut off by --header-timeout; slowloris
-     clients below --threads do not block others; above --threads, what a direct client sees
-     is recorded; nginx in front cuts them off and serves others.
+     clients below --threads do not block others; above --threads (16) another address is
+     still answered within 1 s (one address keeps a quarter of the workers) and slow bodies
+     are cut by --body-timeout; nginx in front cuts them off and serves others.
 """
 import argparse
 import hashlib
@@ -888,19 +889,31 @@ def case_slow(args):
                  "200, worst %.0f ms; %d/80 slow clients still connected after %.0f s (a byte more often than "
                  "--read-timeout never trips it: it bounds each read, not the request)" % (worst * 1e3, still, watch))
     srv.stop()
-    # 4c. The same 80 above --threads 16: the documented limit (thread per connection).
-    srv = Server(args.server, args.work, "slow16", data, threads=16, extra=["--read-timeout", str(rt)]).start()
+    # 4c. The same 80 with --threads 16, connected directly. The slow bodies' address may keep only
+    #     a quarter of the workers (--max-client-workers 0 = threads / 4 = 4), and each slow body
+    #     only until its progress deadline (--body-timeout 2 s, then --min-body-rate): 408, closed.
+    srv = Server(args.server, args.work, "slow16", data, threads=16,
+                 extra=["--read-timeout", str(rt), "--body-timeout", str(rt)]).start()
     slow = SlowClients(srv.port, 80)
     time.sleep(1.5)
-    ok, worst = timed_requests(srv.port, 1, timeout=4, source=OTHER_CLIENT)
-    blocked = ok == 0
+    ok, worst = timed_requests(srv.port, 5, timeout=4, source=OTHER_CLIENT)
+    time.sleep(max(0.0, 3 * rt - (time.time() - slow.t0)))
+    body_cut = [c for i, c in enumerate(slow.closed) if c is not None and i % 2 == 1]
     slow.close()
+    check(ok == 5 and worst is not None and worst < 1.0,
+          "with 80 slow clients and --threads 16 another address got %d/5 answers (worst %s s)" % (ok, worst))
+    # The address's 4 workers take 4 slow bodies at a time (the others wait in the front, unread,
+    # holding no worker): each is cut ~--body-timeout after its worker took it.
+    check(len(body_cut) >= 4 and min(body_cut) < rt + 1.5,
+          "%d/40 slow bodies cut within %d s, the first after %s s (--body-timeout %d)"
+          % (len(body_cut), 3 * rt, min(body_cut) if body_cut else None, rt))
     t = time.time()
     ok2, worst2 = timed_requests(srv.port, 5, timeout=10)
     check(ok2 == 5, "after the slow clients left, only %d/5 requests succeeded" % ok2)
-    notes.append("80 slow clients with --threads 16 direct: a normal request of another address %s; once they left, 5/5 "
-                 "requests 200 within %.1f s" % ("timed out after 4 s (starved)" if blocked else
-                                                 "still succeeded (%.0f ms)" % (worst * 1e3), time.time() - t))
+    notes.append("80 slow clients with --threads 16 direct: 5/5 requests of another address 200, worst %.0f ms; "
+                 "%d/40 slow bodies cut (408) within %d s, 4 at a time (the address's share of workers), the first "
+                 "after %.1f s (--body-timeout %d); once they left, 5/5 requests of their address 200 within %.1f s"
+                 % (worst * 1e3, len(body_cut), 3 * rt, min(body_cut), rt, time.time() - t))
     # 4d. The mitigation: nginx in front (as deploy/nginx.conf) buffers whole requests, cuts slow
     #     headers off after client_header_timeout, and the 16 backend threads stay free.
     if not args.nginx:
