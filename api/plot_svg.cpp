@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 
@@ -25,13 +26,42 @@ std::string Tick(double v) {
   return b;
 }
 
+// The length of the well-formed UTF-8 sequence at s[i] whose code point XML 1.0 allows
+// (Char ::= #x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] | [#x10000-#x10FFFF]), or 0.
+std::size_t XmlCharLength(const std::string& s, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = b(i);
+  if (c < 0x80) return (c >= 0x20 || c == 0x09 || c == 0x0a || c == 0x0d) ? 1 : 0;
+  const std::size_t n = c >= 0xf0 ? 4 : c >= 0xe0 ? 3 : c >= 0xc2 ? 2 : 0;
+  if (n == 0 || c > 0xf4 || i + n > s.size()) return 0;
+  std::uint32_t cp = c & (0x7f >> n);
+  for (std::size_t k = 1; k < n; ++k) {
+    if ((b(i + k) & 0xc0) != 0x80) return 0;
+    cp = (cp << 6) | (b(i + k) & 0x3f);
+  }
+  const std::uint32_t least[] = {0, 0, 0x80, 0x800, 0x10000};
+  if (cp < least[n] || cp > 0x10ffff || (cp >= 0xd800 && cp < 0xe000) || cp == 0xfffe || cp == 0xffff) return 0;
+  return n;
+}
+
+// Text for an SVG element or attribute: markup characters escaped, and every byte XML 1.0
+// cannot hold (control characters such as a joint name's "&#1;", bytes that are not UTF-8)
+// replaced by U+FFFD, so the document stays well-formed XML.
 std::string Escape(const std::string& s) {
   std::string o;
-  for (char c : s) {
+  o.reserve(s.size());
+  for (std::size_t i = 0; i < s.size();) {
+    const char c = s[i];
     if (c == '<') o += "&lt;";
     else if (c == '>') o += "&gt;";
     else if (c == '&') o += "&amp;";
-    else o += c;
+    else if (c == '"') o += "&quot;";
+    else if (const std::size_t n = XmlCharLength(s, i); n > 0) {
+      o.append(s, i, n);
+      i += n;
+      continue;
+    } else o += "\xEF\xBF\xBD";  // U+FFFD
+    ++i;
   }
   return o;
 }

@@ -338,7 +338,8 @@ void ResultStore::Save(StoredSimulation& s) {
   std::string meta_text, bin;
   std::uint64_t need = 0;
   if (enabled()) {
-    meta_text = MetaJson(s).dump();
+    // Names from the URDF (joint names) may hold bytes that are not UTF-8: U+FFFD, not a throw.
+    meta_text = MetaJson(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     bin = TrajectoryBinary(s);
     need = bin.size() + meta_text.size();
   } else {

@@ -113,6 +113,15 @@ const std::string_view* DuplicateKey(const Member* m, std::size_t n) {
 }
 
 // ------------------------------------------------------------------------------- JSON ----
+// "unexpected character 'x'", or for a byte that is not printable ASCII its value in hex
+// ("unexpected byte 0xef"), so that a stray byte order mark or binary body is recognisable.
+std::string UnexpectedByte(char c) {
+  if (c >= 32 && c < 127) return std::string("unexpected character '") + c + "'";
+  char text[40];
+  std::snprintf(text, sizeof text, "unexpected byte 0x%02x", static_cast<unsigned char>(c));
+  return text;
+}
+
 class JsonParser {
  public:
   JsonParser(std::string_view s, Document& doc, int max_depth) : s_(s), doc_(doc), max_depth_(max_depth) {}
@@ -157,7 +166,7 @@ class JsonParser {
       case 'n': Literal("null"); return v;
       default:
         if (c == '-' || (c >= '0' && c <= '9')) return ParseNumber();
-        Fail(std::string("unexpected character '") + (c >= 32 && c < 127 ? std::string(1, c) : "?") + "'");
+        Fail(UnexpectedByte(c));
     }
   }
 
@@ -726,7 +735,14 @@ class MsgpackParser : BinaryReader {
 Document Document::Parse(std::string_view body, Format format, int max_depth) {
   Document doc;
   switch (format) {
-    case Format::kJson: doc.root_ = JsonParser(body, doc, max_depth).Run(); break;
+    case Format::kJson:
+      // A UTF-8 byte order mark (EF BB BF) is not JSON (RFC 8259 8.1) but some editors and
+      // Windows tools write one: it is skipped. Byte offsets in errors count from after it.
+      if (body.substr(0, 3) == "\xEF\xBB\xBF") body.remove_prefix(3);
+      if (body.substr(0, 2) == "\xFE\xFF" || body.substr(0, 2) == "\xFF\xFE")
+        throw DecodeError(0, "malformed JSON at byte 0: a UTF-16 byte order mark; JSON bodies are UTF-8");
+      doc.root_ = JsonParser(body, doc, max_depth).Run();
+      break;
     case Format::kCbor:
       if (body.empty()) throw DecodeError(0, "malformed CBOR: empty body");
       doc.root_ = CborParser(body, doc, max_depth).Run();

@@ -16,6 +16,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -210,6 +211,24 @@ JointSpec MovingJointSpec(const ::urdf::Joint& j, const detail::XmlJoint& xml, i
   return spec;
 }
 
+// The farthest a joint origin or a centre of mass may lie from the base origin at q = 0 (m).
+// The dynamics carry each link's inertia about the base (terms m |p|^2) and cancel them again:
+// the rounding left is ~eps m |p|^2 (eps = 2.2e-16), 2e-8 kg m^2 per kg at 1e4 m, far below a
+// real link's own inertia; at 1e6 m it is 2e-4, and at 1e8 m it swamps it (the mass matrix of a
+// 1-joint arm came out [[0]]). Loading refuses a model beyond it, naming the joint or link.
+constexpr double kMaxModelDistance = 1e4;
+
+// A point of the model (a joint origin, a centre of mass) at q = 0 within kMaxModelDistance.
+void CheckDistance(const std::string& owner, const char* what, const Vector3d& p) {
+  if (p.norm() <= kMaxModelDistance) return;
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "%s is %.3g m from the base origin at q = 0, beyond the bound of %g m (docs/urdf.md: at that "
+                "distance rounding in the dynamics, ~1e-16 m |p|^2 per kg, outgrows a link's own inertia)",
+                what, p.norm(), kMaxModelDistance);
+  throw UrdfError(owner, text);
+}
+
 // Joint order = the pre-order of a depth-first walk from the root, children in document
 // order: a joint's index is the order in which the walk reaches it. Fixed joints merge their
 // child into the parent body (the link stays a frame).
@@ -220,14 +239,16 @@ Tree BuildTree(const Parsed& p, const LoadOptions& options, ModelBuilder& builde
     int parent_body;                // body the parent link is attached to (-1: the base)
     SE3 X_parent;                   // T_{parent_body,parent_link}
     int depth, moving;
+    SE3 world;                      // T_{0,link} at q = 0
   };
   Tree tree;
-  std::vector<Item> stack{{p.root, nullptr, -1, SE3(), 0, 0}};
+  std::vector<Item> stack{{p.root, nullptr, -1, SE3(), 0, 0, SE3()}};
   while (!stack.empty()) {
     const Item it = stack.back();
     stack.pop_back();
     int body = -1;  // the body `it.link` is attached to
     SE3 X;          // T_{body,link}
+    SE3 world;      // T_{0,link} at q = 0
     int moving = it.moving;
     if (it.joint) {
       const ::urdf::JointConstSharedPtr j = p.urdf->getJoint(it.joint->name);
@@ -235,6 +256,9 @@ Tree BuildTree(const Parsed& p, const LoadOptions& options, ModelBuilder& builde
       if (!j || !child) throw UrdfError("joint '" + it.joint->name + "'", "missing after parsing");
       const std::string owner = "joint '" + j->name + "'";
       const SE3 origin = it.X_parent * ToSE3(j->parent_to_joint_origin_transform);  // T_{parent_body,child}
+      world = it.world * ToSE3(j->parent_to_joint_origin_transform);
+      CheckDistance(owner, "its origin", world.p);
+      if (child->inertial) CheckDistance("link '" + child->name + "'", "its centre of mass", (world * ToSE3(child->inertial->origin)).p);
       const SpatialInertia I =
           child->inertial ? ToInertia(*child->inertial, child->name, options.strict, warnings) : SpatialInertia();
       if (j->type == ::urdf::Joint::FIXED) {
@@ -257,7 +281,7 @@ Tree BuildTree(const Parsed& p, const LoadOptions& options, ModelBuilder& builde
     if (ch == p.children.end()) continue;
     // Push in reverse so the first child in the document is visited (and numbered) first.
     for (auto r = ch->second.rbegin(); r != ch->second.rend(); ++r)
-      stack.push_back({(*r)->child, *r, body, X, it.depth + 1, moving});
+      stack.push_back({(*r)->child, *r, body, X, it.depth + 1, moving, world});
   }
   if (builder.dof() == 0) throw UrdfError("", "the robot has no moving joints (nothing to compute)");
   return tree;

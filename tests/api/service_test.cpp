@@ -272,5 +272,37 @@ TEST(ServiceLimits, AnAnswerOverMaxResponseBytesIsRefusedBeforeComputing) {
   EXPECT_EQ(post("/simulate", sim + "10}")->status, 200);
 }
 
+// HEAD on every GET route answers as GET would (status, Content-Type, Content-Length), without
+// the body: the route table is walked, so a new GET route is covered too.
+TEST(ServiceHead, EveryGetRouteAnswersHeadAsGetWithoutTheBody) {
+  TestServer server(TestRobotsDir(), TempDir("head"));
+  auto c = server.Client();
+  auto sim = c.Post("/simulate", R"({"robot":"planar2r","q0":[0.1,0.2],"dt":0.01,"steps":10})", "application/json");
+  ASSERT_TRUE(sim);
+  ASSERT_EQ(sim->status, 200);
+  const std::string id = Json(sim)["id"];
+  int checked = 0;
+  for (const Route& r : Routes()) {
+    if (std::string(r.method) != "GET") continue;
+    std::string path = r.path;
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"{name}", "planar2r"}, {"{id}", id}, {"{k}", "0"}})
+      for (std::size_t at; (at = path.find(from)) != std::string::npos;) path.replace(at, from.size(), to);
+    ASSERT_EQ(path.find('{'), std::string::npos) << r.path;
+    for (const std::string& p : {path, path + "-missing"}) {
+      auto get = c.Get(p.c_str());
+      auto head = c.Head(p.c_str());
+      ASSERT_TRUE(get && head) << p;
+      EXPECT_EQ(head->status, get->status) << p;
+      EXPECT_EQ(head->get_header_value("Content-Type"), get->get_header_value("Content-Type")) << p;
+      // The length of a 2xx answer (a problem document names the method; /metrics changes).
+      if (get->status < 300 && p != "/metrics")
+        EXPECT_EQ(head->get_header_value("Content-Length"), std::to_string(get->body.size())) << p;
+      EXPECT_TRUE(head->body.empty()) << p;
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 12);
+}
+
 }  // namespace
 }  // namespace chaindyn::api::test

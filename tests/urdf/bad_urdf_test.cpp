@@ -2,6 +2,7 @@
 // messages); never a crash or a hang.
 #include <gtest/gtest.h>
 
+#include "core/mass_matrix.hpp"
 #include "tests/urdf/urdf_test_util.hpp"
 
 namespace chaindyn::test {
@@ -174,6 +175,32 @@ TEST(BadUrdf, BadJointValues) {
 TEST(BadUrdf, NamesAreRequired) {
   ExpectError("<robot name=\"x\"><link/></robot>", "", "a <link> has no name");
   ExpectError("<robot name=\"x\"><link name=\"a\"/><joint type=\"fixed\"/></robot>", "", "a <joint> has no name");
+}
+
+// Joint origins and centres of mass farther than 1e4 m from the base (at q = 0) are refused at
+// load, naming the joint or link; just inside the bound the mass matrix still matches its
+// closed form M = izz + m r^2.
+TEST(BadUrdf, ModelPointsFarFromTheBaseAreRefused) {
+  const std::string far = "<origin xyz=\"1e6 0 0\"/><axis xyz=\"0 0 1\"/>" + kLimit;
+  ExpectError(Arm(kInertial, far), "joint 'j'", "its origin is 1e+06 m from the base origin at q = 0, beyond the bound of 10000 m");
+  ExpectError(Arm(kInertial, "<origin xyz=\"0 -7e7 7e7\"/>" + kLimit), "joint 'j'", "9.9e+07 m from the base");
+  // 6 km twice: the second joint is 12 km out
+  const std::string two = "<robot name=\"bad\"><link name=\"base\"/><link name=\"a\">" + kInertial +
+                          "</link><link name=\"b\">" + kInertial +
+                          "</link><joint name=\"j1\" type=\"revolute\"><parent link=\"base\"/><child link=\"a\"/>"
+                          "<origin xyz=\"6000 0 0\"/>" + kLimit + "</joint><joint name=\"j2\" type=\"revolute\">"
+                          "<parent link=\"a\"/><child link=\"b\"/><origin xyz=\"6000 0 0\"/>" + kLimit + "</joint></robot>";
+  ExpectError(two, "joint 'j2'", "1.2e+04 m from the base");
+  const std::string far_com = "<inertial><origin xyz=\"0 2e4 0\"/><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" "
+                              "ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial>";
+  ExpectError(Arm(far_com), "link 'a'", "its centre of mass is 2e+04 m from the base origin");
+  // 9 km out, inside the bound: M = izz + m r^2 = 0.01 + 1 (0.2)^2 about the joint's z axis.
+  const std::string com = "<inertial><origin xyz=\"0.2 0 0\"/><mass value=\"1\"/><inertia ixx=\"0.01\" ixy=\"0\" "
+                          "ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial>";
+  const urdf::Robot r = LoadUrdfString(Arm(com, "<origin xyz=\"9000 0 0\"/><axis xyz=\"0 0 1\"/>" + kLimit), "");
+  Data data(r.model);
+  const MatrixXd& M = MassMatrix(r.model, data, VectorXd::Constant(1, 0.3));
+  EXPECT_NEAR(M(0, 0), 0.05, 0.05 * 1e-6);
 }
 
 }  // namespace
