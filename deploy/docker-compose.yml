@@ -14,10 +14,6 @@ services:
       # Behind nginx every request comes from nginx's address: one client may use every worker.
       CHAINDYN_MAX_CLIENT_WORKERS: "64"
       CHAINDYN_MAX_CLIENT_CONNECTIONS: "4096"
-      # glibc: buffers over 256 KiB are mmap'd and unmapped when freed, so a burst of heavy
-      # pictures or batches does not leave its peak in the heap (docs/load.md, "Memory after a
-      # burst of pictures": peak 2.5 GB -> 0.8 GB).
-      MALLOC_MMAP_THRESHOLD_: "262144"
     stop_grace_period: 15s   # the server's 10 s shutdown grace + margin
     volumes:
       - chaindyn-data:/var/lib/chaindyn/data

@@ -43,9 +43,6 @@ spec:
             - {name: CHAINDYN_THREADS, value: "64"}
             - {name: CHAINDYN_SHUTDOWN_GRACE, value: "10"}
             - {name: LP_NUM_THREADS, value: "1"}
-            # glibc: buffers over 256 KiB are mmap'd and returned when freed (docs/load.md,
-            # "Memory after a burst of pictures").
-            - {name: MALLOC_MMAP_THRESHOLD_, value: "262144"}
           ports:
             - {name: http, containerPort: 8080}
           resources:
