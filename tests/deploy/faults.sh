@@ -6,7 +6,8 @@
 #  2. disk full (data dir on an 8 MB tmpfs; needs root, else a loud SKIP): 507 problem
 #     documents, earlier entries intact, writes work again after freeing space;
 #  3. clients that disconnect mid-response / stop reading: the others all get 200, no 5xx;
-#  4. slow (slowloris) and oversized requests: read timeout, the --threads limit, nginx in front.
+#  4. slow (slowloris) and oversized requests: header and body deadlines, the per-address worker
+#     share (another address answered within 1 s with --threads 16), nginx in front.
 # Own free ports, own temp dir, everything cleaned up on exit; exit code 1 if a case failed.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
