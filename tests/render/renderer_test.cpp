@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -359,6 +360,33 @@ TEST(Renderer, EmptySceneIsJustTheBackgroundAndGrid) {
 
 namespace chaindyn::render {
 namespace {
+
+// RenderOptions::deadline: past it nothing is drawn (RenderTimeout); one that passes while the
+// drawables are drawn stops the picture; either way the renderer draws the next picture exactly
+// as a fresh one does (a timeout mid-picture replaces its context).
+TEST(Renderer, ADeadlineStopsThePictureAndTheRendererStaysUsable) {
+  urdf::Robot robot = test::Arm3();
+  for (int i = 0; i < 1000; ++i)  // 1000 spheres of 1440 triangles on link3: ~0.1-1 s at 1920 x 1080
+    robot.visuals.push_back(test::MakeVisual(robot.model, "link3", urdf::GeometryType::kSphere,
+                                             Vector3d::Constant(0.02), SE3(Matrix3d::Identity(), Vector3d(0.01 * (i % 30), 0.01 * (i / 30), 0)),
+                                             {0.2f, 0.6f, 0.3f, 1.0f}));
+  const Scene heavy = BuildScene(robot, Eigen::Vector3d(0.2, -0.7, 1.1));
+  const Scene light = BuildScene(test::Arm3(), Eigen::Vector3d(0.2, -0.7, 1.1));
+  Renderer r;
+  RenderOptions o;
+  o.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  EXPECT_THROW(r.Render(light, {}, o), RenderTimeout);
+  RenderOptions big;
+  big.width = 1920;
+  big.height = 1080;
+  big.deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(5);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_THROW(r.RenderPng(heavy, {}, big), RenderTimeout);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+  const Image after = r.Render(light, {}, RenderOptions{});
+  Renderer fresh;
+  EXPECT_EQ(after.rgba, fresh.Render(light, {}, RenderOptions{}).rgba);
+}
 
 TEST(Renderer, TriangleCapIsCheckedBeforeDrawing) {
   const urdf::Robot robot = test::Arm3();
