@@ -23,6 +23,7 @@ struct Limits {
   std::size_t max_pixels = 1920u * 1080u;      // width * height of one image
   int max_image_side = render::kMaxImageSide;  // width and height each (at most the renderer's largest)
   std::size_t max_visuals = 1024;              // <visual>s of a robot drawn in one picture (~1.4 ms each)
+  std::size_t max_triangles = 4000000;         // triangles of one picture, summed before drawing
   std::size_t max_urdf_bytes = 8u << 20;       // one URDF text
   std::size_t max_upload_files = 256;          // mesh files of one upload (each written and fsynced)
   std::uint64_t max_archive_bytes = 256ull << 20;        // an uploaded package archive, unpacked
@@ -31,13 +32,15 @@ struct Limits {
   double max_archive_ratio = 200;                        // unpacked size / archive size (bombs)
   int max_json_depth = 64;                     // nesting of a request document
   int max_ik_iterations = 1000;                // inverse kinematics iterations
-  double compute_timeout_s = 30;               // a single computation (simulate, batch, IK)
+  double compute_timeout_s = 30;               // one request's work (simulate, batch, IK, pictures, upload conversion)
   int read_timeout_s = 10;                     // a client that sends too slowly is cut off
   int write_timeout_s = 10;                    // a client that reads too slowly is cut off
   int keep_alive_timeout_s = 5;                // idle keep-alive connection closed after this
   int header_timeout_s = 10;                   // a request header must be complete within this
   std::size_t max_client_connections = 128;    // connections of one address waiting for a header
-  std::size_t max_client_workers = 16;         // requests of one address served at once
+  std::size_t max_client_workers = 0;          // requests of one address served at once (0: threads / 4)
+  int body_timeout_s = 10;                     // a request body gets this long before the rate floor applies
+  std::size_t min_body_rate = 8192;            // bytes/s a body must keep up after body_timeout_s (408 below)
   std::size_t keep_alive_max = 100000;         // requests per keep-alive connection
   std::size_t inline_robot_cache = 32;         // parsed inline URDFs kept (LRU)
   std::size_t result_cache = 16;               // simulation results kept in memory (LRU)

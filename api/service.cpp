@@ -7,10 +7,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "api/gate.hpp"
 #include "api/gzip.hpp"
 #include "api/http.hpp"
 #include "api/problem.hpp"
@@ -62,6 +64,16 @@ thread_local int t_route = -1;
 thread_local bool t_streamed_problem = false;  // the answer's problem body is a content provider
 thread_local bool t_gzip_body = false;         // the request said Content-Encoding: gzip
 thread_local std::chrono::steady_clock::time_point t_start;
+// The compute deadline of the request this thread answers (max: none, e.g. a job's thread).
+thread_local std::chrono::steady_clock::time_point t_deadline = std::chrono::steady_clock::time_point::max();
+thread_local double t_timeout_s = 0;
+
+// 503 "timeout": the request's work ran past --compute-timeout.
+ApiError ComputeTimeout(double timeout_s) {
+  char text[160];
+  std::snprintf(text, sizeof text, "the computation ran longer than the limit (--compute-timeout %g s)", timeout_s);
+  return ApiError(503, "timeout", "computation timed out", text);
+}
 
 // Quality-ordered media types from an Accept header: the first one we can write wins.
 Format Negotiate(const std::string& accept, bool& acceptable) {
@@ -191,10 +203,11 @@ void Call::ReplyText(std::string body, const char* content_type, int status) {
 }
 
 void Call::CheckDeadline() const {
-  if (std::chrono::steady_clock::now() > deadline)
-    throw ApiError(503, "timeout", "computation timed out",
-                   "the computation ran longer than the limit (--compute-timeout " +
-                       std::to_string(service.limits().compute_timeout_s) + " s)");
+  if (std::chrono::steady_clock::now() > deadline) throw ComputeTimeout(service.limits().compute_timeout_s);
+}
+
+void CheckThreadDeadline() {
+  if (std::chrono::steady_clock::now() > t_deadline) throw ComputeTimeout(t_timeout_s);
 }
 
 // A double takes at most 25 bytes in JSON ("-2.2250738585072014e-308,") and 9 in CBOR or
@@ -340,6 +353,11 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
     call.out = Negotiate(req.get_header_value("Accept"), acceptable);
     call.deadline = std::chrono::steady_clock::now() +
                     std::chrono::microseconds(static_cast<long long>(options_.limits.compute_timeout_s * 1e6));
+    t_deadline = call.deadline;
+    t_timeout_s = options_.limits.compute_timeout_s;
+    struct Reset {
+      ~Reset() { t_deadline = std::chrono::steady_clock::time_point::max(); }
+    } reset_deadline;
     route->handler(call);
   } catch (const ApiError& e) {
     SetProblem(res, e, req.path);
@@ -347,6 +365,10 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
     SetProblem(res, Invalid("/" + PointerToken(e.argument()), e.what()), req.path);
   } catch (const chaindyn::NumericalError& e) {
     SetProblem(res, ApiError(422, "numerical-error", "numerical error", e.what()), req.path);
+  } catch (const render::RenderTimeout&) {
+    SetProblem(res, ComputeTimeout(options_.limits.compute_timeout_s), req.path);
+  } catch (const render::TooManyTriangles& e) {
+    SetProblem(res, TooManyTriangles(e.triangles(), e.limit()), req.path);
   } catch (const std::bad_alloc&) {
     SetProblem(res, ApiError(503, "out-of-memory", "out of memory", "the server ran out of memory for this request"),
                req.path);
@@ -514,8 +536,18 @@ void Service::Attach(httplib::Server& server) {
     return ScreenRequestHead(req, res, max_body);
   });
   // httplib's own errors (413 body too large, 400 bad request line, ...) get a problem body too.
-  server.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+  const std::string slow_body = "the request body arrived too slowly: it must be complete within --body-timeout " +
+                                std::to_string(l.body_timeout_s) + " s plus its bytes / --min-body-rate " +
+                                std::to_string(l.min_body_rate) + " bytes/s";
+  server.set_error_handler(httplib::Server::HandlerWithResponse([slow_body](const httplib::Request& req,
+                                                                            httplib::Response& res) {
     if (!res.body.empty() || t_streamed_problem) return httplib::Server::HandlerResponse::Unhandled;
+    if (GatedServer::BodyTooSlow()) {  // the front cut the body (gate.hpp): the connection closes
+      res.status = 408;
+      res.set_header("Connection", "close");
+      SetProblem(res, ApiError(408, "http-408", StatusTitle(408), slow_body), req.path);
+      return httplib::Server::HandlerResponse::Handled;
+    }
     std::string detail = StatusTitle(res.status);
     if (res.status == 413) detail = "the request body is larger than the limit (--max-body-bytes)";
     if (res.status == 400 && req.is_multipart_form_data())

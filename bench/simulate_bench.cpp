@@ -16,8 +16,10 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/coupled_dynamics.hpp"
+#include "core/joint_coupling.hpp"
 #include "core/simulate.hpp"
 #include "core/urdf/robot.hpp"
 
@@ -29,11 +31,11 @@ void SimulateRequest(benchmark::State& state, const std::string& name, JointLimi
   urdf::LoadOptions lo;
   lo.package_paths = {robots};
   const urdf::Robot robot = urdf::LoadUrdfFile(robots / name / (name + ".urdf"), lo);
-  const std::vector<JointLimits> coords = CoordinateJoints(robot.model, robot.coupling);
+  const std::vector<Joint> coords = CoordinateJoints(robot.model, robot.coupling);
   const int n = robot.coupling.dof();
   VectorXd q0(n), qd0 = VectorXd::Zero(n);
   for (int a = 0; a < n; ++a) {
-    const JointLimits& l = coords[a];
+    const JointLimits& l = coords[a].limits;
     q0[a] = std::isfinite(l.lower) && std::isfinite(l.upper) ? 0.5 * (l.lower + l.upper) : 0.0;
   }
   SimulationOptions opt;

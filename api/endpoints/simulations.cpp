@@ -475,11 +475,13 @@ SimulateRequest ReadSimulateRequest(Call& call) {
   return rq;
 }
 
-// Runs the simulation; `check(fraction done)` runs every ~1% of the steps (at most every 1024):
-// it throws at the deadline, or returns false to cancel.
+// Runs the simulation; `check(fraction done)` runs every ~1% of the steps, at most every 1024
+// and every 65536 / n^2 (a step costs ~n^2 or more: a long chain's every step or few): it
+// throws at the deadline, or returns false to cancel.
 RunResult RunSimulation(Service& service, SimulateRequest& rq, const std::function<bool(double)>& check) {
   SimulationOptions& opt = rq.options;
-  opt.progress_every = std::clamp(opt.steps / 100, 1, 1024);
+  const int n = std::max<int>(1, static_cast<int>(rq.q0.size()));
+  opt.progress_every = std::clamp(opt.steps / 100, 1, std::clamp(65536 / (n * n), 1, 1024));
   const double steps = std::max(1, opt.steps);
   opt.progress = [&check, steps](int done) { return check(done / steps); };
   RunResult res;
@@ -759,23 +761,33 @@ void DeleteSimulation(Call& call) {
 // stale; a deleted simulation's entry just waits for the next clear.
 class FramingCache {
  public:
+  // `options` with the simulation's camera and grid box (the rest, e.g. the request's deadline,
+  // stays the caller's).
   render::RenderOptions Framed(const std::string& id, const urdf::Robot& robot, const render::RobotMeshes& meshes,
-                               const render::FrameSampler& frames, const render::RenderOptions& options) {
+                               const render::FrameSampler& frames, render::RenderOptions options) {
     {
       std::lock_guard lock(mutex_);
-      if (auto it = framing_.find(id); it != framing_.end()) return it->second;
+      if (auto it = framing_.find(id); it != framing_.end()) {
+        options.camera = it->second.camera;
+        options.frame_bounds = it->second.bounds;
+        return options;
+      }
     }
-    const render::RenderOptions fixed = render::TrajectoryFraming(robot, meshes, frames, options);
+    options = render::TrajectoryFraming(robot, meshes, frames, options);
     std::lock_guard lock(mutex_);
     if (framing_.size() >= kMaxEntries) framing_.clear();
-    framing_.emplace(id, fixed);
-    return fixed;
+    framing_.emplace(id, Framing{*options.camera, *options.frame_bounds});
+    return options;
   }
 
  private:
+  struct Framing {
+    render::Camera camera;
+    render::AlignedBox3d bounds;
+  };
   static constexpr std::size_t kMaxEntries = 4096;
   std::mutex mutex_;
-  std::map<std::string, render::RenderOptions> framing_;
+  std::map<std::string, Framing> framing_;
 };
 
 FramingCache& Framings() {
@@ -795,7 +807,9 @@ std::string DrawFrame(Call& call, const StoredSimulation& s, int k) {
   CheckVisuals(call.service.limits(), *robot->robot, "");
   const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
   const render::FrameSampler sampler = Sampler(s);
-  const render::RenderOptions options = Framings().Framed(s.id, *robot->robot, meshes, sampler, FrameOptions(s));
+  render::RenderOptions options = FrameOptions(s);
+  SetPictureBudget(call, options);
+  options = Framings().Framed(s.id, *robot->robot, meshes, sampler, options);
   std::string png = render::RenderFramePng(*robot->robot, meshes, sampler, k, options);
   call.service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
   try {

@@ -2,6 +2,7 @@
 // reference, durable results shared by replicas, frames, plot and view.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <thread>
 #include <vector>
@@ -263,6 +264,24 @@ TEST_F(Simulation, ConcurrentFetchesOfAColdFrameDrawItOnce) {
     ASSERT_EQ(body.substr(1, 3), "PNG");
     EXPECT_EQ(body, bodies[0]);
   }
+}
+
+// The camera and grid are kept per simulation, the request's budget is not: a frame fetched
+// after the first frame's --compute-timeout has passed is drawn, not refused 503.
+TEST(SimulationFrames, EachFrameRequestHasItsOwnBudget) {
+  Limits l;
+  l.compute_timeout_s = 1;
+  TestServer server(TestRobotsDir(), TempDir("data-frame-budget"), l);
+  auto c = server.Client();
+  json b = Swing(500);
+  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
+  auto r = c.Post("/simulate", b.dump(), "application/json");
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json sim = json::parse(r->body);
+  ASSERT_EQ(c.Get(sim["frames"][0].get<std::string>())->status, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1300));
+  auto f = c.Get(sim["frames"][1].get<std::string>());
+  EXPECT_EQ(f->status, 200) << f->body;
 }
 
 // The frame cache is written without fsync, so a crash can leave a cut file: only a whole PNG
