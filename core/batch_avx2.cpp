@@ -21,5 +21,13 @@ void LaneSinCos(Lane theta, Lane& s, Lane& c) {
 
 void InverseDynamicsAvx2(const IdBatch& b) { InverseDynamicsLanes(b); }
 
+void SinCos8Avx2(const double* theta, double* s, double* c) {
+  for (int k = 0; k < 8; k += 4) {
+    const __m256d x = _mm256_loadu_pd(theta + k);
+    _mm256_storeu_pd(s + k, _ZGVdN4v_sin(x));
+    _mm256_storeu_pd(c + k, _ZGVdN4v_cos(x));
+  }
+}
+
 }  // namespace chaindyn::detail::batch
 #endif

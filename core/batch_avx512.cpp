@@ -21,5 +21,11 @@ void LaneSinCos(Lane theta, Lane& s, Lane& c) {
 
 void InverseDynamicsAvx512(const IdBatch& b) { InverseDynamicsLanes(b); }
 
+void SinCos8Avx512(const double* theta, double* s, double* c) {
+  const __m512d x = _mm512_loadu_pd(theta);
+  _mm512_storeu_pd(s, _ZGVeN8v_sin(x));
+  _mm512_storeu_pd(c, _ZGVeN8v_cos(x));
+}
+
 }  // namespace chaindyn::detail::batch
 #endif

@@ -62,6 +62,10 @@ void InverseDynamicsBaseline(const IdBatch& b);  // 2 lanes, the build's baselin
 void InverseDynamicsAvx2(const IdBatch& b);      // 4 lanes, AVX2 + FMA
 void InverseDynamicsAvx512(const IdBatch& b);    // 8 lanes, AVX-512F
 
+// s_k = sin(theta_k), c_k = cos(theta_k) for k = 0 .. 7 (core/sin_cos.hpp), by libmvec
+void SinCos8Avx2(const double* theta, double* s, double* c);    // two 4-lane calls
+void SinCos8Avx512(const double* theta, double* s, double* c);  // one 8-lane call
+
 }  // namespace chaindyn::detail::batch
 
 #ifdef CHAINDYN_BATCH_LANES

@@ -1,10 +1,107 @@
 #include "core/mass_matrix.hpp"
 
+#include <cmath>
+
 #include "core/checks.hpp"
 #include "core/inverse_dynamics.hpp"
+#include "core/sin_cos.hpp"
 #include "core/world_frame.hpp"
 
 namespace chaindyn {
+
+namespace {
+
+// The forward pass for a rotation about +-e_a (JointMotionKind kRotationX/Y/Z), in scalar code
+// on local copies of the fixed-size storage (column-major: R(r, c) = R[r + 3 c]): Eigen's packed
+// 3-vectors cost more shuffles than arithmetic here, and the copies let the compiler keep the
+// operands in registers across the stores. With s = sign sin(theta), c = cos(theta):
+//   P       = R_{0,lambda(i)} M_{lambda(i),i}.R
+//   R_{0,i} = P Rot_a(sign theta):  col a = P e_a,  col b = c P e_b + s P e_d,  col d = c P e_d - s P e_b
+//   p_{0,i} = R_{0,lambda(i)} M.p + p_{0,lambda(i)}
+//   S_i     = (w, p_{0,i} x w),  w = sign scale R_{0,i} e_a
+template <int a>
+void AxisBodyInBase(const SE3& oMp, const SE3& M, const Joint& j, double sin_theta, double c, SE3& oMi,
+                    Vector6d& S) {
+  constexpr int b = (a + 1) % 3, d = (a + 2) % 3;
+  const double s = j.sign * sin_theta;
+  double A[9], B[9], mp[3], pp[3], R[9], p[3];
+  for (int k = 0; k < 9; ++k) A[k] = oMp.R.data()[k], B[k] = M.R.data()[k];
+  for (int k = 0; k < 3; ++k) mp[k] = M.p[k], pp[k] = oMp.p[k];
+  for (int r = 0; r < 3; ++r) {
+    const double Pa = A[r] * B[3 * a] + A[r + 3] * B[3 * a + 1] + A[r + 6] * B[3 * a + 2];
+    const double Pb = A[r] * B[3 * b] + A[r + 3] * B[3 * b + 1] + A[r + 6] * B[3 * b + 2];
+    const double Pd = A[r] * B[3 * d] + A[r + 3] * B[3 * d + 1] + A[r + 6] * B[3 * d + 2];
+    R[r + 3 * a] = Pa;
+    R[r + 3 * b] = c * Pb + s * Pd;
+    R[r + 3 * d] = c * Pd - s * Pb;
+    p[r] = A[r] * mp[0] + A[r + 3] * mp[1] + A[r + 6] * mp[2] + pp[r];
+  }
+  const double k = j.sign * j.scale;
+  const double w0 = k * R[3 * a], w1 = k * R[3 * a + 1], w2 = k * R[3 * a + 2];
+  for (int e = 0; e < 9; ++e) oMi.R.data()[e] = R[e];
+  for (int e = 0; e < 3; ++e) oMi.p[e] = p[e];
+  S[0] = w0;
+  S[1] = w1;
+  S[2] = w2;
+  S[3] = p[1] * w2 - p[2] * w1;
+  S[4] = p[2] * w0 - p[0] * w2;
+  S[5] = p[0] * w1 - p[1] * w0;
+}
+
+// G_i^0: the rigid-body inertia (m, h, I_o) of {i} expressed in {0}, X = T_{0,i} = (R, p), as
+// core/world_frame.hpp's TransformInertia, in scalar code on local copies:
+//   y = R h,  h' = y + m p,  I_o' = R I_o R^T - (p h'^T + y p^T) + (p.h' + y.p) 1
+void InertiaInBase(const SE3& X, const BodyInertia& Y, BodyInertia& out) {
+  double R[9], I[9], p[3], h[3];
+  for (int k = 0; k < 9; ++k) R[k] = X.R.data()[k], I[k] = Y.Io.data()[k];
+  for (int k = 0; k < 3; ++k) p[k] = X.p[k], h[k] = Y.h[k];
+  const double m = Y.m;
+  double y[3], hp[3];
+  for (int r = 0; r < 3; ++r) {
+    y[r] = R[r] * h[0] + R[r + 3] * h[1] + R[r + 6] * h[2];
+    hp[r] = y[r] + m * p[r];
+  }
+  // B = R I_o (column-major), then (R I_o R^T)_rc = sum_k B_rk R_ck
+  double B[9];
+  for (int col = 0; col < 3; ++col)
+    for (int r = 0; r < 3; ++r) B[r + 3 * col] = R[r] * I[3 * col] + R[r + 3] * I[3 * col + 1] + R[r + 6] * I[3 * col + 2];
+  const double diag = p[0] * hp[0] + p[1] * hp[1] + p[2] * hp[2] + y[0] * p[0] + y[1] * p[1] + y[2] * p[2];
+  double O[9];
+  for (int col = 0; col < 3; ++col)
+    for (int r = col; r < 3; ++r)
+      O[r + 3 * col] = O[col + 3 * r] = B[r] * R[col] + B[r + 3] * R[col + 3] + B[r + 6] * R[col + 6] -
+                                        (p[r] * hp[col] + y[r] * p[col]) + (r == col ? diag : 0.0);
+  out.m = m;
+  for (int k = 0; k < 3; ++k) out.h[k] = hp[k];
+  for (int k = 0; k < 9; ++k) out.Io.data()[k] = O[k];
+}
+
+// Forward pass for body i: data.oMi[i] = T_{0,i}, data.S0[i] = S_i, data.Yc[i] = G_i^0;
+// sin_theta, cos_theta of theta_i = scale q_i (used by the coordinate-axis rotations only).
+void BodyInBase(const Model& model, Data& data, int i, double qi, double sin_theta, double cos_theta) {
+  static const SE3 kIdentity;
+  const Joint& joint = model.joints[i];
+  const int p = model.parent[i];
+  const SE3& oMp = p < 0 ? kIdentity : data.oMi[p];
+  SE3& oMi = data.oMi[i];
+  switch (joint.kind) {
+    case JointMotionKind::kRotationX:
+      AxisBodyInBase<0>(oMp, model.M[i], joint, sin_theta, cos_theta, oMi, data.S0[i]);
+      break;
+    case JointMotionKind::kRotationY:
+      AxisBodyInBase<1>(oMp, model.M[i], joint, sin_theta, cos_theta, oMi, data.S0[i]);
+      break;
+    case JointMotionKind::kRotationZ:
+      AxisBodyInBase<2>(oMp, model.M[i], joint, sin_theta, cos_theta, oMi, data.S0[i]);
+      break;
+    default:
+      data.Yc[i] = detail::BaseFrameBody(model, data, i, qi);
+      return;
+  }
+  InertiaInBase(oMi, model.G[i], data.Yc[i]);
+}
+
+}  // namespace
 
 namespace detail {
 
@@ -13,25 +110,48 @@ void Crba(const Model& model, Data& data, VecIn q) {
 
   // ---- forward pass, base to tip: T_{0,i} = T_{0,lambda(i)} M_{lambda(i),i} exp([A_i] q_i),
   //      S_i = [Ad_{T_{0,i}}] A_i, Yc_i = G_i^{0} (completed by the backward pass) -------------
-  for (int i = 0; i < n; ++i) data.Yc[i] = BaseFrameBody(model, data, i, q[i]);
+  //      (sin and cos of eight joint angles at a time, core/sin_cos.hpp)
+  for (int i0 = 0; i0 < n; i0 += 8) {
+    double theta[8] = {}, s[8], c[8];
+    const int end = i0 + 8 < n ? i0 + 8 : n;
+    for (int i = i0; i < end; ++i) theta[i - i0] = model.joints[i].scale * q[i];
+    SinCos8(theta, s, c);
+    for (int i = i0; i < end; ++i) BodyInBase(model, data, i, q[i], s[i - i0], c[i - i0]);
+  }
 
   // ---- backward pass, tip to base: when body i is reached its children have added theirs, so
-  //      Yc_i is complete;  F_i = Yc_i S_i;  M_ji = M_ij = S_j^T F_i for j = i and its ancestors;
+  //      Yc_i is complete;  F_i = Yc_i S_i = (I_o w + h x v, m v - h x w) for S_i = (w, v);
+  //      M_ji = M_ij = S_j^T F_i for j = i and its ancestors;
   //      Yc_lambda(i) += Yc_i (all in {0}: a plain sum of the ten parameters) ----------------
-  MatrixXd& M = data.Mq;
-  M.setZero();  // bodies that are neither ancestors nor descendants couple through nothing
+  double* M = data.Mq.data();
+  data.Mq.setZero();  // bodies that are neither ancestors nor descendants couple through nothing
   for (int i = n - 1; i >= 0; --i) {
     const BodyInertia& Yi = data.Yc[i];
-    const Vector6d& Si = data.S0[i];
-    const Vector6d Fi = Yi * Si;
-    M(i, i) = Si.dot(Fi);
+    const double* S = data.S0[i].data();
+    const double* I = Yi.Io.data();
+    const double* h = Yi.h.data();
+    const double m = Yi.m;
+    double F[6];
+    F[0] = I[0] * S[0] + I[3] * S[1] + I[6] * S[2] + (h[1] * S[5] - h[2] * S[4]);
+    F[1] = I[1] * S[0] + I[4] * S[1] + I[7] * S[2] + (h[2] * S[3] - h[0] * S[5]);
+    F[2] = I[2] * S[0] + I[5] * S[1] + I[8] * S[2] + (h[0] * S[4] - h[1] * S[3]);
+    F[3] = m * S[3] - (h[1] * S[2] - h[2] * S[1]);
+    F[4] = m * S[4] - (h[2] * S[0] - h[0] * S[2]);
+    F[5] = m * S[5] - (h[0] * S[1] - h[1] * S[0]);
+    M[i + n * i] = S[0] * F[0] + S[1] * F[1] + S[2] * F[2] + S[3] * F[3] + S[4] * F[4] + S[5] * F[5];
     const int p = model.parent[i];
-    for (int j = p; j >= 0; j = model.parent[j]) M(i, j) = M(j, i) = data.S0[j].dot(Fi);
+    for (int j = p; j >= 0; j = model.parent[j]) {
+      const double* Sj = data.S0[j].data();
+      M[i + n * j] = M[j + n * i] =
+          Sj[0] * F[0] + Sj[1] * F[1] + Sj[2] * F[2] + Sj[3] * F[3] + Sj[4] * F[4] + Sj[5] * F[5];
+    }
     if (p < 0) continue;
     BodyInertia& Yp = data.Yc[p];
-    Yp.m += Yi.m;
-    Yp.h += Yi.h;
-    Yp.Io += Yi.Io;
+    Yp.m += m;
+    double* hp = Yp.h.data();
+    double* Ip = Yp.Io.data();
+    for (int k = 0; k < 3; ++k) hp[k] += h[k];
+    for (int k = 0; k < 9; ++k) Ip[k] += I[k];
   }
 }
 

@@ -13,6 +13,10 @@
 //                                              (a rigid-body inertia: 10 parameters)
 //   F_i   = Yc_i S_i                           wrench to accelerate the subtree along S_i
 //   M_ji  = M_ij = S_j^T F_i  for j = i and every ancestor j of i; M_ji = 0 otherwise.
+//   For coordinate-axis rotations (A_i = (+-s e_a, 0), what URDF joints give) the forward pass is
+//   scalar code (two columns of R_{0,i} mixed by one sin/cos, S_i a column of R_{0,i}), with
+//   sin/cos of eight joint angles per vector call (core/sin_cos.hpp); other joints take the
+//   general path of core/world_frame.hpp. Equal to MassMatrixNaive to ~1e-15 relative.
 // Both leave the full symmetric matrix in data.Mq and return it. q: (n x 1).
 // MassMatrix does not allocate.
 #pragma once

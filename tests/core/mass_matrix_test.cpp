@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 
+#include "core/forward_kinematics.hpp"
 #include "core/inverse_dynamics.hpp"
 #include "dyn_robots.hpp"  // includes test_robots.hpp
 
@@ -114,6 +115,40 @@ TEST(MassMatrix, IsTheAccelerationPartOfInverseDynamics) {
   const VectorXd tau0 = InverseDynamics(model, data, q, qd, VectorXd::Zero(n));
   const VectorXd Mqdd = M * qdd;
   EXPECT_LT((tau - tau0 - Mqdd).cwiseAbs().maxCoeff() / std::max(1.0, Mqdd.cwiseAbs().maxCoeff()), 1e-10);
+}
+
+// A chain of coordinate-axis rotations only (what URDF joints give: the scalar forward pass of
+// the CRBA), +-x, +-y, +-z with |omega| != 1 on some, long enough for three groups of the
+// eight-angle sin/cos: CRBA = naive to 1e-12, and the poses it leaves in data.oMi are T_{0,i}.
+TEST(MassMatrix, CoordinateAxisChainMatchesNaiveAndForwardKinematics) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> U(-0.4, 0.4);
+  ModelBuilder b("axis_chain", "base");
+  const int n = 19;
+  for (int i = 0; i < n; ++i) {
+    JointSpec j;
+    j.name = test::Numbered("j", i);
+    j.parent = i - 1;
+    j.origin = SE3(test::RandomRotation(rng), Vector3d(U(rng), U(rng), U(rng)));
+    const double sign = i % 2 == 0 ? 1.0 : -1.0, scale = i % 5 == 4 ? 1.7 : 1.0;
+    j.A.setZero();
+    j.A[i % 3] = sign * scale;
+    b.AddBody(j, test::RandomInertia(rng), test::Numbered("b", i));
+  }
+  const Model model = b.Build();
+  for (int i = 0; i < n; ++i) ASSERT_LE(static_cast<int>(model.joints[i].kind), 2) << i;  // kRotationX/Y/Z
+  Data data(model), fk(model);
+  for (int trial = 0; trial < 5; ++trial) {
+    const VectorXd q = test::RandomVector(n, rng, 4.0);
+    const MatrixXd Mn = MassMatrixNaive(model, data, q);
+    const MatrixXd& M = MassMatrix(model, data, q);
+    EXPECT_LT(MaxRelDiff(M, Mn), 1e-12) << "trial " << trial;
+    ForwardKinematics(model, fk, q);
+    for (int i = 0; i < n; ++i) {
+      EXPECT_LT((data.oMi[i].R - fk.oMi[i].R).cwiseAbs().maxCoeff(), 1e-13) << i;
+      EXPECT_LT((data.oMi[i].p - fk.oMi[i].p).cwiseAbs().maxCoeff(), 1e-12) << i;
+    }
+  }
 }
 
 TEST(MassMatrix, RejectsBadQ) {
