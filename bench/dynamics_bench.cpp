@@ -12,6 +12,8 @@
 //                          InverseDynamicsBatch_<isa> the other ISAs; InverseDynamicsLoop the
 //                          same states by a loop of single-state calls. These report the time
 //                          per state in the counter per_state (cpu time / kBatch).
+//   MassMatrixBatch, ForwardDynamicsBatch   the same kBatch states through MassMatrixBatch and
+//                          ForwardDynamicsBatch (core/batch.hpp, the best ISA), per_state as above
 // and DART_<Function>/<robot>: the same on DART 6.12 (bench/dart_peer.hpp), MJ_<Function>/<robot>
 // on MuJoCo 2.2.2 (bench/mujoco_peer.hpp), same models, same states. Every benchmark cycles through kStates random states, so no library can answer from a
 // cache of the previous call (DART skips work when setPositions sees unchanged values).
@@ -70,7 +72,7 @@ struct BenchRobot {
   Model model;
   std::string source;  // "urdf:<path>" or "in-code"
   std::vector<VectorXd> q, qd, qdd, tau;
-  MatrixXd Bq, Bqd, Bqdd;  // kBatch states, one per column
+  MatrixXd Bq, Bqd, Bqdd, Btau;  // kBatch states, one per column
 #if CHAINDYN_BENCH_HAVE_DART
   std::unique_ptr<DartPeer> dart;
 #endif
@@ -133,10 +135,12 @@ void FillStates(BenchRobot& r, unsigned seed) {
   r.Bq.resize(n, kBatch);
   r.Bqd.resize(n, kBatch);
   r.Bqdd.resize(n, kBatch);
+  r.Btau.resize(n, kBatch);
   for (int s = 0; s < kBatch; ++s) {
     r.Bq.col(s) = random(2.5);
     r.Bqd.col(s) = random(2.0);
     r.Bqdd.col(s) = random(5.0);
+    r.Btau.col(s) = random(10.0);
   }
 }
 
@@ -282,6 +286,27 @@ bool CheckAgreement(BenchRobot& r) {
     for (int s = 0; s < kBatch; ++s)
       e = std::max(e, RelErr(Btau.col(s).data(), InverseDynamics(r.model, data, r.Bq.col(s), r.Bqd.col(s), r.Bqdd.col(s)).data(), n));
     c.Expect(std::string("InverseDynamicsBatch (") + BatchIsaName(isa) + ") vs InverseDynamics", e, 1e-13);
+    MatrixXd BM(n * n, kBatch), Bqdd(n, kBatch);
+    MassMatrixBatch(r.model, bd, r.Bq, BM);
+    ForwardDynamicsBatch(r.model, bd, r.Bq, r.Bqd, r.Btau, Bqdd);
+    double em = 0, ef = 0, efn = 0, eabn = 0;
+    for (int s = 0; s < kBatch; ++s) {
+      em = std::max(em, RelErr(BM.col(s).data(), MassMatrix(r.model, data, r.Bq.col(s)).data(), n * n));
+      const VectorXd aba = ForwardDynamics(r.model, data, r.Bq.col(s), r.Bqd.col(s), r.Btau.col(s));
+      ef = std::max(ef, RelErr(Bqdd.col(s).data(), aba.data(), n));
+      const VectorXd& naive = ForwardDynamicsNaive(r.model, data, r.Bq.col(s), r.Bqd.col(s), r.Btau.col(s));
+      efn = std::max(efn, RelErr(Bqdd.col(s).data(), naive.data(), n));
+      eabn = std::max(eabn, RelErr(aba.data(), naive.data(), n));
+    }
+    if (isa == BestBatchIsa()) {
+      c.Expect("ForwardDynamicsBatch vs ForwardDynamicsNaive", efn, kTol);
+      c.Expect("ForwardDynamicsABA vs ForwardDynamicsNaive (the batch's states)", eabn, kTol);
+    }
+    c.Expect(std::string("MassMatrixBatch (") + BatchIsaName(isa) + ") vs MassMatrix", em, 1e-13);
+    // the same ABA in another order of operations: the difference is the rounding of the ABA
+    // amplified by the conditioning of M, as between ForwardDynamics and ForwardDynamicsNaive
+    // (kTol; ~1e-12 on the UR5 URDF, whose wrist inertias are ~1e-4 of the base's)
+    c.Expect(std::string("ForwardDynamicsBatch (") + BatchIsaName(isa) + ") vs ForwardDynamics", ef, kTol);
   }
 
   // the benchmark's simulation loops against chaindyn::Simulate
@@ -391,6 +416,24 @@ void RegisterChaindyn(BenchRobot& r) {
       PerState(st);
     });
   }
+  Register("MassMatrixBatch" + s, [R](benchmark::State& st) {
+    BatchData bd(R->model);
+    MatrixXd M(R->model.dof() * R->model.dof(), kBatch);
+    Loop(st, [&](int) {
+      MassMatrixBatch(R->model, bd, R->Bq, M);
+      benchmark::DoNotOptimize(M.data());
+    });
+    PerState(st);
+  });
+  Register("ForwardDynamicsBatch" + s, [R](benchmark::State& st) {
+    BatchData bd(R->model);
+    MatrixXd qdd(R->model.dof(), kBatch);
+    Loop(st, [&](int) {
+      ForwardDynamicsBatch(R->model, bd, R->Bq, R->Bqd, R->Btau, qdd);
+      benchmark::DoNotOptimize(qdd.data());
+    });
+    PerState(st);
+  });
   Register("InverseDynamicsLoop" + s, [R](benchmark::State& st) {
     Data d(R->model);
     MatrixXd tau(R->model.dof(), kBatch);

@@ -1,5 +1,7 @@
-// chaindyn/core/batch.hpp — inverse dynamics for many states of one robot at once
-// (Modern Robotics 8.3.2, the recursion of core/inverse_dynamics.hpp), vectorised across states.
+// chaindyn/core/batch.hpp — inverse dynamics, the mass matrix and forward dynamics for many
+// states of one robot at once (Modern Robotics 8.3.2, 8.2 and 8.5: the recursions of
+// core/inverse_dynamics.hpp, core/mass_matrix.hpp, core/forward_dynamics.hpp), vectorised across
+// states.
 //
 //   tau_s = M(q_s) qdd_s + c(q_s, qd_s) + g(q_s) + J^T(q_s) F_tip          for s = 0 .. count-1
 //
@@ -69,5 +71,20 @@ void InverseDynamicsBatch(const Model& model, BatchData& data, MatIn q, MatIn qd
 // has a non-finite entry") or a field of `loads`.
 void InverseDynamicsBatch(const Model& model, BatchData& data, MatIn q, MatIn qd, MatIn qdd, const Loads& loads,
                           Eigen::Ref<MatrixXd> tau);
+
+// M(q_s) for every state s (core/mass_matrix.hpp's CRBA in {0}, lane-wise): column s of M
+// ((n * n) x count) is M(q_s) column-major, i.e. Eigen::Map<MatrixXd>(M.col(s).data(), n, n).
+// Equal to MassMatrix to ~1e-15 relative. Throws InvalidArgument naming "q" or "M".
+void MassMatrixBatch(const Model& model, BatchData& data, MatIn q, Eigen::Ref<MatrixXd> M);
+
+// qdd_s = FD(q_s, qd_s, tau_s) for every state s (core/forward_dynamics.hpp's articulated body
+// algorithm in {0}, lane-wise), under the model's gravity or `loads` (shared by all states).
+// Sizes: q, qd, tau, qdd (n x count). Equal to ForwardDynamics to ~1e-14 relative (the ABA's own
+// rounding, amplified by the conditioning of M, as between ForwardDynamics and
+// ForwardDynamicsNaive). Throws InvalidArgument naming "q", "qd", "tau", "qdd" or a field of
+// `loads`, and NumericalError naming the first state and joint where M(q) is singular.
+void ForwardDynamicsBatch(const Model& model, BatchData& data, MatIn q, MatIn qd, MatIn tau, Eigen::Ref<MatrixXd> qdd);
+void ForwardDynamicsBatch(const Model& model, BatchData& data, MatIn q, MatIn qd, MatIn tau, const Loads& loads,
+                          Eigen::Ref<MatrixXd> qdd);
 
 }  // namespace chaindyn

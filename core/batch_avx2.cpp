@@ -20,6 +20,8 @@ void LaneSinCos(Lane theta, Lane& s, Lane& c) {
 }  // namespace
 
 void InverseDynamicsAvx2(const IdBatch& b) { InverseDynamicsLanes(b); }
+void MassMatrixAvx2(const IdBatch& b) { MassMatrixLanes(b); }
+void ForwardDynamicsAvx2(IdBatch& b) { ForwardDynamicsLanes(b); }
 
 void SinCos8Avx2(const double* theta, double* s, double* c) {
   for (int k = 0; k < 8; k += 4) {

@@ -20,6 +20,8 @@ void LaneSinCos(Lane theta, Lane& s, Lane& c) {
 }  // namespace
 
 void InverseDynamicsAvx512(const IdBatch& b) { InverseDynamicsLanes(b); }
+void MassMatrixAvx512(const IdBatch& b) { MassMatrixLanes(b); }
+void ForwardDynamicsAvx512(IdBatch& b) { ForwardDynamicsLanes(b); }
 
 void SinCos8Avx512(const double* theta, double* s, double* c) {
   const __m512d x = _mm512_loadu_pd(theta);

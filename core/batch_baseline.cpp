@@ -17,5 +17,7 @@ void LaneSinCos(Lane theta, Lane& s, Lane& c) {
 }  // namespace
 
 void InverseDynamicsBaseline(const IdBatch& b) { InverseDynamicsLanes(b); }
+void MassMatrixBaseline(const IdBatch& b) { MassMatrixLanes(b); }
+void ForwardDynamicsBaseline(IdBatch& b) { ForwardDynamicsLanes(b); }
 
 }  // namespace chaindyn::detail::batch

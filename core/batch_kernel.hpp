@@ -48,7 +48,13 @@ struct IdBatch {
   double gravity[3] = {};
   int tip_body = -1;    // body that holds the tip frame (-1: the base, F_tip does not enter)
   double f_tip[6] = {}; // [Ad_{T_{n+1,b}}]^T F_tip: the tip wrench in the frame of tip_body
-  double* work = nullptr;  // IdWorkDoubles(n) doubles, 64-byte aligned
+  double* work = nullptr;  // BatchWorkDoubles(n) doubles, 64-byte aligned
+  // mass matrix and forward dynamics (MassMatrixLanes, ForwardDynamicsLanes):
+  double* out = nullptr;        // column s: M(q_s) column-major (n * n), or qdd_s (n)
+  std::ptrdiff_t ldout = 0;
+  int singular_state = -1;      // forward dynamics: first state with D_i <= 1e-12 tr(IA_i), else -1
+  int singular_joint = -1;      //   its joint
+  double singular_D = 0;        //   and D_i
 };
 
 // Lanes (doubles) of workspace per body: R(9) p(3) V(6) Vd(6) F(6) q qd qdd tau.
@@ -57,10 +63,26 @@ inline constexpr int kMaxLanes = 8;
 inline constexpr std::size_t IdWorkDoubles(int n) {
   return static_cast<std::size_t>(n) * kIdLaneVectorsPerBody * kMaxLanes;
 }
+// Lanes per body of the base-frame algorithms (CRBA, ABA): R0(9) p0(3) S(6) Y(13) IA(36)
+// pA c oV oA U (30) D u (2), then the n x n lanes of M.
+inline constexpr int kBaseLaneVectorsPerBody = 99;
+inline constexpr std::size_t BatchWorkDoubles(int n) {
+  return IdWorkDoubles(n) +
+         static_cast<std::size_t>(n) * (kBaseLaneVectorsPerBody + static_cast<std::size_t>(n)) * kMaxLanes;
+}
 
 void InverseDynamicsBaseline(const IdBatch& b);  // 2 lanes, the build's baseline instructions
 void InverseDynamicsAvx2(const IdBatch& b);      // 4 lanes, AVX2 + FMA
 void InverseDynamicsAvx512(const IdBatch& b);    // 8 lanes, AVX-512F
+// M(q_s) into column s of b.out (CRBA in {0}, as core/mass_matrix.cpp)
+void MassMatrixBaseline(const IdBatch& b);
+void MassMatrixAvx2(const IdBatch& b);
+void MassMatrixAvx512(const IdBatch& b);
+// qdd_s into column s of b.out (ABA in {0}, as core/forward_dynamics.cpp); b.qdd holds tau_s;
+// sets b.singular_* for the first singular state
+void ForwardDynamicsBaseline(IdBatch& b);
+void ForwardDynamicsAvx2(IdBatch& b);
+void ForwardDynamicsAvx512(IdBatch& b);
 
 // s_k = sin(theta_k), c_k = cos(theta_k) for k = 0 .. 7 (core/sin_cos.hpp), by libmvec
 void SinCos8Avx2(const double* theta, double* s, double* c);    // two 4-lane calls
@@ -300,6 +322,230 @@ inline void InverseDynamicsLanes(const IdBatch& b) {
     const int valid = b.count - s0 < W ? b.count - s0 : W;
     for (int l = 0; l < valid; ++l)
       for (int i = 0; i < b.n; ++i) b.tau[(s0 + l) * b.ldtau + i] = body[i].tau[l];
+  }
+}
+
+// ---- the base-frame algorithms (CRBA, ABA) on W states: every quantity in {0}, as
+//      core/world_frame.hpp, core/mass_matrix.cpp and core/forward_dynamics.cpp ---------------
+
+// A rigid-body inertia per lane: m, h = m c, I_o (full symmetric 3x3, row-major)
+struct LInertia {
+  Lane m;
+  L3 h;
+  LR I;
+};
+
+// Per-body lanes of the base-frame pass (kBaseLaneVectorsPerBody lanes).
+struct BaseLanes {
+  LR R0;        // T_{0,i} = (R0, p0)
+  L3 p0;
+  L6 S;         // S_i = [Ad_{T_{0,i}}] A_i
+  LInertia Y;   // G_i^0; the CRBA adds the subtree into it (Yc_i)
+  Lane IA[36];  // ABA: articulated inertia, row-major 6 x 6
+  L6 pA, c, oV, oA, U;
+  Lane D, u;
+};
+static_assert(sizeof(BaseLanes) == kBaseLaneVectorsPerBody * sizeof(Lane));
+
+inline BaseLanes* BaseOf(const IdBatch& b) {
+  return reinterpret_cast<BaseLanes*>(b.work + IdWorkDoubles(b.n));
+}
+
+// G V = (I_o w + h x v, m v - h x w) for a lane inertia
+inline L6 Apply(const LInertia& Y, const L6& V) {
+  return {Mul(Y.I, V.w) + Cross(Y.h, V.v), Y.m * V.v - Cross(Y.h, V.w)};
+}
+inline Lane Dot(const L6& a, const L6& b) {
+  return a.w.x * b.w.x + a.w.y * b.w.y + a.w.z * b.w.z + a.v.x * b.v.x + a.v.y * b.v.y + a.v.z * b.v.z;
+}
+
+// Pass shared by both, base to tip, for body i (core/world_frame.hpp):
+//   T_{lambda(i),i} = M_{lambda(i),i} exp([A_i] q_i),  T_{0,i} = T_{0,lambda(i)} T_{lambda(i),i}
+//   S_i = [Ad_{T_{0,i}}] A_i = (R0 w, p0 x R0 w + R0 v)
+//   G_i^0:  y = R0 h,  h' = y + m p0,  I_o' = R0 I_o R0^T - (p0 h'^T + y p0^T) + (p0.h' + y.p0) 1
+inline void BaseFrameBody(const IdBatch& b, BodyLanes* body, BaseLanes* base, int i) {
+  const FlatJoint& j = b.joints[i];
+  BodyLanes& B = body[i];
+  BaseLanes& O = base[i];
+  Placement(j, B.q, B.R, B.p);
+  if (j.parent < 0) {
+    O.R0 = B.R;
+    O.p0 = B.p;
+  } else {
+    const LR& P = base[j.parent].R0;
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k)
+        O.R0.r[3 * r + k] = P.r[3 * r] * B.R.r[k] + P.r[3 * r + 1] * B.R.r[3 + k] + P.r[3 * r + 2] * B.R.r[6 + k];
+    O.p0 = Mul(P, B.p) + base[j.parent].p0;
+  }
+  const LR& R = O.R0;
+  const L3& p = O.p0;
+  if (j.kind <= kRotZ) {
+    const int k = j.kind;
+    const L3 w{j.a * R.r[k], j.a * R.r[3 + k], j.a * R.r[6 + k]};
+    O.S = {w, Cross(p, w)};
+  } else {
+    const L3 w = Mul(R, Splat3(j.A)), v = Mul(R, Splat3(j.A + 3));
+    O.S = {w, Cross(p, w) + v};
+  }
+  const L3 y = Mul(R, Splat3(j.h));
+  const L3 h = y + j.m * p;
+  LR BI;  // R0 I_o
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k)
+      BI.r[3 * r + k] = R.r[3 * r] * j.Io[k] + R.r[3 * r + 1] * j.Io[3 + k] + R.r[3 * r + 2] * j.Io[6 + k];
+  const Lane diag = p.x * h.x + p.y * h.y + p.z * h.z + y.x * p.x + y.y * p.y + y.z * p.z;
+  for (int r = 0; r < 3; ++r)
+    for (int k = r; k < 3; ++k) {
+      const Lane v = BI.r[3 * r] * R.r[3 * k] + BI.r[3 * r + 1] * R.r[3 * k + 1] + BI.r[3 * r + 2] * R.r[3 * k + 2] -
+                     (At(p, r) * At(h, k) + At(y, r) * At(p, k)) + (r == k ? diag : Lane{});
+      O.Y.I.r[3 * r + k] = O.Y.I.r[3 * k + r] = v;
+    }
+  O.Y.m = Splat(j.m);
+  O.Y.h = h;
+}
+
+// CRBA, tip to base:  F_i = Yc_i S_i,  M_ji = M_ij = S_j^T F_i for j = i and its ancestors,
+// Yc_lambda(i) += Yc_i.  M: n x n lanes, column-major.
+inline void CrbaGroup(const IdBatch& b, BodyLanes* body, BaseLanes* base, Lane* M) {
+  const int n = b.n;
+  for (int i = 0; i < n; ++i) BaseFrameBody(b, body, base, i);
+  for (int k = 0; k < n * n; ++k) M[k] = Lane{};
+  for (int i = n - 1; i >= 0; --i) {
+    const BaseLanes& O = base[i];
+    const L6 F = Apply(O.Y, O.S);
+    M[i + n * i] = Dot(O.S, F);
+    const int p = b.joints[i].parent;
+    for (int j = p; j >= 0; j = b.joints[j].parent) M[i + n * j] = M[j + n * i] = Dot(base[j].S, F);
+    if (p < 0) continue;
+    LInertia& Yp = base[p].Y;
+    Yp.m += O.Y.m;
+    Yp.h = Yp.h + O.Y.h;
+    for (int k = 0; k < 9; ++k) Yp.I.r[k] += O.Y.I.r[k];
+  }
+}
+
+inline void MassMatrixLanes(const IdBatch& b) {
+  BodyLanes* body = reinterpret_cast<BodyLanes*>(b.work);
+  BaseLanes* base = BaseOf(b);
+  Lane* M = reinterpret_cast<Lane*>(base + b.n);
+  const int nn = b.n * b.n;
+  for (int s0 = 0; s0 < b.count; s0 += W) {
+    LoadGroup(b, s0, body);
+    CrbaGroup(b, body, base, M);
+    const int valid = b.count - s0 < W ? b.count - s0 : W;
+    for (int l = 0; l < valid; ++l)
+      for (int k = 0; k < nn; ++k) b.out[(s0 + l) * b.ldout + k] = M[k][l];
+  }
+}
+
+// 6 x 6 (row-major lanes) times a 6-vector
+inline L6 Mul6(const Lane* A, const L6& x) {
+  Lane r[6];
+  for (int k = 0; k < 6; ++k)
+    r[k] = A[6 * k] * x.w.x + A[6 * k + 1] * x.w.y + A[6 * k + 2] * x.w.z + A[6 * k + 3] * x.v.x +
+           A[6 * k + 4] * x.v.y + A[6 * k + 5] * x.v.z;
+  return {{r[0], r[1], r[2]}, {r[3], r[4], r[5]}};
+}
+inline Lane Comp(const L6& x, int k) { return k < 3 ? At(x.w, k) : At(x.v, k - 3); }
+
+// ABA pass 1 for body i (after BaseFrameBody): V_i = V_lambda(i) + S_i qd_i,
+// c_i = [ad_{V_i}] S_i qd_i, IA_i = G_i^0 (6 x 6: [I_o [h]; [h]^T m 1]), pA_i = -[ad_{V_i}]^T G_i^0 V_i
+inline void AbaOutward(const IdBatch& b, BodyLanes* body, BaseLanes* base, int i) {
+  BaseLanes& O = base[i];
+  const int p = b.joints[i].parent;
+  const L6 vJ{body[i].qd * O.S.w, body[i].qd * O.S.v};
+  if (p < 0) {
+    O.oV = vJ;
+    O.c = {{Lane{}, Lane{}, Lane{}}, {Lane{}, Lane{}, Lane{}}};
+  } else {
+    O.oV = {base[p].oV.w + vJ.w, base[p].oV.v + vJ.v};
+    O.c = {Cross(O.oV.w, vJ.w), Cross(O.oV.w, vJ.v) + Cross(O.oV.v, vJ.w)};
+  }
+  const LInertia& Y = O.Y;
+  const Lane z{};
+  const Lane H[9] = {z, -Y.h.z, Y.h.y, Y.h.z, z, -Y.h.x, -Y.h.y, Y.h.x, z};  // [h]
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) {
+      O.IA[6 * r + k] = Y.I.r[3 * r + k];
+      O.IA[6 * r + 3 + k] = H[3 * r + k];
+      O.IA[6 * (3 + r) + k] = H[3 * k + r];
+      O.IA[6 * (3 + r) + 3 + k] = r == k ? Y.m : z;
+    }
+  const L6 adT = AdT(O.oV, Apply(Y, O.oV));
+  O.pA = {-1.0 * adT.w, -1.0 * adT.v};
+}
+
+// ABA pass 2 for body i: U_i = IA_i S_i, D_i = S_i^T U_i, u_i = tau_i - S_i^T pA_i,
+// IA_lambda(i) += IA_i - U_i U_i^T / D_i,  pA_lambda(i) += pA_i + (IA_i - U_i U_i^T / D_i) c_i + U_i u_i / D_i
+inline void AbaInward(IdBatch& b, BodyLanes* body, BaseLanes* base, int i, int s0) {
+  BaseLanes& O = base[i];
+  O.U = Mul6(O.IA, O.S);
+  O.D = Dot(O.S, O.U);
+  const Lane trace = O.IA[0] + O.IA[7] + O.IA[14] + O.IA[21] + O.IA[28] + O.IA[35];
+  for (int l = 0; l < W && s0 + l < b.count; ++l)
+    if (!(O.D[l] > 1e-12 * trace[l]) && (b.singular_state < 0 || s0 + l < b.singular_state)) {
+      b.singular_state = s0 + l;
+      b.singular_joint = i;
+      b.singular_D = O.D[l];
+    }
+  O.u = body[i].qdd - Dot(O.S, O.pA);  // body[i].qdd holds tau_i
+  const int p = b.joints[i].parent;
+  if (p < 0) return;
+  Lane* IAp = base[p].IA;
+  for (int r = 0; r < 6; ++r) {
+    const Lane UrD = Comp(O.U, r) / O.D;
+    for (int k = 0; k < 6; ++k) {
+      O.IA[6 * r + k] -= UrD * Comp(O.U, k);
+      IAp[6 * r + k] += O.IA[6 * r + k];
+    }
+  }
+  const L6 Iac = Mul6(O.IA, O.c);
+  const Lane uD = O.u / O.D;
+  L6& pAp = base[p].pA;
+  pAp.w = pAp.w + (O.pA.w + uD * O.U.w) + Iac.w;
+  pAp.v = pAp.v + (O.pA.v + uD * O.U.v) + Iac.v;
+}
+
+inline void AbaGroup(IdBatch& b, BodyLanes* body, BaseLanes* base, int s0) {
+  const int n = b.n;
+  for (int i = 0; i < n; ++i) {
+    BaseFrameBody(b, body, base, i);
+    AbaOutward(b, body, base, i);
+  }
+  // F_tip on the tip body: pA_b += [Ad_{T_{0,b}^-1}]^T [Ad_{T_{b,n+1}^-1}]^T F_tip (the second
+  // factor is b.f_tip)
+  if (b.tip_body >= 0) {
+    const BaseLanes& T = base[b.tip_body];
+    const L6 F = AdInvT(T.R0, T.p0, L6{Splat3(b.f_tip), Splat3(b.f_tip + 3)});
+    L6& pA = base[b.tip_body].pA;
+    pA = {pA.w + F.w, pA.v + F.v};
+  }
+  for (int i = n - 1; i >= 0; --i) AbaInward(b, body, base, i, s0);
+  // pass 3: a'_i = Vdot_lambda(i) + c_i (Vdot_base = (0, -g)), qdd_i = (u_i - U_i^T a'_i) / D_i,
+  // Vdot_i = a'_i + S_i qdd_i
+  const L6 a0{{Lane{}, Lane{}, Lane{}}, {Splat(-b.gravity[0]), Splat(-b.gravity[1]), Splat(-b.gravity[2])}};
+  for (int i = 0; i < n; ++i) {
+    BaseLanes& O = base[i];
+    const int p = b.joints[i].parent;
+    const L6& ap = p < 0 ? a0 : base[p].oA;
+    const L6 a{ap.w + O.c.w, ap.v + O.c.v};
+    const Lane qdd = (O.u - Dot(O.U, a)) / O.D;
+    body[i].tau = qdd;
+    O.oA = {a.w + qdd * O.S.w, a.v + qdd * O.S.v};
+  }
+}
+
+// b.qdd holds the torques (loaded as "qdd" lanes); qdd_s goes to b.out (body lanes' tau slot).
+inline void ForwardDynamicsLanes(IdBatch& b) {
+  BodyLanes* body = reinterpret_cast<BodyLanes*>(b.work);
+  BaseLanes* base = BaseOf(b);
+  for (int s0 = 0; s0 < b.count; s0 += W) {
+    LoadGroup(b, s0, body);
+    AbaGroup(b, body, base, s0);
+    const int valid = b.count - s0 < W ? b.count - s0 : W;
+    for (int l = 0; l < valid; ++l)
+      for (int i = 0; i < b.n; ++i) b.out[(s0 + l) * b.ldout + i] = body[i].tau[l];
   }
 }
 

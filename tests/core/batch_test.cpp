@@ -4,7 +4,9 @@
 
 #include <random>
 
+#include "core/forward_dynamics.hpp"
 #include "core/inverse_dynamics.hpp"
+#include "core/mass_matrix.hpp"
 #include "dyn_robots.hpp"  // includes test_robots.hpp
 
 namespace chaindyn {
@@ -130,6 +132,124 @@ TEST(InverseDynamicsBatch, BadArgumentsNameTheField) {
   EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, ok, ok, loads, tau); }), "tip_frame");
   const Model other = test::AxisTree(4, 1);
   EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(other, bd, ok, ok, ok, tau); }), "data");
+}
+
+// ---- MassMatrixBatch and ForwardDynamicsBatch ---------------------------------------------
+
+const std::vector<Model>& BatchModels() {
+  static const std::vector<Model> models = {test::PandaLike(), test::AxisTree(12, 3), test::AxisTree(7, 4, true),
+                                            test::RandomTree(9, 8), test::BookChain()};
+  return models;
+}
+
+// Every ISA: column s of the batch is MassMatrix(q_s) to 1e-13 relative (to max |M|), for odd
+// counts, on trees and chains with every joint kind (the batch is symmetric and zero where
+// branches do not couple, as the single-state one).
+TEST(MassMatrixBatch, EqualsSingleStateForEveryIsaAndCount) {
+  std::mt19937 rng(15);
+  for (const BatchIsa isa : SupportedIsas()) {
+    const int W = BatchIsaLanes(isa);
+    for (const Model& model : BatchModels()) {
+      const int n = model.dof();
+      BatchData bd(model, isa);
+      Data data(model);
+      for (const int count : {1, W - 1, W + 1, 37}) {
+        if (count < 1) continue;
+        const MatrixXd Q = RandomStates(n, count, rng, 3);
+        MatrixXd M(n * n, count);
+        MassMatrixBatch(model, bd, Q, M);
+        double err = 0;
+        for (int s = 0; s < count; ++s) {
+          const MatrixXd& Ms = MassMatrix(model, data, Q.col(s));
+          const Eigen::Map<const MatrixXd> Mb(M.col(s).data(), n, n);
+          err = std::max(err, (Mb - Ms).cwiseAbs().maxCoeff() / Ms.cwiseAbs().maxCoeff());
+          EXPECT_EQ((Mb - Mb.transpose()).cwiseAbs().maxCoeff(), 0.0);
+        }
+        EXPECT_LT(err, 1e-13) << BatchIsaName(isa) << " " << model.name << " count " << count;
+      }
+    }
+  }
+}
+
+// Every ISA: qdd_s equals the single-state ForwardDynamics (the same ABA) to 1e-13 relative to
+// max(1, |qdd_s|), with gravity and a tip wrench; and M(q_s) qdd_s + ID(q_s, qd_s, 0) = tau_s.
+TEST(ForwardDynamicsBatch, EqualsSingleStateForEveryIsaAndCount) {
+  std::mt19937 rng(16);
+  for (const BatchIsa isa : SupportedIsas()) {
+    const int W = BatchIsaLanes(isa);
+    for (const Model& model : BatchModels()) {
+      const int n = model.dof();
+      BatchData bd(model, isa);
+      Data data(model);
+      Loads loads = Loads::Of(model);
+      loads.gravity << 0.3, -1.2, -9.7;
+      loads.f_tip << 0.4, -0.2, 0.9, 3, -5, 7;
+      for (const int count : {1, W - 1, W + 1, 37}) {
+        if (count < 1) continue;
+        const MatrixXd Q = RandomStates(n, count, rng, 3), Qd = RandomStates(n, count, rng, 2),
+                       Tau = RandomStates(n, count, rng, 10);
+        MatrixXd qdd(n, count);
+        ForwardDynamicsBatch(model, bd, Q, Qd, Tau, loads, qdd);
+        double err = 0, resid = 0;
+        for (int s = 0; s < count; ++s) {
+          const VectorXd single = ForwardDynamics(model, data, Q.col(s), Qd.col(s), Tau.col(s), loads);
+          err = std::max(err, (qdd.col(s) - single).cwiseAbs().maxCoeff() / std::max(1.0, single.cwiseAbs().maxCoeff()));
+          const VectorXd tau = InverseDynamics(model, data, Q.col(s), Qd.col(s), qdd.col(s), loads);
+          resid = std::max(resid, (tau - Tau.col(s)).cwiseAbs().maxCoeff() / std::max(1.0, Tau.col(s).cwiseAbs().maxCoeff()));
+        }
+        EXPECT_LT(err, 1e-13) << BatchIsaName(isa) << " " << model.name << " count " << count;
+        EXPECT_LT(resid, 1e-10) << BatchIsaName(isa) << " " << model.name << " count " << count;
+      }
+    }
+  }
+}
+
+TEST(ForwardDynamicsBatch, BadArgumentsNameTheFieldAndASingularStateIsNamed) {
+  const Model model = test::PandaLike();
+  BatchData bd(model);
+  const MatrixXd ok = MatrixXd::Zero(7, 3);
+  MatrixXd qdd(7, 3), M(49, 3);
+  auto argument_of = [&](auto&& call) {
+    try {
+      call();
+    } catch (const InvalidArgument& e) {
+      return e.argument();
+    }
+    return std::string("(no throw)");
+  };
+  EXPECT_EQ(argument_of([&] { ForwardDynamicsBatch(model, bd, MatrixXd::Zero(6, 3), ok, ok, qdd); }), "q");
+  EXPECT_EQ(argument_of([&] { ForwardDynamicsBatch(model, bd, ok, MatrixXd::Zero(7, 2), ok, qdd); }), "qd");
+  MatrixXd bad = ok;
+  bad(4, 2) = std::nan("");
+  EXPECT_EQ(argument_of([&] { ForwardDynamicsBatch(model, bd, ok, ok, bad, qdd); }), "tau");
+  MatrixXd small(7, 2);
+  EXPECT_EQ(argument_of([&] { ForwardDynamicsBatch(model, bd, ok, ok, ok, small); }), "qdd");
+  EXPECT_EQ(argument_of([&] { MassMatrixBatch(model, bd, bad, M); }), "q");
+  EXPECT_EQ(argument_of([&] { MassMatrixBatch(model, bd, ok, qdd); }), "M");
+  const Model other = test::AxisTree(4, 1);
+  EXPECT_EQ(argument_of([&] { MassMatrixBatch(other, bd, ok, M); }), "data");
+
+  // a massless last link: M(q) is singular at every q; the error names the state and the joint
+  ModelBuilder b("massless_tip", "base");
+  for (int i = 0; i < 3; ++i) {
+    JointSpec j;
+    j.name = test::Numbered("j", i);
+    j.parent = i - 1;
+    j.origin = SE3(Matrix3d::Identity(), Vector3d(0, 0, 0.3));
+    j.A = JointSpec::RevoluteAxis(Vector3d(i == 1 ? 0 : 1, i == 1 ? 1 : 0, 0));
+    b.AddBody(j, i < 2 ? SpatialInertia(1.0, Vector3d(0, 0, 0.1), Matrix3d::Identity() * 0.01) : SpatialInertia(),
+              test::Numbered("b", i));
+  }
+  const Model singular = b.Build();
+  BatchData sbd(singular);
+  MatrixXd z = MatrixXd::Zero(3, 5), out(3, 5);
+  try {
+    ForwardDynamicsBatch(singular, sbd, z, z, z, out);
+    FAIL() << "no throw";
+  } catch (const NumericalError& e) {
+    EXPECT_NE(std::string(e.what()).find("state 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'j2'"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -122,17 +122,19 @@ TEST_F(NoAllocation, CoupledDynamics) {
 }
 
 // The batch entry point allocates nothing per call, for every ISA this CPU has and any count.
-TEST_F(NoAllocation, InverseDynamicsBatch) {
+TEST_F(NoAllocation, InverseDynamicsMassMatrixAndForwardDynamicsBatch) {
   for (const Model& model : {test::PandaLike(), test::AxisTree(12, 4)}) {
     const int n = model.dof();
     std::mt19937 rng(3);
     const MatrixXd Q = MatrixXd::Random(n, 37), Qd = MatrixXd::Random(n, 37), Qdd = MatrixXd::Random(n, 37);
-    MatrixXd tau(n, 37);
+    MatrixXd tau(n, 37), M(n * n, 37);
     for (const BatchIsa isa : {BatchIsa::kBaseline, BatchIsa::kAvx2, BatchIsa::kAvx512}) {
       if (!BatchIsaSupported(isa)) continue;
       BatchData bd(model, isa);
       EXPECT_EQ(Allocations([&] {
                   for (int count : {1, 9, 37}) InverseDynamicsBatch(model, bd, Q.leftCols(count), Qd.leftCols(count), Qdd.leftCols(count), tau.leftCols(count));
+                  for (int count : {1, 9, 37}) MassMatrixBatch(model, bd, Q.leftCols(count), M.leftCols(count));
+                  for (int count : {1, 9, 37}) ForwardDynamicsBatch(model, bd, Q.leftCols(count), Qd.leftCols(count), Qdd.leftCols(count), tau.leftCols(count));
                 }),
                 0)
           << BatchIsaName(isa);
