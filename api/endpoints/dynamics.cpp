@@ -248,10 +248,101 @@ void InverseDynamics(Call& call) {
       explain ? 4096 : 24 * static_cast<std::size_t>(n) + 16);
 }
 
+// A "states" batch of mass matrices through MassMatrixBatch (core/batch.hpp): every q is read
+// into an n x count matrix first (a bad field answers its /states/s pointer), then M(q_s) for
+// all states at once; each answer is written row by row as the single-state route writes it.
+void MassMatrixStates(Call& call, ObjectReader& top, const Query& qr) {
+  const Value& states = BatchStates(call, top);
+  const int n = dof(qr);
+  call.CheckResponseSize(double(states.size) * n * n, "/states", "the answer of " + std::to_string(states.size) + " states");
+  const Eigen::Index count = states.size;
+  MatrixXd Q(n, count), M(static_cast<Eigen::Index>(n) * n, count);
+  VectorXd x;
+  for (std::uint32_t i = 0; i < states.size; ++i) {
+    ObjectReader s(states[i], "/states/" + std::to_string(i));
+    StateColumn(s, "q", n, Q.col(i).data(), x);
+    s.Finish();
+    if ((i & 1023) == 1023) call.CheckDeadline();
+  }
+  try {
+    MassMatrixBatch(*qr.model, ThreadBatchData(*qr.robot), Q, M);
+  } catch (const chaindyn::InvalidArgument& e) {
+    throw Invalid(ArgumentPointer("", e.argument()), e.what());
+  }
+  Writer w = call.MakeWriter(64 + (24 * static_cast<std::size_t>(n * n) + 32) * states.size);
+  w.BeginObject(1);
+  w.Key("results");
+  w.BeginArray(states.size);
+  for (Eigen::Index s = 0; s < count; ++s) {
+    const double* Ms = M.col(s).data();  // column-major n x n
+    if (!M.col(s).allFinite()) RequireFinite(M.col(s), "/states/" + std::to_string(s), "the mass matrix");
+    w.BeginObject(1);
+    w.Key("mass_matrix");
+    w.BeginArray(static_cast<std::size_t>(n));
+    for (int r = 0; r < n; ++r) w.Numbers(Ms + r, static_cast<std::size_t>(n), static_cast<std::size_t>(n));
+    w.End();
+    w.End();
+  }
+  w.End();
+  w.End();
+  call.service.metrics().batch_states.fetch_add(states.size, std::memory_order_relaxed);
+  call.Reply(w);
+}
+
+// A "states" batch of forward dynamics through ForwardDynamicsBatch (core/batch.hpp, the ABA
+// lane by lane), read and answered like InverseDynamicsStates; an entry with its own "f_tip"
+// is recomputed by the single-state ForwardDynamics.
+void ForwardDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
+  const Value& states = BatchStates(call, top);
+  const int n = dof(qr);
+  call.CheckResponseSize(double(states.size) * n, "/states", "the answer of " + std::to_string(states.size) + " states");
+  const Eigen::Index count = states.size;
+  MatrixXd Q(n, count), Qd(n, count), Tau(n, count), Qdd(n, count);
+  std::vector<std::pair<std::uint32_t, Vector6d>> own_f_tip;
+  VectorXd x;
+  for (std::uint32_t i = 0; i < states.size; ++i) {
+    ObjectReader s(states[i], "/states/" + std::to_string(i));
+    StateColumn(s, "q", n, Q.col(i).data(), x);
+    StateColumn(s, "qd", n, Qd.col(i).data(), x);
+    StateColumn(s, "tau", n, Tau.col(i).data(), x);
+    if (const Value* f = s.Get("f_tip")) own_f_tip.emplace_back(i, ReadVector6(*f, s.Pointer("f_tip"), "f_tip"));
+    s.Finish();
+    if ((i & 1023) == 1023) call.CheckDeadline();
+  }
+  try {
+    ForwardDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q, Qd, Tau, qr.loads, Qdd);
+  } catch (const chaindyn::InvalidArgument& e) {
+    throw Invalid(ArgumentPointer("", e.argument()), e.what());
+  }
+  Data& data = ThreadData(*qr.robot);
+  for (const auto& [i, f_tip] : own_f_tip) {
+    Loads loads = qr.loads;
+    loads.f_tip = f_tip;
+    Qdd.col(i) = chaindyn::ForwardDynamics(*qr.model, data, Q.col(i), Qd.col(i), Tau.col(i), loads);
+  }
+  Writer w = call.MakeWriter(64 + (24 * static_cast<std::size_t>(n) + 16) * states.size);
+  w.BeginObject(1);
+  w.Key("results");
+  w.BeginArray(states.size);
+  for (Eigen::Index s = 0; s < count; ++s) {
+    if (!Qdd.col(s).allFinite()) RequireFinite(Qdd.col(s), "/states/" + std::to_string(s), "qdd");
+    w.BeginObject(1);
+    w.Key("qdd");
+    w.Numbers(Qdd.col(s).data(), static_cast<std::size_t>(n));
+    w.End();
+  }
+  w.End();
+  w.End();
+  call.service.metrics().batch_states.fetch_add(states.size, std::memory_order_relaxed);
+  call.Reply(w);
+}
+
 void MassMatrix(Call& call) {
   ObjectReader top(call.Body(), "");
   const Query qr = ReadQuery(call, top, false);
   const bool naive = NaiveMethod(top, "crba", "newton_euler");
+  // The vectorised batch knows no joint coupling: robots with mimic joints keep the per-state path.
+  if (!naive && !CoupledOf(qr) && top.Has("states")) return MassMatrixStates(call, top, qr);
   Data& data = ThreadData(*qr.robot);
   const int n = dof(qr);
   CoupledData* cd = CoupledOf(qr);
@@ -285,6 +376,7 @@ void ForwardDynamics(Call& call) {
     throw ApiError(422, "singular-mass-matrix", "singular mass matrix",
                    "robot \"" + qr.robot->name + "\" has a massless moving body: M(q) is singular, so forward "
                    "dynamics is undefined (GET /robots/" + qr.robot->name + " shows the warnings)", "/robot");
+  if (!naive && !cd && top.Has("states")) return ForwardDynamicsStates(call, top, qr);
   VectorXd q, qd, tau;
   RunStates(
       call, top,

@@ -127,6 +127,66 @@ TEST_F(Dynamics, BatchOf1000EqualsSingleQueries) {
   }
 }
 
+// /mass-matrix and /forward-dynamics batches run through MassMatrixBatch and
+// ForwardDynamicsBatch (states in SIMD lanes), single queries through MassMatrix and the
+// single-state ABA: the same answers, in order, to 1e-13 of their size (M), and to 1e-13 of
+// max(1, |qdd|) for forward dynamics, with entries with and without their own f_tip.
+TEST_F(Dynamics, MassMatrixAndForwardDynamicsBatchesEqualSingleQueries) {
+  constexpr int kStates = 300;
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> U(-2, 2);
+  auto random = [&](int n, double scale) {
+    json v = json::array();
+    for (int i = 0; i < n; ++i) v.push_back(scale * U(rng));
+    return v;
+  };
+  const json gravity = {0.5, -1.0, -9.81}, f_tip = {0.1, -0.2, 0.3, 1.5, -2.5, 3.5};
+  json mm_states = json::array(), fd_states = json::array();
+  for (int k = 0; k < kStates; ++k) {
+    mm_states.push_back({{"q", random(9, 1)}});
+    json s = {{"q", random(9, 1)}, {"qd", random(9, 1)}, {"tau", random(9, 5)}};
+    if (k % 7 == 3) s["f_tip"] = random(6, 5);
+    fd_states.push_back(s);
+  }
+  const json mm = Post("/mass-matrix", {{"robot", "panda"}, {"states", mm_states}});
+  const json fd = Post("/forward-dynamics", {{"robot", "panda"}, {"gravity", gravity}, {"f_tip", f_tip}, {"states", fd_states}});
+  ASSERT_EQ(mm["results"].size(), static_cast<std::size_t>(kStates));
+  ASSERT_EQ(fd["results"].size(), static_cast<std::size_t>(kStates));
+  auto c = server_->Client();
+  for (int k = 0; k < kStates; ++k) {
+    json single = mm_states[k];
+    single["robot"] = "panda";
+    auto r = c.Post("/mass-matrix", single.dump(), "application/json");
+    ASSERT_TRUE(r && r->status == 200) << k;
+    const json one = json::parse(r->body)["mass_matrix"];
+    const json& got = mm["results"][k]["mass_matrix"];
+    ASSERT_EQ(got.size(), 9u) << k;
+    double size = 0;
+    for (const json& row : one)
+      for (const json& x : row) size = std::max(size, std::abs(x.get<double>()));
+    for (int i = 0; i < 9; ++i) {
+      ASSERT_EQ(got[i].size(), 9u);
+      for (int j = 0; j < 9; ++j)
+        ASSERT_NEAR(got[i][j].get<double>(), one[i][j].get<double>(), 1e-13 * size) << "M state " << k << " " << i << "," << j;
+    }
+  }
+  for (int k = 0; k < kStates; ++k) {
+    json single = fd_states[k];
+    single["robot"] = "panda";
+    single["gravity"] = gravity;
+    if (!single.contains("f_tip")) single["f_tip"] = f_tip;
+    auto r = c.Post("/forward-dynamics", single.dump(), "application/json");
+    ASSERT_TRUE(r && r->status == 200) << k;
+    const json one = json::parse(r->body)["qdd"];
+    const json& got = fd["results"][k]["qdd"];
+    ASSERT_EQ(got.size(), 9u) << k;
+    double size = 1;
+    for (const json& x : one) size = std::max(size, std::abs(x.get<double>()));
+    for (int i = 0; i < 9; ++i)
+      ASSERT_NEAR(got[i].get<double>(), one[i].get<double>(), 1e-13 * size) << "qdd state " << k << " joint " << i;
+  }
+}
+
 // A batch reads every entry before computing: a bad field, or an entry whose torque overflows,
 // still answers that entry's pointer.
 TEST_F(Dynamics, BatchErrorsNameTheEntry) {

@@ -248,7 +248,7 @@ TEST(ServiceLimits, AnAnswerOverMaxResponseBytesIsRefusedBeforeComputing) {
     EXPECT_GE(std::stod(d.substr(at + 6)), std::stod(estimate_at_least)) << d;
   };
   const char* mm = "\"q\":[0.1,0.2]";
-  // /mass-matrix (RunStates): 2 x 2 per state, ~80 bytes of JSON each
+  // /mass-matrix (the vectorised batch): 1000 states x 2 x 2 numbers x 25 bytes = 100,000
   EXPECT_EQ(post("/mass-matrix", "{\"robot\":\"planar2r\",\"states\":" + states(20, mm) + "}")->status, 200);
   expect_413(post("/mass-matrix", "{\"robot\":\"planar2r\",\"states\":" + states(1000, mm) + "}"), "20000");
   // /inverse-dynamics (the vectorised batch): 1000 states x 2 joints x 25 bytes = 50,000
