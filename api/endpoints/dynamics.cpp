@@ -155,6 +155,25 @@ void StateColumn(ObjectReader& s, const char* key, int n, double* out, VectorXd&
   StateVector(s, key, n, scratch);  // throws: the field's pointer and what is wrong with it
 }
 
+// The batches run in chunks of about 64k joint-states (a few ms each) with the compute
+// deadline checked between them; run(c, m) computes columns [c, c + m). A core error names a
+// column of its chunk: the message says where the chunk starts.
+template <class Run>
+void InChunks(Call& call, int n, Eigen::Index count, const Run& run) {
+  const Eigen::Index chunk = std::clamp<Eigen::Index>(65536 / std::max(n, 1), 16, 4096);
+  for (Eigen::Index c = 0; c < count; c += chunk) {
+    const std::string from = c > 0 ? " (columns counted from state " + std::to_string(c) + ")" : "";
+    try {
+      run(c, std::min(chunk, count - c));
+    } catch (const chaindyn::InvalidArgument& e) {
+      throw Invalid(ArgumentPointer("", e.argument()), std::string(e.what()) + from);
+    } catch (const chaindyn::NumericalError& e) {
+      throw chaindyn::NumericalError(std::string(e.what()) + from);
+    }
+    call.CheckDeadline();
+  }
+}
+
 // A "states" batch of inverse dynamics through InverseDynamicsBatch (core/batch.hpp):
 //   tau_s = M(q_s) qdd_s + c(q_s, qd_s) + g(q_s) + J^T(q_s) F_tip
 // All entries are read into n x count matrices first (column s = entry s; a bad field answers
@@ -177,19 +196,10 @@ void InverseDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
     s.Finish();
     if ((i & 1023) == 1023) call.CheckDeadline();  // reading only: the batch is computed below
   }
-  // In chunks of about 64k joint-states (a few ms), the compute deadline checked between them.
-  const Eigen::Index chunk = std::clamp<Eigen::Index>(65536 / std::max(n, 1), 16, 4096);
-  for (Eigen::Index c = 0; c < count; c += chunk) {
-    const Eigen::Index m = std::min(chunk, count - c);
-    try {
-      InverseDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q.middleCols(c, m), Qd.middleCols(c, m),
-                           Qdd.middleCols(c, m), qr.loads, Tau.middleCols(c, m));
-    } catch (const chaindyn::InvalidArgument& e) {
-      throw Invalid(ArgumentPointer("", e.argument()),
-                    std::string(e.what()) + (c > 0 ? " (columns counted from state " + std::to_string(c) + ")" : ""));
-    }
-    call.CheckDeadline();
-  }
+  InChunks(call, n, count, [&](Eigen::Index c, Eigen::Index m) {
+    InverseDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q.middleCols(c, m), Qd.middleCols(c, m),
+                         Qdd.middleCols(c, m), qr.loads, Tau.middleCols(c, m));
+  });
   Data& data = ThreadData(*qr.robot);
   for (const auto& [i, f_tip] : own_f_tip) {
     Loads loads = qr.loads;
@@ -272,11 +282,9 @@ void MassMatrixStates(Call& call, ObjectReader& top, const Query& qr) {
     s.Finish();
     if ((i & 1023) == 1023) call.CheckDeadline();
   }
-  try {
-    MassMatrixBatch(*qr.model, ThreadBatchData(*qr.robot), Q, M);
-  } catch (const chaindyn::InvalidArgument& e) {
-    throw Invalid(ArgumentPointer("", e.argument()), e.what());
-  }
+  InChunks(call, n * n, count, [&](Eigen::Index c, Eigen::Index m) {
+    MassMatrixBatch(*qr.model, ThreadBatchData(*qr.robot), Q.middleCols(c, m), M.middleCols(c, m));
+  });
   Writer w = call.MakeWriter(64 + (24 * static_cast<std::size_t>(n * n) + 32) * states.size);
   w.BeginObject(1);
   w.Key("results");
@@ -317,11 +325,10 @@ void ForwardDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
     s.Finish();
     if ((i & 1023) == 1023) call.CheckDeadline();
   }
-  try {
-    ForwardDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q, Qd, Tau, qr.loads, Qdd);
-  } catch (const chaindyn::InvalidArgument& e) {
-    throw Invalid(ArgumentPointer("", e.argument()), e.what());
-  }
+  InChunks(call, n, count, [&](Eigen::Index c, Eigen::Index m) {
+    ForwardDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q.middleCols(c, m), Qd.middleCols(c, m),
+                         Tau.middleCols(c, m), qr.loads, Qdd.middleCols(c, m));
+  });
   Data& data = ThreadData(*qr.robot);
   for (const auto& [i, f_tip] : own_f_tip) {
     Loads loads = qr.loads;

@@ -295,8 +295,9 @@ TEST(ServiceHead, EveryGetRouteAnswersHeadAsGetWithoutTheBody) {
       EXPECT_EQ(head->status, get->status) << p;
       EXPECT_EQ(head->get_header_value("Content-Type"), get->get_header_value("Content-Type")) << p;
       // The length of a 2xx answer (a problem document names the method; /metrics changes).
-      if (get->status < 300 && p != "/metrics")
+      if (get->status < 300 && p != "/metrics") {
         EXPECT_EQ(head->get_header_value("Content-Length"), std::to_string(get->body.size())) << p;
+      }
       EXPECT_TRUE(head->body.empty()) << p;
     }
     ++checked;
