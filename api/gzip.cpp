@@ -60,15 +60,54 @@ std::string Gzip(std::string_view in, int level) {
   z_stream z{};
   if (deflateInit2(&z, level, Z_DEFLATED, kGzipWindowBits, 8, Z_DEFAULT_STRATEGY) != Z_OK) throw std::bad_alloc();
   std::string out(deflateBound(&z, static_cast<uLong>(in.size())), '\0');
-  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
-  z.avail_in = static_cast<uInt>(in.size());
-  z.next_out = reinterpret_cast<Bytef*>(out.data());
-  z.avail_out = static_cast<uInt>(out.size());
-  const int rc = deflate(&z, Z_FINISH);
-  out.resize(out.size() - z.avail_out);
+  // zlib counts in uInt (32 bits): the input is fed in pieces of at most 1 GiB, and the output
+  // room too; deflateBound covers the whole stream.
+  constexpr std::size_t kPiece = std::size_t{1} << 30;
+  std::size_t fed = 0, written = 0;
+  int rc = Z_OK;
+  while (rc != Z_STREAM_END) {
+    if (z.avail_in == 0 && fed < in.size()) {
+      const std::size_t piece = std::min(kPiece, in.size() - fed);
+      z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + fed));
+      z.avail_in = static_cast<uInt>(piece);
+      fed += piece;
+    }
+    const std::size_t room = std::min(kPiece, out.size() - written);
+    z.next_out = reinterpret_cast<Bytef*>(out.data() + written);
+    z.avail_out = static_cast<uInt>(room);
+    rc = deflate(&z, fed == in.size() ? Z_FINISH : Z_NO_FLUSH);
+    written += room - z.avail_out;
+    if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR) break;
+    if (rc == Z_BUF_ERROR && room == 0) break;
+  }
   deflateEnd(&z);
   if (rc != Z_STREAM_END) throw std::runtime_error("gzip: deflate did not finish");
+  out.resize(written);
   return out;
+}
+
+struct GunzipStream::State {
+  InflateStream s;
+};
+
+GunzipStream::GunzipStream() : state_(std::make_unique<State>()) {}
+GunzipStream::~GunzipStream() = default;
+
+std::size_t GunzipStream::Inflate(std::string_view& in, char* out, std::size_t room) {
+  if (done_ || room == 0) return 0;
+  z_stream& z = state_->s.z;
+  const std::size_t in_piece = std::min<std::size_t>(in.size(), 1u << 30);
+  const std::size_t out_piece = std::min<std::size_t>(room, 1u << 30);
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
+  z.avail_in = static_cast<uInt>(in_piece);
+  z.next_out = reinterpret_cast<Bytef*>(out);
+  z.avail_out = static_cast<uInt>(out_piece);
+  const int rc = inflate(&z, Z_NO_FLUSH);
+  in.remove_prefix(in_piece - z.avail_in);
+  if (rc == Z_STREAM_END) done_ = true;
+  else if (rc != Z_OK && rc != Z_BUF_ERROR)
+    throw GzipError(false, std::string("the gzip data is malformed: ") + (z.msg ? z.msg : "zlib error"));
+  return out_piece - z.avail_out;
 }
 
 }  // namespace chaindyn::api

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -26,5 +27,26 @@ std::string Gunzip(std::string_view in, std::size_t max_size);
 
 // `in` as one gzip member at zlib's compression `level` (1 fastest .. 9 smallest).
 std::string Gzip(std::string_view in, int level = 6);
+
+// One gzip member inflated piece by piece (a stored answer streamed to a client that does not
+// accept gzip): memory stays at zlib's window whatever the member's size.
+class GunzipStream {
+ public:
+  GunzipStream();
+  ~GunzipStream();
+  GunzipStream(const GunzipStream&) = delete;
+  GunzipStream& operator=(const GunzipStream&) = delete;
+
+  // Inflates from `in` (which it advances past what it used) into out[0, room); returns the
+  // bytes written. Throws GzipError on malformed data.
+  std::size_t Inflate(std::string_view& in, char* out, std::size_t room);
+  // The member's end was reached.
+  bool done() const { return done_; }
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+  bool done_ = false;
+};
 
 }  // namespace chaindyn::api

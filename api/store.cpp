@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "api/atomic_file.hpp"
+#include "api/gzip.hpp"
 
 namespace fs = std::filesystem;
 
@@ -91,7 +92,9 @@ nlohmann::json MetaJson(const StoredSimulation& s) {
           {"frame_count", s.frame_count},
           {"created", s.created},
           {"created_ns", s.created_ns},
-          {"expires", s.expires}};
+          {"expires", s.expires},
+          {"answer_bytes", s.answer_bytes},
+          {"answer_gzip_bytes", s.answer_gzip_bytes}};
 }
 
 // trajectory.bin: kMagic, rows and n (uint32 each), then t, energy (rows doubles each), q, qd,
@@ -208,6 +211,8 @@ void ReadMeta(const nlohmann::json& m, const fs::path& meta_file, std::int64_t t
   s.created = st.created;
   s.expires = st.expires;
   s.created_ns = st.created_ns;
+  s.answer_bytes = m.value("answer_bytes", std::uint64_t{0});
+  s.answer_gzip_bytes = m.value("answer_gzip_bytes", std::uint64_t{0});
 }
 
 // The result in `folder` (meta.json + trajectory.bin), or nullptr if either is missing or not
@@ -223,7 +228,7 @@ std::shared_ptr<StoredSimulation> ReadResultFolder(const fs::path& folder, const
     return nullptr;
   }
   if (s->id != id || !ReadTrajectory(bin, *s)) return nullptr;
-  bytes = meta_text.size() + bin.size();
+  bytes = meta_text.size() + bin.size() + s->answer_gzip_bytes;
   return s;
 }
 
@@ -330,17 +335,27 @@ bool ResultStore::RemoveFolder(const std::string& id) {
 
 // ---- Save: stamp, encode (meta.json + trajectory.bin), reserve the bytes, write ----------
 
-void ResultStore::Save(StoredSimulation& s) {
+void ResultStore::Save(StoredSimulation& s, const AnswerFn& answer, std::string* answer_text) {
   s.created = Now();
   s.created_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                      std::chrono::system_clock::now().time_since_epoch()).count();
   s.expires = options_.ttl_s > 0 ? s.created + options_.ttl_s : 0;
-  std::string meta_text, bin;
+  s.answer_bytes = s.answer_gzip_bytes = 0;
+  std::string meta_text, bin, answer_gz;
   std::uint64_t need = 0;
   if (enabled()) {
+    if (answer) {
+      // Level 1: ~3x smaller than the JSON at a fraction of level 6's time; every GET of a gzip
+      // client then sends these bytes as they are.
+      std::string text = answer(s);
+      answer_gz = Gzip(text, 1);
+      s.answer_bytes = text.size();
+      s.answer_gzip_bytes = answer_gz.size();
+      if (answer_text) *answer_text = std::move(text);
+    }
     meta_text = MetaJson(s).dump();
     bin = TrajectoryBinary(s);
-    need = bin.size() + meta_text.size();
+    need = bin.size() + meta_text.size() + answer_gz.size();
   } else {
     need = MemoryBytes(s);
   }
@@ -351,7 +366,7 @@ void ResultStore::Save(StoredSimulation& s) {
     memory_[s.id] = copy;
     return;
   }
-  WriteFolder(s.id, meta_text, bin);
+  WriteFolder(s.id, meta_text, bin, answer_gz);
   std::lock_guard lock(mutex_);
   if (auto it = index_.find(s.id); it != index_.end()) it->second.frames_mtime = MTime(dir_ / s.id / "frames");
   Cache(copy);
@@ -364,7 +379,8 @@ void ResultStore::Reserve(const StoredSimulation& s, std::uint64_t need) {
   auto take = [&] {
     std::lock_guard lock(mutex_);
     if (options_.max_bytes != 0 && bytes_ + need > options_.max_bytes) return false;
-    Remember(s.id, Entry{s.expires, need, ++seq_, {}, s.robot, s.steps, s.created, s.created_ns});
+    Remember(s.id, Entry{s.expires, need, ++seq_, {}, s.robot, s.steps, s.created, s.created_ns, s.answer_bytes,
+                         s.answer_gzip_bytes});
     return true;
   };
   if (take()) return;
@@ -387,13 +403,15 @@ void ResultStore::Reserve(const StoredSimulation& s, std::uint64_t need) {
                     next == 0 ? 0 : std::max<std::int64_t>(1, next - now));
 }
 
-// <dir>/.tmp-<id>/{trajectory.bin, meta.json, frames/}, fsynced, renamed to <dir>/<id>.
+// <dir>/.tmp-<id>/{trajectory.bin, answer.json.gz, meta.json, frames/}, fsynced, renamed to <dir>/<id>.
 // On failure the temp folder and the reservation are dropped and the error rethrown.
-void ResultStore::WriteFolder(const std::string& id, const std::string& meta_text, const std::string& bin) {
+void ResultStore::WriteFolder(const std::string& id, const std::string& meta_text, const std::string& bin,
+                              const std::string& answer_gz) {
   const fs::path tmp = dir_ / (".tmp-" + id);
   try {
     fs::create_directories(tmp / "frames");
     WriteFileSynced(tmp / "trajectory.bin", bin);
+    if (!answer_gz.empty()) WriteFileSynced(tmp / "answer.json.gz", answer_gz);
     WriteFileSynced(tmp / "meta.json", meta_text);
     SyncDir(tmp);
     fs::rename(tmp, dir_ / id);
@@ -426,10 +444,21 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
   if (!s || PastExpiry(s->expires, now, f, expired_at)) return nullptr;
   std::lock_guard lock(mutex_);
   if (!index_.count(id))
-    Remember(id, Entry{s->expires, bytes, ++seq_, {}, s->robot, s->steps, s->created, s->created_ns});
+    Remember(id, Entry{s->expires, bytes, ++seq_, {}, s->robot, s->steps, s->created, s->created_ns, s->answer_bytes,
+                       s->answer_gzip_bytes});
   Cache(s);
   f = Found::kYes;
   return s;
+}
+
+std::optional<StoredAnswer> ResultStore::Answer(const std::string& id) {
+  if (!enabled() || !ValidId(id)) return std::nullopt;
+  const std::int64_t now = Now();
+  std::lock_guard lock(mutex_);
+  auto it = index_.find(id);
+  if (it == index_.end() || Expired(it->second.expires, now) || it->second.answer_gzip_bytes == 0)
+    return std::nullopt;
+  return StoredAnswer{dir_ / id / "answer.json.gz", it->second.answer_bytes, it->second.answer_gzip_bytes};
 }
 
 // The result if this process holds it parsed (memory mode, or the LRU cache); nullptr with
@@ -558,6 +587,8 @@ std::optional<ResultStore::Entry> ResultStore::ReadEntry(const fs::path& folder,
     e.created_ns = st.created_ns;
     e.robot = m.value("robot", std::string());
     e.steps = m.value("steps", 0);
+    e.answer_bytes = m.value("answer_bytes", std::uint64_t{0});
+    e.answer_gzip_bytes = m.value("answer_gzip_bytes", std::uint64_t{0});
   } catch (const std::exception&) {
     return std::nullopt;
   }

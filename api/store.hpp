@@ -3,6 +3,8 @@
 // Layout: <data>/simulations/<id>/meta.json      (robot, options, status, created, expires)
 //                                 trajectory.bin (t, energy, q, qd, qdd, tau as doubles;
 //                                                 then q_ref, qd_ref, error for controller runs)
+//                                 answer.json.gz (the JSON answer of GET /simulations/{id},
+//                                                 gzip'd: served from these bytes)
 //                                 frames/<k>.png (rendered on first request)
 // A result is written into a temp folder (files fsynced) and renamed into place, so a
 // reader sees it completely or not at all, and an acknowledged id survives a crash.
@@ -88,6 +90,9 @@ struct StoredSimulation {
   std::int64_t created = 0;
   std::int64_t expires = 0;
   std::int64_t created_ns = 0;       // for newest-first listing (set by Save)
+  // answer.json.gz: the JSON answer's size and its gzip'd size (set by Save; 0: none stored,
+  // e.g. results saved before answers were kept, or memory mode)
+  std::uint64_t answer_bytes = 0, answer_gzip_bytes = 0;
   // trajectory: rows = records
   std::vector<double> t, energy;
   MatrixXd q, qd, qdd, tau;
@@ -114,6 +119,16 @@ class StorageFull : public std::runtime_error {
   std::int64_t retry_after_s;  // until the next result expires (0: none will)
 };
 
+// The whole JSON answer of a result, made by the API (api/endpoints/simulations.cpp) once its
+// stamps are set, and stored with it.
+using AnswerFn = std::function<std::string(const StoredSimulation&)>;
+
+// A result's stored answer: answer.json.gz, `bytes` once inflated, `gzip_bytes` as stored.
+struct StoredAnswer {
+  std::filesystem::path gzip_file;
+  std::uint64_t bytes = 0, gzip_bytes = 0;
+};
+
 // "2026-12-13T08:00:00Z" (UTC).
 std::string Rfc3339(std::int64_t unix_seconds);
 
@@ -133,13 +148,18 @@ class ResultStore {
 
   // Stamps sim.created / sim.expires, checks the bound and writes atomically. Throws
   // StorageFull (bound reached by unexpired results) or std::runtime_error (disk full, ...).
-  void Save(StoredSimulation& sim);
+  // With `answer` (and a data dir) the answer it makes is stored gzip'd beside the result
+  // (counted in the bound) and, with `answer_text`, handed back (for the POST's own reply).
+  void Save(StoredSimulation& sim, const AnswerFn& answer = {}, std::string* answer_text = nullptr);
 
   enum class Found { kYes, kExpired, kNo };
   // From memory or disk. nullptr with `found` = kExpired (and `expired_at`) for a result
   // past its expiry that is not deleted yet, kNo for an unknown id.
   SimulationPtr Load(const std::string& id, Found* found = nullptr, std::int64_t* expired_at = nullptr);
   static bool ValidId(const std::string& id);
+  // The stored answer of a live result this process knows (its index), or nullopt: none stored,
+  // unknown here, or expired (Load then tells which).
+  std::optional<StoredAnswer> Answer(const std::string& id);
 
   // Deletes expired results and counts what other replicas wrote; returns results deleted.
   std::size_t Sweep();
@@ -181,6 +201,7 @@ class ResultStore {
     std::string robot;                             // for the listing
     int steps = 0;
     std::int64_t created = 0, created_ns = 0;
+    std::uint64_t answer_bytes = 0, answer_gzip_bytes = 0;
   };
   struct Seen;  // a result folder as a rescan found it (store.cpp)
   std::int64_t Now() const;
@@ -192,7 +213,8 @@ class ResultStore {
   void SweeperLoop();
   // Save's stages: the bytes reserved in the index (or StorageFull), the folder written.
   void Reserve(const StoredSimulation& s, std::uint64_t need);
-  void WriteFolder(const std::string& id, const std::string& meta_text, const std::string& bin);
+  void WriteFolder(const std::string& id, const std::string& meta_text, const std::string& bin,
+                   const std::string& answer_gz);
   // Load's first stage: what this process holds parsed.
   SimulationPtr Cached(const std::string& id, std::int64_t now, Found& f, std::int64_t* expired_at);
   // Sweep's stages: expired results out of the index, the folder listed, the index reconciled.

@@ -13,7 +13,11 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include "api/atomic_file.hpp"
+#include "api/gzip.hpp"
 #include "api/endpoints/families.hpp"
 #include "api/endpoints/picture.hpp"
 #include "api/http.hpp"
@@ -174,6 +178,9 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
   }
   w.End();
 }
+
+// The whole JSON answer of a result, as stored with it (answer.json.gz) and sent by POST /simulate.
+std::string SimulationJson(const StoredSimulation& s);
 
 SimulationPtr LoadSimulation(Call& call) {
   const std::string& id = call.params.at(0);
@@ -566,10 +573,11 @@ StoredSimulation ToStored(const SimulateRequest& rq, RunResult run, const Limits
   return s;
 }
 
-// Saves into the result store: 507 when it is full (with Retry-After), 503/507 when the disk fails.
-void StoreSimulation(Call& call, StoredSimulation& s) {
+// Saves into the result store with its JSON answer (handed back in `answer_text`): 507 when it
+// is full (with Retry-After), 503/507 when the disk fails.
+void StoreSimulation(Call& call, StoredSimulation& s, std::string* answer_text) {
   try {
-    call.service.store().Save(s);
+    call.service.store().Save(s, SimulationJson, answer_text);
   } catch (const StorageFull& e) {
     ApiError full(507, "storage-full", "result store full", e.what());
     full.retry_after_s = e.retry_after_s;
@@ -584,6 +592,12 @@ void StoreSimulation(Call& call, StoredSimulation& s) {
 // Room for the answer: the fixed part plus ~22 bytes per number of t and the four n-column tables.
 std::size_t SimulationReserve(const StoredSimulation& s) {
   return 64 * 1024 + s.t.size() * (4 * static_cast<std::size_t>(s.q.cols()) + 2) * 22;
+}
+
+std::string SimulationJson(const StoredSimulation& s) {
+  Writer w(Format::kJson, SimulationReserve(s));
+  WriteSimulation(w, s);
+  return w.Take();
 }
 
 // "async": true: the run as a job on the store's worker pool; 202 with its URL (429 when
@@ -604,7 +618,7 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
     if (res.sim.status == SimulationStatus::kCancelled) throw JobCancelled();
     control.progress = 1.0;
     StoredSimulation s = ToStored(*shared, std::move(res), service.limits(), id);
-    service.store().Save(s);
+    service.store().Save(s, SimulationJson);
     if (control.cancelled) service.store().Delete(id);  // DELETE while it was being saved
   });
   if (!queued) {
@@ -642,10 +656,12 @@ void Simulate(Call& call) {
     return true;
   };
   StoredSimulation s = ToStored(rq, RunSimulation(call.service, rq, deadline), call.service.limits(), RandomHex(16));
-  StoreSimulation(call, s);
+  std::string answer;
+  StoreSimulation(call, s, call.out == Format::kJson ? &answer : nullptr);
+  call.res.set_header("Location", "/simulations/" + s.id);
+  if (!answer.empty()) return call.ReplyText(std::move(answer), "application/json");  // the stored answer's bytes
   Writer w = call.MakeWriter(SimulationReserve(s));
   WriteSimulation(w, s);
-  call.res.set_header("Location", "/simulations/" + s.id);
   call.Reply(w);
 }
 
@@ -683,6 +699,104 @@ void WriteJob(Writer& w, const JobInfo& j) {
   w.End();
 }
 
+// true if the request accepts the gzip coding (Accept-Encoding: gzip, x-gzip or *, q > 0).
+bool AcceptsGzip(const httplib::Request& req) {
+  const std::string ae = req.get_header_value("Accept-Encoding");
+  for (std::size_t start = 0; start < ae.size();) {
+    const std::size_t end = std::min(ae.find(',', start), ae.size());
+    std::string item = ae.substr(start, end - start);
+    start = end + 1;
+    double q = 1;
+    if (const auto qp = item.find("q="); qp != std::string::npos) q = std::atof(item.c_str() + qp + 2);
+    std::string coding = item.substr(0, item.find(';'));
+    coding.erase(0, coding.find_first_not_of(" \t"));
+    coding.erase(coding.find_last_not_of(" \t") + 1);
+    for (char& c : coding) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if ((coding == "gzip" || coding == "x-gzip" || coding == "*") && q > 0) return true;
+  }
+  return false;
+}
+
+// The stored answer file, read from an open descriptor: a DELETE or an expiry sweep removing the
+// folder meanwhile does not cut an answer that has begun.
+struct AnswerFile {
+  int fd = -1;
+  ~AnswerFile() {
+    if (fd >= 0) ::close(fd);
+  }
+  // Up to `room` bytes at `offset`; 0 at the end or on an error.
+  std::size_t Read(std::uint64_t offset, char* out, std::size_t room) const {
+    const ssize_t n = ::pread(fd, out, room, static_cast<off_t>(offset));
+    return n > 0 ? static_cast<std::size_t>(n) : 0;
+  }
+};
+
+// A client that accepts gzip gets answer.json.gz as it is stored; any other the JSON inflated
+// on the way, 64 KB at a time.
+struct InflatingAnswer {
+  std::shared_ptr<AnswerFile> file;
+  GunzipStream gunzip;
+  std::vector<char> in = std::vector<char>(64 * 1024), out = std::vector<char>(64 * 1024);
+  std::string_view pending;  // read from the file, not yet inflated
+  std::uint64_t read = 0;    // bytes of the file read so far
+};
+bool InflateSome(InflatingAnswer& a, httplib::DataSink& sink) {
+  std::size_t produced = 0;
+  while (produced == 0 && !a.gunzip.done()) {
+    if (a.pending.empty()) {
+      const std::size_t n = a.file->Read(a.read, a.in.data(), a.in.size());
+      if (n == 0) return false;  // the file ended before the gzip member did
+      a.read += n;
+      a.pending = std::string_view(a.in.data(), n);
+    }
+    produced = a.gunzip.Inflate(a.pending, a.out.data(), a.out.size());
+  }
+  return produced > 0 && sink.write(a.out.data(), produced);
+}
+
+// GET /simulations/{id} as it was stored: answer.json.gz streamed from disk (no decoding, no
+// re-serialisation, no copy of the result in memory). false: none stored (the caller writes it).
+bool StreamStoredAnswer(Call& call, const std::string& id) {
+  const std::optional<StoredAnswer> stored = call.service.store().Answer(id);
+  if (!stored) return false;
+  auto file = std::make_shared<AnswerFile>();
+  file->fd = ::open(stored->gzip_file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (file->fd < 0) return false;  // deleted meanwhile: the usual path answers 404 or 410
+  const bool gzip = AcceptsGzip(call.req);
+  const std::uint64_t size = gzip ? stored->gzip_bytes : stored->bytes;
+  const std::uint64_t cap = call.service.limits().max_response_bytes;
+  if (size > cap) {
+    ApiError e(413, "response-too-large", "response too large",
+               "the whole result (?fields=t,q asks for some of its arrays) is " + std::to_string(size) + " bytes" +
+                   (gzip ? " gzip'd" : "") + ", more than --max-response-bytes " + std::to_string(cap));
+    e.limit_name = "max-response-bytes";
+    e.limit_value = static_cast<double>(cap);
+    throw e;
+  }
+  call.res.status = 200;
+  call.res.set_header("Vary", "Accept-Encoding");
+  if (gzip) {
+    call.res.set_header("Content-Encoding", "gzip");
+    call.res.set_content_provider(size, "application/json",
+                                  [file](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                                    char buf[64 * 1024];
+                                    const std::size_t n = file->Read(offset, buf, std::min(length, sizeof buf));
+                                    return n > 0 && sink.write(buf, n);
+                                  });
+    return true;
+  }
+  auto a = std::make_shared<InflatingAnswer>();
+  a->file = std::move(file);
+  call.res.set_content_provider(size, "application/json", [a](std::size_t, std::size_t, httplib::DataSink& sink) {
+    try {
+      return InflateSome(*a, sink);
+    } catch (const GzipError&) {
+      return false;  // a damaged file: the connection closes short of Content-Length
+    }
+  });
+  return true;
+}
+
 // A job first (its record is removed only after its result is saved), then the result.
 void GetSimulation(Call& call) {
   const std::string& id = call.params.at(0);
@@ -694,6 +808,7 @@ void GetSimulation(Call& call) {
       WriteJob(w, *job);
       return call.Reply(w);
     }
+  if (fields.empty() && call.out == Format::kJson && StreamStoredAnswer(call, id)) return;
   SimulationPtr s = LoadSimulation(call);
   if (fields.empty())
     call.CheckResponseSize(SimulationNumbers(double(s->t.size()), s->q.cols(), s->controlled), "",

@@ -8,6 +8,11 @@ Stages (each a request that shares everything with the next but one stage):
   receive  the body behind one invalid first byte: decoding stops at byte 0 (400)
   parse    the body with an unknown robot: 404 after the whole document is decoded
   full     the real batch (read the fields, compute, write, send), answer as JSON or CBOR
+  stored   (--only=stored --data=DIR, the server's --data): GET of a stored max-size result
+           (a 4,000,000 steps x dof UR5 run), streamed from its stored answer with and without
+           gzip, then with the stored answer moved aside, so the same GET decodes the result and
+           writes the answer again (the path every GET took before answers were stored); the
+           server's RSS after each series. The server needs --max-response-bytes above ~400 MB.
 Usage: cpu_per_request.py http://127.0.0.1:PORT SERVER_PID [runs] [--only=json,cbor,typed,gzip,simulate]"""
 import gzip, http.client, json, os, random, statistics, sys, time
 from urllib.parse import urlparse
@@ -19,6 +24,7 @@ pid = int(sys.argv[2])
 runs = int(sys.argv[3]) if len(sys.argv) > 3 and not sys.argv[3].startswith("--") else 10
 only = next((a.split("=", 1)[1].split(",") for a in sys.argv if a.startswith("--only=")),
             ["json", "cbor", "typed", "gzip", "simulate"])
+data_dir = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--data=")), None)
 conn = http.client.HTTPConnection(base.hostname, base.port)
 conn.request("GET", "/robots/panda")
 panda = json.loads(conn.getresponse().read())
@@ -87,3 +93,57 @@ if "simulate" in only:
                       "integrator": "rk4"}).encode()
     measure("/simulate 10 s RK4, JSON out", "/simulate", sim, "json", "json", 200)
     measure("/simulate 10 s RK4, CBOR out", "/simulate", sim, "json", "cbor", 200)
+
+
+def rss_mb():
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"): return int(line.split()[1]) / 1024
+    return 0.0
+
+
+def get_series(label, path, coding):
+    c = http.client.HTTPConnection(base.hostname, base.port, timeout=600)
+    wall, first, size = [], [], 0
+    c0 = cpu_ns()
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        c.request("GET", path, headers={"Accept-Encoding": coding})
+        r = c.getresponse()
+        chunk = r.read(1)
+        first.append((time.perf_counter() - t0) * 1e3)
+        size = len(chunk) + len(r.read())
+        assert r.status == 200, (label, r.status)
+        wall.append((time.perf_counter() - t0) * 1e3)
+    cpu = (cpu_ns() - c0) / runs / 1e6
+    c.close()
+    print(f"| {label} | {size/1e6:.1f} MB | {cpu:.0f} ms | {statistics.median(first):.0f} ms | "
+          f"{statistics.median(wall):.0f} ms | {rss_mb():.0f} MB |", flush=True)
+
+
+if "stored" in only:
+    c = http.client.HTTPConnection(base.hostname, base.port, timeout=600)
+    c.request("GET", "/robots/ur5"); dof = json.loads(c.getresponse().read())["dof"]
+    steps = 4000000 // dof
+    sim = json.dumps({"robot": "ur5", "q0": [0.0] * dof, "dt": 0.0001, "steps": steps, "integrator": "euler",
+                      "joint_limits": "ignore", "async": True}).encode()
+    c.request("POST", "/simulate", body=sim, headers={"Content-Type": "application/json"})
+    r = c.getresponse(); job = json.loads(r.read()); assert r.status == 202, job
+    path = job["url"]
+    while True:
+        c.request("GET", path, headers={"Accept-Encoding": "gzip"}); r = c.getresponse(); body = r.read()
+        if r.getheader("Vary") == "Accept-Encoding": break  # the stored answer (a job's state has none)
+        doc = json.loads(gzip.decompress(body) if r.getheader("Content-Encoding") == "gzip" else body)
+        assert doc.get("status") in ("queued", "running"), doc
+        time.sleep(1)
+    print(f"\n{steps} steps x {dof} joints stored; runs per row: {runs}; RSS before: {rss_mb():.0f} MB")
+    print("| GET /simulations/{id} | sent | server CPU / GET | first byte (median) | whole (median) | RSS after |")
+    print("|---|---|---|---|---|---|")
+    get_series("stored answer, gzip", path, "gzip")
+    get_series("stored answer, inflated", path, "identity")
+    if data_dir:
+        answer = os.path.join(data_dir, "simulations", path.rsplit("/", 1)[1], "answer.json.gz")
+        os.rename(answer, answer + ".aside")
+        get_series("decoded + written again, identity", path, "identity")
+        get_series("decoded + written again, gzip (httplib)", path, "gzip")
+        os.rename(answer + ".aside", answer)

@@ -6,6 +6,7 @@
 
 #include <random>
 #include <string>
+#include <vector>
 
 namespace chaindyn::api {
 namespace {
@@ -66,6 +67,38 @@ TEST(Gzip, DamagedInputIsAnErrorNotACrash) {
   flipped[gz.size() - 6] = static_cast<char>(flipped[gz.size() - 6] ^ 0x40);  // the CRC-32 trailer
   EXPECT_NE(error_of(flipped).find("malformed"), std::string::npos);
   EXPECT_NE(error_of("").find("truncated"), std::string::npos);
+}
+
+// The streaming inflater gives the same bytes as the whole-buffer one, whatever the pieces
+// its input and output come in (1 byte, 7 bytes, 64 KB).
+TEST(Gzip, StreamingInflateEqualsTheWholeInflate) {
+  const std::string text = RandomText(300000, 11) + std::string(200000, 'x');
+  const std::string gz = Gzip(text, 1);
+  for (std::size_t in_piece : {std::size_t{1}, std::size_t{7}, std::size_t{65536}})
+    for (std::size_t out_piece : {std::size_t{1}, std::size_t{4093}, std::size_t{65536}}) {
+      if (in_piece == 1 && out_piece == 1) continue;  // slow, and covered by the others
+      GunzipStream g;
+      std::string out;
+      std::vector<char> buf(out_piece);
+      std::size_t fed = 0;
+      std::string_view pending;
+      while (!g.done()) {
+        if (pending.empty()) {
+          ASSERT_LT(fed, gz.size()) << "the member did not end";
+          const std::size_t n = std::min(in_piece, gz.size() - fed);
+          pending = std::string_view(gz).substr(fed, n);
+          fed += n;
+        }
+        const std::size_t produced = g.Inflate(pending, buf.data(), buf.size());
+        out.append(buf.data(), produced);
+      }
+      EXPECT_EQ(out, text) << in_piece << " / " << out_piece;
+      EXPECT_EQ(fed, gz.size());
+    }
+  GunzipStream bad;
+  std::string_view junk = "not gzip at all";
+  char buf[64];
+  EXPECT_THROW(bad.Inflate(junk, buf, sizeof buf), GzipError);
 }
 
 }  // namespace

@@ -265,7 +265,20 @@ TEST(ServiceLimits, AnAnswerOverMaxResponseBytesIsRefusedBeforeComputing) {
   const std::string url = json::parse(job->body)["url"];
   for (int i = 0; i < 500 && json::parse(c.Get(url)->body).contains("progress"); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  expect_413(c.Get(url), "250250");
+  // its size is known exactly: the stored answer's, gzip'd when the client accepts gzip
+  const std::string sim_id = url.substr(url.rfind('/') + 1);
+  const std::optional<StoredAnswer> stored = server.service().store().Answer(sim_id);
+  ASSERT_TRUE(stored);
+  for (const char* coding : {"identity", "gzip"}) {
+    const std::uint64_t size = std::string(coding) == "gzip" ? stored->gzip_bytes : stored->bytes;
+    auto r = c.Get(url.c_str(), {{"Accept-Encoding", coding}});
+    ASSERT_EQ(r->status, size > 20000 ? 413 : 200) << coding << " " << r->body.substr(0, 300);
+    if (r->status == 200) continue;  // the gzip'd answer of this run fits
+    const json p = json::parse(r->body);
+    EXPECT_EQ(p["type"], "urn:chaindyn:problem:response-too-large");
+    EXPECT_EQ(p["limit"]["value"], 20000);
+    EXPECT_NE(p["detail"].get<std::string>().find(" is " + std::to_string(size) + " bytes"), std::string::npos) << p;
+  }
   auto some = c.Get(url + "?fields=t");
   ASSERT_EQ(some->status, 200) << some->body;
   EXPECT_EQ(json::parse(some->body)["t"].size(), 1001u);

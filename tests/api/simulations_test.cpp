@@ -1,0 +1,183 @@
+// GET /simulations/{id} from the stored answer (api/endpoints/simulations.cpp): the bytes
+// streamed from answer.json.gz are those the answer writer makes from the trajectory, gzip'd
+// for a client that accepts it (Content-Encoding, Vary) and inflated for one that does not;
+// ?fields= and the other formats keep the written path; a client that goes away mid-stream
+// leaves the server serving.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "api/gzip.hpp"
+#include "test_server.hpp"
+
+namespace chaindyn::api::test {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+json Swing(int steps) {
+  return {{"robot", "planar2r"}, {"q0", {0.8, -0.4}}, {"qd0", {0.0, 0.5}}, {"dt", 1e-3}, {"steps", steps},
+          {"integrator", "rk4"}, {"gravity", {0, -9.81, 0}}};
+}
+
+struct Stored {
+  std::string id, post_body;
+};
+
+Stored Simulate(TestServer& s, int steps) {
+  auto c = s.Client();
+  c.set_decompress(false);
+  auto r = c.Post("/simulate", {{"Accept-Encoding", "identity"}}, Swing(steps).dump(), "application/json");
+  EXPECT_TRUE(r);
+  if (!r) return {};
+  EXPECT_EQ(r->status, 200) << r->body.substr(0, 300);
+  return {json::parse(r->body)["id"].get<std::string>(), r->body};
+}
+
+httplib::Result Get(TestServer& s, const std::string& path, const std::string& accept_encoding) {
+  auto c = s.Client();
+  c.set_decompress(false);
+  return c.Get(path.c_str(), {{"Accept-Encoding", accept_encoding}});
+}
+
+TEST(StoredAnswer, StreamedBytesEqualTheWrittenAnswerGzipdOrNot) {
+  const fs::path data = TempDir("data-answer");
+  std::string id, streamed, gzipped, post_body;
+  {
+    TestServer s(TestRobotsDir(), data);
+    const Stored st = Simulate(s, 3000);
+    id = st.id;
+    post_body = st.post_body;
+    ASSERT_TRUE(fs::exists(data / "simulations" / id / "answer.json.gz"));
+
+    auto plain = Get(s, "/simulations/" + id, "identity");
+    ASSERT_TRUE(plain);
+    EXPECT_EQ(plain->status, 200);
+    EXPECT_FALSE(plain->has_header("Content-Encoding"));
+    EXPECT_EQ(plain->get_header_value("Vary"), "Accept-Encoding");
+    EXPECT_EQ(plain->get_header_value("Content-Type"), "application/json");
+    streamed = plain->body;
+
+    auto gz = Get(s, "/simulations/" + id, "br;q=0.5, gzip");
+    ASSERT_TRUE(gz);
+    EXPECT_EQ(gz->status, 200);
+    EXPECT_EQ(gz->get_header_value_count("Content-Encoding"), 1u);
+    EXPECT_EQ(gz->get_header_value("Content-Encoding"), "gzip");
+    EXPECT_EQ(gz->get_header_value("Vary"), "Accept-Encoding");
+    gzipped = gz->body;
+    EXPECT_LT(gzipped.size(), streamed.size() / 2);
+    EXPECT_EQ(Gunzip(gzipped, 1u << 30), streamed);  // the gzip round trip
+
+    // gzip;q=0 is a refusal of gzip
+    auto refused = Get(s, "/simulations/" + id, "gzip;q=0");
+    ASSERT_TRUE(refused);
+    EXPECT_FALSE(refused->has_header("Content-Encoding"));
+    EXPECT_EQ(refused->body, streamed);
+  }
+  EXPECT_EQ(streamed, post_body);  // POST /simulate answers the stored bytes
+
+  // The written answer: the same result without its stored answer is written from
+  // trajectory.bin and meta.json by the answer writer, the path every GET took before.
+  fs::remove(data / "simulations" / id / "answer.json.gz");
+  TestServer s(TestRobotsDir(), data);
+  auto written = Get(s, "/simulations/" + id, "identity");
+  ASSERT_TRUE(written);
+  EXPECT_EQ(written->status, 200);
+  EXPECT_EQ(written->body, streamed);  // byte for byte
+  const json doc = json::parse(streamed);
+  EXPECT_EQ(doc["t"].size(), 3001u);
+  EXPECT_EQ(doc["q"][0], json({0.8, -0.4}));
+}
+
+TEST(StoredAnswer, FieldsAndOtherFormatsAreWrittenAsBefore) {
+  TestServer s(TestRobotsDir(), TempDir("data-answer"));
+  const Stored st = Simulate(s, 200);
+  const json whole = json::parse(st.post_body);
+
+  auto some = Get(s, "/simulations/" + st.id + "?fields=t,q", "identity");
+  ASSERT_TRUE(some);
+  EXPECT_EQ(some->status, 200);
+  const json f = json::parse(some->body);
+  EXPECT_EQ(f["t"], whole["t"]);
+  EXPECT_EQ(f["q"], whole["q"]);
+  EXPECT_FALSE(f.contains("tau"));
+
+  auto c = s.Client();
+  auto cbor = c.Get(("/simulations/" + st.id).c_str(), {{"Accept", "application/cbor"}});
+  ASSERT_TRUE(cbor);
+  EXPECT_EQ(cbor->status, 200);
+  EXPECT_EQ(cbor->get_header_value("Content-Type"), "application/cbor");
+  const json decoded = json::from_cbor(cbor->body);
+  EXPECT_EQ(decoded["q"], whole["q"]);
+  EXPECT_EQ(decoded["created_at"], whole["created_at"]);
+
+  // expired or deleted: the stored answer is not served
+  auto del = c.Delete(("/simulations/" + st.id).c_str());
+  ASSERT_TRUE(del);
+  EXPECT_EQ(del->status, 204);
+  EXPECT_EQ(Get(s, "/simulations/" + st.id, "gzip")->status, 404);
+}
+
+TEST(StoredAnswer, OverTheResponseCapIs413WithTheExactSize) {
+  const fs::path data = TempDir("data-answer");
+  std::string id;
+  std::uint64_t gz_size = 0;
+  {
+    TestServer s(TestRobotsDir(), data);
+    id = Simulate(s, 2000).id;
+    gz_size = fs::file_size(data / "simulations" / id / "answer.json.gz");
+  }
+  Limits l;
+  l.max_response_bytes = gz_size + 1;  // the gzip'd answer fits, the JSON does not
+  TestServer s(TestRobotsDir(), data, l);
+  EXPECT_EQ(Get(s, "/simulations/" + id, "gzip")->status, 200);
+  auto big = Get(s, "/simulations/" + id, "identity");
+  ASSERT_TRUE(big);
+  EXPECT_EQ(big->status, 413);
+  EXPECT_NE(big->body.find("response-too-large"), std::string::npos) << big->body;
+}
+
+// Sends a GET, reads `keep` bytes of the answer and closes the socket.
+void ReadSomeAndHangUp(int port, const std::string& path, std::size_t keep) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  int small = 4096;  // a small receive buffer: the server is mid-answer when we leave
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  const std::string rq = "GET " + path + " HTTP/1.1\r\nHost: x\r\nAccept-Encoding: identity\r\n\r\n";
+  ASSERT_EQ(::send(fd, rq.data(), rq.size(), 0), static_cast<ssize_t>(rq.size()));
+  std::size_t got = 0;
+  char buf[4096];
+  while (got < keep) {
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  EXPECT_GE(got, keep);
+  ::close(fd);
+}
+
+TEST(StoredAnswer, AClientThatHangsUpMidStreamLeavesTheServerServing) {
+  TestServer s(TestRobotsDir(), TempDir("data-answer"));
+  const Stored st = Simulate(s, 100000);  // ~20 MB of JSON
+  ASSERT_GT(st.post_body.size(), 10u << 20);
+  for (int i = 0; i < 3; ++i) ReadSomeAndHangUp(s.port(), "/simulations/" + st.id, 64 * 1024);
+  // the workers come back (the provider stops at the first failed write)
+  for (int i = 0; i < 500 && s.server().busy() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(s.server().busy(), 0u);
+  EXPECT_EQ(s.Client().Get("/healthz")->status, 200);
+  auto whole = Get(s, "/simulations/" + st.id, "identity");
+  ASSERT_TRUE(whole);
+  EXPECT_EQ(whole->body, st.post_body);
+}
+
+}  // namespace
+}  // namespace chaindyn::api::test
