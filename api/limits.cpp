@@ -138,6 +138,11 @@ std::vector<Setting> ServerRows() {
           "api-key", "KEY",
           "require 'Authorization: Bearer KEY' or 'X-API-Key: KEY' on every route but /healthz (401 otherwise)",
           "(none: no authentication)")),
+      TextRow<&O::api_keys_file>(
+          "api-keys", "FILE",
+          "accept the keys of FILE as --api-key does: one key per line, optionally a name after it (results and "
+          "uploads are attributed to the name); '#' comments; a bad line refuses start-up",
+          "(none)"),
       TextRow<&O::cors_origin>("cors-origin", "ORIGIN",
                                "answer CORS requests from this origin ('*' for any); CORS is off when empty", "(off)"),
   };
@@ -190,6 +195,14 @@ std::vector<Setting> LimitRows() {
       NumberRow<&L::max_result_bytes, std::uint64_t{0}>(
           "max-result-bytes", "BYTES",
           "bound of the result store; a simulation that would exceed it gets 507, live results are never evicted (0 = none)"),
+      NumberRow<&L::max_client_result_bytes, std::uint64_t{0}>(
+          "max-client-result-bytes", "BYTES",
+          "results one client (its API key's name, else its address) may hold in the store; beyond it 507 with its "
+          "numbers, others unaffected (0 = none)"),
+      NumberRow<&L::max_robots, std::size_t{0}>("max-robots", "N",
+                                                "robots one client may have uploaded (429 beyond; 0 = none)"),
+      NumberRow<&L::max_robot_store_bytes, std::uint64_t{0}>(
+          "max-robot-store-bytes", "BYTES", "bytes of uploads one client may have stored (507 beyond; 0 = none)"),
       NumberRow<&L::max_jobs, 1>("max-jobs", "N", "simulation jobs (\"async\": true) run at once; more wait in a queue"),
       NumberRow<&L::max_queued_jobs, std::size_t{0}>("max-queued-jobs", "N",
                                                       "jobs waiting for a worker; a job past that gets 429"),

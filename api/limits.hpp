@@ -43,6 +43,9 @@ struct Limits {
   std::size_t result_cache = 16;               // simulation results kept in memory (LRU)
   std::int64_t result_ttl_s = 86400;           // a result is kept this long (0 = forever)
   std::uint64_t max_result_bytes = 2ull << 30; // bound of the result store (0 = none)
+  std::uint64_t max_client_result_bytes = 256ull << 20;  // results of one client (0 = none)
+  std::size_t max_robots = 32;                 // uploaded robots of one client (0 = none)
+  std::uint64_t max_robot_store_bytes = 512ull << 20;    // uploads of one client (0 = none)
   int max_jobs = 2;                            // simulation jobs ("async": true) run at once
   std::size_t max_queued_jobs = 64;            // jobs waiting beyond them (429 above)
   double job_lease_s = 10;                     // a job without heartbeat this long is failed
@@ -59,6 +62,7 @@ struct Options {
   int renderers = 0;                           // shared OSMesa renderers (0 = 2 x hardware threads)
   std::string access_log = "-";                // "-" = stderr, "off", or a file path
   std::string api_key;                         // non-empty: every route but /healthz needs it
+  std::filesystem::path api_keys_file;         // non-empty: keys (one a line, with a name) accepted too
   std::string cors_origin;                     // non-empty: CORS for this origin; empty: CORS off
   Limits limits;
 };

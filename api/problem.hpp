@@ -32,6 +32,12 @@ class ApiError : public std::runtime_error {
   double limit_value = 0;
   // > 0: sent as a Retry-After header (seconds), e.g. a full result store (507).
   long long retry_after_s = 0;
+  // A client over its share (429/507): its own numbers, sent as the problem's "client",
+  // "used", "asked" and "cap" members (client empty: none sent).
+  struct Share {
+    std::string client;
+    std::uint64_t used = 0, asked = 0, cap = 0;
+  } share;
 
  private:
   int status_;

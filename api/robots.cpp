@@ -61,6 +61,18 @@ bool SafeRelativePath(const std::string& p) {
 constexpr const char* kMeshPartsFile = "mesh-parts.tsv";
 // An uploaded archive's files are stored under this folder of the robot's.
 constexpr const char* kArchiveFolder = "archive/";
+// Beside robot.urdf: the client the upload is attributed to (a hidden name: no part can have it).
+constexpr const char* kOwnerFile = ".owner";
+
+std::uint64_t FolderBytes(const fs::path& dir) {
+  std::uint64_t sum = 0;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    std::error_code e2;
+    if (it->is_regular_file(e2)) sum += it->file_size(e2);
+  }
+  return sum;
+}
 
 std::string LowerExtension(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
@@ -310,8 +322,69 @@ void RobotRegistry::CheckUpload(const std::string& name, const std::string& urdf
                         "max-urdf-bytes", static_cast<double>(options_.limits.max_urdf_bytes));
 }
 
+RobotRegistry::Holdings RobotRegistry::OwnerHoldings(const std::string& owner) {
+  Holdings h;
+  if (!options_.data_dir.empty()) {
+    std::error_code ec;
+    for (const auto& d : fs::directory_iterator(uploads_dir(), ec)) {
+      if (!d.is_directory() || !ValidRobotName(d.path().filename().string())) continue;
+      std::string who;
+      if (!ReadFile(d.path() / kOwnerFile, who) || who != owner) continue;
+      ++h.robots;
+      h.bytes += FolderBytes(d.path());
+    }
+  }
+  std::lock_guard lock(share_mutex_);
+  if (auto it = in_progress_.find(owner); it != in_progress_.end()) {
+    h.robots += it->second.robots;
+    h.bytes += it->second.bytes;
+  }
+  return h;
+}
+
+void RobotRegistry::ReserveShare(const std::string& owner, std::uint64_t bytes) {
+  const Limits& l = options_.limits;
+  // One check and reservation at a time, so that two uploads of one client cannot both take
+  // the last room (the folder scan is short: a client holds at most --max-robots robots).
+  static std::mutex check_mutex;
+  std::lock_guard check(check_mutex);
+  const Holdings h = OwnerHoldings(owner);
+  if (l.max_robots != 0 && h.robots + 1 > l.max_robots) {
+    ApiError e(429, "too-many-robots", "too many robots",
+               "client " + owner + " has " + std::to_string(h.robots) + " uploaded robots, its share is " +
+                   std::to_string(l.max_robots) + " (--max-robots): DELETE /robots/{name} one first");
+    e.limit_name = "max-robots";
+    e.limit_value = static_cast<double>(l.max_robots);
+    e.share = {owner, h.robots, 1, l.max_robots};
+    throw e;
+  }
+  if (l.max_robot_store_bytes != 0 && h.bytes + bytes > l.max_robot_store_bytes) {
+    ApiError e(507, "client-robot-store-full", "client's share of the robot store full",
+               "client " + owner + " holds " + std::to_string(h.bytes) + " bytes of uploads; this one has " +
+                   std::to_string(bytes) + ", over its share of " + std::to_string(l.max_robot_store_bytes) +
+                   " bytes (--max-robot-store-bytes): DELETE /robots/{name} frees one");
+    e.limit_name = "max-robot-store-bytes";
+    e.limit_value = static_cast<double>(l.max_robot_store_bytes);
+    e.share = {owner, h.bytes, bytes, l.max_robot_store_bytes};
+    throw e;
+  }
+  std::lock_guard lock(share_mutex_);
+  Holdings& p = in_progress_[owner];
+  ++p.robots;
+  p.bytes += bytes;
+}
+
+void RobotRegistry::ReleaseShare(const std::string& owner, std::uint64_t bytes) {
+  std::lock_guard lock(share_mutex_);
+  auto it = in_progress_.find(owner);
+  if (it == in_progress_.end()) return;
+  --it->second.robots;
+  it->second.bytes -= bytes;
+  if (it->second.robots == 0) in_progress_.erase(it);
+}
+
 RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_text,
-                               std::vector<UploadFile> files, bool strict) {
+                               std::vector<UploadFile> files, bool strict, const std::string& owner) {
   CheckUpload(name, urdf_text);
   const std::string parts_table = MapUploadedParts(urdf_text, files);
   for (const auto& f : files)
@@ -335,7 +408,7 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
                      "file \"" + f.path + "\": uploads carry DAE, OBJ (with its MTL), STL or PLY meshes " +
                          "(and .mtl, .png, .jpg files beside them)");
   }
-  return Store(name, urdf_text, files, strict, [&](const fs::path& tmp) {
+  return Store(name, urdf_text, files, strict, owner, [&](const fs::path& tmp) {
     WriteFileSynced(tmp / kMeshPartsFile, parts_table);
     // Every mesh goes through the confined converter now: a file it cannot convert (a crash,
     // an out-of-memory, a timeout, a corrupt file) is refused with the upload.
@@ -347,7 +420,7 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
 }
 
 RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string& urdf_in_archive,
-                                      std::vector<ArchiveFile> entries, bool strict) {
+                                      std::vector<ArchiveFile> entries, bool strict, const std::string& owner) {
   const ArchiveFile* urdf_entry = nullptr;
   for (const auto& e : entries)
     if (e.path == urdf_in_archive) urdf_entry = &e;
@@ -357,7 +430,7 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
   CheckUpload(name, urdf_text);
   std::vector<UploadFile> files;
   for (auto& e : entries) files.push_back({e.path, std::move(e.content), std::string(kArchiveFolder) + e.path});
-  return Store(name, urdf_text, files, strict, [&](const fs::path& tmp) {
+  return Store(name, urdf_text, files, strict, owner, [&](const fs::path& tmp) {
     // The packages of the archive are its only package root: the URDF loads from its place in
     // the archive, and each mesh it resolves is kept as a parts-table row, so robot.urdf beside
     // the table loads the same files.
@@ -386,13 +459,22 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
 }
 
 RobotPtr RobotRegistry::Store(const std::string& name, const std::string& urdf_text,
-                              const std::vector<UploadFile>& files, bool strict,
+                              const std::vector<UploadFile>& files, bool strict, const std::string& owner,
                               const std::function<void(const fs::path&)>& prepare) {
   const fs::path root = uploads_dir();
   std::error_code ec;
   fs::create_directories(root, ec);
   if (fs::exists(root / name / "robot.urdf", ec))
     throw ApiError(409, "conflict", "conflict", "a robot called \"" + name + "\" exists; DELETE it first");
+  std::uint64_t bytes = urdf_text.size();
+  for (const auto& f : files) bytes += f.content.size();
+  ReserveShare(owner, bytes);
+  struct Release {
+    RobotRegistry& r;
+    const std::string& owner;
+    std::uint64_t bytes;
+    ~Release() { r.ReleaseShare(owner, bytes); }
+  } release{*this, owner, bytes};
   // Written into a temp folder (every file fsynced), validated, then renamed into place: a
   // crash (kill -9, power loss) at any point leaves the robot complete or absent, never half
   // written; the temp folder it leaves is never listed and is swept at start-up once it is an
@@ -413,6 +495,7 @@ RobotPtr RobotRegistry::Store(const std::string& name, const std::string& urdf_t
       SyncDir(p.parent_path());
     }
     WriteFileSynced(tmp / "robot.urdf", urdf_text);
+    WriteFileSynced(tmp / kOwnerFile, owner);
     prepare(tmp);
     SyncDir(tmp);
     // Validate before it becomes visible (mesh paths are re-resolved after the rename).

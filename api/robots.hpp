@@ -66,16 +66,26 @@ class RobotRegistry {
   // name less the scheme, the URIs it provides in mesh-parts.tsv, every mesh converted first.
   // Throws ApiError (400 bad name/URDF, 409 exists, 415 not a mesh format, 422 a mesh the
   // converter fails on) or urdf::UrdfError. strict: LoadOptions::strict.
+  // `owner` (Call::client) is kept in the robot's folder (.owner); its robots and bytes are
+  // bounded by --max-robots (429 beyond) and --max-robot-store-bytes (507 beyond).
   RobotPtr Upload(const std::string& name, const std::string& urdf, std::vector<UploadFile> files,
-                  bool strict = false);
+                  bool strict = false, const std::string& owner = {});
   // The same for a whole package archive (api/archive.hpp): its files stored under archive/,
   // `urdf_in_archive` loaded from its place there with the archive's packages as the only
   // package root; the mesh files it resolves become the parts table of robot.urdf (a copy of
   // that URDF, untouched). 400 if the archive has no such file.
   RobotPtr UploadArchive(const std::string& name, const std::string& urdf_in_archive, std::vector<ArchiveFile> entries,
-                         bool strict = false);
+                         bool strict = false, const std::string& owner = {});
   // Removes an uploaded robot. Throws ApiError (404 unknown, 409 bundled).
   void Delete(const std::string& name);
+
+  // What `owner` has uploaded (the .owner file of every uploaded robot's folder, so every
+  // replica and a restarted server count the same), plus its uploads in progress here.
+  struct Holdings {
+    std::size_t robots = 0;
+    std::uint64_t bytes = 0;
+  };
+  Holdings OwnerHoldings(const std::string& owner);
 
   urdf::LoadOptions load_options() const;
   std::filesystem::path uploads_dir() const { return options_.data_dir / "robots"; }
@@ -87,7 +97,12 @@ class RobotRegistry {
   // Writes `files` and robot.urdf into a temp folder, runs `prepare` there (the parts table, the
   // conversions), validates the URDF and renames the folder into place.
   RobotPtr Store(const std::string& name, const std::string& urdf_text, const std::vector<UploadFile>& files,
-                 bool strict, const std::function<void(const std::filesystem::path&)>& prepare);
+                 bool strict, const std::string& owner,
+                 const std::function<void(const std::filesystem::path&)>& prepare);
+  // Takes one robot and `bytes` of `owner`'s share for an upload in progress (429/507 if they
+  // do not fit); ReleaseShare gives them back once the upload is stored or refused.
+  void ReserveShare(const std::string& owner, std::uint64_t bytes);
+  void ReleaseShare(const std::string& owner, std::uint64_t bytes);
   // load_options() with the parts table of the upload folder `dir` as mesh_files.
   urdf::LoadOptions UploadLoadOptions(const std::filesystem::path& dir, bool strict) const;
   RobotPtr Make(const std::string& name, RobotSource source, urdf::Robot&& robot, const std::filesystem::path& file);
@@ -96,6 +111,8 @@ class RobotRegistry {
   std::shared_mutex mutex_;
   std::map<std::string, RobotPtr> bundled_;
   std::map<std::string, RobotPtr> uploaded_;
+  std::mutex share_mutex_;
+  std::map<std::string, Holdings> in_progress_;  // uploads being stored, by owner
   std::mutex inline_mutex_;
   std::list<std::pair<std::string, RobotPtr>> inline_;  // most recent first
 };

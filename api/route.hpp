@@ -35,6 +35,10 @@ struct Call {
   Service& service;
   std::vector<std::string> params;  // path parameters, in template order
   Format out = Format::kJson;       // from Accept
+  // Whom the request's results and uploads are attributed to: "key:NAME" (the API key's name)
+  // when keys are in use, else "addr:ADDRESS" (the peer address, as the access log and the
+  // per-address caps of api/gate.hpp see it).
+  std::string client;
   std::chrono::steady_clock::time_point deadline;
 
   // The decoded body (JSON, CBOR or MessagePack by Content-Type). Throws 400/415.

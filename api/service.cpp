@@ -11,6 +11,7 @@
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "api/api_keys.hpp"
 #include "api/gzip.hpp"
 #include "api/http.hpp"
 #include "api/problem.hpp"
@@ -128,6 +129,12 @@ std::string ProblemJson(const ApiError& e, std::string_view instance) {
     w.Member("value", e.limit_value);
     w.End();
   }
+  if (!e.share.client.empty()) {
+    w.Member("client", e.share.client);
+    w.MemberInt("used", static_cast<std::int64_t>(e.share.used));
+    w.MemberInt("asked", static_cast<std::int64_t>(e.share.asked));
+    w.MemberInt("cap", static_cast<std::int64_t>(e.share.cap));
+  }
   if (!instance.empty()) w.Member("instance", instance);
   w.End();
   return w.Take();
@@ -214,11 +221,18 @@ Service::Service(Options options)
   StoreOptions store;
   store.ttl_s = options_.limits.result_ttl_s;
   store.max_bytes = options_.limits.max_result_bytes;
+  store.max_client_bytes = options_.limits.max_client_result_bytes;
   store.memory_cache = options_.limits.result_cache;
   store.max_jobs = options_.limits.max_jobs;
   store.max_queued_jobs = options_.limits.max_queued_jobs;
   store.job_lease_s = options_.limits.job_lease_s;
   store_ = std::make_unique<ResultStore>(options_.data_dir, std::move(store));
+  if (!options_.api_key.empty()) keys_.push_back({options_.api_key, "api-key"});
+  if (!options_.api_keys_file.empty())
+    for (ApiKey& k : ReadApiKeys(options_.api_keys_file)) {
+      if (k.key == options_.api_key) continue;  // the same key twice: --api-key's name stands
+      keys_.push_back(std::move(k));
+    }
   if (options_.access_log == "off") {
     log_enabled_ = false;
   } else if (options_.access_log != "-" && !options_.access_log.empty()) {
@@ -269,20 +283,24 @@ RobotPtr Service::ResolveRobot(const Value* robot, const std::string& pointer) {
                              std::string(KindName(robot->kind)));
 }
 
-namespace {
-// Equal strings, in time that depends only on the lengths (no early exit on the first
-// differing byte), so the key cannot be guessed byte by byte from response times.
-bool ConstantTimeEquals(const std::string& a, const std::string& b) {
-  const std::size_t n = std::max(a.size(), b.size());
-  unsigned diff = a.size() != b.size() ? 1u : 0u;
-  for (std::size_t i = 0; i < n; ++i) {
-    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
-    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
-    diff |= static_cast<unsigned>(x ^ y);
+// API keys (--api-key, --api-keys): every route but the health probe needs one; compared in
+// constant time (api/api_keys.hpp). The client is the key's name, or without keys the address.
+std::string Service::Authenticate(const httplib::Request& req, httplib::Response& res) {
+  if (keys_.empty() || req.path == "/healthz") return "addr:" + req.remote_addr;
+  std::string given = req.get_header_value("X-API-Key");
+  const std::string auth = req.get_header_value("Authorization");
+  // The auth scheme is case-insensitive (RFC 9110 11.1): "Bearer", "bearer", "BEARER".
+  if (given.empty() && auth.size() > 7 && auth[6] == ' ' && strncasecmp(auth.c_str(), "bearer", 6) == 0)
+    given = auth.substr(7);
+  const std::optional<std::string> name = MatchApiKey(keys_, given);
+  if (!name) {
+    res.set_header("WWW-Authenticate", "Bearer realm=\"chaindyn\"");
+    throw ApiError(401, "unauthorized", "unauthorized",
+                   given.empty() ? "this server needs an API key: 'Authorization: Bearer KEY' or 'X-API-Key: KEY'"
+                                 : "the API key is not valid");
   }
-  return diff == 0;
+  return "key:" + *name;
 }
-}  // namespace
 
 void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
   const auto& routes = Routes();
@@ -314,20 +332,7 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
         return;
       }
     }
-    // API key (--api-key): every route but the health probe; compared in constant time.
-    if (!options_.api_key.empty() && req.path != "/healthz") {
-      std::string given = req.get_header_value("X-API-Key");
-      const std::string auth = req.get_header_value("Authorization");
-      // The auth scheme is case-insensitive (RFC 9110 11.1): "Bearer", "bearer", "BEARER".
-      if (given.empty() && auth.size() > 7 && auth[6] == ' ' && strncasecmp(auth.c_str(), "bearer", 6) == 0)
-        given = auth.substr(7);
-      if (!ConstantTimeEquals(given, options_.api_key)) {
-        res.set_header("WWW-Authenticate", "Bearer realm=\"chaindyn\"");
-        throw ApiError(401, "unauthorized", "unauthorized",
-                       given.empty() ? "this server needs an API key: 'Authorization: Bearer KEY' or 'X-API-Key: KEY'"
-                                     : "the API key is not valid");
-      }
-    }
+    call.client = Authenticate(req, res);
     if (!route) {
       if (!allow.empty()) {
         res.set_header("Allow", allow);

@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "api/api_keys.hpp"
 #include "api/limits.hpp"
 #include "api/metrics.hpp"
 #include "api/robots.hpp"
@@ -49,7 +50,10 @@ class Service {
 
  private:
   void Log(const httplib::Request& req, const httplib::Response& res);
+  // 401 without a valid key (when keys are in use); returns the request's client (Call::client).
+  std::string Authenticate(const httplib::Request& req, httplib::Response& res);
   Options options_;
+  std::vector<ApiKey> keys_;  // --api-key (named "api-key") and the keys of --api-keys
   RobotRegistry robots_;
   std::unique_ptr<ResultStore> store_;
   Metrics metrics_;

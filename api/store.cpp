@@ -94,7 +94,8 @@ nlohmann::json MetaJson(const StoredSimulation& s) {
           {"created_ns", s.created_ns},
           {"expires", s.expires},
           {"answer_bytes", s.answer_bytes},
-          {"answer_gzip_bytes", s.answer_gzip_bytes}};
+          {"answer_gzip_bytes", s.answer_gzip_bytes},
+          {"owner", s.owner}};
 }
 
 // trajectory.bin: kMagic, rows and n (uint32 each), then t, energy (rows doubles each), q, qd,
@@ -213,6 +214,7 @@ void ReadMeta(const nlohmann::json& m, const fs::path& meta_file, std::int64_t t
   s.created_ns = st.created_ns;
   s.answer_bytes = m.value("answer_bytes", std::uint64_t{0});
   s.answer_gzip_bytes = m.value("answer_gzip_bytes", std::uint64_t{0});
+  s.owner = m.value("owner", std::string());
 }
 
 // The result in `folder` (meta.json + trajectory.bin), or nullptr if either is missing or not
@@ -378,9 +380,10 @@ void ResultStore::Save(StoredSimulation& s, const AnswerFn& answer, std::string*
 void ResultStore::Reserve(const StoredSimulation& s, std::uint64_t need) {
   auto take = [&] {
     std::lock_guard lock(mutex_);
+    CheckShareLocked(s.owner, need);
     if (options_.max_bytes != 0 && bytes_ + need > options_.max_bytes) return false;
     Remember(s.id, Entry{s.expires, need, ++seq_, {}, s.robot, s.steps, s.created, s.created_ns, s.answer_bytes,
-                         s.answer_gzip_bytes});
+                         s.answer_gzip_bytes, s.owner});
     return true;
   };
   if (take()) return;
@@ -401,6 +404,37 @@ void ResultStore::Reserve(const StoredSimulation& s, std::uint64_t need) {
                         (options_.ttl_s > 0 ? std::to_string(options_.ttl_s) + " s after they are made (--result-ttl))"
                                             : "never (--result-ttl 0))"),
                     next == 0 ? 0 : std::max<std::int64_t>(1, next - now));
+}
+
+std::uint64_t ResultStore::OwnerBytesLocked(const std::string& owner) const {
+  std::uint64_t sum = 0;
+  const std::int64_t now = Now();
+  for (const auto& [id, e] : index_)
+    if (e.owner == owner && !Expired(e.expires, now)) sum += e.bytes;
+  return sum;
+}
+
+std::uint64_t ResultStore::OwnerBytes(const std::string& owner) const {
+  std::lock_guard lock(mutex_);
+  return OwnerBytesLocked(owner);
+}
+
+void ResultStore::CheckShareLocked(const std::string& owner, std::uint64_t asked) const {
+  const std::uint64_t cap = options_.max_client_bytes;
+  if (cap == 0) return;
+  const std::uint64_t used = OwnerBytesLocked(owner);
+  if (used + asked <= cap) return;
+  throw ClientShareFull("client " + owner + " holds " + std::to_string(used) + " bytes of results; this one needs " +
+                            std::to_string(asked) + " more, over its share of " + std::to_string(cap) +
+                            " bytes (--max-client-result-bytes; DELETE /simulations/{id} frees a result, and results "
+                            "expire " +
+                            (options_.ttl_s > 0 ? std::to_string(options_.ttl_s) + " s after they are made)" : "never)"),
+                        owner, used, asked, cap);
+}
+
+void ResultStore::CheckShare(const std::string& owner, std::uint64_t asked) const {
+  std::lock_guard lock(mutex_);
+  CheckShareLocked(owner, asked);
 }
 
 // <dir>/.tmp-<id>/{trajectory.bin, answer.json.gz, meta.json, frames/}, fsynced, renamed to <dir>/<id>.
@@ -445,7 +479,7 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
   std::lock_guard lock(mutex_);
   if (!index_.count(id))
     Remember(id, Entry{s->expires, bytes, ++seq_, {}, s->robot, s->steps, s->created, s->created_ns, s->answer_bytes,
-                       s->answer_gzip_bytes});
+                       s->answer_gzip_bytes, s->owner});
   Cache(s);
   f = Found::kYes;
   return s;
@@ -589,6 +623,7 @@ std::optional<ResultStore::Entry> ResultStore::ReadEntry(const fs::path& folder,
     e.steps = m.value("steps", 0);
     e.answer_bytes = m.value("answer_bytes", std::uint64_t{0});
     e.answer_gzip_bytes = m.value("answer_gzip_bytes", std::uint64_t{0});
+    e.owner = m.value("owner", std::string());
   } catch (const std::exception&) {
     return std::nullopt;
   }

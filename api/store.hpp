@@ -93,6 +93,9 @@ struct StoredSimulation {
   // answer.json.gz: the JSON answer's size and its gzip'd size (set by Save; 0: none stored,
   // e.g. results saved before answers were kept, or memory mode)
   std::uint64_t answer_bytes = 0, answer_gzip_bytes = 0;
+  // The client it is attributed to ("key:NAME" or "addr:ADDRESS"; set by the caller of Save,
+  // kept in meta.json), whose share of --max-client-result-bytes it counts in.
+  std::string owner;
   // trajectory: rows = records
   std::vector<double> t, energy;
   MatrixXd q, qd, qdd, tau;
@@ -103,6 +106,7 @@ using SimulationPtr = std::shared_ptr<const StoredSimulation>;
 struct StoreOptions {
   std::int64_t ttl_s = Limits{}.result_ttl_s;            // --result-ttl: seconds a result is kept (0 = forever)
   std::uint64_t max_bytes = Limits{}.max_result_bytes;   // --max-result-bytes: bound of the whole store (0 = none)
+  std::uint64_t max_client_bytes = Limits{}.max_client_result_bytes;  // --max-client-result-bytes: one owner's (0 = none)
   std::size_t memory_cache = Limits{}.result_cache;      // --result-cache: results of the data dir kept parsed (LRU)
   int max_jobs = Limits{}.max_jobs;                      // --max-jobs: simulation job workers
   std::size_t max_queued_jobs = Limits{}.max_queued_jobs; // --max-queued-jobs: jobs waiting beyond them
@@ -127,6 +131,16 @@ using AnswerFn = std::function<std::string(const StoredSimulation&)>;
 struct StoredAnswer {
   std::filesystem::path gzip_file;
   std::uint64_t bytes = 0, gzip_bytes = 0;
+};
+
+// Save refused because the result's owner holds its share of the store already.
+class ClientShareFull : public std::runtime_error {
+ public:
+  ClientShareFull(const std::string& what, std::string owner, std::uint64_t used, std::uint64_t asked,
+                  std::uint64_t cap)
+      : std::runtime_error(what), owner(std::move(owner)), used(used), asked(asked), cap(cap) {}
+  std::string owner;
+  std::uint64_t used, asked, cap;  // bytes the owner holds, this result's bytes, the share
 };
 
 // "2026-12-13T08:00:00Z" (UTC).
@@ -160,6 +174,11 @@ class ResultStore {
   // The stored answer of a live result this process knows (its index), or nullopt: none stored,
   // unknown here, or expired (Load then tells which).
   std::optional<StoredAnswer> Answer(const std::string& id);
+
+  // Bytes of live results `owner` holds (its share of --max-client-result-bytes in use).
+  std::uint64_t OwnerBytes(const std::string& owner) const;
+  // Throws ClientShareFull if `owner` cannot store `asked` more bytes.
+  void CheckShare(const std::string& owner, std::uint64_t asked) const;
 
   // Deletes expired results and counts what other replicas wrote; returns results deleted.
   std::size_t Sweep();
@@ -202,8 +221,11 @@ class ResultStore {
     int steps = 0;
     std::int64_t created = 0, created_ns = 0;
     std::uint64_t answer_bytes = 0, answer_gzip_bytes = 0;
+    std::string owner;
   };
-  struct Seen;  // a result folder as a rescan found it (store.cpp)
+  struct Seen;
+  std::uint64_t OwnerBytesLocked(const std::string& owner) const;              // under mutex_
+  void CheckShareLocked(const std::string& owner, std::uint64_t asked) const;  // under mutex_  // a result folder as a rescan found it (store.cpp)
   std::int64_t Now() const;
   bool Expired(std::int64_t expires, std::int64_t now) const { return expires != 0 && now >= expires; }
   void Remember(const std::string& id, Entry e);  // under mutex_

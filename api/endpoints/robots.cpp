@@ -131,7 +131,8 @@ void UploadArchive(Call& call, const std::string& name) {
   std::vector<ArchiveFile> entries = ReadArchive(call.RawBody(), limits);
   RobotPtr r;
   try {
-    r = call.service.robots().UploadArchive(name, req.get_param_value("urdf"), std::move(entries), StrictParam(req));
+    r = call.service.robots().UploadArchive(name, req.get_param_value("urdf"), std::move(entries), StrictParam(req),
+                                            call.client);
   } catch (const urdf::UrdfError& e) {
     throw Invalid("", std::string("invalid URDF: ") + e.what());
   }
@@ -179,7 +180,7 @@ void UploadRobot(Call& call) {
   if (urdf_text.empty()) throw Invalid("", "the URDF is empty");
   RobotPtr r;
   try {
-    r = call.service.robots().Upload(name, urdf_text, std::move(files), StrictParam(req));
+    r = call.service.robots().Upload(name, urdf_text, std::move(files), StrictParam(req), call.client);
   } catch (const urdf::UrdfError& e) {
     throw Invalid("", std::string("invalid URDF: ") + e.what());
   }

@@ -573,11 +573,23 @@ StoredSimulation ToStored(const SimulateRequest& rq, RunResult run, const Limits
   return s;
 }
 
+// 507 "client-storage-full": the client's own numbers (used, asked, cap) beside the detail.
+ApiError ClientShareProblem(const ClientShareFull& e) {
+  ApiError full(507, "client-storage-full", "client's share of the result store full", e.what());
+  full.limit_name = "max-client-result-bytes";
+  full.limit_value = static_cast<double>(e.cap);
+  full.share = {e.owner, e.used, e.asked, e.cap};
+  return full;
+}
+
 // Saves into the result store with its JSON answer (handed back in `answer_text`): 507 when it
 // is full (with Retry-After), 503/507 when the disk fails.
 void StoreSimulation(Call& call, StoredSimulation& s, std::string* answer_text) {
+  s.owner = call.client;
   try {
     call.service.store().Save(s, SimulationJson, answer_text);
+  } catch (const ClientShareFull& e) {
+    throw ClientShareProblem(e);
   } catch (const StorageFull& e) {
     ApiError full(507, "storage-full", "result store full", e.what());
     full.retry_after_s = e.retry_after_s;
@@ -609,8 +621,14 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
   info.steps = rq.options.steps;
   const std::string id = info.id, url = "/simulations/" + id;
   Service& service = call.service;
+  // A client at its share is told now; one that fills it while the job runs gets a failed job.
+  try {
+    service.store().CheckShare(call.client, 1);
+  } catch (const ClientShareFull& e) {
+    throw ClientShareProblem(e);
+  }
   auto shared = std::make_shared<SimulateRequest>(std::move(rq));
-  const bool queued = service.store().jobs().Submit(info, [&service, shared, id](JobControl& control) {
+  const bool queued = service.store().jobs().Submit(info, [&service, shared, id, owner = call.client](JobControl& control) {
     RunResult res = RunSimulation(service, *shared, [&](double done) {
       control.progress = std::clamp(done, 0.0, 1.0);
       return !control.cancelled;
@@ -618,6 +636,7 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
     if (res.sim.status == SimulationStatus::kCancelled) throw JobCancelled();
     control.progress = 1.0;
     StoredSimulation s = ToStored(*shared, std::move(res), service.limits(), id);
+    s.owner = owner;
     service.store().Save(s, SimulationJson);
     if (control.cancelled) service.store().Delete(id);  // DELETE while it was being saved
   });

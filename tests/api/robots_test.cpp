@@ -327,5 +327,52 @@ TEST(Robots, MimicJointsAreListedAndTheCoordinatesAreTheIndependentJoints) {
   EXPECT_NE(rc->body.find("mimic"), std::string::npos) << rc->body;
 }
 
+// Issue 14, item 6: a client's uploads are bounded by --max-robots (429) and
+// --max-robot-store-bytes (507), with its own numbers; another client still uploads; the
+// attribution is kept in the robot's folder across a restart; a DELETE frees room.
+TEST(Robots, AClientOverItsShareOfUploadsIs429Or507AndTheOthersUpload) {
+  const auto dir = TempDir("robots-share");
+  std::ofstream(dir / "keys.txt") << "alice-key-0001 alice\nbob-key-00002 bob\n";
+  Options o = TestServer::MakeOptions(TestRobotsDir(), dir / "data");
+  o.api_keys_file = dir / "keys.txt";
+  o.limits.max_robots = 2;
+  const std::string urdf = Planar2R("arm");
+  o.limits.max_robot_store_bytes = 5 * urdf.size();
+  auto upload = [&](TestServer& s, const char* key, const std::string& name, const std::string& text) {
+    return s.Client().Post(("/robots?name=" + name).c_str(), {{"X-API-Key", key}}, text, "application/xml");
+  };
+  {
+    TestServer s(o);
+    ASSERT_EQ(upload(s, "alice-key-0001", "a1", urdf)->status, 201);
+    ASSERT_EQ(upload(s, "alice-key-0001", "a2", urdf)->status, 201);
+    auto third = upload(s, "alice-key-0001", "a3", urdf);
+    ASSERT_EQ(third->status, 429);
+    const json p = json::parse(third->body);
+    EXPECT_EQ(p["type"], "urn:chaindyn:problem:too-many-robots");
+    EXPECT_EQ(p["client"], "key:alice");
+    EXPECT_EQ(p["used"], 2);
+    EXPECT_EQ(p["asked"], 1);
+    EXPECT_EQ(p["cap"], 2);
+    EXPECT_EQ(p["limit"]["name"], "max-robots");
+    // bob: a robot too big for his bytes, then one that fits
+    std::string big = urdf;
+    big.insert(big.find("<link"), std::string(5 * urdf.size(), ' '));
+    auto too_big = upload(s, "bob-key-00002", "b0", big);
+    ASSERT_EQ(too_big->status, 507);
+    const json q = json::parse(too_big->body);
+    EXPECT_EQ(q["type"], "urn:chaindyn:problem:client-robot-store-full");
+    EXPECT_EQ(q["client"], "key:bob");
+    EXPECT_EQ(q["used"], 0);
+    EXPECT_EQ(q["asked"], big.size());
+    EXPECT_EQ(q["cap"], 5 * urdf.size());
+    EXPECT_EQ(upload(s, "bob-key-00002", "b1", urdf)->status, 201);
+  }
+  TestServer s(o);  // a restart: the shares are read from the robots' folders
+  EXPECT_EQ(upload(s, "alice-key-0001", "a3", urdf)->status, 429);
+  EXPECT_EQ(s.Client().Delete("/robots/a1", {{"X-API-Key", "alice-key-0001"}})->status, 204);
+  EXPECT_EQ(upload(s, "alice-key-0001", "a3", urdf)->status, 201);
+  EXPECT_EQ(upload(s, "bob-key-00002", "b2", urdf)->status, 201);
+}
+
 }  // namespace
 }  // namespace chaindyn::api::test

@@ -10,7 +10,10 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "api/gzip.hpp"
+#include "api/store.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -177,6 +180,98 @@ TEST(StoredAnswer, AClientThatHangsUpMidStreamLeavesTheServerServing) {
   auto whole = Get(s, "/simulations/" + st.id, "identity");
   ASSERT_TRUE(whole);
   EXPECT_EQ(whole->body, st.post_body);
+}
+
+// A server with two API keys (alice, bob) and a small share of the result store per client.
+Options SharedOptions(const fs::path& dir, std::uint64_t share) {
+  std::ofstream(dir / "keys.txt") << "alice-key-0001 alice\nbob-key-00002 bob\n";
+  Options o = TestServer::MakeOptions(TestRobotsDir(), dir / "data");
+  o.api_keys_file = dir / "keys.txt";
+  o.limits.max_client_result_bytes = share;
+  return o;
+}
+
+httplib::Result SimulateAs(TestServer& s, const char* key, int steps) {
+  return s.Client().Post("/simulate", {{"X-API-Key", key}}, Swing(steps).dump(), "application/json");
+}
+
+// Issue 14, item 6: client A fills its share of the result store; it gets 507 with its own
+// numbers, client B still simulates; the attribution survives a restart; a DELETE frees room.
+TEST(ClientShare, AClientOverItsShareOfResultsIs507AndTheOthersAreServed) {
+  const fs::path dir = TempDir("share");
+  std::uint64_t one = 0;
+  {  // the bytes one result takes, as the store counts them
+    TestServer probe(SharedOptions(dir, 0));
+    auto r = SimulateAs(probe, "alice-key-0001", 500);
+    ASSERT_EQ(r->status, 200);
+    one = probe.service().store().OwnerBytes("key:alice");
+    ASSERT_GT(one, 0u);
+    probe.service().store().Delete(json::parse(r->body)["id"]);
+  }
+  const std::uint64_t share = 3 * one + one / 2;  // room for 3
+  std::vector<std::string> alice;
+  std::uint64_t used = 0;
+  {
+    TestServer s(SharedOptions(dir, share));
+    for (int i = 0; i < 3; ++i) {
+      auto r = SimulateAs(s, "alice-key-0001", 500);
+      ASSERT_EQ(r->status, 200) << r->body.substr(0, 300);
+      alice.push_back(json::parse(r->body)["id"]);
+    }
+    used = s.service().store().OwnerBytes("key:alice");
+    EXPECT_NEAR(double(used), 3.0 * double(one), 0.01 * double(one));  // equal runs; their stamps differ
+    auto full = SimulateAs(s, "alice-key-0001", 500);
+    ASSERT_EQ(full->status, 507);
+    const json p = json::parse(full->body);
+    EXPECT_EQ(p["type"], "urn:chaindyn:problem:client-storage-full");
+    EXPECT_EQ(p["client"], "key:alice");
+    EXPECT_EQ(p["used"], used);
+    EXPECT_NEAR(p["asked"].get<double>(), double(one), 0.01 * double(one));
+    EXPECT_EQ(p["cap"], share);
+    EXPECT_EQ(p["limit"]["name"], "max-client-result-bytes");
+    EXPECT_NE(p["detail"].get<std::string>().find("client key:alice holds " + std::to_string(used)),
+              std::string::npos) << p;
+    EXPECT_FALSE(full->has_header("Retry-After"));
+    // an async job is queued while the share has room left (half a result), and fails when its
+    // result does not fit
+    json job = Swing(500);
+    job["async"] = true;
+    auto queued = s.Client().Post("/simulate", {{"X-API-Key", "alice-key-0001"}}, job.dump(), "application/json");
+    ASSERT_EQ(queued->status, 202);
+    const std::string url = json::parse(queued->body)["url"];
+    json state;
+    for (int i = 0; i < 500; ++i) {
+      state = json::parse(s.Client().Get(url.c_str(), {{"X-API-Key", "alice-key-0001"}})->body);
+      if (state["status"] != "queued" && state["status"] != "running") break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    EXPECT_EQ(state["status"], "failed");
+    EXPECT_NE(state.value("reason", "").find("--max-client-result-bytes"), std::string::npos) << state;
+    // bob is served
+    auto b = SimulateAs(s, "bob-key-00002", 500);
+    EXPECT_EQ(b->status, 200) << b->body.substr(0, 300);
+  }
+  // After a restart the store counts alice's results from their meta.json.
+  TestServer s(SharedOptions(dir, share));
+  EXPECT_EQ(s.service().store().OwnerBytes("key:alice"), used);
+  EXPECT_EQ(SimulateAs(s, "alice-key-0001", 500)->status, 507);
+  EXPECT_EQ(SimulateAs(s, "bob-key-00002", 500)->status, 200);
+  for (const auto& id : alice)
+    EXPECT_EQ(s.Client().Delete(("/simulations/" + id).c_str(), {{"X-API-Key", "alice-key-0001"}})->status, 204);
+  EXPECT_EQ(SimulateAs(s, "alice-key-0001", 500)->status, 200);
+}
+
+// Without keys a client is its address.
+TEST(ClientShare, WithoutKeysTheClientIsItsAddress) {
+  Limits l;
+  l.max_client_result_bytes = 1000;  // less than any result
+  TestServer s(TestRobotsDir(), TempDir("share"), l);
+  auto r = s.Client().Post("/simulate", Swing(100).dump(), "application/json");
+  ASSERT_EQ(r->status, 507);
+  const json p = json::parse(r->body);
+  EXPECT_EQ(p["client"], "addr:127.0.0.1");
+  EXPECT_EQ(p["used"], 0);
+  EXPECT_EQ(p["cap"], 1000);
 }
 
 }  // namespace
