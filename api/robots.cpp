@@ -1,6 +1,8 @@
 // chaindyn/api/robots.cpp
 #include "api/robots.hpp"
 
+#include <strings.h>
+
 #include <cctype>
 #include <cstring>
 
@@ -308,6 +310,23 @@ RobotPtr RobotRegistry::Inline(const std::string& urdf_text, const fs::path& bas
   return e;
 }
 
+std::string RobotRegistry::SameNameIgnoringCase(const std::string& name) {
+  auto same = [&](const std::string& other) {
+    return other != name && other.size() == name.size() && strncasecmp(other.c_str(), name.c_str(), name.size()) == 0;
+  };
+  {
+    std::shared_lock lock(mutex_);
+    for (const auto& [n, e] : bundled_)
+      if (same(n)) return n;
+  }
+  std::error_code ec;
+  for (const auto& d : fs::directory_iterator(uploads_dir(), ec)) {
+    const std::string n = d.path().filename().string();
+    if (ValidRobotName(n) && same(n) && fs::exists(d.path() / "robot.urdf")) return n;
+  }
+  return {};
+}
+
 void RobotRegistry::CheckUpload(const std::string& name, const std::string& urdf_text) {
   if (!ValidRobotName(name))
     throw Invalid("", "robot name \"" + name + "\" must be 1-64 characters of A-Z a-z 0-9 _ - . (query ?name=)");
@@ -317,6 +336,13 @@ void RobotRegistry::CheckUpload(const std::string& name, const std::string& urdf
     if (bundled_.count(name))
       throw ApiError(409, "conflict", "conflict", "\"" + name + "\" is a bundled robot and cannot be replaced");
   }
+  // Names are unique case-insensitively: "UR5" beside the bundled "ur5" would be one robot to a
+  // reader (and one file on a case-insensitive file system).
+  const std::string existing = SameNameIgnoringCase(name);
+  if (!existing.empty())
+    throw ApiError(409, "conflict", "conflict",
+                   "robot \"" + existing + "\" exists; names are unique regardless of case, so \"" + name +
+                       "\" cannot be uploaded beside it");
   if (urdf_text.size() > options_.limits.max_urdf_bytes)
     throw LimitExceeded("", "the URDF has " + std::to_string(urdf_text.size()) + " bytes, more than the limit",
                         "max-urdf-bytes", static_cast<double>(options_.limits.max_urdf_bytes));

@@ -94,6 +94,8 @@ class RobotRegistry {
   RobotPtr LoadUploaded(const std::string& name);
   // 400 bad name or URDF size, 503 no data dir, 409 bundled.
   void CheckUpload(const std::string& name, const std::string& urdf_text);
+  // The bundled or uploaded robot whose name differs from `name` only in case, or "".
+  std::string SameNameIgnoringCase(const std::string& name);
   // Writes `files` and robot.urdf into a temp folder, runs `prepare` there (the parts table, the
   // conversions), validates the URDF and renames the folder into place.
   RobotPtr Store(const std::string& name, const std::string& urdf_text, const std::vector<UploadFile>& files,

@@ -283,23 +283,58 @@ RobotPtr Service::ResolveRobot(const Value* robot, const std::string& pointer) {
                              std::string(KindName(robot->kind)));
 }
 
+namespace {
+// The whole value of header `name` (httplib's get_header_value() returns a C string, which
+// stops at a NUL: "secret\0xyz" would read as "secret"); 400 if it is given twice or holds a
+// control byte. nullopt if absent.
+std::optional<std::string> CredentialHeader(const httplib::Request& req, const char* name) {
+  const auto [first, last] = req.headers.equal_range(name);
+  if (first == last) return std::nullopt;
+  if (std::next(first) != last) throw Invalid("", std::string("the ") + name + " header is given more than once");
+  const std::string& v = first->second;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const auto b = static_cast<unsigned char>(v[i]);
+    if (b < 0x20 || b == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02x", b);
+      throw Invalid("", std::string("the ") + name + " header holds the control byte " + hex + " at offset " +
+                            std::to_string(i) + ": a key is printable ASCII");
+    }
+  }
+  return v;
+}
+
+ApiError Unauthorized(httplib::Response& res, const std::string& detail) {
+  res.set_header("WWW-Authenticate", "Bearer realm=\"chaindyn\"");
+  return ApiError(401, "unauthorized", "unauthorized", detail);
+}
+}  // namespace
+
 // API keys (--api-key, --api-keys): every route but the health probe needs one; compared in
 // constant time (api/api_keys.hpp). The client is the key's name, or without keys the address.
+// Every credential presented must be valid: X-API-Key and Authorization: Bearer both given
+// must name the same key (a client sending a wrong one beside a right one is misconfigured,
+// and which one a proxy or a library adds is not ours to guess). Other schemes are no credential.
 std::string Service::Authenticate(const httplib::Request& req, httplib::Response& res) {
   if (keys_.empty() || req.path == "/healthz") return "addr:" + req.remote_addr;
-  std::string given = req.get_header_value("X-API-Key");
-  const std::string auth = req.get_header_value("Authorization");
-  // The auth scheme is case-insensitive (RFC 9110 11.1): "Bearer", "bearer", "BEARER".
-  if (given.empty() && auth.size() > 7 && auth[6] == ' ' && strncasecmp(auth.c_str(), "bearer", 6) == 0)
-    given = auth.substr(7);
-  const std::optional<std::string> name = MatchApiKey(keys_, given);
-  if (!name) {
-    res.set_header("WWW-Authenticate", "Bearer realm=\"chaindyn\"");
-    throw ApiError(401, "unauthorized", "unauthorized",
-                   given.empty() ? "this server needs an API key: 'Authorization: Bearer KEY' or 'X-API-Key: KEY'"
-                                 : "the API key is not valid");
-  }
-  return "key:" + *name;
+  const std::optional<std::string> header = CredentialHeader(req, "X-API-Key");
+  std::optional<std::string> bearer;
+  if (const std::optional<std::string> auth = CredentialHeader(req, "Authorization"))
+    // The auth scheme is case-insensitive (RFC 9110 11.1): "Bearer", "bearer", "BEARER".
+    if (auth->size() > 7 && (*auth)[6] == ' ' && strncasecmp(auth->c_str(), "bearer", 6) == 0) bearer = auth->substr(7);
+  if (!header && !bearer)
+    throw Unauthorized(res, "this server needs an API key: 'Authorization: Bearer KEY' or 'X-API-Key: KEY'");
+  const std::optional<std::string> by_header = header ? MatchApiKey(keys_, *header) : std::nullopt;
+  const std::optional<std::string> by_bearer = bearer ? MatchApiKey(keys_, *bearer) : std::nullopt;
+  if (header && !by_header)
+    throw Unauthorized(res, std::string("the API key is not valid (X-API-Key") +
+                                (bearer ? "; every key a request presents must be valid)" : ")"));
+  if (bearer && !by_bearer)
+    throw Unauthorized(res, std::string("the API key is not valid (Authorization: Bearer") +
+                                (header ? "; every key a request presents must be valid)" : ")"));
+  if (header && bearer && *header != *bearer)
+    throw Unauthorized(res, "X-API-Key and Authorization: Bearer present two different keys: send one");
+  return "key:" + (by_header ? *by_header : *by_bearer);
 }
 
 void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {

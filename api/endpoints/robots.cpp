@@ -1,4 +1,6 @@
 // chaindyn/api/endpoints/robots.cpp — listing, describing, uploading and deleting robots.
+#include <set>
+
 #include "api/endpoints/families.hpp"
 #include "api/http.hpp"
 #include "api/openapi.hpp"
@@ -147,13 +149,16 @@ void UploadRobot(Call& call) {
   std::vector<UploadFile> files;
   if (req.is_multipart_form_data()) {
     bool have = false;
+    std::vector<std::string> fields;
     for (const auto& [field, f] : req.files) {
       if (field == "urdf") {
+        if (have) throw Invalid("", "the multipart body has two parts named \"urdf\": send the URDF once");
         urdf_text = f.content;
         have = true;
       } else {
         UploadFile u;
         u.path = f.filename.empty() ? field : f.filename;
+        fields.push_back(field);
         u.content = f.content;
         files.push_back(std::move(u));
       }
@@ -166,6 +171,12 @@ void UploadRobot(Call& call) {
       throw LimitExceeded("", "the upload has " + std::to_string(files.size()) + " mesh files, more than the limit of " +
                                   std::to_string(max_files),
                           "max-upload-files", static_cast<double>(max_files));
+    // httplib keeps every part (a multimap): a file sent twice is refused, not last-wins.
+    std::set<std::string> file_names;
+    for (std::size_t i = 0; i < files.size(); ++i)
+      if (!file_names.insert(files[i].path).second)
+        throw Invalid("", "two parts of the multipart body carry the file \"" + files[i].path + "\" (part \"" +
+                              fields[i] + "\"): send each file once");
   } else if (IsArchive(req.get_header_value("Content-Type"))) {
     UploadArchive(call, name);
     return;

@@ -2,6 +2,8 @@
 // the key, and CORS headers name exactly the configured origin.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -65,6 +67,31 @@ TEST(Auth, CorsOnlyForTheConfiguredOrigin) {
   EXPECT_EQ(p->status, 204);
   EXPECT_NE(p->get_header_value("Access-Control-Allow-Methods").find("POST"), std::string::npos);
   EXPECT_NE(p->get_header_value("Access-Control-Allow-Headers").find("Content-Type"), std::string::npos);
+}
+
+// Issue 14, item 8: two credentials in one request must both be valid and name one key (the
+// bad-input rows auth-wrong-header-valid-bearer, auth-valid-header-wrong-bearer with one key).
+TEST(Auth, TwoCredentialsMustNameOneValidKey) {
+  const auto dir = TempDir("data-auth");
+  std::ofstream(dir / "keys.txt") << "alice-key-0001 alice\nbob-key-00002 bob\n";
+  Options o = TestServer::MakeOptions(TestRobotsDir(), dir / "data");
+  o.api_keys_file = dir / "keys.txt";
+  TestServer s(o);
+  auto c = s.Client();
+  auto two = c.Post("/inverse-dynamics", {{"X-API-Key", "alice-key-0001"}, {"Authorization", "Bearer bob-key-00002"}},
+                    kBody, "application/json");
+  ASSERT_TRUE(two);
+  EXPECT_EQ(two->status, 401);
+  EXPECT_NE(two->body.find("two different keys"), std::string::npos) << two->body;
+  auto same = c.Post("/inverse-dynamics", {{"X-API-Key", "bob-key-00002"}, {"Authorization", "Bearer bob-key-00002"}},
+                     kBody, "application/json");
+  EXPECT_EQ(same->status, 200) << same->body;
+  // (a NUL inside a key: httplib's client cuts the header there, so the raw-socket bad-input
+  // rows auth-key-nul and auth-bearer-nul send it)
+  // Basic credentials are no credential: the valid X-API-Key beside them decides
+  auto basic = c.Post("/inverse-dynamics", {{"X-API-Key", "bob-key-00002"}, {"Authorization", "Basic Ym9iOng="}}, kBody,
+                      "application/json");
+  EXPECT_EQ(basic->status, 200) << basic->body;
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 //   ""           the empty JSON pointer (the whole body)
 //   headers      separated by <br>; pseudo-headers (not sent): @server=api-key (a second server
 //                started with an API key), @no-content-type (no Content-Type header is sent)
+//   \xHH         in headers: the byte 0xHH (a NUL or another control byte inside a header value)
 //   \|           a literal | inside a cell
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -184,6 +185,21 @@ std::string Expand(const std::string& s) {
   return out;
 }
 
+// \xHH in a headers cell -> the byte 0xHH.
+std::string HeaderBytes(const std::string& s) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.compare(i, 2, "\\x") == 0 && i + 3 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 2])) &&
+        std::isxdigit(static_cast<unsigned char>(s[i + 3]))) {
+      out += static_cast<char>(std::stoi(s.substr(i + 2, 2), nullptr, 16));
+      i += 3;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
 std::string FromHex(const std::string& h) {
   std::string out;
   int nib = -1;
@@ -329,7 +345,7 @@ std::string BuildRequest(const Row& row, const std::string& sim_id, bool& api_ke
   bool content_type = false, no_content_type = false, length = false, chunked = false;
   api_key_server = false;
   if (row.headers != "-") {
-    const std::string hs = Expand(row.headers);
+    const std::string hs = HeaderBytes(Expand(row.headers));
     std::size_t start = 0;
     while (start <= hs.size()) {
       const std::size_t end = hs.find("<br>", start);
