@@ -438,7 +438,8 @@ void Service::Log(const httplib::Request& req, const httplib::Response& res) {
   line += ' ';
   line += std::to_string(res.status);
   line += ' ';
-  line += std::to_string(res.body.size());
+  // an answer streamed by a content provider (a stored result) has its length there
+  line += std::to_string(res.body.empty() ? res.content_length_ : res.body.size());
   line += ' ';
   char ms[32];
   std::snprintf(ms, sizeof ms, "%.3fms", secs * 1e3);

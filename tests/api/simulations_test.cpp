@@ -274,5 +274,25 @@ TEST(ClientShare, WithoutKeysTheClientIsItsAddress) {
   EXPECT_EQ(p["cap"], 1000);
 }
 
+// The access log counts a streamed answer's bytes (it has no body string, only a length).
+TEST(StoredAnswer, TheAccessLogCountsTheStreamedBytes) {
+  const fs::path dir = TempDir("answer-log");
+  std::string id, body;
+  {
+    Options o = TestServer::MakeOptions(TestRobotsDir(), dir / "data");
+    o.access_log = (dir / "access.log").string();
+    TestServer s(o);
+    id = Simulate(s, 300).id;
+    auto r = Get(s, "/simulations/" + id, "gzip");
+    ASSERT_EQ(r->status, 200);
+    body = r->body;
+  }
+  std::ifstream in(dir / "access.log");
+  std::string line, last;
+  while (std::getline(in, line)) last = line;
+  EXPECT_NE(last.find(" GET /simulations/" + id + " 200 " + std::to_string(body.size()) + " "), std::string::npos)
+      << last;
+}
+
 }  // namespace
 }  // namespace chaindyn::api::test
