@@ -1,6 +1,8 @@
 // chaindyn/api/robots.cpp
 #include "api/robots.hpp"
 
+#include <strings.h>
+
 #include <cctype>
 #include <cstring>
 
@@ -61,6 +63,18 @@ bool SafeRelativePath(const std::string& p) {
 constexpr const char* kMeshPartsFile = "mesh-parts.tsv";
 // An uploaded archive's files are stored under this folder of the robot's.
 constexpr const char* kArchiveFolder = "archive/";
+// Beside robot.urdf: the client the upload is attributed to (a hidden name: no part can have it).
+constexpr const char* kOwnerFile = ".owner";
+
+std::uint64_t FolderBytes(const fs::path& dir) {
+  std::uint64_t sum = 0;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    std::error_code e2;
+    if (it->is_regular_file(e2)) sum += it->file_size(e2);
+  }
+  return sum;
+}
 
 std::string LowerExtension(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
@@ -297,6 +311,23 @@ RobotPtr RobotRegistry::Inline(const std::string& urdf_text, const fs::path& bas
   return e;
 }
 
+std::string RobotRegistry::SameNameIgnoringCase(const std::string& name) {
+  auto same = [&](const std::string& other) {
+    return other != name && other.size() == name.size() && strncasecmp(other.c_str(), name.c_str(), name.size()) == 0;
+  };
+  {
+    std::shared_lock lock(mutex_);
+    for (const auto& [n, e] : bundled_)
+      if (same(n)) return n;
+  }
+  std::error_code ec;
+  for (const auto& d : fs::directory_iterator(uploads_dir(), ec)) {
+    const std::string n = d.path().filename().string();
+    if (ValidRobotName(n) && same(n) && fs::exists(d.path() / "robot.urdf")) return n;
+  }
+  return {};
+}
+
 void RobotRegistry::CheckUpload(const std::string& name, const std::string& urdf_text) {
   if (!ValidRobotName(name))
     throw Invalid("", "robot name \"" + name + "\" must be 1-64 characters of A-Z a-z 0-9 _ - . (query ?name=)");
@@ -306,13 +337,81 @@ void RobotRegistry::CheckUpload(const std::string& name, const std::string& urdf
     if (bundled_.count(name))
       throw ApiError(409, "conflict", "conflict", "\"" + name + "\" is a bundled robot and cannot be replaced");
   }
+  // Names are unique case-insensitively: "UR5" beside the bundled "ur5" would be one robot to a
+  // reader (and one file on a case-insensitive file system).
+  const std::string existing = SameNameIgnoringCase(name);
+  if (!existing.empty())
+    throw ApiError(409, "conflict", "conflict",
+                   "robot \"" + existing + "\" exists; names are unique regardless of case, so \"" + name +
+                       "\" cannot be uploaded beside it");
   if (urdf_text.size() > options_.limits.max_urdf_bytes)
     throw LimitExceeded("", "the URDF has " + std::to_string(urdf_text.size()) + " bytes, more than the limit",
                         "max-urdf-bytes", static_cast<double>(options_.limits.max_urdf_bytes));
 }
 
+RobotRegistry::Holdings RobotRegistry::OwnerHoldings(const std::string& owner) {
+  Holdings h;
+  if (!options_.data_dir.empty()) {
+    std::error_code ec;
+    for (const auto& d : fs::directory_iterator(uploads_dir(), ec)) {
+      if (!d.is_directory() || !ValidRobotName(d.path().filename().string())) continue;
+      std::string who;
+      if (!ReadFile(d.path() / kOwnerFile, who) || who != owner) continue;
+      ++h.robots;
+      h.bytes += FolderBytes(d.path());
+    }
+  }
+  std::lock_guard lock(share_mutex_);
+  if (auto it = in_progress_.find(owner); it != in_progress_.end()) {
+    h.robots += it->second.robots;
+    h.bytes += it->second.bytes;
+  }
+  return h;
+}
+
+void RobotRegistry::ReserveShare(const std::string& owner, std::uint64_t bytes) {
+  const Limits& l = options_.limits;
+  // One check and reservation at a time, so that two uploads of one client cannot both take
+  // the last room (the folder scan is short: a client holds at most --max-robots robots).
+  static std::mutex check_mutex;
+  std::lock_guard check(check_mutex);
+  const Holdings h = OwnerHoldings(owner);
+  if (l.max_robots != 0 && h.robots + 1 > l.max_robots) {
+    ApiError e(429, "too-many-robots", "too many robots",
+               "client " + owner + " has " + std::to_string(h.robots) + " uploaded robots, its share is " +
+                   std::to_string(l.max_robots) + " (--max-robots): DELETE /robots/{name} one first");
+    e.limit_name = "max-robots";
+    e.limit_value = static_cast<double>(l.max_robots);
+    e.share = {owner, h.robots, 1, l.max_robots};
+    throw e;
+  }
+  if (l.max_robot_store_bytes != 0 && h.bytes + bytes > l.max_robot_store_bytes) {
+    ApiError e(507, "client-robot-store-full", "client's share of the robot store full",
+               "client " + owner + " holds " + std::to_string(h.bytes) + " bytes of uploads; this one has " +
+                   std::to_string(bytes) + ", over its share of " + std::to_string(l.max_robot_store_bytes) +
+                   " bytes (--max-robot-store-bytes): DELETE /robots/{name} frees one");
+    e.limit_name = "max-robot-store-bytes";
+    e.limit_value = static_cast<double>(l.max_robot_store_bytes);
+    e.share = {owner, h.bytes, bytes, l.max_robot_store_bytes};
+    throw e;
+  }
+  std::lock_guard lock(share_mutex_);
+  Holdings& p = in_progress_[owner];
+  ++p.robots;
+  p.bytes += bytes;
+}
+
+void RobotRegistry::ReleaseShare(const std::string& owner, std::uint64_t bytes) {
+  std::lock_guard lock(share_mutex_);
+  auto it = in_progress_.find(owner);
+  if (it == in_progress_.end()) return;
+  --it->second.robots;
+  it->second.bytes -= bytes;
+  if (it->second.robots == 0) in_progress_.erase(it);
+}
+
 RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_text,
-                               std::vector<UploadFile> files, bool strict) {
+                               std::vector<UploadFile> files, bool strict, const std::string& owner) {
   CheckUpload(name, urdf_text);
   const std::string parts_table = MapUploadedParts(urdf_text, files);
   for (const auto& f : files)
@@ -336,7 +435,7 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
                      "file \"" + f.path + "\": uploads carry DAE, OBJ (with its MTL), STL or PLY meshes " +
                          "(and .mtl, .png, .jpg files beside them)");
   }
-  return Store(name, urdf_text, files, strict, [&](const fs::path& tmp) {
+  return Store(name, urdf_text, files, strict, owner, [&](const fs::path& tmp) {
     WriteFileSynced(tmp / kMeshPartsFile, parts_table);
     // Every mesh goes through the confined converter now: a file it cannot convert (a crash,
     // an out-of-memory, a timeout, a corrupt file) is refused with the upload.
@@ -348,7 +447,7 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
 }
 
 RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string& urdf_in_archive,
-                                      std::vector<ArchiveFile> entries, bool strict) {
+                                      std::vector<ArchiveFile> entries, bool strict, const std::string& owner) {
   const ArchiveFile* urdf_entry = nullptr;
   for (const auto& e : entries)
     if (e.path == urdf_in_archive) urdf_entry = &e;
@@ -358,7 +457,7 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
   CheckUpload(name, urdf_text);
   std::vector<UploadFile> files;
   for (auto& e : entries) files.push_back({e.path, std::move(e.content), std::string(kArchiveFolder) + e.path});
-  return Store(name, urdf_text, files, strict, [&](const fs::path& tmp) {
+  return Store(name, urdf_text, files, strict, owner, [&](const fs::path& tmp) {
     // The packages of the archive are its only package root: the URDF loads from its place in
     // the archive, and each mesh it resolves is kept as a parts-table row, so robot.urdf beside
     // the table loads the same files.
@@ -387,13 +486,22 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
 }
 
 RobotPtr RobotRegistry::Store(const std::string& name, const std::string& urdf_text,
-                              const std::vector<UploadFile>& files, bool strict,
+                              const std::vector<UploadFile>& files, bool strict, const std::string& owner,
                               const std::function<void(const fs::path&)>& prepare) {
   const fs::path root = uploads_dir();
   std::error_code ec;
   fs::create_directories(root, ec);
   if (fs::exists(root / name / "robot.urdf", ec))
     throw ApiError(409, "conflict", "conflict", "a robot called \"" + name + "\" exists; DELETE it first");
+  std::uint64_t bytes = urdf_text.size();
+  for (const auto& f : files) bytes += f.content.size();
+  ReserveShare(owner, bytes);
+  struct Release {
+    RobotRegistry& r;
+    const std::string& owner;
+    std::uint64_t bytes;
+    ~Release() { r.ReleaseShare(owner, bytes); }
+  } release{*this, owner, bytes};
   // Written into a temp folder (every file fsynced), validated, then renamed into place: a
   // crash (kill -9, power loss) at any point leaves the robot complete or absent, never half
   // written; the temp folder it leaves is never listed and is swept at start-up once it is an
@@ -414,6 +522,7 @@ RobotPtr RobotRegistry::Store(const std::string& name, const std::string& urdf_t
       SyncDir(p.parent_path());
     }
     WriteFileSynced(tmp / "robot.urdf", urdf_text);
+    WriteFileSynced(tmp / kOwnerFile, owner);
     prepare(tmp);
     SyncDir(tmp);
     // Validate before it becomes visible (mesh paths are re-resolved after the rename).

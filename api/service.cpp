@@ -12,6 +12,7 @@
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "api/api_keys.hpp"
 #include "api/gate.hpp"
 #include "api/gzip.hpp"
 #include "api/http.hpp"
@@ -140,6 +141,12 @@ std::string ProblemJson(const ApiError& e, std::string_view instance) {
     w.Member("value", e.limit_value);
     w.End();
   }
+  if (!e.share.client.empty()) {
+    w.Member("client", e.share.client);
+    w.MemberInt("used", static_cast<std::int64_t>(e.share.used));
+    w.MemberInt("asked", static_cast<std::int64_t>(e.share.asked));
+    w.MemberInt("cap", static_cast<std::int64_t>(e.share.cap));
+  }
   if (!instance.empty()) w.Member("instance", instance);
   w.End();
   return w.Take();
@@ -227,11 +234,18 @@ Service::Service(Options options)
   StoreOptions store;
   store.ttl_s = options_.limits.result_ttl_s;
   store.max_bytes = options_.limits.max_result_bytes;
+  store.max_client_bytes = options_.limits.max_client_result_bytes;
   store.memory_cache = options_.limits.result_cache;
   store.max_jobs = options_.limits.max_jobs;
   store.max_queued_jobs = options_.limits.max_queued_jobs;
   store.job_lease_s = options_.limits.job_lease_s;
   store_ = std::make_unique<ResultStore>(options_.data_dir, std::move(store));
+  if (!options_.api_key.empty()) keys_.push_back({options_.api_key, "api-key"});
+  if (!options_.api_keys_file.empty())
+    for (ApiKey& k : ReadApiKeys(options_.api_keys_file)) {
+      if (k.key == options_.api_key) continue;  // the same key twice: --api-key's name stands
+      keys_.push_back(std::move(k));
+    }
   if (options_.access_log == "off") {
     log_enabled_ = false;
   } else if (options_.access_log != "-" && !options_.access_log.empty()) {
@@ -283,19 +297,58 @@ RobotPtr Service::ResolveRobot(const Value* robot, const std::string& pointer) {
 }
 
 namespace {
-// Equal strings, in time that depends only on the lengths (no early exit on the first
-// differing byte), so the key cannot be guessed byte by byte from response times.
-bool ConstantTimeEquals(const std::string& a, const std::string& b) {
-  const std::size_t n = std::max(a.size(), b.size());
-  unsigned diff = a.size() != b.size() ? 1u : 0u;
-  for (std::size_t i = 0; i < n; ++i) {
-    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
-    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
-    diff |= static_cast<unsigned>(x ^ y);
+// The whole value of header `name` (httplib's get_header_value() returns a C string, which
+// stops at a NUL: "secret\0xyz" would read as "secret"); 400 if it is given twice or holds a
+// control byte. nullopt if absent.
+std::optional<std::string> CredentialHeader(const httplib::Request& req, const char* name) {
+  const auto [first, last] = req.headers.equal_range(name);
+  if (first == last) return std::nullopt;
+  if (std::next(first) != last) throw Invalid("", std::string("the ") + name + " header is given more than once");
+  const std::string& v = first->second;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const auto b = static_cast<unsigned char>(v[i]);
+    if (b < 0x20 || b == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02x", b);
+      throw Invalid("", std::string("the ") + name + " header holds the control byte " + hex + " at offset " +
+                            std::to_string(i) + ": a key is printable ASCII");
+    }
   }
-  return diff == 0;
+  return v;
+}
+
+ApiError Unauthorized(httplib::Response& res, const std::string& detail) {
+  res.set_header("WWW-Authenticate", "Bearer realm=\"chaindyn\"");
+  return ApiError(401, "unauthorized", "unauthorized", detail);
 }
 }  // namespace
+
+// API keys (--api-key, --api-keys): every route but the health probe needs one; compared in
+// constant time (api/api_keys.hpp). The client is the key's name, or without keys the address.
+// Every credential presented must be valid: X-API-Key and Authorization: Bearer both given
+// must name the same key (a client sending a wrong one beside a right one is misconfigured,
+// and which one a proxy or a library adds is not ours to guess). Other schemes are no credential.
+std::string Service::Authenticate(const httplib::Request& req, httplib::Response& res) {
+  if (keys_.empty() || req.path == "/healthz") return "addr:" + req.remote_addr;
+  const std::optional<std::string> header = CredentialHeader(req, "X-API-Key");
+  std::optional<std::string> bearer;
+  if (const std::optional<std::string> auth = CredentialHeader(req, "Authorization"))
+    // The auth scheme is case-insensitive (RFC 9110 11.1): "Bearer", "bearer", "BEARER".
+    if (auth->size() > 7 && (*auth)[6] == ' ' && strncasecmp(auth->c_str(), "bearer", 6) == 0) bearer = auth->substr(7);
+  if (!header && !bearer)
+    throw Unauthorized(res, "this server needs an API key: 'Authorization: Bearer KEY' or 'X-API-Key: KEY'");
+  const std::optional<std::string> by_header = header ? MatchApiKey(keys_, *header) : std::nullopt;
+  const std::optional<std::string> by_bearer = bearer ? MatchApiKey(keys_, *bearer) : std::nullopt;
+  if (header && !by_header)
+    throw Unauthorized(res, std::string("the API key is not valid (X-API-Key") +
+                                (bearer ? "; every key a request presents must be valid)" : ")"));
+  if (bearer && !by_bearer)
+    throw Unauthorized(res, std::string("the API key is not valid (Authorization: Bearer") +
+                                (header ? "; every key a request presents must be valid)" : ")"));
+  if (header && bearer && *header != *bearer)
+    throw Unauthorized(res, "X-API-Key and Authorization: Bearer present two different keys: send one");
+  return "key:" + (by_header ? *by_header : *by_bearer);
+}
 
 void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
   const auto& routes = Routes();
@@ -327,20 +380,7 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
         return;
       }
     }
-    // API key (--api-key): every route but the health probe; compared in constant time.
-    if (!options_.api_key.empty() && req.path != "/healthz") {
-      std::string given = req.get_header_value("X-API-Key");
-      const std::string auth = req.get_header_value("Authorization");
-      // The auth scheme is case-insensitive (RFC 9110 11.1): "Bearer", "bearer", "BEARER".
-      if (given.empty() && auth.size() > 7 && auth[6] == ' ' && strncasecmp(auth.c_str(), "bearer", 6) == 0)
-        given = auth.substr(7);
-      if (!ConstantTimeEquals(given, options_.api_key)) {
-        res.set_header("WWW-Authenticate", "Bearer realm=\"chaindyn\"");
-        throw ApiError(401, "unauthorized", "unauthorized",
-                       given.empty() ? "this server needs an API key: 'Authorization: Bearer KEY' or 'X-API-Key: KEY'"
-                                     : "the API key is not valid");
-      }
-    }
+    call.client = Authenticate(req, res);
     if (!route) {
       if (!allow.empty()) {
         res.set_header("Allow", allow);
@@ -420,7 +460,8 @@ void Service::Log(const httplib::Request& req, const httplib::Response& res) {
   line += ' ';
   line += std::to_string(res.status);
   line += ' ';
-  line += std::to_string(res.body.size());
+  // an answer streamed by a content provider (a stored result) has its length there
+  line += std::to_string(res.body.empty() ? res.content_length_ : res.body.size());
   line += ' ';
   char ms[32];
   std::snprintf(ms, sizeof ms, "%.3fms", secs * 1e3);

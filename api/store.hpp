@@ -3,6 +3,8 @@
 // Layout: <data>/simulations/<id>/meta.json      (robot, options, status, created, expires)
 //                                 trajectory.bin (t, energy, q, qd, qdd, tau as doubles;
 //                                                 then q_ref, qd_ref, error for controller runs)
+//                                 answer.json.gz (the JSON answer of GET /simulations/{id},
+//                                                 gzip'd: served from these bytes)
 //                                 frames/<k>.png (rendered on first request; a cache:
 //                                                 written without fsync, read only whole)
 // A result is written into a temp folder (files fsynced) and renamed into place, so a
@@ -89,6 +91,12 @@ struct StoredSimulation {
   std::int64_t created = 0;
   std::int64_t expires = 0;
   std::int64_t created_ns = 0;       // for newest-first listing (set by Save)
+  // answer.json.gz: the JSON answer's size and its gzip'd size (set by Save; 0: none stored,
+  // e.g. results saved before answers were kept, or memory mode)
+  std::uint64_t answer_bytes = 0, answer_gzip_bytes = 0;
+  // The client it is attributed to ("key:NAME" or "addr:ADDRESS"; set by the caller of Save,
+  // kept in meta.json), whose share of --max-client-result-bytes it counts in.
+  std::string owner;
   // trajectory: rows = records
   std::vector<double> t, energy;
   MatrixXd q, qd, qdd, tau;
@@ -99,6 +107,7 @@ using SimulationPtr = std::shared_ptr<const StoredSimulation>;
 struct StoreOptions {
   std::int64_t ttl_s = Limits{}.result_ttl_s;            // --result-ttl: seconds a result is kept (0 = forever)
   std::uint64_t max_bytes = Limits{}.max_result_bytes;   // --max-result-bytes: bound of the whole store (0 = none)
+  std::uint64_t max_client_bytes = Limits{}.max_client_result_bytes;  // --max-client-result-bytes: one owner's (0 = none)
   std::size_t memory_cache = Limits{}.result_cache;      // --result-cache: results of the data dir kept parsed (LRU)
   int max_jobs = Limits{}.max_jobs;                      // --max-jobs: simulation job workers
   std::size_t max_queued_jobs = Limits{}.max_queued_jobs; // --max-queued-jobs: jobs waiting beyond them
@@ -113,6 +122,26 @@ class StorageFull : public std::runtime_error {
   StorageFull(const std::string& what, std::int64_t retry_after_s)
       : std::runtime_error(what), retry_after_s(retry_after_s) {}
   std::int64_t retry_after_s;  // until the next result expires (0: none will)
+};
+
+// The whole JSON answer of a result, made by the API (api/endpoints/simulations.cpp) once its
+// stamps are set, and stored with it.
+using AnswerFn = std::function<std::string(const StoredSimulation&)>;
+
+// A result's stored answer: answer.json.gz, `bytes` once inflated, `gzip_bytes` as stored.
+struct StoredAnswer {
+  std::filesystem::path gzip_file;
+  std::uint64_t bytes = 0, gzip_bytes = 0;
+};
+
+// Save refused because the result's owner holds its share of the store already.
+class ClientShareFull : public std::runtime_error {
+ public:
+  ClientShareFull(const std::string& what, std::string owner, std::uint64_t used, std::uint64_t asked,
+                  std::uint64_t cap)
+      : std::runtime_error(what), owner(std::move(owner)), used(used), asked(asked), cap(cap) {}
+  std::string owner;
+  std::uint64_t used, asked, cap;  // bytes the owner holds, this result's bytes, the share
 };
 
 // "2026-12-13T08:00:00Z" (UTC).
@@ -134,13 +163,23 @@ class ResultStore {
 
   // Stamps sim.created / sim.expires, checks the bound and writes atomically. Throws
   // StorageFull (bound reached by unexpired results) or std::runtime_error (disk full, ...).
-  void Save(StoredSimulation& sim);
+  // With `answer` (and a data dir) the answer it makes is stored gzip'd beside the result
+  // (counted in the bound) and, with `answer_text`, handed back (for the POST's own reply).
+  void Save(StoredSimulation& sim, const AnswerFn& answer = {}, std::string* answer_text = nullptr);
 
   enum class Found { kYes, kExpired, kNo };
   // From memory or disk. nullptr with `found` = kExpired (and `expired_at`) for a result
   // past its expiry that is not deleted yet, kNo for an unknown id.
   SimulationPtr Load(const std::string& id, Found* found = nullptr, std::int64_t* expired_at = nullptr);
   static bool ValidId(const std::string& id);
+  // The stored answer of a live result this process knows (its index), or nullopt: none stored,
+  // unknown here, or expired (Load then tells which).
+  std::optional<StoredAnswer> Answer(const std::string& id);
+
+  // Bytes of live results `owner` holds (its share of --max-client-result-bytes in use).
+  std::uint64_t OwnerBytes(const std::string& owner) const;
+  // Throws ClientShareFull if `owner` cannot store `asked` more bytes.
+  void CheckShare(const std::string& owner, std::uint64_t asked) const;
 
   // Deletes expired results and counts what other replicas wrote; returns results deleted.
   std::size_t Sweep();
@@ -184,8 +223,12 @@ class ResultStore {
     std::string robot;                             // for the listing
     int steps = 0;
     std::int64_t created = 0, created_ns = 0;
+    std::uint64_t answer_bytes = 0, answer_gzip_bytes = 0;
+    std::string owner;
   };
-  struct Seen;  // a result folder as a rescan found it (store.cpp)
+  struct Seen;
+  std::uint64_t OwnerBytesLocked(const std::string& owner) const;              // under mutex_
+  void CheckShareLocked(const std::string& owner, std::uint64_t asked) const;  // under mutex_  // a result folder as a rescan found it (store.cpp)
   std::int64_t Now() const;
   bool Expired(std::int64_t expires, std::int64_t now) const { return expires != 0 && now >= expires; }
   void Remember(const std::string& id, Entry e);  // under mutex_
@@ -195,7 +238,8 @@ class ResultStore {
   void SweeperLoop();
   // Save's stages: the bytes reserved in the index (or StorageFull), the folder written.
   void Reserve(const StoredSimulation& s, std::uint64_t need);
-  void WriteFolder(const std::string& id, const std::string& meta_text, const std::string& bin);
+  void WriteFolder(const std::string& id, const std::string& meta_text, const std::string& bin,
+                   const std::string& answer_gz);
   // Load's first stage: what this process holds parsed.
   SimulationPtr Cached(const std::string& id, std::int64_t now, Found& f, std::int64_t* expired_at);
   // Sweep's stages: expired results out of the index, the folder listed, the index reconciled.
