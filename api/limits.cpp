@@ -145,6 +145,11 @@ std::vector<Setting> ServerRows() {
           "(none)"),
       TextRow<&O::cors_origin>("cors-origin", "ORIGIN",
                                "answer CORS requests from this origin ('*' for any); CORS is off when empty", "(off)"),
+      TextRow<&O::trusted_proxies>(
+          "trusted-proxies", "ADDRS",
+          "comma-separated addresses or CIDR blocks of reverse proxies (e.g. 127.0.0.1,10.0.0.0/8): a request from "
+          "one is counted for the per-client shares as the rightmost X-Forwarded-For address that is not a proxy",
+          "(none)"),
   };
 }
 

@@ -67,6 +67,7 @@ struct Options {
   std::string api_key;                         // non-empty: every route but /healthz needs it
   std::filesystem::path api_keys_file;         // non-empty: keys (one a line, with a name) accepted too
   std::string cors_origin;                     // non-empty: CORS for this origin; empty: CORS off
+  std::string trusted_proxies;                 // addresses / CIDR blocks whose X-Forwarded-For is believed
   Limits limits;
 };
 

@@ -240,6 +240,7 @@ Service::Service(Options options)
   store.max_queued_jobs = options_.limits.max_queued_jobs;
   store.job_lease_s = options_.limits.job_lease_s;
   store_ = std::make_unique<ResultStore>(options_.data_dir, std::move(store));
+  proxies_ = TrustedProxies::Parse(options_.trusted_proxies);  // throws naming the bad entry
   if (!options_.api_key.empty()) keys_.push_back({options_.api_key, "api-key"});
   if (!options_.api_keys_file.empty())
     for (ApiKey& k : ReadApiKeys(options_.api_keys_file)) {
@@ -323,13 +324,25 @@ ApiError Unauthorized(httplib::Response& res, const std::string& detail) {
 }
 }  // namespace
 
+// The client's address: the peer's, or behind a trusted proxy the rightmost X-Forwarded-For
+// address that is not a proxy (api/trusted_proxies.hpp). Every X-Forwarded-For header counts,
+// in the order received (a proxy may add its own header instead of extending one).
+std::string Service::ClientAddress(const httplib::Request& req) const {
+  if (proxies_.empty()) return req.remote_addr;
+  std::string forwarded;
+  const std::size_t count = req.get_header_value_count("X-Forwarded-For");
+  for (std::size_t i = 0; i < count; ++i)
+    forwarded += (i ? "," : "") + req.get_header_value("X-Forwarded-For", i);
+  return proxies_.ClientOf(req.remote_addr, forwarded);
+}
+
 // API keys (--api-key, --api-keys): every route but the health probe needs one; compared in
 // constant time (api/api_keys.hpp). The client is the key's name, or without keys the address.
 // Every credential presented must be valid: X-API-Key and Authorization: Bearer both given
 // must name the same key (a client sending a wrong one beside a right one is misconfigured,
 // and which one a proxy or a library adds is not ours to guess). Other schemes are no credential.
 std::string Service::Authenticate(const httplib::Request& req, httplib::Response& res) {
-  if (keys_.empty() || req.path == "/healthz") return "addr:" + req.remote_addr;
+  if (keys_.empty() || req.path == "/healthz") return "addr:" + ClientAddress(req);
   const std::optional<std::string> header = CredentialHeader(req, "X-API-Key");
   std::optional<std::string> bearer;
   if (const std::optional<std::string> auth = CredentialHeader(req, "Authorization"))

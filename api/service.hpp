@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "api/api_keys.hpp"
+#include "api/trusted_proxies.hpp"
 #include "api/limits.hpp"
 #include "api/metrics.hpp"
 #include "api/robots.hpp"
@@ -52,8 +53,10 @@ class Service {
   void Log(const httplib::Request& req, const httplib::Response& res);
   // 401 without a valid key (when keys are in use); returns the request's client (Call::client).
   std::string Authenticate(const httplib::Request& req, httplib::Response& res);
+  std::string ClientAddress(const httplib::Request& req) const;
   Options options_;
   std::vector<ApiKey> keys_;  // --api-key (named "api-key") and the keys of --api-keys
+  TrustedProxies proxies_;    // --trusted-proxies
   RobotRegistry robots_;
   std::unique_ptr<ResultStore> store_;
   Metrics metrics_;

@@ -14,6 +14,9 @@ services:
       # Behind nginx every request comes from nginx's address: one client may use every worker.
       CHAINDYN_MAX_CLIENT_WORKERS: "64"
       CHAINDYN_MAX_CLIENT_CONNECTIONS: "4096"
+      # The per-client shares (results, uploads) count the client nginx names in X-Forwarded-For,
+      # believed from the compose network's private addresses only (the server is not published).
+      CHAINDYN_TRUSTED_PROXIES: "10.0.0.0/8,172.16.0.0/12,192.168.0.0/16"
     stop_grace_period: 15s   # the server's 10 s shutdown grace + margin
     volumes:
       - chaindyn-data:/var/lib/chaindyn/data

@@ -374,5 +374,36 @@ TEST(Robots, AClientOverItsShareOfUploadsIs429Or507AndTheOthersUpload) {
   EXPECT_EQ(upload(s, "bob-key-00002", "b2", urdf)->status, 201);
 }
 
+// Behind a reverse proxy every connection comes from the proxy: with --trusted-proxies the
+// shares count the client the proxy names in X-Forwarded-For, and only from a trusted peer (a
+// client talking to the server directly cannot escape its share by writing the header).
+TEST(Robots, BehindATrustedProxyTheShareIsTheForwardedClients) {
+  const auto dir = TempDir("robots-proxy");
+  Options o = TestServer::MakeOptions(TestRobotsDir(), dir / "data");
+  o.limits.max_robots = 1;
+  o.trusted_proxies = "127.0.0.1";
+  const std::string urdf = Planar2R("arm");
+  TestServer s(o);
+  auto upload = [&](const char* forwarded_for, const std::string& name) {
+    httplib::Headers h;
+    if (forwarded_for) h.emplace("X-Forwarded-For", forwarded_for);
+    return s.Client().Post(("/robots?name=" + name).c_str(), h, urdf, "application/xml");
+  };
+  ASSERT_EQ(upload("203.0.113.7", "p1")->status, 201);
+  auto second = upload("203.0.113.7", "p2");
+  ASSERT_EQ(second->status, 429);
+  EXPECT_EQ(json::parse(second->body)["client"], "addr:203.0.113.7");
+  EXPECT_EQ(upload("6.6.6.6, 198.51.100.2", "p3")->status, 201);  // another client; its own entry counts
+  // not trusted: the header is not read, the peer's share is its own
+  o.trusted_proxies = "";
+  o.data_dir = dir / "data-untrusted";
+  TestServer direct(o);
+  auto d1 = direct.Client().Post("/robots?name=d1", {{"X-Forwarded-For", "203.0.113.8"}}, urdf, "application/xml");
+  ASSERT_EQ(d1->status, 201);
+  auto d2 = direct.Client().Post("/robots?name=d2", {{"X-Forwarded-For", "203.0.113.9"}}, urdf, "application/xml");
+  ASSERT_EQ(d2->status, 429);
+  EXPECT_EQ(json::parse(d2->body)["client"], "addr:127.0.0.1");
+}
+
 }  // namespace
 }  // namespace chaindyn::api::test
