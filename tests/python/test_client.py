@@ -57,8 +57,12 @@ def test_mass_matrix_columns_are_inverse_dynamics(client):
     qfull = q[:7].tolist() + [0.01, 0.02]
     cols = client.inverse_dynamics("panda", qfull, np.zeros(n), np.eye(n), gravity=[0, 0, 0])
     np.testing.assert_allclose(cols.T, M, rtol=1e-9, atol=1e-12)
+    # a batch runs the vectorised CRBA: equal to the single query's to 1e-13 of its largest
+    # entry (docs/api.md), not bit for bit
     Ms = client.mass_matrix("panda", np.array([qfull, qfull]))
-    assert Ms.shape == (2, 9, 9) and np.array_equal(Ms[0], M)
+    assert Ms.shape == (2, 9, 9)
+    np.testing.assert_allclose(Ms[0], M, rtol=0, atol=1e-13 * np.abs(M).max())
+    assert np.array_equal(Ms[0], Ms[1])
 
 
 def test_forward_dynamics_inverts_inverse_dynamics(any_client):
@@ -66,8 +70,10 @@ def test_forward_dynamics_inverts_inverse_dynamics(any_client):
     tau = any_client.inverse_dynamics("ur5", Q, QD, QDD)
     qdd = any_client.forward_dynamics("ur5", Q, QD, tau)
     np.testing.assert_allclose(qdd, QDD, rtol=1e-9, atol=1e-9)
+    # a batch runs the vectorised ABA: equal to the single query's to the ABA's own rounding,
+    # up to ~1e-12 of max(1, |qdd|) on the UR5 (docs/api.md), not bit for bit
     one = any_client.forward_dynamics("ur5", Q[1], QD[1], tau[1])
-    assert np.array_equal(one, qdd[1])
+    np.testing.assert_allclose(one, qdd[1], rtol=0, atol=2e-12 * max(1.0, np.abs(one).max()))
 
 
 def test_bias_forces_sum_to_inverse_dynamics(client):
