@@ -27,9 +27,11 @@ fail() { echo "FAIL: $*"; for f in "$WORK"/*.log; do echo "--- $f"; tail -20 "$f
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 PA=$(free_port); PB=$(free_port); PN=$(free_port)
 
+# --max-robots 0: the load below uploads more robots than one client's default share (32),
+# all from nginx's address; the shares have their own tests (tests/api/robots_test.cpp).
 start_replica() {  # name port
   "$SERVER" --host 127.0.0.1 --port "$2" --robots robots --package-path robots --data "$DATA" \
-    --threads 16 > "$WORK/$1.log" 2>&1 &
+    --threads 16 --max-robots 0 > "$WORK/$1.log" 2>&1 &
   pids+=($!)
   echo $! > "$WORK/$1.pid"
 }
