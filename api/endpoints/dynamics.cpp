@@ -174,53 +174,69 @@ void InChunks(Call& call, int n, Eigen::Index count, const Run& run) {
   }
 }
 
-// A "states" batch of inverse dynamics through InverseDynamicsBatch (core/batch.hpp):
-//   tau_s = M(q_s) qdd_s + c(q_s, qd_s) + g(q_s) + J^T(q_s) F_tip
-// All entries are read into n x count matrices first (column s = entry s; a bad field answers
-// its /states/s pointer), then computed at once under the query's loads. The batch shares one
-// F_tip, so an entry with its own "f_tip" is recomputed by the single-state InverseDynamics.
-void InverseDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
+// A "states" batch of a per-state map y_s = f(q_s, qd_s, x_s) with a vectorised core batch
+// (inverse dynamics: x = qdd, y = tau; forward dynamics: x = tau, y = qdd). All entries are read
+// into n x count matrices first (column s = entry s; a bad field answers its /states/s
+// pointer), then computed at once in chunks under the query's loads. The batch shares one F_tip,
+// so an entry with its own "f_tip" is recomputed by the single-state function. Answers
+// {"results": [{out: y_s}, ...]}.
+//   batch(Q, Qd, X, Y) on column blocks;  single(q, qd, x, loads) -> y
+template <class Batch, class Single>
+void StatesBatch(Call& call, ObjectReader& top, const Query& qr, const char* in, const char* out, const Batch& batch,
+                 const Single& single) {
   const Value& states = BatchStates(call, top);
   const int n = dof(qr);
   call.CheckResponseSize(double(states.size) * n, "/states", "the answer of " + std::to_string(states.size) + " states");
   const Eigen::Index count = states.size;
-  MatrixXd Q(n, count), Qd(n, count), Qdd(n, count), Tau(n, count);
+  MatrixXd Q(n, count), Qd(n, count), X(n, count), Y(n, count);
   std::vector<std::pair<std::uint32_t, Vector6d>> own_f_tip;
   VectorXd x;
   for (std::uint32_t i = 0; i < states.size; ++i) {
     ObjectReader s(states[i], "/states/" + std::to_string(i));
     StateColumn(s, "q", n, Q.col(i).data(), x);
     StateColumn(s, "qd", n, Qd.col(i).data(), x);
-    StateColumn(s, "qdd", n, Qdd.col(i).data(), x);
+    StateColumn(s, in, n, X.col(i).data(), x);
     if (const Value* f = s.Get("f_tip")) own_f_tip.emplace_back(i, ReadVector6(*f, s.Pointer("f_tip"), "f_tip"));
     s.Finish();
     if ((i & 1023) == 1023) call.CheckDeadline();  // reading only: the batch is computed below
   }
   InChunks(call, n, count, [&](Eigen::Index c, Eigen::Index m) {
-    InverseDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q.middleCols(c, m), Qd.middleCols(c, m),
-                         Qdd.middleCols(c, m), qr.loads, Tau.middleCols(c, m));
+    batch(Q.middleCols(c, m), Qd.middleCols(c, m), X.middleCols(c, m), Y.middleCols(c, m));
   });
-  Data& data = ThreadData(*qr.robot);
   for (const auto& [i, f_tip] : own_f_tip) {
     Loads loads = qr.loads;
     loads.f_tip = f_tip;
-    Tau.col(i) = chaindyn::InverseDynamics(*qr.model, data, Q.col(i), Qd.col(i), Qdd.col(i), loads);
+    Y.col(i) = single(Q.col(i), Qd.col(i), X.col(i), loads);
   }
   Writer w = call.MakeWriter(64 + (24 * static_cast<std::size_t>(n) + 16) * states.size);
   w.BeginObject(1);
   w.Key("results");
   w.BeginArray(states.size);
   for (Eigen::Index s = 0; s < count; ++s) {
-    if (!Tau.col(s).allFinite()) RequireFinite(Tau.col(s), "/states/" + std::to_string(s), "tau");
+    if (!Y.col(s).allFinite()) RequireFinite(Y.col(s), "/states/" + std::to_string(s), out);
     w.BeginObject(1);
-    w.Key("tau");
-    w.Numbers(Tau.col(s).data(), static_cast<std::size_t>(n));
+    w.Key(out);
+    w.Numbers(Y.col(s).data(), static_cast<std::size_t>(n));
     w.End();
   }
   w.End();
   w.End();
   call.service.metrics().batch_states.fetch_add(states.size, std::memory_order_relaxed);
   call.Reply(w);
+}
+
+// A "states" batch of inverse dynamics through InverseDynamicsBatch (core/batch.hpp):
+//   tau_s = M(q_s) qdd_s + c(q_s, qd_s) + g(q_s) + J^T(q_s) F_tip
+void InverseDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
+  Data& data = ThreadData(*qr.robot);
+  StatesBatch(
+      call, top, qr, "qdd", "tau",
+      [&](auto q, auto qd, auto qdd, auto tau) {
+        InverseDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), q, qd, qdd, qr.loads, tau);
+      },
+      [&](auto q, auto qd, auto qdd, const Loads& loads) -> VectorXd {
+        return chaindyn::InverseDynamics(*qr.model, data, q, qd, qdd, loads);
+      });
 }
 
 void InverseDynamics(Call& call) {
@@ -306,50 +322,17 @@ void MassMatrixStates(Call& call, ObjectReader& top, const Query& qr) {
 }
 
 // A "states" batch of forward dynamics through ForwardDynamicsBatch (core/batch.hpp, the ABA
-// lane by lane), read and answered like InverseDynamicsStates; an entry with its own "f_tip"
-// is recomputed by the single-state ForwardDynamics.
+// lane by lane), read and answered as the inverse-dynamics batch.
 void ForwardDynamicsStates(Call& call, ObjectReader& top, const Query& qr) {
-  const Value& states = BatchStates(call, top);
-  const int n = dof(qr);
-  call.CheckResponseSize(double(states.size) * n, "/states", "the answer of " + std::to_string(states.size) + " states");
-  const Eigen::Index count = states.size;
-  MatrixXd Q(n, count), Qd(n, count), Tau(n, count), Qdd(n, count);
-  std::vector<std::pair<std::uint32_t, Vector6d>> own_f_tip;
-  VectorXd x;
-  for (std::uint32_t i = 0; i < states.size; ++i) {
-    ObjectReader s(states[i], "/states/" + std::to_string(i));
-    StateColumn(s, "q", n, Q.col(i).data(), x);
-    StateColumn(s, "qd", n, Qd.col(i).data(), x);
-    StateColumn(s, "tau", n, Tau.col(i).data(), x);
-    if (const Value* f = s.Get("f_tip")) own_f_tip.emplace_back(i, ReadVector6(*f, s.Pointer("f_tip"), "f_tip"));
-    s.Finish();
-    if ((i & 1023) == 1023) call.CheckDeadline();
-  }
-  InChunks(call, n, count, [&](Eigen::Index c, Eigen::Index m) {
-    ForwardDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), Q.middleCols(c, m), Qd.middleCols(c, m),
-                         Tau.middleCols(c, m), qr.loads, Qdd.middleCols(c, m));
-  });
   Data& data = ThreadData(*qr.robot);
-  for (const auto& [i, f_tip] : own_f_tip) {
-    Loads loads = qr.loads;
-    loads.f_tip = f_tip;
-    Qdd.col(i) = chaindyn::ForwardDynamics(*qr.model, data, Q.col(i), Qd.col(i), Tau.col(i), loads);
-  }
-  Writer w = call.MakeWriter(64 + (24 * static_cast<std::size_t>(n) + 16) * states.size);
-  w.BeginObject(1);
-  w.Key("results");
-  w.BeginArray(states.size);
-  for (Eigen::Index s = 0; s < count; ++s) {
-    if (!Qdd.col(s).allFinite()) RequireFinite(Qdd.col(s), "/states/" + std::to_string(s), "qdd");
-    w.BeginObject(1);
-    w.Key("qdd");
-    w.Numbers(Qdd.col(s).data(), static_cast<std::size_t>(n));
-    w.End();
-  }
-  w.End();
-  w.End();
-  call.service.metrics().batch_states.fetch_add(states.size, std::memory_order_relaxed);
-  call.Reply(w);
+  StatesBatch(
+      call, top, qr, "tau", "qdd",
+      [&](auto q, auto qd, auto tau, auto qdd) {
+        ForwardDynamicsBatch(*qr.model, ThreadBatchData(*qr.robot), q, qd, tau, qr.loads, qdd);
+      },
+      [&](auto q, auto qd, auto tau, const Loads& loads) -> VectorXd {
+        return chaindyn::ForwardDynamics(*qr.model, data, q, qd, tau, loads);
+      });
 }
 
 void MassMatrix(Call& call) {
