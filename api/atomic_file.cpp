@@ -141,6 +141,16 @@ bool ReadFile(const std::filesystem::path& path, std::string& out) {
   return static_cast<bool>(in) || in.eof();
 }
 
+std::uint64_t FolderBytes(const std::filesystem::path& dir) {
+  std::uint64_t sum = 0;
+  std::error_code ec;
+  for (std::filesystem::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    std::error_code e2;
+    if (it->is_regular_file(e2)) sum += it->file_size(e2);
+  }
+  return sum;
+}
+
 std::string RandomHex(int bytes) {
   static thread_local std::mt19937_64 rng([] {
     std::random_device rd;

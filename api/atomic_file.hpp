@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -38,6 +39,8 @@ void WriteFileSynced(const std::filesystem::path& path, std::string_view content
 void SyncDir(const std::filesystem::path& dir);
 // Whole file, or false if it cannot be read.
 bool ReadFile(const std::filesystem::path& path, std::string& out);
+// The bytes of every regular file under `dir` (0 if it cannot be read; unreadable entries skipped).
+std::uint64_t FolderBytes(const std::filesystem::path& dir);
 // A random 128-bit hex token (ids, temp names).
 std::string RandomHex(int bytes = 16);
 

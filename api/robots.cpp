@@ -66,16 +66,6 @@ constexpr const char* kArchiveFolder = "archive/";
 // Beside robot.urdf: the client the upload is attributed to (a hidden name: no part can have it).
 constexpr const char* kOwnerFile = ".owner";
 
-std::uint64_t FolderBytes(const fs::path& dir) {
-  std::uint64_t sum = 0;
-  std::error_code ec;
-  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    std::error_code e2;
-    if (it->is_regular_file(e2)) sum += it->file_size(e2);
-  }
-  return sum;
-}
-
 std::string LowerExtension(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
   for (auto& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));

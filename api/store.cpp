@@ -31,16 +31,6 @@ std::int64_t UnixSeconds(fs::file_time_type t) {
       .count();
 }
 
-std::uint64_t FolderBytes(const fs::path& dir) {
-  std::uint64_t sum = 0;
-  std::error_code ec;
-  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    std::error_code e2;
-    if (it->is_regular_file(e2)) sum += it->file_size(e2);
-  }
-  return sum;
-}
-
 fs::file_time_type MTime(const fs::path& p) {
   std::error_code ec;
   const auto t = fs::last_write_time(p, ec);
