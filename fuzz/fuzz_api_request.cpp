@@ -101,6 +101,29 @@ struct Setup {
   }
 };
 
+// The body a content provider streams (a stored answer read from disk, a problem document sent
+// before the connection closes), as httplib's server would write it: the provider is called from
+// the offset reached until it has written Content-Length bytes or reports failure. A provider
+// that stops writing without failing would hang the server's connection: reported as a bug.
+std::string DrainProvider(httplib::Response& res) {
+  std::string out;
+  httplib::DataSink sink;
+  sink.write = [&out](const char* d, std::size_t n) {
+    out.append(d, n);
+    return true;
+  };
+  sink.is_writable = [] { return true; };
+  sink.done = [] {};
+  while (out.size() < res.content_length_) {
+    const std::size_t before = out.size();
+    const bool ok = res.content_provider_(out.size(), res.content_length_ - out.size(), sink);
+    if (!ok) break;
+    if (out.size() == before) Fail("a content provider wrote nothing and did not fail (a hung connection)");
+  }
+  if (out.size() > res.content_length_) Fail("a content provider wrote past its Content-Length");
+  return out;
+}
+
 std::vector<std::string> Split(std::string_view s, std::string_view sep) {
   std::vector<std::string> out;
   std::size_t start = 0;
@@ -170,6 +193,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (res.status >= 500 && res.status != 503 && res.status != 507) {
     std::fprintf(stderr, "%s %s -> %d\n%.2000s\n", req.method.c_str(), req.path.c_str(), res.status, res.body.c_str());
     Fail("5xx answer: an unexpected exception reached the dispatcher");
+  }
+  if (res.content_provider_) {
+    if (!res.body.empty()) Fail("a body and a content provider");
+    res.body = DrainProvider(res);
+    if (res.status == 200 && res.body.size() != res.content_length_)
+      Fail("a 200 answer streamed short of its Content-Length");
   }
   if (res.status != 204 && res.body.empty()) Fail("empty body");
   if (res.status >= 400 && res.get_header_value("Content-Type") != "application/problem+json" &&
