@@ -43,7 +43,9 @@ TEST(Caption, GlyphsLandInTheirCellsAndNowhereElse) {
   EXPECT_EQ(cols[26], 4);
   // nothing outside the text's box
   for (int x = 0; x < w; ++x)
-    if (x < 10 || x > 26) EXPECT_EQ(cols[x], 0) << x;
+    if (x < 10 || x > 26) {
+      EXPECT_EQ(cols[x], 0) << x;
+    }
 }
 
 TEST(Caption, BottomUpRowsAreFlippedAndTheImageClips) {

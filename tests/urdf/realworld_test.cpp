@@ -28,12 +28,6 @@ urdf::Robot LoadVendor(const fs::path& file) {
 const fs::path kGen3 = fs::path("realworld") / "kortex_description" / "arms" / "gen3" / "7dof" / "urdf" /
                        "GEN3-7DOF-NOVISION_FOR_URDF_ARM_V12.urdf";
 
-std::vector<std::string> Kinds(const urdf::Robot& r) {
-  std::vector<std::string> k;
-  for (const auto& w : r.load_warnings) k.push_back(w.kind + ":" + w.link);
-  return k;
-}
-
 void ExpectSpd(const urdf::Robot& r, unsigned seed) {
   CoupledData cd(r.model, r.coupling);
   std::mt19937 rng(seed);
