@@ -133,6 +133,11 @@ std::vector<Setting> ServerRows() {
           "renderers", "N",
           "OpenGL (OSMesa) contexts shared by all requests that draw; more than the cores only costs memory (~14 MB each)",
           "2 x hardware threads"),
+      NumberRow<&O::render_threads, 0>(
+          "render-threads", "N",
+          "threads llvmpipe rasterizes one picture with; 1 = the drawing thread alone, the cheapest per picture "
+          "when requests already fill the cores; more cuts one picture's latency on an idle many-core machine",
+          "LP_NUM_THREADS from the environment if set, else 1"),
       TextRow<&O::access_log>("access-log", "FILE", "one line per request: '-' = stderr, 'off', or a file", ""),
       Secret(TextRow<&O::api_key>(
           "api-key", "KEY",
@@ -164,6 +169,10 @@ std::vector<Setting> LimitRows() {
           "max-response-bytes", "BYTES",
           "largest answer, estimated before computing it (batch states x result, records x dof; 413 above)"),
       NumberRow<&L::max_frames, std::size_t{1}>("max-frames", "N", "most frames of one simulation (duration * fps)"),
+      NumberRow<&L::frame_readahead, 0>(
+          "frame-readahead", "N",
+          "after drawing a simulation's frame k for a request, draw frames k+1..k+N in the background while fewer "
+          "pictures than cores are being drawn, so a viewer's next requests find them drawn (0 = off)"),
       NumberRow<&L::max_pixels, std::size_t{1}>("max-pixels", "N", "largest image: width * height"),
       NumberRowAtMost<&L::max_image_side, 1, render::kMaxImageSide>(
           "max-image-side", "PX", "largest image width or height (at most the default: the renderer's largest)"),

@@ -20,6 +20,7 @@ struct Limits {
   std::size_t max_steps_dof = 4000000;         // simulation steps * dof
   std::uint64_t max_response_bytes = 256ull << 20;  // an answer whose size is known before computing it
   std::size_t max_frames = 2000;               // frames of one simulation (duration * fps)
+  int frame_readahead = 4;                     // frames drawn ahead of a viewer on idle cores (0 = none)
   std::size_t max_pixels = 1920u * 1080u;      // width * height of one image
   int max_image_side = render::kMaxImageSide;  // width and height each (at most the renderer's largest)
   std::size_t max_visuals = 1024;              // <visual>s of a robot drawn in one picture (~1.4 ms each)
@@ -63,6 +64,7 @@ struct Options {
   int threads = 64;                            // pool threads (requests computed at once)
   double shutdown_grace_s = 10;                // SIGTERM: requests in flight get this long
   int renderers = 0;                           // shared OSMesa renderers (0 = 2 x hardware threads)
+  int render_threads = 0;                      // llvmpipe threads per picture (0 = LP_NUM_THREADS, else 1)
   std::string access_log = "-";                // "-" = stderr, "off", or a file path
   std::string api_key;                         // non-empty: every route but /healthz needs it
   std::filesystem::path api_keys_file;         // non-empty: keys (one a line, with a name) accepted too

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <thread>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -256,8 +257,17 @@ Service::Service(Options options)
 }
 
 Service::~Service() {
+  background_.reset();  // joins the speculative draws, which use the store, robots and metrics
   store_.reset();  // joins the simulation jobs, which use the robots and the metrics
   if (log_fd_ > 2) ::close(log_fd_);
+}
+
+BackgroundPool& Service::background() {
+  std::call_once(background_once_, [this] {
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    background_ = std::make_unique<BackgroundPool>(cores, 64);
+  });
+  return *background_;
 }
 
 std::vector<std::string> Service::Start() {

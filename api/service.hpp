@@ -9,11 +9,13 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "api/api_keys.hpp"
+#include "api/background.hpp"
 #include "api/trusted_proxies.hpp"
 #include "api/limits.hpp"
 #include "api/metrics.hpp"
@@ -43,6 +45,8 @@ class Service {
   RobotRegistry& robots() { return robots_; }
   ResultStore& store() { return *store_; }
   Metrics& metrics() { return metrics_; }
+  // Threads for speculative work (frames drawn ahead), one per core; made on first use.
+  BackgroundPool& background();
 
   // The robot a query names: "robot": "ur5" or "robot": {"urdf": "<robot ...>"}. Throws 400/404.
   RobotPtr ResolveRobot(const Value* robot, const std::string& pointer);
@@ -62,6 +66,8 @@ class Service {
   Metrics metrics_;
   int log_fd_ = 2;
   bool log_enabled_ = true;
+  std::once_flag background_once_;
+  std::unique_ptr<BackgroundPool> background_;  // its tasks use the members above: destroyed first
 };
 
 // A field of the access log: bytes outside printable ASCII, space and backslash as \xHH, so a

@@ -711,18 +711,19 @@ bool ResultStore::ReadFrame(const std::string& id, int k, std::string& png) cons
   return enabled() && ReadFile(FramePath(id, k), png) && WholePng(png);
 }
 
-void ResultStore::WriteFrame(const std::string& id, int k, const std::string& png) {
-  if (!enabled()) return;
+bool ResultStore::WriteFrame(const std::string& id, int k, const std::string& png) {
+  if (!enabled()) return false;
   {
     std::lock_guard lock(mutex_);
     auto it = index_.find(id);
-    if (it == index_.end()) return;  // deleted meanwhile
-    if (options_.max_bytes != 0 && bytes_ + png.size() > options_.max_bytes) return;  // full: serve, do not cache
+    if (it == index_.end()) return false;  // deleted meanwhile
+    if (options_.max_bytes != 0 && bytes_ + png.size() > options_.max_bytes) return false;  // full: serve, do not cache
     it->second.bytes += png.size();
     bytes_ += png.size();
   }
   // No create_directories: a result deleted meanwhile must not come back as an empty folder.
   WriteFileReplace(FramePath(id, k), png);
+  return true;
 }
 
 }  // namespace chaindyn::api

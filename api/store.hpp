@@ -211,8 +211,9 @@ class ResultStore {
   // The cached frame k, false if absent or not a whole PNG (cut by a crash: drawn again).
   bool ReadFrame(const std::string& id, int k, std::string& png) const;
   // Caches a rendered frame (skipped while the store is at its bound): replaced atomically for
-  // readers but not fsynced, since a lost frame is drawn again. Throws on I/O errors.
-  void WriteFrame(const std::string& id, int k, const std::string& png);
+  // readers but not fsynced, since a lost frame is drawn again. True when cached; false when
+  // skipped (no data dir, the result deleted meanwhile, the store full). Throws on I/O errors.
+  bool WriteFrame(const std::string& id, int k, const std::string& png);
 
  private:
   struct Entry {

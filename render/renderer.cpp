@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdlib>
 #include <latch>
 #include <mutex>
 #include <optional>
@@ -498,6 +499,12 @@ SharedRenderers& Shared() {
   return *s;
 }
 }  // namespace
+
+void SetRasterizerThreads(int threads) {
+  if (threads < 1) throw std::invalid_argument("rasterizer threads must be >= 1");
+  // LP_NUM_THREADS=0: llvmpipe rasterizes in the thread that draws.
+  ::setenv("LP_NUM_THREADS", std::to_string(threads == 1 ? 0 : threads).c_str(), 1);
+}
 
 void SetSharedRendererCount(int count) {
   SharedRenderers& s = Shared();

@@ -138,6 +138,14 @@ class RendererLease {
   explicit RendererLease(Renderer* r) : renderer_(r) {}
   Renderer* renderer_;
 };
+// How many threads llvmpipe rasterizes each picture with: 1 = the calling thread alone (no
+// rasterizer threads), n > 1 = n rasterizer threads per context. llvmpipe reads it once, when
+// its screen is made with the process's first OSMesa context, so call it before any renderer
+// exists and before other threads start (it sets the environment variable LP_NUM_THREADS).
+// Per picture a single thread costs least: with two pictures drawn at once on two cores, a
+// frame took 13.2 ms of CPU alone against 17.6 ms with llvmpipe's default of one thread per
+// core, whose rasterizer threads then contend with the other request (docs/render.md).
+void SetRasterizerThreads(int threads);
 // Sets how many shared renderers may exist (>= 1; default 2 x hardware threads). Call before
 // the first AcquireRenderer; later calls only raise or lower the bound for new ones.
 void SetSharedRendererCount(int count);

@@ -101,6 +101,9 @@ int main(int argc, char** argv) {
   if (const int code = ReadSettings(argc, argv, options); code >= 0) return code;
 
   KeepFreedMemoryMapped();
+  // Before any OSMesa context and any thread: llvmpipe reads its thread count once.
+  if (options.render_threads > 0 || !std::getenv("LP_NUM_THREADS"))
+    chaindyn::render::SetRasterizerThreads(std::max(1, options.render_threads));
 
   // Block the stop signals in every thread; one thread waits for them and stops the server.
   sigset_t stop_signals;

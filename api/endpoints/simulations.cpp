@@ -7,6 +7,8 @@
 // (200 with a Location header). The torque source is one piece: TorqueSource, ReadTorques,
 // RunWithTorques.
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <cstdint>
@@ -200,13 +202,13 @@ SimulationPtr LoadSimulation(Call& call) {
 
 // The robot a stored simulation ran on: the live one if its URDF is unchanged, else the
 // stored URDF text (so frames can be drawn after the robot was deleted or replaced).
-RobotPtr SimulationRobot(Call& call, const StoredSimulation& s) {
-  if (RobotPtr r = call.service.robots().Find(s.robot))
+RobotPtr SimulationRobot(Service& service, const StoredSimulation& s) {
+  if (RobotPtr r = service.robots().Find(s.robot))
     if (r->robot->urdf == s.urdf) return r;
   try {
     const std::filesystem::path base = s.urdf_path.empty() ? std::filesystem::path() :
                                                              std::filesystem::path(s.urdf_path).parent_path();
-    return call.service.robots().Inline(s.urdf, base);
+    return service.robots().Inline(s.urdf, base);
   } catch (const std::exception& e) {
     throw ApiError(410, "robot-gone", "robot no longer loadable",
                    "the robot of simulation " + s.id + " cannot be loaded any more: " + e.what());
@@ -929,29 +931,72 @@ FramingCache& Framings() {
   return cache;
 }
 
+// A frame drawn, and whether the store kept it (frames are drawn ahead only while it does).
+struct DrawnFrame {
+  std::string png;
+  bool cached = false;
+};
+
 // Frames being drawn: a second request for a frame in progress waits for that one.
-SingleFlight<std::string>& FrameFlights() {
-  static SingleFlight<std::string> flights;
+SingleFlight<DrawnFrame>& FrameFlights() {
+  static SingleFlight<DrawnFrame> flights;
   return flights;
 }
 
-// Draws frame k of simulation s and caches it in the store.
-std::string DrawFrame(Call& call, const StoredSimulation& s, int k) {
-  RobotPtr robot = SimulationRobot(call, s);
-  CheckVisuals(call.service.limits(), *robot->robot, "");
+// Pictures being drawn now, for requests and ahead of them: read-ahead starts only below the
+// core count, so it fills idle cores and never queues behind (or ahead of) what clients wait for.
+std::atomic<int>& ActiveDraws() {
+  static std::atomic<int> active{0};
+  return active;
+}
+
+// Draws frame k of simulation s (within `deadline`) and caches it in the store.
+DrawnFrame DrawFrame(Service& service, const StoredSimulation& s, int k,
+                      std::chrono::steady_clock::time_point deadline) {
+  RobotPtr robot = SimulationRobot(service, s);
+  CheckVisuals(service.limits(), *robot->robot, "");
   const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
   const render::FrameSampler sampler = Sampler(s);
   render::RenderOptions options = FrameOptions(s);
-  SetPictureBudget(call, options);
+  options.max_triangles = service.limits().max_triangles;
+  options.deadline = deadline;
   options = Framings().Framed(s.id, *robot->robot, meshes, sampler, options);
-  std::string png = render::RenderFramePng(*robot->robot, meshes, sampler, k, options);
-  call.service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
+  ActiveDraws().fetch_add(1);
+  DrawnFrame frame;
   try {
-    call.service.store().WriteFrame(s.id, k, png);
+    frame.png = render::RenderFramePng(*robot->robot, meshes, sampler, k, options);
+  } catch (...) {
+    ActiveDraws().fetch_sub(1);
+    throw;
+  }
+  ActiveDraws().fetch_sub(1);
+  service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
+  try {
+    frame.cached = service.store().WriteFrame(s.id, k, frame.png);
   } catch (const std::exception&) {
     // The cache is an optimisation: a full disk still serves the frame.
   }
-  return png;
+  return frame;
+}
+
+std::string FrameKey(const StoredSimulation& s, int k) { return s.id + "/" + std::to_string(k); }
+
+// Frames first..last (at most the last frame) queued for the background threads: each is drawn
+// only if it is still not cached, not being drawn, and fewer pictures than cores are being
+// drawn; a request for it meanwhile joins the draw (FrameFlights). Called only while the store
+// keeps frames (a frame drawn ahead and not kept would be drawn again).
+void ReadAhead(Service& service, const SimulationPtr& s, int first, int last) {
+  BackgroundPool& pool = service.background();
+  const int cores = static_cast<int>(pool.threads());
+  for (int j = first; j <= std::min(last, s->frame_count - 1); ++j)
+    pool.Post(FrameKey(*s, j), [&service, s, j, cores] {
+      if (ActiveDraws().load() >= cores) return;
+      std::string png;
+      if (service.store().ReadFrame(s->id, j, png)) return;
+      const auto deadline = std::chrono::steady_clock::now() +
+                            std::chrono::microseconds(static_cast<long long>(service.limits().compute_timeout_s * 1e6));
+      FrameFlights().Do(FrameKey(*s, j), [&] { return DrawFrame(service, *s, j, deadline); });
+    });
 }
 
 void GetFrame(Call& call) {
@@ -961,9 +1006,19 @@ void GetFrame(Call& call) {
   if (ks.empty() || ks.size() > 9 || ks.find_first_not_of("0123456789") != std::string::npos ||
       (k = std::stoi(ks)) >= s->frame_count)
     throw NotFound("simulation " + s->id + " has frames 0.." + std::to_string(s->frame_count - 1) + ", not " + ks);
+  // A viewer asks for the frames in order, one at a time: without read-ahead a core idles while
+  // each frame travels to the client and its next request comes back. So frames k+1..k+N
+  // (--frame-readahead) are drawn in the background: all of them after a cold frame, the one
+  // frame entering the window after a cached one.
+  const int n = call.service.limits().frame_readahead;
   std::string png;
-  if (!call.service.store().ReadFrame(s->id, k, png))
-    png = FrameFlights().Do(s->id + "/" + std::to_string(k), [&] { return DrawFrame(call, *s, k); });
+  if (call.service.store().ReadFrame(s->id, k, png)) {
+    if (n > 0) ReadAhead(call.service, s, k + n, k + n);
+  } else {
+    DrawnFrame frame = FrameFlights().Do(FrameKey(*s, k), [&] { return DrawFrame(call.service, *s, k, call.deadline); });
+    png = std::move(frame.png);
+    if (n > 0 && frame.cached) ReadAhead(call.service, s, k + 1, k + n);
+  }
   call.res.set_header("Cache-Control", "public, max-age=31536000, immutable");
   call.ReplyText(std::move(png), "image/png");
 }
@@ -973,7 +1028,7 @@ void GetFrame(Call& call) {
 std::vector<bool> PrismaticJoints(Call& call, const StoredSimulation& s) {
   std::vector<bool> prismatic(static_cast<std::size_t>(s.q.cols()), false);
   try {
-    const urdf::Robot& r = *SimulationRobot(call, s)->robot;
+    const urdf::Robot& r = *SimulationRobot(call.service, s)->robot;
     // the columns are the coordinates: the independent joints (all joints of a result stored
     // with the full tree's columns)
     const bool full = prismatic.size() == r.model.joints.size();

@@ -25,6 +25,9 @@ class Simulation : public ::testing::Test {
     l.max_steps_dof = 200000;
     l.max_frames = 50;
     l.max_pixels = 320 * 240;
+    // The suite counts the frames each request draws: none drawn ahead in the background
+    // (tests of the read-ahead are below).
+    l.frame_readahead = 0;
     server_ = new TestServer(TestRobotsDir(), *data_, l);
   }
   static void TearDownTestSuite() {
@@ -271,6 +274,7 @@ TEST_F(Simulation, ConcurrentFetchesOfAColdFrameDrawItOnce) {
 TEST(SimulationFrames, EachFrameRequestHasItsOwnBudget) {
   Limits l;
   l.compute_timeout_s = 1;
+  l.frame_readahead = 0;  // frame 1 is drawn by its own request, not ahead of it
   TestServer server(TestRobotsDir(), TempDir("data-frame-budget"), l);
   auto c = server.Client();
   json b = Swing(500);
@@ -282,6 +286,86 @@ TEST(SimulationFrames, EachFrameRequestHasItsOwnBudget) {
   std::this_thread::sleep_for(std::chrono::milliseconds(1300));
   auto f = c.Get(sim["frames"][1].get<std::string>());
   EXPECT_EQ(f->status, 200) << f->body;
+}
+
+// After a request draws frame k, frames k+1..k+N are drawn in the background (a viewer's next
+// requests), and after a cached frame k, frame k+N; never past the last frame. They equal the
+// frames a request draws itself, byte for byte, and a request for one of them draws nothing.
+TEST(SimulationFrames, ReadAheadDrawsTheNextFramesInTheBackground) {
+  Limits ahead, none;
+  ahead.frame_readahead = 3;
+  none.frame_readahead = 0;
+  const std::filesystem::path data = TempDir("data-readahead");
+  TestServer server(TestRobotsDir(), data, ahead);
+  TestServer reference(TestRobotsDir(), TempDir("data-readahead-ref"), none);
+  json b = Swing(1000);
+  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};  // 10 frames
+  auto c = server.Client(), rc = reference.Client();
+  const json sim = json::parse(c.Post("/simulate", b.dump(), "application/json")->body);
+  const json ref = json::parse(rc.Post("/simulate", b.dump(), "application/json")->body);
+  ASSERT_EQ(sim["frames"].size(), 10u);
+  const std::filesystem::path frames = data / "simulations" / sim["id"].get<std::string>() / "frames";
+  const auto drawn = [&] {
+    std::vector<int> ks;
+    for (int k = 0; k < 10; ++k)
+      if (std::filesystem::exists(frames / (std::to_string(k) + ".png"))) ks.push_back(k);
+    return ks;
+  };
+  const auto fetch = [&](int k) {
+    auto f = c.Get(sim["frames"][k].get<std::string>());
+    EXPECT_EQ(f->status, 200);
+    server.service().background().WaitIdle();
+    return f->body;
+  };
+  const auto reference_frame = [&](int k) { return rc.Get(ref["frames"][k].get<std::string>())->body; };
+
+  Metrics& m = server.service().metrics();
+  const auto before = m.frames_rendered.load();
+  fetch(2);  // cold: 2, then 3, 4, 5 ahead
+  EXPECT_EQ(m.frames_rendered.load(), before + 4);
+  EXPECT_EQ(drawn(), (std::vector<int>{2, 3, 4, 5}));
+  EXPECT_EQ(fetch(3), reference_frame(3));  // cached: 6 enters the window
+  EXPECT_EQ(m.frames_rendered.load(), before + 5);
+  EXPECT_EQ(drawn(), (std::vector<int>{2, 3, 4, 5, 6}));
+  EXPECT_EQ(fetch(6), reference_frame(6));  // drawn ahead, served from the cache; 9 enters
+  EXPECT_EQ(fetch(8), reference_frame(8));  // cold: 8, then 9 (cached already) and no further
+  EXPECT_EQ(m.frames_rendered.load(), before + 7);
+  EXPECT_EQ(drawn(), (std::vector<int>{2, 3, 4, 5, 6, 8, 9}));
+}
+
+// Frames are drawn ahead only into the frame cache: a server that keeps none (no data dir)
+// draws only what is asked for.
+TEST(SimulationFrames, WithoutAFrameCacheNothingIsDrawnAhead) {
+  Limits l;
+  l.frame_readahead = 4;
+  Options o = TestServer::MakeOptions(TestRobotsDir(), "", l);
+  o.data_dir.clear();
+  TestServer server(o);
+  auto c = server.Client();
+  json b = Swing(1000);
+  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
+  auto r = c.Post("/simulate", b.dump(), "application/json");
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json sim = json::parse(r->body);
+  const auto before = server.service().metrics().frames_rendered.load();
+  ASSERT_EQ(c.Get(sim["frames"][0].get<std::string>())->status, 200);
+  server.service().background().WaitIdle();
+  EXPECT_EQ(server.service().metrics().frames_rendered.load(), before + 1);
+}
+
+// A server stopped while frames are queued or being drawn ahead stops cleanly (the
+// sanitizer build checks that no draw outlives what it uses).
+TEST(SimulationFrames, StoppingWhileDrawingAheadIsClean) {
+  Limits l;
+  l.frame_readahead = 8;
+  for (int round = 0; round < 3; ++round) {
+    TestServer server(TestRobotsDir(), TempDir("data-readahead-stop"), l);
+    auto c = server.Client();
+    json b = Swing(1000);
+    b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
+    const json sim = json::parse(c.Post("/simulate", b.dump(), "application/json")->body);
+    ASSERT_EQ(c.Get(sim["frames"][0].get<std::string>())->status, 200);
+  }
 }
 
 // The frame cache is written without fsync, so a crash can leave a cut file: only a whole PNG

@@ -162,9 +162,9 @@ TEST(ResultStore, FramesCountTowardsTheBoundAndAreNotCachedWhenFull) {
   ResultStore st(dir, o);
   StoredSimulation s = Result(100);
   st.Save(s);
-  st.WriteFrame(s.id, 0, FakePng(1000, 'x'));
+  EXPECT_TRUE(st.WriteFrame(s.id, 0, FakePng(1000, 'x')));
   EXPECT_EQ(st.usage().bytes, one + 1000);
-  st.WriteFrame(s.id, 1, FakePng(1000, 'y'));  // would exceed the bound: served, not cached
+  EXPECT_FALSE(st.WriteFrame(s.id, 1, FakePng(1000, 'y')));  // would exceed the bound: served, not cached
   std::string png;
   EXPECT_TRUE(st.ReadFrame(s.id, 0, png));
   EXPECT_EQ(png, FakePng(1000, 'x'));

@@ -6,6 +6,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <stdexcept>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -177,6 +179,25 @@ TEST(Renderer, SameSceneSamePixelsAcrossCallsAndThreads) {
   EXPECT_EQ(w, 640);
   EXPECT_EQ(h, 480);
   EXPECT_EQ(decoded, a.rgba);
+}
+
+// The rasterizer threads are llvmpipe's LP_NUM_THREADS: 1 thread = 0 rasterizer threads (the
+// drawing thread alone), n = n; fewer than 1 is refused. ctest runs each test in its own
+// process, so the setting reaches this process's first context, which then draws.
+TEST(Renderer, RasterizerThreadsSetLlvmpipesThreadCount) {
+  EXPECT_THROW(SetRasterizerThreads(0), std::invalid_argument);
+  SetRasterizerThreads(3);
+  EXPECT_STREQ(std::getenv("LP_NUM_THREADS"), "3");
+  SetRasterizerThreads(1);
+  EXPECT_STREQ(std::getenv("LP_NUM_THREADS"), "0");
+  const urdf::Robot robot = test::Arm3();
+  RenderOptions o;
+  o.width = 160;
+  o.height = 120;
+  const Image a = Renderer().Render(BuildScene(robot, Eigen::Vector3d(0.2, -0.7, 1.1)), {}, o);
+  const Image b = Renderer().Render(BuildScene(robot, Eigen::Vector3d(0.2, -0.7, 1.1)), {}, o);
+  ASSERT_EQ(a.rgba.size(), 160u * 120u * 4u);
+  EXPECT_EQ(a.rgba, b.rgba);
 }
 
 // Warming at start-up: asked for more renderers than the bound, it makes the bound's worth
