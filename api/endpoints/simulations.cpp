@@ -926,9 +926,11 @@ class FramingCache {
   std::map<std::string, Framing> framing_;
 };
 
+// Never destroyed (as the two below): a frame drawn ahead by a background thread of a Service
+// that is itself a static (the fuzz harness's) may still run while static destructors do.
 FramingCache& Framings() {
-  static FramingCache cache;
-  return cache;
+  static FramingCache* cache = new FramingCache;
+  return *cache;
 }
 
 // A frame drawn, and whether the store kept it (frames are drawn ahead only while it does).
@@ -939,8 +941,8 @@ struct DrawnFrame {
 
 // Frames being drawn: a second request for a frame in progress waits for that one.
 SingleFlight<DrawnFrame>& FrameFlights() {
-  static SingleFlight<DrawnFrame> flights;
-  return flights;
+  static SingleFlight<DrawnFrame>* flights = new SingleFlight<DrawnFrame>;
+  return *flights;
 }
 
 // Pictures being drawn now, for requests and ahead of them: read-ahead starts only below the
