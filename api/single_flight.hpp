@@ -12,6 +12,7 @@
 #include <future>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 
 namespace chaindyn::api {
@@ -35,8 +36,33 @@ class SingleFlight {
       }
     }
     if (result.valid()) return result.get();
-    // The key is forgotten before the value is published: a joiner already holds the future,
-    // a caller arriving after Finish starts afresh (and finds the leader's cached result).
+    return Lead(key, promise, make);
+  }
+
+  // As Do, but a caller that finds a call for `key` running gets nullopt at once instead of
+  // waiting for it (work that is only worth doing if nobody is doing it).
+  std::optional<T> TryDo(const std::string& key, const std::function<T()>& make) {
+    std::promise<T> promise;
+    {
+      std::lock_guard lock(mutex_);
+      auto [it, leader] = running_.try_emplace(key);
+      if (!leader) return std::nullopt;
+      it->second = promise.get_future().share();
+    }
+    return Lead(key, promise, make);
+  }
+
+  // How many calls waited for another's result (metrics and tests).
+  long joined() const {
+    std::lock_guard lock(mutex_);
+    return joined_;
+  }
+
+ private:
+  // The leader's part: make the value and hand it (or the exception) to every joiner.
+  // The key is forgotten before the value is published: a joiner already holds the future,
+  // a caller arriving after Finish starts afresh (and finds the leader's cached result).
+  T Lead(const std::string& key, std::promise<T>& promise, const std::function<T()>& make) {
     try {
       T value = make();
       Finish(key);
@@ -49,13 +75,6 @@ class SingleFlight {
     }
   }
 
-  // How many calls waited for another's result (metrics and tests).
-  long joined() const {
-    std::lock_guard lock(mutex_);
-    return joined_;
-  }
-
- private:
   void Finish(const std::string& key) {
     std::lock_guard lock(mutex_);
     running_.erase(key);

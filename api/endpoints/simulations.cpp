@@ -7,8 +7,8 @@
 // (200 with a Location header). The torque source is one piece: TorqueSource, ReadTorques,
 // RunWithTorques.
 #include <algorithm>
-#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <climits>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +16,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -945,16 +946,52 @@ SingleFlight<DrawnFrame>& FrameFlights() {
   return *flights;
 }
 
-// Pictures being drawn now, for requests and ahead of them: read-ahead starts only below the
-// core count, so it fills idle cores and never queues behind (or ahead of) what clients wait for.
-std::atomic<int>& ActiveDraws() {
-  static std::atomic<int> active{0};
-  return active;
+// Simulation frames being drawn now, for requests and ahead of them. A request's frame is drawn
+// at once; a frame drawn ahead waits until fewer than `cores` are being drawn, so read-ahead
+// fills idle cores the moment they free and never competes with what clients wait for.
+class DrawSlots {
+ public:
+  void Enter() {
+    std::lock_guard lock(mutex_);
+    ++active_;
+  }
+  // Enters once fewer than `cores` frames are being drawn; false if that takes beyond `until`.
+  bool EnterBelow(int cores, std::chrono::steady_clock::time_point until) {
+    std::unique_lock lock(mutex_);
+    if (!freed_.wait_until(lock, until, [&] { return active_ < cores; })) return false;
+    ++active_;
+    return true;
+  }
+  void Leave() {
+    {
+      std::lock_guard lock(mutex_);
+      --active_;
+    }
+    freed_.notify_one();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable freed_;
+  int active_ = 0;
+};
+
+DrawSlots& Slots() {
+  static DrawSlots* slots = new DrawSlots;  // never destroyed, as FrameFlights
+  return *slots;
 }
 
-// Draws frame k of simulation s (within `deadline`) and caches it in the store.
+// Holds a slot of Slots() for its scope (entered by the caller).
+struct SlotHeld {
+  ~SlotHeld() { Slots().Leave(); }
+};
+
+// Draws frame k of simulation s (within `deadline`) and caches it in the store; holds a slot of
+// Slots() while it draws (entered here, or already by the caller when `slot_held`).
 DrawnFrame DrawFrame(Service& service, const StoredSimulation& s, int k,
-                      std::chrono::steady_clock::time_point deadline) {
+                     std::chrono::steady_clock::time_point deadline, bool slot_held = false) {
+  std::optional<SlotHeld> callers;  // the caller's slot, left on every way out
+  if (slot_held) callers.emplace();
   RobotPtr robot = SimulationRobot(service, s);
   CheckVisuals(service.limits(), *robot->robot, "");
   const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
@@ -963,15 +1000,15 @@ DrawnFrame DrawFrame(Service& service, const StoredSimulation& s, int k,
   options.max_triangles = service.limits().max_triangles;
   options.deadline = deadline;
   options = Framings().Framed(s.id, *robot->robot, meshes, sampler, options);
-  ActiveDraws().fetch_add(1);
   DrawnFrame frame;
-  try {
+  {
+    std::optional<SlotHeld> own;
+    if (!slot_held) {
+      Slots().Enter();
+      own.emplace();
+    }
     frame.png = render::RenderFramePng(*robot->robot, meshes, sampler, k, options);
-  } catch (...) {
-    ActiveDraws().fetch_sub(1);
-    throw;
   }
-  ActiveDraws().fetch_sub(1);
   service.metrics().frames_rendered.fetch_add(1, std::memory_order_relaxed);
   try {
     frame.cached = service.store().WriteFrame(s.id, k, frame.png);
@@ -983,21 +1020,38 @@ DrawnFrame DrawFrame(Service& service, const StoredSimulation& s, int k,
 
 std::string FrameKey(const StoredSimulation& s, int k) { return s.id + "/" + std::to_string(k); }
 
-// Frames first..last (at most the last frame) queued for the background threads: each is drawn
-// only if it is still not cached, not being drawn, and fewer pictures than cores are being
-// drawn; a request for it meanwhile joins the draw (FrameFlights). Called only while the store
-// keeps frames (a frame drawn ahead and not kept would be drawn again).
+// Frames first..last (at most the last frame) queued for the background threads. Each waits
+// (up to kSlotWait) until fewer frames than cores are being drawn, then is drawn unless it is
+// cached or being drawn by then; a request for it meanwhile joins the draw (FrameFlights).
+// Called only while the store keeps frames (a frame drawn ahead and not kept would be drawn
+// again).
+// Speculative: a frame that finds the cores busy this long is not worth its wait (and a
+// stopping server joins the pool's threads within it).
+constexpr std::chrono::milliseconds kSlotWait{500};
+
 void ReadAhead(Service& service, const SimulationPtr& s, int first, int last) {
   BackgroundPool& pool = service.background();
   const int cores = static_cast<int>(pool.threads());
   for (int j = first; j <= std::min(last, s->frame_count - 1); ++j)
     pool.Post(FrameKey(*s, j), [&service, s, j, cores] {
-      if (ActiveDraws().load() >= cores) return;
-      std::string png;
-      if (service.store().ReadFrame(s->id, j, png)) return;
-      const auto deadline = std::chrono::steady_clock::now() +
-                            std::chrono::microseconds(static_cast<long long>(service.limits().compute_timeout_s * 1e6));
-      FrameFlights().Do(FrameKey(*s, j), [&] { return DrawFrame(service, *s, j, deadline); });
+      if (!Slots().EnterBelow(cores, std::chrono::steady_clock::now() + kSlotWait)) return;
+      bool entered = true;  // handed to DrawFrame, else left here
+      try {
+        std::string png;
+        if (!service.store().ReadFrame(s->id, j, png)) {
+          const auto deadline =
+              std::chrono::steady_clock::now() +
+              std::chrono::microseconds(static_cast<long long>(service.limits().compute_timeout_s * 1e6));
+          FrameFlights().TryDo(FrameKey(*s, j), [&] {
+            entered = false;
+            return DrawFrame(service, *s, j, deadline, true);
+          });
+        }
+      } catch (...) {
+        if (entered) Slots().Leave();
+        throw;
+      }
+      if (entered) Slots().Leave();
     });
 }
 

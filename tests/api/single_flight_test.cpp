@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -90,6 +91,46 @@ TEST(SingleFlight, DifferentKeysDoNotWaitForEachOther) {
   EXPECT_EQ(flights.joined(), 0);
   gate.Open();
   leader.join();
+}
+
+// TryDo: with a call for the key running it returns nullopt at once (and joins nothing);
+// otherwise it leads like Do, and a Do meanwhile joins it.
+TEST(SingleFlight, TryDoGivesUpOnARunningKeyAndLeadsOtherwise) {
+  SingleFlight<int> flights;
+  Gate gate;
+  std::atomic<bool> inside{false};
+  std::atomic<int> made{0};
+  std::thread leader([&] {
+    flights.Do("a", [&] {
+      inside = true;
+      gate.Wait();
+      return 1;
+    });
+  });
+  while (!inside.load()) std::this_thread::yield();
+  EXPECT_EQ(flights.TryDo("a", [&] { return ++made; }), std::nullopt);  // would hang if it waited
+  EXPECT_EQ(made.load(), 0);
+  EXPECT_EQ(flights.joined(), 0);
+  gate.Open();
+  leader.join();
+
+  Gate second;
+  inside = false;
+  std::optional<int> tried;
+  std::thread trier([&] {
+    tried = flights.TryDo("a", [&] {
+      inside = true;
+      second.Wait();
+      return 7;
+    });
+  });
+  while (!inside.load()) std::this_thread::yield();
+  std::thread joiner([&] { EXPECT_EQ(flights.Do("a", [] { return 8; }), 7); });
+  while (flights.joined() == 0) std::this_thread::yield();
+  second.Open();
+  trier.join();
+  joiner.join();
+  EXPECT_EQ(tried, std::optional<int>(7));
 }
 
 }  // namespace
