@@ -1020,15 +1020,15 @@ DrawnFrame DrawFrame(Service& service, const StoredSimulation& s, int k,
 
 std::string FrameKey(const StoredSimulation& s, int k) { return s.id + "/" + std::to_string(k); }
 
-// Frames first..last (at most the last frame) queued for the background threads. Each waits
-// (up to kSlotWait) until fewer frames than cores are being drawn, then is drawn unless it is
-// cached or being drawn by then; a request for it meanwhile joins the draw (FrameFlights).
-// Called only while the store keeps frames (a frame drawn ahead and not kept would be drawn
-// again).
 // Speculative: a frame that finds the cores busy this long is not worth its wait (and a
 // stopping server joins the pool's threads within it).
 constexpr std::chrono::milliseconds kSlotWait{500};
 
+// Frames first..last (at most the last frame) queued for the background threads. Each waits
+// (up to kSlotWait) until fewer frames than cores are being drawn, then is drawn unless it is
+// cached or being drawn by then; a request for it meanwhile joins the draw (FrameFlights).
+// Called when the store keeps frames: the asked frame came from its cache, or was just kept
+// (a frame drawn ahead and not kept would be drawn again).
 void ReadAhead(Service& service, const SimulationPtr& s, int first, int last) {
   BackgroundPool& pool = service.background();
   const int cores = static_cast<int>(pool.threads());
