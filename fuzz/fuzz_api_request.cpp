@@ -213,5 +213,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     del.path = res.get_header_value("Location");
     setup.service->Dispatch(del, dres);
   }
+  // Frames drawn ahead in the background finish within the input that asked for them: the
+  // input's effects stay its own, and no draw is left running when libFuzzer exits (the OSMesa
+  // library's exit handlers would run beside it).
+  setup.service->background().WaitIdle();
   return 0;
 }
