@@ -986,12 +986,10 @@ struct SlotHeld {
   ~SlotHeld() { Slots().Leave(); }
 };
 
-// Draws frame k of simulation s (within `deadline`) and caches it in the store; holds a slot of
-// Slots() while it draws (entered here, or already by the caller when `slot_held`).
+// Draws frame k of simulation s (within `deadline`) and caches it in the store. Takes a slot of
+// Slots() while it draws, unless the caller holds one for it (`take_slot` false).
 DrawnFrame DrawFrame(Service& service, const StoredSimulation& s, int k,
-                     std::chrono::steady_clock::time_point deadline, bool slot_held = false) {
-  std::optional<SlotHeld> callers;  // the caller's slot, left on every way out
-  if (slot_held) callers.emplace();
+                     std::chrono::steady_clock::time_point deadline, bool take_slot = true) {
   RobotPtr robot = SimulationRobot(service, s);
   CheckVisuals(service.limits(), *robot->robot, "");
   const render::RobotMeshes meshes = render::LoadRobotMeshes(*robot->robot, render::DefaultMeshCache(), false);
@@ -1003,7 +1001,7 @@ DrawnFrame DrawFrame(Service& service, const StoredSimulation& s, int k,
   DrawnFrame frame;
   {
     std::optional<SlotHeld> own;
-    if (!slot_held) {
+    if (take_slot) {
       Slots().Enter();
       own.emplace();
     }
@@ -1035,23 +1033,12 @@ void ReadAhead(Service& service, const SimulationPtr& s, int first, int last) {
   for (int j = first; j <= std::min(last, s->frame_count - 1); ++j)
     pool.Post(FrameKey(*s, j), [&service, s, j, cores] {
       if (!Slots().EnterBelow(cores, std::chrono::steady_clock::now() + kSlotWait)) return;
-      bool entered = true;  // handed to DrawFrame, else left here
-      try {
-        std::string png;
-        if (!service.store().ReadFrame(s->id, j, png)) {
-          const auto deadline =
-              std::chrono::steady_clock::now() +
-              std::chrono::microseconds(static_cast<long long>(service.limits().compute_timeout_s * 1e6));
-          FrameFlights().TryDo(FrameKey(*s, j), [&] {
-            entered = false;
-            return DrawFrame(service, *s, j, deadline, true);
-          });
-        }
-      } catch (...) {
-        if (entered) Slots().Leave();
-        throw;
-      }
-      if (entered) Slots().Leave();
+      const SlotHeld slot;
+      std::string png;
+      if (service.store().ReadFrame(s->id, j, png)) return;
+      const auto deadline = std::chrono::steady_clock::now() +
+                            std::chrono::microseconds(static_cast<long long>(service.limits().compute_timeout_s * 1e6));
+      FrameFlights().TryDo(FrameKey(*s, j), [&] { return DrawFrame(service, *s, j, deadline, false); });
     });
 }
 
