@@ -87,6 +87,30 @@ TEST_F(Dynamics, InverseDynamicsIsBitIdenticalToTheCore) {
   EXPECT_EQ(r["tau"][1].get<double>(), tau[1]);
 }
 
+// Each entry of a vector-valued `states` batch (`key` of every result) against the single
+// query of the same state through `route`, with the query-level gravity and f_tip unless the
+// entry has its own f_tip: equal to 1e-13 of max(1, |single|).
+void ExpectBatchEqualsSingles(httplib::Client& c, const std::string& route, const json& states, const json& batch,
+                              const std::string& key, const json& gravity, const json& f_tip) {
+  ASSERT_EQ(batch["results"].size(), states.size());
+  for (std::size_t k = 0; k < states.size(); ++k) {
+    json single = states[k];
+    single["robot"] = "panda";
+    single["gravity"] = gravity;
+    if (!single.contains("f_tip")) single["f_tip"] = f_tip;
+    auto r = c.Post(route, single.dump(), "application/json");
+    ASSERT_TRUE(r && r->status == 200) << k;
+    const json one = json::parse(r->body)[key];
+    const json& got = batch["results"][k][key];
+    ASSERT_EQ(one.size(), 9u) << k;  // the Panda's 9 joints
+    ASSERT_EQ(got.size(), 9u) << k;
+    double size = 1;
+    for (const json& x : one) size = std::max(size, std::abs(x.get<double>()));
+    for (std::size_t i = 0; i < one.size(); ++i)
+      ASSERT_NEAR(got[i].get<double>(), one[i].get<double>(), 1e-13 * size) << key << " state " << k << " joint " << i;
+  }
+}
+
 // The batch runs through InverseDynamicsBatch (states in SIMD lanes, vector sin/cos), the single
 // query through the single-state recursion: the same torques to 1e-13 of their size, in order,
 // for entries with and without their own f_tip, under a query-level f_tip and gravity.
@@ -110,21 +134,7 @@ TEST_F(Dynamics, BatchOf1000EqualsSingleQueries) {
                           {{"robot", "panda"}, {"gravity", gravity}, {"f_tip", f_tip}, {"states", states}});
   ASSERT_EQ(batch["results"].size(), static_cast<std::size_t>(kStates));
   auto c = server_->Client();
-  for (int k = 0; k < kStates; ++k) {
-    json single = states[k];
-    single["robot"] = "panda";
-    single["gravity"] = gravity;
-    if (!single.contains("f_tip")) single["f_tip"] = f_tip;
-    auto r = c.Post("/inverse-dynamics", single.dump(), "application/json");
-    ASSERT_TRUE(r && r->status == 200) << k;
-    const json one = json::parse(r->body)["tau"];
-    const json& got = batch["results"][k]["tau"];
-    ASSERT_EQ(got.size(), 9u) << k;
-    double size = 1;
-    for (const json& t : one) size = std::max(size, std::abs(t.get<double>()));
-    for (int i = 0; i < 9; ++i)
-      ASSERT_NEAR(got[i].get<double>(), one[i].get<double>(), 1e-13 * size) << "state " << k << " joint " << i;
-  }
+  ExpectBatchEqualsSingles(c, "/inverse-dynamics", states, batch, "tau", gravity, f_tip);
 }
 
 // /mass-matrix and /forward-dynamics batches run through MassMatrixBatch and
@@ -170,21 +180,7 @@ TEST_F(Dynamics, MassMatrixAndForwardDynamicsBatchesEqualSingleQueries) {
         ASSERT_NEAR(got[i][j].get<double>(), one[i][j].get<double>(), 1e-13 * size) << "M state " << k << " " << i << "," << j;
     }
   }
-  for (int k = 0; k < kStates; ++k) {
-    json single = fd_states[k];
-    single["robot"] = "panda";
-    single["gravity"] = gravity;
-    if (!single.contains("f_tip")) single["f_tip"] = f_tip;
-    auto r = c.Post("/forward-dynamics", single.dump(), "application/json");
-    ASSERT_TRUE(r && r->status == 200) << k;
-    const json one = json::parse(r->body)["qdd"];
-    const json& got = fd["results"][k]["qdd"];
-    ASSERT_EQ(got.size(), 9u) << k;
-    double size = 1;
-    for (const json& x : one) size = std::max(size, std::abs(x.get<double>()));
-    for (int i = 0; i < 9; ++i)
-      ASSERT_NEAR(got[i].get<double>(), one[i].get<double>(), 1e-13 * size) << "qdd state " << k << " joint " << i;
-  }
+  ExpectBatchEqualsSingles(c, "/forward-dynamics", fd_states, fd, "qdd", gravity, f_tip);
 }
 
 // A batch reads every entry before computing: a bad field, or an entry whose torque overflows,

@@ -341,6 +341,15 @@ TEST(Robots, AClientOverItsShareOfUploadsIs429Or507AndTheOthersUpload) {
   auto upload = [&](TestServer& s, const char* key, const std::string& name, const std::string& text) {
     return s.Client().Post(("/robots?name=" + name).c_str(), {{"X-API-Key", key}}, text, "application/xml");
   };
+  // A share's problem document: its type, whose share, what it holds, asked for, may hold.
+  auto expect_share = [](const json& p, const std::string& type, const char* client, std::size_t used,
+                         std::size_t asked, std::size_t cap) {
+    EXPECT_EQ(p["type"], "urn:chaindyn:problem:" + type) << p;
+    EXPECT_EQ(p["client"], client);
+    EXPECT_EQ(p["used"], used);
+    EXPECT_EQ(p["asked"], asked);
+    EXPECT_EQ(p["cap"], cap);
+  };
   {
     TestServer s(o);
     ASSERT_EQ(upload(s, "alice-key-0001", "a1", urdf)->status, 201);
@@ -348,23 +357,14 @@ TEST(Robots, AClientOverItsShareOfUploadsIs429Or507AndTheOthersUpload) {
     auto third = upload(s, "alice-key-0001", "a3", urdf);
     ASSERT_EQ(third->status, 429);
     const json p = json::parse(third->body);
-    EXPECT_EQ(p["type"], "urn:chaindyn:problem:too-many-robots");
-    EXPECT_EQ(p["client"], "key:alice");
-    EXPECT_EQ(p["used"], 2);
-    EXPECT_EQ(p["asked"], 1);
-    EXPECT_EQ(p["cap"], 2);
+    expect_share(p, "too-many-robots", "key:alice", 2, 1, 2);
     EXPECT_EQ(p["limit"]["name"], "max-robots");
     // bob: a robot too big for his bytes, then one that fits
     std::string big = urdf;
     big.insert(big.find("<link"), std::string(5 * urdf.size(), ' '));
     auto too_big = upload(s, "bob-key-00002", "b0", big);
     ASSERT_EQ(too_big->status, 507);
-    const json q = json::parse(too_big->body);
-    EXPECT_EQ(q["type"], "urn:chaindyn:problem:client-robot-store-full");
-    EXPECT_EQ(q["client"], "key:bob");
-    EXPECT_EQ(q["used"], 0);
-    EXPECT_EQ(q["asked"], big.size());
-    EXPECT_EQ(q["cap"], 5 * urdf.size());
+    expect_share(json::parse(too_big->body), "client-robot-store-full", "key:bob", 0, big.size(), 5 * urdf.size());
     EXPECT_EQ(upload(s, "bob-key-00002", "b1", urdf)->status, 201);
   }
   TestServer s(o);  // a restart: the shares are read from the robots' folders

@@ -53,6 +53,20 @@ json Swing(int steps, const std::string& integrator = "rk4") {
           {"integrator", integrator}, {"gravity", {0, -9.81, 0}}};
 }
 
+// The swing with frames at 10 fps, 160 x 120 (steps / 100 of them).
+json FramedSwing(int steps) {
+  json b = Swing(steps);
+  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
+  return b;
+}
+
+// POST /simulate of FramedSwing(steps) through `c`; the answer (null if it is not a 200).
+json SimulateFramed(httplib::Client& c, int steps) {
+  auto r = c.Post("/simulate", FramedSwing(steps).dump(), "application/json");
+  EXPECT_TRUE(r && r->status == 200) << (r ? r->body : "no answer");
+  return r && r->status == 200 ? json::parse(r->body) : json();
+}
+
 TEST_F(Simulation, FreeSwingConservesEnergyAndStartsAtQ0) {
   const json r = Post("/simulate", Swing(1000));
   ASSERT_TRUE(r["ok"].get<bool>());
@@ -202,9 +216,7 @@ TEST_F(Simulation, BadRequestsNameTheField) {
 }
 
 TEST_F(Simulation, FramesPlotAndView) {
-  json b = Swing(500);
-  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
-  const json r = Post("/simulate", b);
+  const json r = Post("/simulate", FramedSwing(500));
   ASSERT_EQ(r["frames"].size(), 5u);  // 0.5 s at 10 fps
   const std::string id = r["id"];
   auto c = server_->Client();
@@ -277,11 +289,8 @@ TEST(SimulationFrames, EachFrameRequestHasItsOwnBudget) {
   l.frame_readahead = 0;  // frame 1 is drawn by its own request, not ahead of it
   TestServer server(TestRobotsDir(), TempDir("data-frame-budget"), l);
   auto c = server.Client();
-  json b = Swing(500);
-  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
-  auto r = c.Post("/simulate", b.dump(), "application/json");
-  ASSERT_EQ(r->status, 200) << r->body;
-  const json sim = json::parse(r->body);
+  const json sim = SimulateFramed(c, 500);
+  ASSERT_FALSE(sim.is_null());
   ASSERT_EQ(c.Get(sim["frames"][0].get<std::string>())->status, 200);
   std::this_thread::sleep_for(std::chrono::milliseconds(1300));
   auto f = c.Get(sim["frames"][1].get<std::string>());
@@ -298,12 +307,10 @@ TEST(SimulationFrames, ReadAheadDrawsTheNextFramesInTheBackground) {
   const std::filesystem::path data = TempDir("data-readahead");
   TestServer server(TestRobotsDir(), data, ahead);
   TestServer reference(TestRobotsDir(), TempDir("data-readahead-ref"), none);
-  json b = Swing(1000);
-  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};  // 10 frames
   auto c = server.Client(), rc = reference.Client();
-  const json sim = json::parse(c.Post("/simulate", b.dump(), "application/json")->body);
-  const json ref = json::parse(rc.Post("/simulate", b.dump(), "application/json")->body);
+  const json sim = SimulateFramed(c, 1000), ref = SimulateFramed(rc, 1000);
   ASSERT_EQ(sim["frames"].size(), 10u);
+  ASSERT_EQ(ref["frames"].size(), 10u);
   const std::filesystem::path frames = data / "simulations" / sim["id"].get<std::string>() / "frames";
   const auto drawn = [&] {
     std::vector<int> ks;
@@ -342,11 +349,8 @@ TEST(SimulationFrames, WithoutAFrameCacheNothingIsDrawnAhead) {
   o.data_dir.clear();
   TestServer server(o);
   auto c = server.Client();
-  json b = Swing(1000);
-  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
-  auto r = c.Post("/simulate", b.dump(), "application/json");
-  ASSERT_EQ(r->status, 200) << r->body;
-  const json sim = json::parse(r->body);
+  const json sim = SimulateFramed(c, 1000);
+  ASSERT_FALSE(sim.is_null());
   const auto before = server.service().metrics().frames_rendered.load();
   ASSERT_EQ(c.Get(sim["frames"][0].get<std::string>())->status, 200);
   server.service().background().WaitIdle();
@@ -361,9 +365,8 @@ TEST(SimulationFrames, StoppingWhileDrawingAheadIsClean) {
   for (int round = 0; round < 3; ++round) {
     TestServer server(TestRobotsDir(), TempDir("data-readahead-stop"), l);
     auto c = server.Client();
-    json b = Swing(1000);
-    b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
-    const json sim = json::parse(c.Post("/simulate", b.dump(), "application/json")->body);
+    const json sim = SimulateFramed(c, 1000);
+    ASSERT_FALSE(sim.is_null());
     ASSERT_EQ(c.Get(sim["frames"][0].get<std::string>())->status, 200);
   }
 }
@@ -371,9 +374,7 @@ TEST(SimulationFrames, StoppingWhileDrawingAheadIsClean) {
 // The frame cache is written without fsync, so a crash can leave a cut file: only a whole PNG
 // is served from it; anything else is drawn again (and the file replaced).
 TEST_F(Simulation, ACutCachedFrameIsDrawnAgain) {
-  json b = Swing(500);
-  b["render"] = {{"fps", 10}, {"width", 160}, {"height", 120}};
-  const json r = Post("/simulate", b);
+  const json r = Post("/simulate", FramedSwing(500));
   const std::string id = r["id"];
   auto c = server_->Client();
   auto f = c.Get(r["frames"][1].get<std::string>());

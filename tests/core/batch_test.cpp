@@ -107,31 +107,34 @@ TEST(InverseDynamicsBatch, ZeroStatesIsANoOp) {
   EXPECT_NO_THROW(InverseDynamicsBatch(model, bd, none, none, none, tau));
 }
 
+// The argument an InvalidArgument from `call` names, "(no throw)" if it throws none.
+template <class F>
+std::string ArgumentOf(F&& call) {
+  try {
+    call();
+  } catch (const InvalidArgument& e) {
+    return e.argument();
+  }
+  return std::string("(no throw)");
+}
+
 TEST(InverseDynamicsBatch, BadArgumentsNameTheField) {
   const Model model = test::PandaLike();
   BatchData bd(model);
   const MatrixXd ok = MatrixXd::Zero(7, 3);
   MatrixXd tau(7, 3);
-  auto argument_of = [&](auto&& call) {
-    try {
-      call();
-    } catch (const InvalidArgument& e) {
-      return e.argument();
-    }
-    return std::string("(no throw)");
-  };
-  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, MatrixXd::Zero(6, 3), ok, ok, tau); }), "q");
-  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, MatrixXd::Zero(7, 2), ok, tau); }), "qd");
+  EXPECT_EQ(ArgumentOf([&] { InverseDynamicsBatch(model, bd, MatrixXd::Zero(6, 3), ok, ok, tau); }), "q");
+  EXPECT_EQ(ArgumentOf([&] { InverseDynamicsBatch(model, bd, ok, MatrixXd::Zero(7, 2), ok, tau); }), "qd");
   MatrixXd bad = ok;
   bad(4, 2) = std::nan("");
-  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, ok, bad, tau); }), "qdd");
+  EXPECT_EQ(ArgumentOf([&] { InverseDynamicsBatch(model, bd, ok, ok, bad, tau); }), "qdd");
   MatrixXd small(7, 2);
-  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, ok, ok, small); }), "tau");
+  EXPECT_EQ(ArgumentOf([&] { InverseDynamicsBatch(model, bd, ok, ok, ok, small); }), "tau");
   Loads loads = Loads::Of(model);
   loads.tip_frame = 999;
-  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(model, bd, ok, ok, ok, loads, tau); }), "tip_frame");
+  EXPECT_EQ(ArgumentOf([&] { InverseDynamicsBatch(model, bd, ok, ok, ok, loads, tau); }), "tip_frame");
   const Model other = test::AxisTree(4, 1);
-  EXPECT_EQ(argument_of([&] { InverseDynamicsBatch(other, bd, ok, ok, ok, tau); }), "data");
+  EXPECT_EQ(ArgumentOf([&] { InverseDynamicsBatch(other, bd, ok, ok, ok, tau); }), "data");
 }
 
 // ---- MassMatrixBatch and ForwardDynamicsBatch ---------------------------------------------
@@ -209,25 +212,17 @@ TEST(ForwardDynamicsBatch, BadArgumentsNameTheFieldAndASingularStateIsNamed) {
   BatchData bd(model);
   const MatrixXd ok = MatrixXd::Zero(7, 3);
   MatrixXd qdd(7, 3), M(49, 3);
-  auto argument_of = [&](auto&& call) {
-    try {
-      call();
-    } catch (const InvalidArgument& e) {
-      return e.argument();
-    }
-    return std::string("(no throw)");
-  };
-  EXPECT_EQ(argument_of([&] { ForwardDynamicsBatch(model, bd, MatrixXd::Zero(6, 3), ok, ok, qdd); }), "q");
-  EXPECT_EQ(argument_of([&] { ForwardDynamicsBatch(model, bd, ok, MatrixXd::Zero(7, 2), ok, qdd); }), "qd");
+  EXPECT_EQ(ArgumentOf([&] { ForwardDynamicsBatch(model, bd, MatrixXd::Zero(6, 3), ok, ok, qdd); }), "q");
+  EXPECT_EQ(ArgumentOf([&] { ForwardDynamicsBatch(model, bd, ok, MatrixXd::Zero(7, 2), ok, qdd); }), "qd");
   MatrixXd bad = ok;
   bad(4, 2) = std::nan("");
-  EXPECT_EQ(argument_of([&] { ForwardDynamicsBatch(model, bd, ok, ok, bad, qdd); }), "tau");
+  EXPECT_EQ(ArgumentOf([&] { ForwardDynamicsBatch(model, bd, ok, ok, bad, qdd); }), "tau");
   MatrixXd small(7, 2);
-  EXPECT_EQ(argument_of([&] { ForwardDynamicsBatch(model, bd, ok, ok, ok, small); }), "qdd");
-  EXPECT_EQ(argument_of([&] { MassMatrixBatch(model, bd, bad, M); }), "q");
-  EXPECT_EQ(argument_of([&] { MassMatrixBatch(model, bd, ok, qdd); }), "M");
+  EXPECT_EQ(ArgumentOf([&] { ForwardDynamicsBatch(model, bd, ok, ok, ok, small); }), "qdd");
+  EXPECT_EQ(ArgumentOf([&] { MassMatrixBatch(model, bd, bad, M); }), "q");
+  EXPECT_EQ(ArgumentOf([&] { MassMatrixBatch(model, bd, ok, qdd); }), "M");
   const Model other = test::AxisTree(4, 1);
-  EXPECT_EQ(argument_of([&] { MassMatrixBatch(other, bd, ok, M); }), "data");
+  EXPECT_EQ(ArgumentOf([&] { MassMatrixBatch(other, bd, ok, M); }), "data");
 
   // a massless last link: M(q) is singular at every q; the error names the state and the joint
   ModelBuilder b("massless_tip", "base");
