@@ -200,7 +200,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (res.status == 200 && res.body.size() != res.content_length_)
       Fail("a 200 answer streamed short of its Content-Length");
   }
-  if (res.status != 204 && res.body.empty()) Fail("empty body");
+  if (res.status != 204 && res.body.empty()) {
+    std::fprintf(stderr, "%s %s -> %d, Content-Length %zu, Content-Type %s\n", req.method.c_str(), req.path.c_str(),
+                 res.status, res.content_length_, res.get_header_value("Content-Type").c_str());
+    Fail("empty body");
+  }
   if (res.status >= 400 && res.get_header_value("Content-Type") != "application/problem+json" &&
       std::string_view(route.method) != "HEAD")
     Fail("an error answer that is not a problem document");
