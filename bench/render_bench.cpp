@@ -9,20 +9,25 @@
 //   CreateContext              a new OSMesa context (once per worker thread)
 //   SimulationFrames/<robot>/<threads>  all 120 frames of a 2 s simulation at 60 fps through
 //                              RenderFramesPng; items/s = frames/s (goal >= 150 on both cores)
+//   FramesBy/panda/processes:P/threads:T  the same 120 frames, T threads with a renderer each,
+//                              in this process (P = 0) or in chaindyn-renderer children (P = 1)
 //
 // The robots are robots/<name>/<name>.urdf loaded with package paths = robots/.
 // On a loaded machine run with LP_NUM_THREADS=0: llvmpipe then rasterises on the calling
 // thread, so the CPU column is the whole cost of a frame (docs/render.md).
 #include <benchmark/benchmark.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <thread>
 #include <map>
 #include <memory>
 #include <string>
 
 #include "render/frames.hpp"
 #include "render/png.hpp"
+#include "render/render_process.hpp"
 #include "render/renderer.hpp"
 
 #ifdef CHAINDYN_BENCH_HAVE_URDF
@@ -132,6 +137,39 @@ void SimulationFrames(benchmark::State& state, const std::string& name) {
   state.counters["frames"] = frames.frame_count();
 }
 
+// 120 frames of the swing drawn by `threads` threads, each with its own renderer: in this
+// process (processes = 0: llvmpipe rasterizes one picture of the process at a time) or each a
+// chaindyn-renderer child (processes = 1). Wall time; the CPU column misses the children's.
+void FramesBy(benchmark::State& state, const std::string& name) {
+  const LoadedRobot& r = Robot(name);
+  const FrameSampler frames = Swing(r.robot.model, 60);
+  const bool processes = state.range(0) != 0;
+  const int threads = static_cast<int>(state.range(1));
+  std::vector<std::unique_ptr<Renderer>> renderers;
+  for (int i = 0; i < threads; ++i)
+    renderers.push_back(processes ? std::make_unique<Renderer>(std::make_unique<RenderProcess>(RendererPath()))
+                                  : std::make_unique<Renderer>());
+  const RenderOptions fixed = TrajectoryFraming(r.robot, r.meshes, frames, RenderOptions());
+  auto draw = [&](Renderer& renderer, std::atomic<int>& next) {
+    Data data(r.robot.model);
+    VectorXd q;
+    for (int k = next++; k < frames.frame_count(); k = next++) {
+      frames.StateAt(k, q);
+      benchmark::DoNotOptimize(renderer.RenderPng(BuildScene(r.robot, data, q, &r.meshes.local_bounds), r.meshes, fixed));
+    }
+  };
+  std::atomic<int> warm{0};
+  for (auto& renderer : renderers) draw(*renderer, warm);  // contexts made, meshes sent
+  for (auto _ : state) {
+    std::atomic<int> next{0};
+    std::vector<std::thread> pool;
+    for (int i = 1; i < threads; ++i) pool.emplace_back(draw, std::ref(*renderers[i]), std::ref(next));
+    draw(*renderers[0], next);
+    for (auto& t : pool) t.join();
+  }
+  state.SetItemsProcessed(state.iterations() * frames.frame_count());
+}
+
 void EncodePngBench(benchmark::State& state) {
   const LoadedRobot& r = Robot("panda");
   const Scene scene = BuildScene(r.robot, VectorXd::Zero(r.robot.model.dof()), &r.meshes.local_bounds);
@@ -172,8 +210,18 @@ bool Register() {
           ->MeasureProcessCPUTime()
           ->UseRealTime()
           ->Unit(benchmark::kMillisecond);
-  if (std::find(names.begin(), names.end(), "panda") != names.end())
+  if (std::find(names.begin(), names.end(), "panda") != names.end()) {
     benchmark::RegisterBenchmark("EncodePng/640x480", EncodePngBench)->Unit(benchmark::kMillisecond);
+    if (!RendererPath().empty())
+      benchmark::RegisterBenchmark("FramesBy/panda", FramesBy, std::string("panda"))
+          ->ArgNames({"processes", "threads"})
+          ->Args({0, 1})
+          ->Args({0, 2})
+          ->Args({1, 1})
+          ->Args({1, 2})
+          ->UseRealTime()
+          ->Unit(benchmark::kMillisecond);
+  }
   benchmark::RegisterBenchmark("CreateContext", CreateContext)->Unit(benchmark::kMillisecond);
   return true;
 }

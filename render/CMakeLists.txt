@@ -15,6 +15,8 @@ add_library(chaindyn_render
   frames.cpp
   viewer_page.cpp
   caption.cpp
+  worker_wire.cpp
+  render_process.cpp
 )
 add_library(chaindyn::render ALIAS chaindyn_render)
 target_include_directories(chaindyn_render PUBLIC ${PROJECT_SOURCE_DIR})
@@ -24,3 +26,11 @@ target_link_libraries(chaindyn_render
 # OSMesa exports the GL entry points itself (docs/render.md): prototypes, no loader.
 target_compile_definitions(chaindyn_render PRIVATE GL_GLEXT_PROTOTYPES)
 set_target_properties(chaindyn_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# chaindyn-renderer: draws pictures for a parent process in its own OSMesa screen
+# (render/render_process.hpp). Found beside the running executable, else at this build path;
+# a plain path, not $<TARGET_FILE>, since the executable itself links chaindyn_render.
+add_executable(chaindyn-renderer worker_main.cpp)
+target_link_libraries(chaindyn-renderer PRIVATE chaindyn_render)
+target_compile_definitions(chaindyn_render PRIVATE
+  CHAINDYN_RENDERER_BUILD_PATH="${CMAKE_CURRENT_BINARY_DIR}/chaindyn-renderer")

@@ -17,6 +17,7 @@
 
 #include "render/caption.hpp"
 #include "render/png.hpp"
+#include "render/render_process.hpp"
 
 namespace chaindyn::render {
 namespace {
@@ -408,9 +409,11 @@ void Renderer::Impl::Resolve(int s, int width, int height, std::uint8_t* dst) co
 }
 
 Renderer::Renderer(RenderLimits limits) : limits_(limits), impl_(std::make_unique<Impl>()) {}
+Renderer::Renderer(std::unique_ptr<RenderProcess> process, RenderLimits limits)
+    : limits_(limits), process_(std::move(process)) {}
 Renderer::~Renderer() = default;
 
-const Camera& Renderer::last_camera() const { return impl_->camera; }
+const Camera& Renderer::last_camera() const { return process_ ? process_camera_ : impl_->camera; }
 
 std::size_t SceneTriangles(const Scene& scene, const RobotMeshes& meshes) {
   std::size_t n = 0;
@@ -430,6 +433,7 @@ int Renderer::DrawWithin(const Scene& scene, const RobotMeshes& meshes, const Re
   if (options.max_triangles != 0 && triangles > options.max_triangles)
     throw TooManyTriangles(triangles, options.max_triangles);
   if (std::chrono::steady_clock::now() > options.deadline) throw RenderTimeout();
+  if (process_) return 0;  // drawn by the child (it trims its own memory after a heavy picture)
   heavy_ = triangles > kTrimTriangles;
   try {
     return impl_->Draw(scene, meshes, options);
@@ -458,6 +462,13 @@ Image Renderer::Render(const Scene& scene, const RobotMeshes& meshes, const Rend
   Image img;
   img.width = options.width;
   img.height = options.height;
+  if (process_) {
+    const std::string rgba = process_->Draw(scene, meshes, options, /*rgba=*/true, process_camera_);
+    if (rgba.size() != static_cast<size_t>(img.width) * img.height * 4)
+      throw RenderProcessError("renderer process sent " + std::to_string(rgba.size()) + " bytes of pixels");
+    img.rgba.assign(rgba.begin(), rgba.end());
+    return img;
+  }
   img.rgba.resize(static_cast<size_t>(img.width) * img.height * 4);
   impl_->Resolve(s, img.width, img.height, img.rgba.data());
   Release();
@@ -466,6 +477,7 @@ Image Renderer::Render(const Scene& scene, const RobotMeshes& meshes, const Rend
 
 std::string Renderer::RenderPng(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options) {
   const int s = DrawWithin(scene, meshes, options);
+  if (process_) return process_->Draw(scene, meshes, options, /*rgba=*/false, process_camera_);
   std::string png;
   if (s == 1) {
     png = EncodePng(impl_->buffer.data(), options.width, options.height, /*bottom_up=*/true);
@@ -493,6 +505,8 @@ struct SharedRenderers {
   std::vector<std::unique_ptr<Renderer>> idle;
   int created = 0;
   int bound = static_cast<int>(std::max(1u, 2 * std::thread::hardware_concurrency()));
+  int processes = 0;  // > 0: new shared renderers draw in child processes
+  std::filesystem::path exe;
 };
 SharedRenderers& Shared() {
   static SharedRenderers* s = new SharedRenderers;  // never destroyed: leases may outlive main
@@ -512,6 +526,23 @@ void SetSharedRendererCount(int count) {
   s.bound = std::max(1, count);
 }
 
+void SetRendererProcesses(int n) {
+  SharedRenderers& s = Shared();
+  const std::filesystem::path exe = n > 0 ? RendererPath() : std::filesystem::path();
+  if (n > 0 && exe.empty())
+    throw std::runtime_error("the renderer executable chaindyn-renderer was not found (beside this program, or $CHAINDYN_RENDERER)");
+  std::lock_guard lock(s.mutex);
+  s.processes = std::max(0, n);
+  s.exe = exe;
+  if (n > 0) s.bound = n;
+}
+
+int RendererProcesses() {
+  SharedRenderers& s = Shared();
+  std::lock_guard lock(s.mutex);
+  return s.processes;
+}
+
 int SharedRendererCount() {
   SharedRenderers& s = Shared();
   std::lock_guard lock(s.mutex);
@@ -528,8 +559,10 @@ RendererLease AcquireRenderer() {
     return RendererLease(r);
   }
   ++s.created;
+  const std::filesystem::path exe = s.processes > 0 ? s.exe : std::filesystem::path();
   lock.unlock();
   try {
+    if (!exe.empty()) return RendererLease(new Renderer(std::make_unique<RenderProcess>(exe)));
     return RendererLease(new Renderer());
   } catch (...) {
     lock.lock();
@@ -542,7 +575,7 @@ RendererLease AcquireRenderer() {
 RendererLease::~RendererLease() {
   if (!renderer_) return;
   // Unbind from this thread: the next borrower binds it on its own thread.
-  OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+  if (!renderer_->in_child_process()) OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
   SharedRenderers& s = Shared();
   {
     std::lock_guard lock(s.mutex);

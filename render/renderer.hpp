@@ -7,10 +7,11 @@
 // anti-aliased by 2x2 supersampling (the frame is drawn at twice the size and box-filtered).
 // Optional RGB = xyz coordinate triads at the base and tip frames.
 //
-// Threads: a Renderer owns one OSMesa context and must be used by one thread at a time;
-// contexts on different threads render concurrently (docs/render.md: identical images, ~1.8x
-// frames/s with 2 contexts on 2 cores). AcquireRenderer() lends one of a bounded shared set;
-// ThreadRenderer() gives a thread its own.
+// Threads: a Renderer owns one OSMesa context (or one renderer process) and must be used by one
+// thread at a time. Contexts on different threads give identical images, but llvmpipe
+// rasterizes the pictures of one process one at a time (only the rest of each picture runs in
+// parallel); renderer processes rasterize in parallel (docs/render.md). AcquireRenderer() lends
+// one of a bounded shared set; ThreadRenderer() gives a thread its own.
 #pragma once
 
 #include <chrono>
@@ -91,9 +92,15 @@ struct Image {
 inline constexpr urdf::Color kDefaultColor{0.7f, 0.7f, 0.72f, 1.0f};
 inline constexpr urdf::Color kPlaceholderColor{1.0f, 0.0f, 1.0f, 1.0f};
 
+class RenderProcess;  // render/render_process.hpp
+
 class Renderer {
  public:
   explicit Renderer(RenderLimits limits = {});
+  // A renderer whose pictures are drawn by a chaindyn-renderer child process (its own OSMesa
+  // screen, so pictures drawn at once are rasterized at once): the same pixels, the same
+  // exceptions, plus RenderProcessError when the child fails (render/render_process.hpp).
+  explicit Renderer(std::unique_ptr<RenderProcess> process, RenderLimits limits = {});
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
@@ -106,6 +113,7 @@ class Renderer {
   // The camera Render used for the last frame (auto-framed or explicit).
   const Camera& last_camera() const;
   const RenderLimits& limits() const { return limits_; }
+  bool in_child_process() const { return process_ != nullptr; }
 
  private:
   struct Impl;
@@ -113,7 +121,9 @@ class Renderer {
   void Release();  // after a heavy picture: a fresh context, free heap returned
   RenderLimits limits_;
   bool heavy_ = false;
-  std::unique_ptr<Impl> impl_;
+  std::unique_ptr<Impl> impl_;  // in process: the OSMesa context
+  std::unique_ptr<RenderProcess> process_;  // or the child drawing the pictures
+  Camera process_camera_;
 };
 
 // This thread's renderer (created on first use, destroyed at thread exit). For threads that
@@ -152,6 +162,13 @@ void SetSharedRendererCount(int count);
 int SharedRendererCount();
 // Borrows a shared renderer, waiting while all are in use; created on demand up to the bound.
 RendererLease AcquireRenderer();
+// n > 0: the shared renderers made from now on draw in chaindyn-renderer child processes
+// (RendererPath()), at most n of them (the bound becomes n); 0: in this process. Call before
+// the first AcquireRenderer. Throws std::runtime_error if n > 0 and no renderer executable is
+// found. One process rasterizes one picture at a time however many contexts it holds, so a
+// process per core lets every core rasterize (docs/render.md, "Renderer processes").
+void SetRendererProcesses(int n);
+int RendererProcesses();
 // Creates min(count, bound) shared renderers and draws one small picture (a box over the grid,
 // with a caption) on each, in parallel, then returns them to the idle set. A new OSMesa context
 // costs ~35-80 ms and its first picture another ~30-100 ms of llvmpipe code generation for the

@@ -2,6 +2,7 @@
 file(GLOB RENDER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(render_tests ${RENDER_TEST_SOURCES})
 target_link_libraries(render_tests PRIVATE chaindyn::render GTest::gtest_main)
+add_dependencies(render_tests chaindyn-renderer)  # render_process_test draws through it
 if(TARGET chaindyn::urdf)
   target_link_libraries(render_tests PRIVATE chaindyn::urdf)
   target_compile_definitions(render_tests PRIVATE CHAINDYN_HAVE_URDF=1)
