@@ -8,8 +8,8 @@
 # after the image name are flags and win over the environment. The health check follows
 # CHAINDYN_PORT. docs/deploy.md: what tests/deploy/image.sh proves, the size breakdown.
 
-# Where the two binaries come from: `build` (the stage below: compile and test inside the image,
-# the default) or `prebuilt` (a context with prebuilt/chaindyn-server and prebuilt/chaindyn-meshconv,
+# Where the binaries come from: `build` (the stage below: compile and test inside the image,
+# the default) or `prebuilt` (a context with prebuilt/chaindyn-server, prebuilt/chaindyn-meshconv and prebuilt/chaindyn-renderer,
 # compiled on a bookworm host with -DCHAINDYN_NATIVE=OFF: tests/deploy/image.sh uses it in CI, where
 # the same binaries have just passed the test suite). BuildKit builds only the stage asked for.
 ARG CHAINDYN_BINARIES=build
@@ -39,6 +39,7 @@ RUN --mount=type=cache,id=chaindyn-ccache,target=/root/.cache/ccache \
 FROM scratch AS prebuilt
 COPY prebuilt/chaindyn-server /src/build/server/chaindyn-server
 COPY prebuilt/chaindyn-meshconv /src/build/meshconv/chaindyn-meshconv
+COPY prebuilt/chaindyn-renderer /src/build/render/chaindyn-renderer
 
 FROM ${CHAINDYN_BINARIES} AS binaries
 
@@ -55,8 +56,9 @@ RUN printf '%s\n' 'path-exclude=/usr/share/doc/*' 'path-include=/usr/share/doc/*
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/chaindyn --no-create-home chaindyn \
  && mkdir -p /var/lib/chaindyn/data && chown -R chaindyn:chaindyn /var/lib/chaindyn
 COPY --from=binaries /src/build/server/chaindyn-server /usr/local/bin/chaindyn-server
-# The mesh converter sits next to the server, where ConvertMesh looks for it.
+# The mesh converter and the renderer processes sit next to the server, where it looks for them.
 COPY --from=binaries /src/build/meshconv/chaindyn-meshconv /usr/local/bin/chaindyn-meshconv
+COPY --from=binaries /src/build/render/chaindyn-renderer /usr/local/bin/chaindyn-renderer
 COPY deploy/healthcheck.sh /usr/local/bin/chaindyn-healthcheck
 COPY robots /opt/chaindyn/robots
 USER chaindyn

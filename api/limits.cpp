@@ -76,6 +76,17 @@ Setting NumberRowAtMost(const char* flag, const char* value_name, const char* he
   return s;
 }
 
+// --render-processes: unset (-1) means one per hardware thread if the executable is found.
+Setting RenderProcessesRow() {
+  Setting s = NumberRow<&Options::render_processes, 0>(
+      "render-processes", "N",
+      "child processes (chaindyn-renderer) that draw the pictures, one picture each at a time; 0 = draw in the "
+      "server's own process, whose pictures llvmpipe rasterizes one at a time (one rasterizer per process)");
+  s.show = [](const Options& o) { return o.render_processes < 0 ? std::string() : Text(o.render_processes); };
+  s.unset = "one per hardware thread if chaindyn-renderer is beside the server, else 0";
+  return s;
+}
+
 // A string (or path) member; `unset` describes the empty value.
 template <auto Member>
 Setting TextRow(const char* flag, const char* value_name, const char* help, const char* unset) {
@@ -131,13 +142,15 @@ std::vector<Setting> ServerRows() {
                                            "on SIGTERM, requests in flight get this long to finish, then the server exits"),
       NumberRow<&O::renderers, 1>(
           "renderers", "N",
-          "OpenGL (OSMesa) contexts shared by all requests that draw; more than the cores only costs memory (~14 MB each)",
+          "OpenGL (OSMesa) contexts shared by all requests that draw in the server's process (--render-processes 0); "
+          "more than the cores only costs memory (~14 MB each)",
           "2 x hardware threads"),
       NumberRow<&O::render_threads, 0>(
           "render-threads", "N",
           "threads llvmpipe rasterizes one picture with; 1 = the drawing thread alone, the cheapest per picture "
           "when requests already fill the cores; more cuts one picture's latency on an idle many-core machine",
           "LP_NUM_THREADS from the environment if set, else 1"),
+      RenderProcessesRow(),
       TextRow<&O::access_log>("access-log", "FILE", "one line per request: '-' = stderr, 'off', or a file", ""),
       Secret(TextRow<&O::api_key>(
           "api-key", "KEY",

@@ -21,6 +21,7 @@
 #include "api/request.hpp"
 #include "api/store.hpp"
 #include "core/urdf/robot.hpp"
+#include "render/render_process.hpp"
 #include "render/renderer.hpp"
 
 namespace chaindyn::api {
@@ -432,6 +433,12 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
     SetProblem(res, ComputeTimeout(options_.limits.compute_timeout_s), req.path);
   } catch (const render::TooManyTriangles& e) {
     SetProblem(res, TooManyTriangles(e.triangles(), e.limit()), req.path);
+  } catch (const render::RenderProcessError& e) {
+    // The renderer process failed twice under this picture (render/render_process.hpp); the
+    // next picture starts a new one.
+    ApiError problem(503, "renderer-unavailable", "renderer unavailable", e.what());
+    problem.retry_after_s = 1;
+    SetProblem(res, problem, req.path);
   } catch (const std::bad_alloc&) {
     SetProblem(res, ApiError(503, "out-of-memory", "out of memory", "the server ran out of memory for this request"),
                req.path);

@@ -22,6 +22,7 @@
 #include "api/gate.hpp"
 #include "api/limits.hpp"
 #include "api/service.hpp"
+#include "render/render_process.hpp"
 #include "render/renderer.hpp"
 
 namespace {
@@ -123,9 +124,17 @@ int main(int argc, char** argv) {
       const std::size_t swept = SweepStaleTemps(options.data_dir, std::chrono::hours(1), 3);
       if (swept > 0) std::fprintf(stderr, "chaindyn-server: removed %zu stale temp entries from %s\n", swept, options.data_dir.c_str());
     }
+    // Pictures drawn in renderer processes, one per core unless told otherwise: one process
+    // rasterizes its pictures one at a time (docs/render.md, "Renderer processes").
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    int processes = options.render_processes;
+    if (processes < 0) processes = chaindyn::render::RendererPath().empty() ? 0 : cores;
+    if (processes > 0) chaindyn::render::SetRendererProcesses(processes);
+    else if (options.render_processes < 0)
+      std::fprintf(stderr, "chaindyn-server: chaindyn-renderer not found: pictures are drawn in this process\n");
     // The first pictures pay a new context's set-up and code generation: paid here, before the
     // health check answers, on as many renderers as there are cores.
-    chaindyn::render::WarmSharedRenderers(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+    chaindyn::render::WarmSharedRenderers(processes > 0 ? processes : cores);
     GatedServer server(options);
     service.Attach(server);
 

@@ -6,8 +6,8 @@ POSTs a 2 s Panda /simulate with render {fps 30, 640 x 480} (60 frames, none dra
 (a shared counter hands out k = 0, 1, 2, ...; mode "split") or each fetches all 60 (mode "each":
 two viewers of one simulation). Prints the wall clock from the first request to the last answer,
 frames/s delivered, the first frame's latency, and the server's CPU time per frame drawn (the sum
-over its threads of /proc/PID/task/*/schedstat, which survives a loaded machine where wall clock
-does not). Every answer is checked to be a PNG.
+over its threads and its child processes' threads (the renderer processes) of
+/proc/PID/task/*/schedstat, which survives a loaded machine where wall clock does not). Every answer is checked to be a PNG.
 Usage: frames.py http://127.0.0.1:PORT SERVER_PID [clients=2] [mode=split|each] [rounds=3]"""
 import http.client, json, os, statistics, sys, threading, time
 from urllib.parse import urlparse
@@ -19,11 +19,18 @@ mode = sys.argv[4] if len(sys.argv) > 4 else "split"
 rounds = int(sys.argv[5]) if len(sys.argv) > 5 else 3
 
 
-def cpu_ns():
+def cpu_ns(p=None):
+    """CPU time of the server's threads and of its child processes' (the renderer processes)."""
+    p = pid if p is None else p
     total = 0
-    for tid in os.listdir(f"/proc/{pid}/task"):
+    try: tids = os.listdir(f"/proc/{p}/task")
+    except OSError: return 0
+    for tid in tids:
         try:
-            with open(f"/proc/{pid}/task/{tid}/schedstat") as f: total += int(f.read().split()[0])
+            with open(f"/proc/{p}/task/{tid}/schedstat") as f: total += int(f.read().split()[0])
+            if p == pid:
+                with open(f"/proc/{p}/task/{tid}/children") as f:
+                    total += sum(cpu_ns(int(c)) for c in f.read().split())
         except OSError: pass
     return total
 

@@ -122,14 +122,14 @@ b0=$(date +%s)
 binaries=build
 if [[ -n ${CHAINDYN_IMAGE_BINARIES:-} ]]; then
   bin=$CHAINDYN_IMAGE_BINARIES
-  for f in server/chaindyn-server meshconv/chaindyn-meshconv; do [[ -x $bin/$f ]] || fail "CHAINDYN_IMAGE_BINARIES: no $bin/$f"; done
+  for f in server/chaindyn-server meshconv/chaindyn-meshconv render/chaindyn-renderer; do [[ -x $bin/$f ]] || fail "CHAINDYN_IMAGE_BINARIES: no $bin/$f"; done
   grep -q '^CHAINDYN_NATIVE:BOOL=OFF' "$bin/CMakeCache.txt" || fail "CHAINDYN_IMAGE_BINARIES: $bin is not a portable build (CHAINDYN_NATIVE=OFF)"
   # The context: the tree's tracked files (what .dockerignore lets through) plus prebuilt/.
   context=$(mktemp -d /var/tmp/chaindyn-context.XXXXXX)
   if git rev-parse --git-dir > /dev/null 2>&1; then git ls-files -z | tar --null -T - -c | tar -x -C "$context"
   else tar --exclude='./build*' --exclude=./.git --exclude=./data -c . | tar -x -C "$context"; fi
   mkdir -p "$context/prebuilt"
-  cp "$bin/server/chaindyn-server" "$bin/meshconv/chaindyn-meshconv" "$context/prebuilt/"
+  cp "$bin/server/chaindyn-server" "$bin/meshconv/chaindyn-meshconv" "$bin/render/chaindyn-renderer" "$context/prebuilt/"
   binaries=prebuilt
   say "binaries from $bin (the runtime stage only)"
 fi

@@ -48,10 +48,11 @@ chroot "$ROOT" apt-get update -qq > /tmp/runtime-install.log 2>&1 \
 chroot "$ROOT" /tmp/install-deps.sh --runtime > /tmp/runtime-install.log 2>&1 || { tail -30 /tmp/runtime-install.log; exit 1; }
 install -D -m 0755 "$SERVER" "$ROOT/usr/local/bin/chaindyn-server"
 install -D -m 0755 "$BUILD/meshconv/chaindyn-meshconv" "$ROOT/usr/local/bin/chaindyn-meshconv"
+install -D -m 0755 "$BUILD/render/chaindyn-renderer" "$ROOT/usr/local/bin/chaindyn-renderer"
 mkdir -p "$ROOT/opt/chaindyn" && cp -r robots "$ROOT/opt/chaindyn/robots"
 chroot "$ROOT" /bin/sh -c 'id chaindyn >/dev/null 2>&1 || useradd --uid 10001 --no-create-home chaindyn; mkdir -p /var/lib/chaindyn/data && chown -R chaindyn /var/lib/chaindyn'
 
-missing=$(chroot "$ROOT" ldd /usr/local/bin/chaindyn-server /usr/local/bin/chaindyn-meshconv | grep 'not found' || true)
+missing=$(chroot "$ROOT" ldd /usr/local/bin/chaindyn-server /usr/local/bin/chaindyn-meshconv /usr/local/bin/chaindyn-renderer | grep 'not found' || true)
 [[ -z $missing ]] || { echo "FAIL: libraries missing in the runtime root:"; echo "$missing"; exit 1; }
 
 PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')

@@ -1,0 +1,78 @@
+"""Renderer processes through the real server: by default the frames are drawn by chaindyn-renderer
+children (one per core); they are byte for byte the frames a server drawing in process
+(--render-processes 0) sends; a child killed between frames is replaced without a failed request.
+"""
+import os
+import signal
+import time
+
+import chaindyn
+
+from conftest import Server
+
+
+def children(pid):
+    """The server's child processes as {pid: executable name}."""
+    out = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{tid}/children") as f:
+            for c in f.read().split():
+                try:
+                    out[int(c)] = os.path.basename(os.readlink(f"/proc/{c}/exe"))
+                except OSError:
+                    pass  # gone meanwhile
+    return out
+
+
+def renderers(pid):
+    return sorted(c for c, exe in children(pid).items() if exe == "chaindyn-renderer")
+
+
+def frames_of(url, k_range):
+    c = chaindyn.Client(url, timeout=60)
+    try:
+        sim = c.simulate("panda", [0, -0.5, 0, -2, 0, 1.6, 0.8, 0.02, 0.02], dt=0.01, duration=1,
+                         render={"fps": 10, "width": 160, "height": 120})
+        return [sim.frame(k) for k in k_range]
+    finally:
+        c.close()
+
+
+def test_frames_from_renderer_processes_equal_frames_drawn_in_process(tmp_path):
+    cores = os.cpu_count() or 1
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    default = Server(tmp_path / "a")
+    in_process = Server(tmp_path / "b", "--render-processes", "0")
+    try:
+        assert len(renderers(default.proc.pid)) == cores  # started and warmed before listening
+        assert renderers(in_process.proc.pid) == []
+        a = frames_of(default.url, range(4))
+        b = frames_of(in_process.url, range(4))
+        assert all(f.startswith(b"\x89PNG") for f in a)
+        assert a == b
+    finally:
+        default.stop()
+        in_process.stop()
+
+
+def test_a_killed_renderer_process_is_replaced_and_no_frame_fails(tmp_path):
+    s = Server(tmp_path, "--render-processes", "1", "--frame-readahead", "0")
+    try:
+        [before] = renderers(s.proc.pid)
+        c = chaindyn.Client(s.url, timeout=60)
+        sim = c.simulate("panda", [0, -0.5, 0, -2, 0, 1.6, 0.8, 0.02, 0.02], dt=0.01, duration=1,
+                         render={"fps": 10, "width": 160, "height": 120})
+        first = sim.frame(0)
+        os.kill(before, signal.SIGKILL)
+        deadline = time.monotonic() + 10
+        while before in renderers(s.proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.01)  # dead: a zombie (no /proc/PID/exe) until the server's next picture
+        assert sim.frame(1).startswith(b"\x89PNG")  # drawn by a new child
+        [after] = renderers(s.proc.pid)
+        assert after != before
+        assert sim.frame(0) == first  # cached, or drawn again the same
+        c.close()
+        assert s.proc.poll() is None
+    finally:
+        s.stop()
