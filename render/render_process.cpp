@@ -200,14 +200,28 @@ std::string RenderProcess::Exchange(const std::string& request, const RenderOpti
 }
 
 // The request for one picture: the meshes it draws are sent unless the child holds them, and
-// become the most recently drawn; past kChildMeshBytes the least recently drawn are forgotten
-// (never one this picture draws).
+// become the most recently drawn; what the child holds of meshes this process has freed is
+// forgotten, and past kChildMeshBytes the least recently drawn (never one this picture draws).
+// A mesh's id is its address: unique among live meshes, and an entry whose mesh has died (its
+// address possibly reused by a new one) is told apart by its weak_ptr.
 std::string RenderProcess::Prepare(const Scene& scene, const RobotMeshes& meshes, const RenderOptions& options,
                                    bool rgba) {
   wire::Request req;
   req.scene = scene;
   req.options = options;
   req.want_rgba = rgba;
+  auto forget = [&](std::uint64_t id) {
+    auto it = held_.find(id);
+    held_bytes_ -= it->second.first.bytes;
+    order_.erase(it->second.second);
+    held_.erase(it);
+    req.forget.push_back(id);
+  };
+  for (auto it = held_.begin(); it != held_.end();) {
+    const std::uint64_t id = it->first;
+    ++it;
+    if (held_.at(id).first.mesh.expired()) forget(id);
+  }
   std::unordered_set<std::uint64_t> used;
   req.visual_meshes.assign(meshes.meshes.size(), 0);
   for (std::size_t v = 0; v < meshes.meshes.size(); ++v) {
@@ -226,14 +240,7 @@ std::string RenderProcess::Prepare(const Scene& scene, const RobotMeshes& meshes
     held_bytes_ += bytes;
     req.add.emplace_back(id, m);
   }
-  // Past the bound, the least recently drawn go (never one this picture draws).
-  while (held_bytes_ > kChildMeshBytes && !order_.empty() && !used.count(order_.back())) {
-    const std::uint64_t id = order_.back();
-    order_.pop_back();
-    held_bytes_ -= held_.at(id).first.bytes;
-    held_.erase(id);
-    req.forget.push_back(id);
-  }
+  while (held_bytes_ > kChildMeshBytes && !order_.empty() && !used.count(order_.back())) forget(order_.back());
   return wire::EncodeRequest(req);
 }
 

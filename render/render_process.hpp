@@ -6,8 +6,9 @@
 // RenderProcess is one child, used by one thread at a time (the shared renderers lend it as a
 // Renderer: SetRendererProcesses in renderer.hpp). It is started on the first picture and again
 // after it died. Meshes go to the child once: the parent keeps a mirror of what the child holds
-// (the meshes themselves, so a mesh's address is its id for as long as the child may use it),
-// least recently drawn first out past kChildMeshBytes.
+// (by address, with a weak_ptr that tells a freed mesh from a new one at the same address; the
+// mirror keeps no mesh alive), and the child forgets a mesh once this process has freed it, and
+// the least recently drawn past kChildMeshBytes.
 //
 // Failures: the child's RenderTimeout, TooManyTriangles and InvalidArgument are rethrown as
 // they are. A child that exits, crashes, sends garbage or does not answer by the picture's
@@ -42,7 +43,7 @@ class RenderProcessError : public std::runtime_error {
 
 class RenderProcess {
  public:
-  static constexpr std::uint64_t kChildMeshBytes = 256ull << 20;
+  static constexpr std::uint64_t kChildMeshBytes = 128ull << 20;
   static constexpr std::chrono::seconds kReplyGrace{2};
   static constexpr std::chrono::seconds kNoDeadlineWait{120};
 
@@ -72,7 +73,7 @@ class RenderProcess {
   int starts_ = 0;
   // What the child holds: most recently drawn first.
   struct Held {
-    std::shared_ptr<const Mesh> mesh;
+    std::weak_ptr<const Mesh> mesh;
     std::uint64_t bytes;
   };
   std::list<std::uint64_t> order_;

@@ -25,7 +25,7 @@ using Clock = std::chrono::steady_clock;
 struct MixedScene {
   fs::path dir = test::TempDir("render_process");
   urdf::Robot robot = test::Arm3();
-  MeshCache cache;
+  std::unique_ptr<MeshCache> cache = std::make_unique<MeshCache>();
   RobotMeshes meshes;
   Scene scene;
   MixedScene() {
@@ -36,7 +36,7 @@ struct MixedScene {
     v.scale = v.size;
     robot.visuals[3].type = urdf::GeometryType::kMesh;
     robot.visuals[3].mesh_path = dir / "missing.stl";
-    meshes = LoadRobotMeshes(robot, cache);
+    meshes = LoadRobotMeshes(robot, *cache);
     scene = BuildScene(robot, Eigen::Vector3d(0.3, -0.4, 0.9), &meshes.local_bounds);
   }
   ~MixedScene() { fs::remove_all(dir); }
@@ -125,6 +125,27 @@ TEST(RenderProcess, DrawsTheSamePixelsAsTheRendererInProcess) {
   const Scene plain = BuildScene(test::Arm3(), Eigen::Vector3d(-1, 0.5, 0.2));
   EXPECT_EQ(child.RenderPng(plain, {}, o), local.RenderPng(plain, {}, o));
   EXPECT_EQ(child.RenderPng(m.scene, m.meshes, o), local.RenderPng(m.scene, m.meshes, o));
+}
+
+// A mesh freed by the parent and a new one made at once: the child forgets the old one and
+// draws the new one (whatever address the allocator gives it; an address the child knew a freed
+// mesh by is told apart by the mirror's weak_ptr).
+TEST(RenderProcess, ANewMeshWhereAFreedOneWasIsDrawnAsItself) {
+  MixedScene m;
+  Renderer local;
+  Renderer child = InChild();
+  const RenderOptions o = Options();
+  const Mesh copy = *m.meshes.meshes[2];
+  m.meshes.meshes[2] = std::make_shared<Mesh>(copy);
+  const std::string thin = child.RenderPng(m.scene, m.meshes, o);
+  EXPECT_EQ(thin, local.RenderPng(m.scene, m.meshes, o));
+  m.meshes.meshes[2].reset();  // the only owner: freed
+  auto fatter = std::make_shared<Mesh>(copy);
+  for (std::size_t i = 1; i < fatter->parts[0].positions.size(); i += 3) fatter->parts[0].positions[i] *= 3;
+  m.meshes.meshes[2] = fatter;
+  const std::string fat = child.RenderPng(m.scene, m.meshes, o);
+  EXPECT_EQ(fat, local.RenderPng(m.scene, m.meshes, o));
+  EXPECT_NE(fat, thin);
 }
 
 #ifdef CHAINDYN_HAVE_URDF
