@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Memory after a burst of heavy pictures: N concurrent POST /render of a robot with V visuals of
-one T-triangle mesh, then the server's RSS at intervals after they finish.
+one T-triangle mesh, then the RSS of the server and its renderer processes at intervals after
+they finish.
 
   bench/load/render_burst.py HOST PORT PID [N=4] [VISUALS=256] [TRIANGLES=100000]
 
@@ -9,7 +10,7 @@ The mesh (a binary STL: a sphere-like grid of T triangles) and the URDF (one lin
 picture (--max-triangles >= VISUALS x TRIANGLES, or 0) and the time (--compute-timeout).
 Prints per-render status and seconds, and VmRSS before, right after, and 2 s / 10 s after.
 """
-import http.client, math, struct, sys, threading, time, uuid
+import http.client, math, os, struct, sys, threading, time, uuid
 
 host, port, pid = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 n = int(sys.argv[4]) if len(sys.argv) > 4 else 4
@@ -17,10 +18,21 @@ visuals = int(sys.argv[5]) if len(sys.argv) > 5 else 256
 triangles = int(sys.argv[6]) if len(sys.argv) > 6 else 100000
 
 
-def rss_mib():
-    for line in open(f"/proc/{pid}/status"):
-        if line.startswith("VmRSS"):
-            return int(line.split()[1]) / 1024
+def rss_mib(p=None):
+    """VmRSS of the server and of its child processes (the renderer processes)."""
+    p = pid if p is None else p
+    total = 0.0
+    try:
+        for line in open(f"/proc/{p}/status"):
+            if line.startswith("VmRSS"):
+                total += int(line.split()[1]) / 1024
+        if p == pid:
+            for tid in os.listdir(f"/proc/{p}/task"):
+                with open(f"/proc/{p}/task/{tid}/children") as f:
+                    total += sum(rss_mib(c) for c in f.read().split())
+    except OSError:
+        pass
+    return total
 
 
 def sphere_stl(t):
