@@ -9,7 +9,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstring>
+#include <string_view>
+#include <unordered_map>
 
 namespace chaindyn::api {
 
@@ -30,6 +33,8 @@ struct GatedServer::Connection {
   Clock::time_point first_byte;  // the first byte of the next request is due by then
   Clock::time_point header;      // the whole header is due by then (set at the first byte)
   bool started = false;          // a byte of the next request has arrived
+  std::string unsent;            // an answer served in the front that the socket did not take
+  bool close_after = false;      // ... and the connection closes once it is sent
   ~Connection() {
     if (fd >= 0) {
       ::shutdown(fd, SHUT_RDWR);
@@ -105,15 +110,23 @@ class ConnectionStream : public httplib::Stream {
  public:
   static constexpr std::size_t kWriteBatch = 64 * 1024;
 
-  ConnectionStream(GatedServer::Connection& c, const Limits& l)
+  // in_front: the request is wholly in the buffer and served by the front thread, which must
+  // never wait: reads past the buffer fail, and what the socket does not take at once is left in
+  // c.unsent (a worker sends it).
+  ConnectionStream(GatedServer::Connection& c, const Limits& l, bool in_front = false)
       : c_(c), read_ms_(l.read_timeout_s * 1000), write_ms_(l.write_timeout_s * 1000),
         body_start_(Clock::now() + std::chrono::seconds(l.body_timeout_s)),
-        min_rate_(static_cast<double>(std::max<std::size_t>(1, l.min_body_rate))) {}
+        min_rate_(static_cast<double>(std::max<std::size_t>(1, l.min_body_rate))), in_front_(in_front) {}
   ~ConnectionStream() override { c_.buf.erase(0, pos_); }
-  bool is_readable() const override { return pos_ < c_.buf.size() || (Flush() && WaitForBody()); }
-  bool is_writable() const override { return out_.size() < kWriteBatch || Wait(POLLOUT, write_ms_); }
+  bool is_readable() const override {
+    return pos_ < c_.buf.size() || (!in_front_ && Flush() && WaitForBody());
+  }
+  bool is_writable() const override {
+    return in_front_ || out_.size() < kWriteBatch || Wait(POLLOUT, write_ms_);
+  }
   ssize_t read(char* ptr, size_t size) override {
     if (pos_ >= c_.buf.size()) {
+      if (in_front_) return -1;
       c_.buf.erase(0, pos_);
       pos_ = 0;
       if (!Flush() || !WaitForBody()) return -1;
@@ -134,13 +147,16 @@ class ConnectionStream : public httplib::Stream {
     if (out_.size() >= kWriteBatch && !Flush()) return -1;
     return static_cast<ssize_t>(size);
   }
-  // Sends what is pending; false if the connection failed or the write timeout passed.
+  // Sends what is pending; false if the connection failed or the write timeout passed. In the
+  // front: what the socket does not take now (and everything after it) goes to c.unsent.
   bool Flush() const {
     std::size_t sent = 0;
+    if (in_front_ && !c_.unsent.empty()) sent = out_.size(), c_.unsent += out_;
     while (!failed_ && sent < out_.size()) {
       const ssize_t n = ::send(c_.fd, out_.data() + sent, out_.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
       if (n > 0) sent += static_cast<std::size_t>(n);
       else if (n < 0 && errno == EINTR) continue;
+      else if (in_front_ && n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) c_.unsent.assign(out_, sent), sent = out_.size();
       else if (!(n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) && Wait(POLLOUT, write_ms_))) failed_ = true;
     }
     out_.clear();
@@ -181,7 +197,81 @@ class ConnectionStream : public httplib::Stream {
   Clock::time_point body_start_;  // the body's deadline before the rate floor: body_timeout
   double min_rate_;               // bytes/s
   std::size_t body_bytes_ = 0;    // read from the socket so far
+  bool in_front_;
 };
+
+// A request the front thread answers itself, without the hand-over to a worker and back (two
+// thread switches, most of a small request's cost on a busy core): its header and body are
+// wholly buffered, the body is at most kFrontBodyBytes without Transfer-Encoding or Expect and
+// names no "states" batch, and its route's work is one state's dynamics or the health check.
+// Anything else (batches, uploads, simulations, pictures, IK's iterations, stored results from
+// disk) goes to a worker. A robot may still be large (an uploaded 500-joint chain's mass matrix
+// is megabytes of JSON): an address with two requests that held the front over kFrontSlow has
+// its requests served by workers for kFrontDemotion.
+constexpr std::size_t kFrontBodyBytes = 8 * 1024;
+
+bool CheapRoute(std::string_view method, std::string_view path) {
+  if (const std::size_t q = path.find('?'); q != std::string_view::npos) path = path.substr(0, q);
+  if (method == "GET") return path == "/healthz";
+  if (method != "POST") return false;
+  for (std::string_view r : {"/inverse-dynamics", "/forward-dynamics", "/mass-matrix", "/bias-forces",
+                             "/forward-kinematics", "/jacobian"})
+    if (path == r) return true;
+  return false;
+}
+
+constexpr auto kFrontSlow = std::chrono::milliseconds(2);
+constexpr auto kFrontDemotion = std::chrono::seconds(10);
+
+// Two slow requests of an address within kFrontDemotion: one may be a preemption of the front
+// (wall clock; the thread's CPU clock is a system call costing more than the request here).
+bool Demoted(GatedServer::Demotions& demoted, const std::string& ip, Clock::time_point now) {
+  if (demoted.size() > 4096) std::erase_if(demoted, [&](const auto& e) { return e.second.until <= now; });
+  const auto it = demoted.find(ip);
+  return it != demoted.end() && it->second.strikes >= 2 && it->second.until > now;
+}
+
+void Strike(GatedServer::Demotions& demoted, const std::string& ip, Clock::time_point now) {
+  GatedServer::Demotion& d = demoted[ip];
+  if (d.until <= now) d.strikes = 0;
+  ++d.strikes;
+  d.until = now + kFrontDemotion;
+}
+
+bool ServedInFront(const std::string& buf) {
+  const std::size_t end = buf.find("\r\n\r\n");
+  if (end == std::string::npos) return false;
+  const std::string_view head(buf.data(), end + 2);
+  const std::size_t eol = head.find("\r\n");
+  const std::string_view line = head.substr(0, eol);
+  const std::size_t sp1 = line.find(' '), sp2 = line.rfind(' ');
+  if (sp1 == std::string_view::npos || sp2 <= sp1) return false;
+  if (!CheapRoute(line.substr(0, sp1), line.substr(sp1 + 1, sp2 - sp1 - 1))) return false;
+  std::size_t length = 0;
+  bool seen_length = false;
+  for (std::size_t at = eol + 2; at < head.size();) {
+    const std::size_t next = head.find("\r\n", at);
+    const std::string_view h = head.substr(at, next - at);
+    at = next + 2;
+    const std::size_t colon = h.find(':');
+    if (colon == std::string_view::npos) return false;
+    std::string name(h.substr(0, colon));
+    for (char& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (name == "transfer-encoding" || name == "expect") return false;
+    if (name == "content-length") {
+      if (seen_length) return false;  // two: httplib's screening decides (ScreenRequestHead)
+      seen_length = true;
+      std::string_view v = h.substr(colon + 1);
+      while (!v.empty() && (v.front() == ' ' || v.front() == '\t')) v.remove_prefix(1);
+      while (!v.empty() && (v.back() == ' ' || v.back() == '\t')) v.remove_suffix(1);
+      if (v.empty() || v.size() > 6 || v.find_first_not_of("0123456789") != std::string_view::npos) return false;
+      length = std::stoul(std::string(v));
+    }
+  }
+  if (length > kFrontBodyBytes || buf.size() < end + 4 + length) return false;
+  // The key is spelled out in JSON, CBOR and MessagePack alike.
+  return std::string_view(buf.data() + end + 4, length).find("states") == std::string_view::npos;
+}
 
 }  // namespace
 
@@ -249,6 +339,7 @@ void GatedServer::FrontLoop() {
   std::vector<pollfd> fds;
   const std::size_t cap = options_.limits.max_client_connections;
   const std::size_t worker_cap = WorkersPerAddress(options_);
+  Demotions demoted;
   while (!stopping_) {
     std::map<std::string, std::size_t> per_address;
     for (const auto& c : conns) ++per_address[c->ip];
@@ -266,8 +357,22 @@ void GatedServer::FrontLoop() {
     // Complete headers go to a worker; expired ones are cut off.
     const auto now = Clock::now();
     auto next = now + std::chrono::seconds(60);
+    bool again = false;  // a buffered request waits for the front's next round
     for (auto& c : conns) {
-      if (c->HeaderComplete()) {
+      if (FrontsNext(*c, demoted)) {
+        if (!AnswerInFront(*c, demoted)) {
+          c.reset();
+          continue;
+        }
+        // A pipelined request the front answers too: on the next round (one request per
+        // connection per round), which then polls without waiting.
+        if (FrontsNext(*c, demoted)) {
+          again = true;
+          continue;
+        }
+      }
+      // An answer the socket did not take, or a request the front does not serve: a worker's.
+      if (!c->unsent.empty() || c->HeaderComplete()) {
         // An address may keep at most --max-client-workers workers busy (slow readers of big
         // answers would otherwise hold them all); its next request waits here, unread.
         std::unique_lock lock(pool_mutex_);
@@ -289,8 +394,9 @@ void GatedServer::FrontLoop() {
     std::erase(conns, nullptr);
     waiting_ = conns.size();
     fds.assign(1, pollfd{wake_[0], POLLIN, 0});
-    for (const auto& c : conns) fds.push_back(pollfd{c->fd, static_cast<short>(c->HeaderComplete() ? 0 : POLLIN), 0});
-    if (::poll(fds.data(), fds.size(), Milliseconds(next - now) + 1) < 0 && errno != EINTR) break;
+    for (const auto& c : conns)
+      fds.push_back(pollfd{c->fd, static_cast<short>(c->HeaderComplete() || !c->unsent.empty() ? 0 : POLLIN), 0});
+    if (::poll(fds.data(), fds.size(), again ? 0 : Milliseconds(next - now) + 1) < 0 && errno != EINTR) break;
     char drain[256];
     while (::read(wake_[0], drain, sizeof drain) > 0) {
     }
@@ -342,7 +448,51 @@ void GatedServer::WorkerLoop() {
   }
 }
 
+// A request whose bytes are all buffered (ServedInFront), on the front thread; true if the
+// connection stays open. Never waits on the socket (ConnectionStream in_front).
+bool GatedServer::ServeInFront(Connection& c) {
+  const bool last = stopping_ || c.served + 1 >= keep_alive_max_count_;
+  bool closed = false;
+  bool ok = false;
+  t_body_too_slow = false;
+  {
+    ConnectionStream stream(c, options_.limits, /*in_front=*/true);
+    ok = process_request(stream, last, closed, nullptr);
+    ok = stream.Flush() && ok;
+  }
+  ++c.served;
+  served_in_front_.fetch_add(1, std::memory_order_relaxed);
+  return ok && !closed && !last && !stopping_;
+}
+
+// The front answers the connection's next request itself (ServedInFront, not demoted).
+bool GatedServer::FrontsNext(const Connection& c, Demotions& demoted) const {
+  return c.unsent.empty() && c.HeaderComplete() && ServedInFront(c.buf) && !Demoted(demoted, c.ip, Clock::now());
+}
+
+// ServeInFront, a strike for its address if it was slow, and the connection re-armed for its
+// next request; false if it is to close now.
+bool GatedServer::AnswerInFront(Connection& c, Demotions& demoted) {
+  const auto start = Clock::now();
+  const bool keep = ServeInFront(c);
+  const auto now = Clock::now();
+  if (now - start > kFrontSlow) Strike(demoted, c.ip, now);
+  if (!keep && c.unsent.empty()) return false;
+  c.close_after = !keep;
+  c.started = !c.buf.empty();
+  c.first_byte = now + std::chrono::seconds(keep_alive_timeout_sec_);
+  c.header = now + std::chrono::seconds(options_.limits.header_timeout_s);
+  return true;
+}
+
 std::unique_ptr<GatedServer::Connection> GatedServer::Serve(std::unique_ptr<Connection> c) {
+  if (!c->unsent.empty()) {  // the rest of an answer served in the front, with the write timeout
+    ConnectionStream stream(*c, options_.limits);
+    const bool sent = stream.write(c->unsent.data(), c->unsent.size()) >= 0 && stream.Flush();
+    c->unsent.clear();
+    if (!sent || c->close_after || stopping_) return nullptr;
+    return c;
+  }
   const bool last = stopping_ || c->served + 1 >= keep_alive_max_count_;
   bool closed = false;
   bool ok = false;

@@ -8,6 +8,13 @@
 // and run httplib's request processing on a stream that replays the buffer, then reads the
 // socket. After the answer a keep-alive connection goes back to the front.
 //
+// Small requests skip the hand-over: a single-state dynamics query or the health check whose
+// header and body (<= 8 KiB) are wholly buffered is answered by the front thread itself, which
+// never waits on the socket (what the socket does not take at once, a worker sends). The
+// hand-over and the return cost two thread switches, most of such a request's CPU time on a
+// busy core (docs/load.md: 46,000 against 30,000 req/s on one core). An address whose request
+// held the front over 2 ms twice within 10 s is served by workers for the next 10 s.
+//
 // Deadlines in the front: a new or kept-alive connection must send its first byte within
 // --keep-alive-timeout and its whole header within --header-timeout (408 and close
 // otherwise); an address may have at most --max-client-connections connections waiting for
@@ -22,6 +29,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -30,6 +38,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <unordered_map>
 #include <vector>
 
 #include "api/limits.hpp"
@@ -63,6 +72,8 @@ class GatedServer : public httplib::Server {
   // (--body-timeout, --min-body-rate): httplib then answers 400, which the service's error
   // handler turns into 408. Valid on a worker thread from the body read to the answer.
   static bool BodyTooSlow();
+  // Requests the front thread answered itself (gate.cpp, ServedInFront), for tests and metrics.
+  std::uint64_t served_in_front() const { return served_in_front_.load(std::memory_order_relaxed); }
   // Workers inside a request (for tests and metrics).
   std::size_t busy() const {
     std::lock_guard lock(pool_mutex_);
@@ -70,6 +81,11 @@ class GatedServer : public httplib::Server {
   }
 
   struct Connection;
+  struct Demotion {
+    int strikes = 0;  // requests that held the front too long, the last before `until`
+    std::chrono::steady_clock::time_point until;
+  };
+  using Demotions = std::unordered_map<std::string, Demotion>;  // by address
 
  private:
   class Queue;
@@ -99,14 +115,19 @@ class GatedServer : public httplib::Server {
   bool process_and_close_socket(socket_t sock) override;
   void FrontLoop();
   void Admit(std::unique_ptr<Connection> c);        // a connection enters (or returns to) the front
-  // A worker: one request, httplib's processing; returns the connection if it stays open.
+  // A worker: one request, httplib's processing (or the rest of an answer the front could not
+  // send at once); returns the connection if it stays open.
   std::unique_ptr<Connection> Serve(std::unique_ptr<Connection> c);
+  bool ServeInFront(Connection& c);  // the front thread: a small request, all buffered (gate.cpp)
+  bool FrontsNext(const Connection& c, Demotions& demoted) const;
+  bool AnswerInFront(Connection& c, Demotions& demoted);
   void WorkerLoop();
   void Shutdown();                                  // from Queue::shutdown(): end front, drain workers
 
   const api::Options options_;
   std::atomic<bool> stopping_{false};
   std::atomic<std::size_t> waiting_{0};
+  std::atomic<std::uint64_t> served_in_front_{0};
   bool drained_ = true;
   int wake_[2] = {-1, -1};  // self-pipe: new or returning connections, stop
 

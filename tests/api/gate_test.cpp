@@ -4,6 +4,9 @@
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -280,6 +283,136 @@ TEST(Gate, AnAnswerLargerThanTheSocketBuffersArrivesWhole) {
   EXPECT_EQ(results.size(), 3000u);
 }
 
+// A serial chain of n revolute joints, 0.1 m links (a robot whose single-state answers are big).
+std::string ChainUrdf(int n) {
+  std::string x = "<robot name=\"chain\"><link name=\"l0\"/>";
+  for (int i = 1; i <= n; ++i)
+    x += "<link name=\"l" + std::to_string(i) + "\"><inertial><origin xyz=\"0.05 0 0\"/><mass value=\"0.5\"/>"
+         "<inertia ixx=\"0.001\" iyy=\"0.001\" izz=\"0.001\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>"
+         "<joint name=\"j" + std::to_string(i) + "\" type=\"revolute\"><parent link=\"l" + std::to_string(i - 1) +
+         "\"/><child link=\"l" + std::to_string(i) + "\"/><origin xyz=\"0.1 0 0\"/><axis xyz=\"" +
+         (i % 2 ? "0 0 1" : "0 1 0") + "\"/><limit lower=\"-3\" upper=\"3\" effort=\"1\" velocity=\"1\"/></joint>";
+  return x + "</robot>";
+}
+
+std::string Post(const std::string& path, const std::string& body, const std::string& extra_headers = "") {
+  return "POST " + path + " HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n" + extra_headers +
+         "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+}
+
+// Which requests the front answers itself: a single-state query and the health check, whole in
+// its buffer; never a batch, an Expect: 100-continue, a chunked body, or another route.
+TEST(Gate, TheFrontAnswersSmallWholeQueriesAndWorkersTheRest) {
+  TestServer server(FewWorkers("gate-front", 2));
+  GatedServer& gate = server.server();
+  const std::string id = R"({"robot":"planar2r","q":[0.1,0.2],"qd":[0,0],"qdd":[0,0]})";
+  auto answered = [&](const std::string& request, const char* status = "200") {
+    const std::uint64_t before = gate.served_in_front();
+    RawSocket s(server.port());
+    s.Send(request);
+    const std::string answer = s.ReadAll(5);
+    EXPECT_EQ(answer.rfind(std::string("HTTP/1.1 ") + status, 0), 0u) << answer.substr(0, 300);
+    return gate.served_in_front() - before;
+  };
+  EXPECT_EQ(answered(Post("/inverse-dynamics", id, "Connection: close\r\n")), 1u);
+  EXPECT_EQ(answered("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"), 1u);
+  EXPECT_EQ(answered(Post("/forward-kinematics", R"({"robot":"planar2r","q":[0.1,0.2]})", "Connection: close\r\n")), 1u);
+  const std::string batch = R"({"robot":"planar2r","states":[{"q":[0.1,0.2],"qd":[0,0],"qdd":[0,0]}]})";
+  EXPECT_EQ(answered(Post("/inverse-dynamics", batch, "Connection: close\r\n")), 0u);
+  EXPECT_EQ(answered("GET /robots HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"), 0u);
+  std::string chunked = "POST /inverse-dynamics HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                        "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n";
+  char size[16];
+  std::snprintf(size, sizeof size, "%zx\r\n", id.size());
+  chunked += size + id + "\r\n0\r\n\r\n";
+  EXPECT_EQ(answered(chunked, "411"), 0u);  // a worker's screening refuses chunked bodies
+  // Three pipelined on one connection: all answered in order, by the front.
+  const std::uint64_t before = gate.served_in_front();
+  RawSocket s(server.port());
+  s.Send(Post("/inverse-dynamics", id) + "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n" +
+         Post("/inverse-dynamics", id, "Connection: close\r\n"));
+  const std::string all = s.ReadAll(5);
+  std::vector<std::size_t> starts;
+  for (std::size_t at = all.find("HTTP/1.1 200 OK"); at != std::string::npos; at = all.find("HTTP/1.1 200 OK", at + 1))
+    starts.push_back(at);
+  ASSERT_EQ(starts.size(), 3u) << all;
+  EXPECT_LT(all.find("\"tau\""), starts[1]);
+  EXPECT_GT(all.find("\"status\":\"ok\""), starts[1]);
+  EXPECT_GT(all.rfind("\"tau\""), starts[2]);
+  EXPECT_EQ(gate.served_in_front() - before, 3u);
+}
+
+// The front never waits on the socket: answers the socket does not take at once (a 60-joint
+// chain's mass matrix, ~70 KB a request, 100 pipelined: more than loopback's largest send
+// buffer, 4 MiB, to a client with a 4 KiB receive buffer that reads only after a pause) are
+// finished by a worker and arrive whole and in order, while the front answers another client.
+TEST(Gate, AnswersTheFrontCannotSendAtOnceArriveWholeInOrderAndTheFrontGoesOn) {
+  const std::filesystem::path robots = TempDir("gate-chain-robots");
+  std::ofstream(robots / "chain60.urdf") << ChainUrdf(60);
+  Options o = FewWorkers("gate-unsent", 2);
+  o.robots_dir = robots;
+  TestServer server(o);
+  std::string q = "[";
+  for (int i = 0; i < 60; ++i) q += (i ? ",0." : "0.") + std::to_string(i % 10);
+  q += "]";
+  constexpr int kRequests = 100;
+  std::string requests;
+  for (int r = 0; r < kRequests; ++r)
+    requests += Post("/mass-matrix", R"({"robot":"chain60","q":)" + q + "}", r + 1 == kRequests ? "Connection: close\r\n" : "");
+  RawSocket s(server.port(), "127.0.0.1", 4096);
+  s.Send(requests);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  RawSocket other(server.port(), "127.0.0.2");
+  other.Send("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(other.ReadAll(3).rfind("HTTP/1.1 200", 0), 0u);
+  const std::string all = s.ReadAll(30);
+  std::size_t at = 0;
+  std::string first;
+  for (int r = 0; r < kRequests; ++r) {
+    SCOPED_TRACE(r);
+    ASSERT_EQ(all.compare(at, 15, "HTTP/1.1 200 OK"), 0) << all.substr(at, 200);
+    const std::size_t head_end = all.find("\r\n\r\n", at);
+    const std::size_t cl = all.find("Content-Length: ", at);
+    ASSERT_LT(cl, head_end);
+    const std::size_t length = std::stoul(all.substr(cl + 16));
+    ASSERT_LE(head_end + 4 + length, all.size());
+    const std::string body = all.substr(head_end + 4, length);
+    if (r == 0) first = body;
+    EXPECT_EQ(body, first);  // the same state every time
+    at = head_end + 4 + length;
+  }
+  EXPECT_EQ(at, all.size());
+  EXPECT_GT(all.size(), 5u << 20);
+}
+
+// An address whose requests held the front too long twice (a 400-joint chain's mass matrix:
+// 160,000 numbers) has its next requests served by workers; other addresses still by the front.
+TEST(Gate, AnAddressWithASlowFrontRequestIsServedByWorkersForAWhile) {
+  const std::filesystem::path robots = TempDir("gate-slow-robots");
+  std::ofstream(robots / "chain400.urdf") << ChainUrdf(400);
+  Options o = FewWorkers("gate-slow", 2);
+  o.robots_dir = robots;
+  o.limits.max_urdf_bytes = 4u << 20;
+  TestServer server(o);
+  GatedServer& gate = server.server();
+  std::string q = "[";
+  for (int i = 0; i < 400; ++i) q += i ? ",0" : "0";
+  q += "]";
+  const std::string heavy = R"({"robot":"chain400","q":)" + q + "}";
+  auto in_front = [&](const char* from, const std::string& body) {
+    const std::uint64_t before = gate.served_in_front();
+    RawSocket s(server.port(), from);
+    s.Send(Post("/mass-matrix", body, "Connection: close\r\n"));
+    const std::string answer = s.ReadAll(10);
+    EXPECT_EQ(answer.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << answer.substr(0, 300);
+    return gate.served_in_front() - before;
+  };
+  ASSERT_EQ(in_front("127.0.0.1", heavy), 1u);  // the first goes to the front, and is slow
+  ASSERT_EQ(in_front("127.0.0.1", heavy), 1u);  // so is the second (one may be a preemption)
+  EXPECT_EQ(in_front("127.0.0.1", heavy), 0u);  // the next of that address: a worker
+  EXPECT_EQ(in_front("127.0.0.3", heavy), 1u);  // another address: the front
+}
+
 TEST(Gate, OneAddressKeepsAtMostItsShareOfWorkersBusy) {
   Options o = FewWorkers("gate-share", 4);
   o.limits.max_client_workers = 1;
@@ -287,12 +420,22 @@ TEST(Gate, OneAddressKeepsAtMostItsShareOfWorkersBusy) {
   // A slow uploader holds its worker inside the body read (Content-Length promised, not sent).
   RawSocket uploader(server.port());
   uploader.Send("POST /fk HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{");
-  RawSocket second(server.port());  // same address: waits for the first, unread
-  second.Send("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  RawSocket second(server.port());  // same address, a request for a worker: waits, unread
+  second.Send("GET /robots HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   EXPECT_EQ(second.ReadAll(1), "");
   RawSocket other(server.port(), "127.0.0.2");
-  other.Send("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  other.Send("GET /robots HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   EXPECT_EQ(other.ReadAll(3).rfind("HTTP/1.1 200", 0), 0u);
+  // The health check and a single-state query take no worker (the front answers them): the
+  // address whose share is in use still gets them.
+  RawSocket health(server.port());
+  health.Send("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(health.ReadAll(3).rfind("HTTP/1.1 200", 0), 0u);
+  const std::string fk = R"({"robot":"planar_2r","q":[0.1,0.2]})";
+  RawSocket query(server.port());
+  query.Send("POST /forward-kinematics HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nConnection: close\r\n"
+             "Content-Length: " + std::to_string(fk.size()) + "\r\n\r\n" + fk);
+  EXPECT_EQ(query.ReadAll(3).rfind("HTTP/1.1 200", 0), 0u);
 }
 
 TEST(Gate, StopEndsPromptlyWithSlowlorisClientsOpen) {
