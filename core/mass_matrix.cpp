@@ -19,22 +19,33 @@ namespace {
 //   R_{0,i} = P Rot_a(sign theta):  col a = P e_a,  col b = c P e_b + s P e_d,  col d = c P e_d - s P e_b
 //   p_{0,i} = R_{0,lambda(i)} M.p + p_{0,lambda(i)}
 //   S_i     = (w, p_{0,i} x w),  w = sign scale R_{0,i} e_a
-template <int a>
+// kRoot: the parent is the base (T_{0,lambda(i)} = 1), so P = M.R and p_{0,i} = M.p.
+template <int a, bool kRoot>
 void AxisBodyInBase(const SE3& oMp, const SE3& M, const Joint& j, double sin_theta, double c, SE3& oMi,
                     Vector6d& S) {
   constexpr int b = (a + 1) % 3, d = (a + 2) % 3;
   const double s = j.sign * sin_theta;
   double A[9], B[9], mp[3], pp[3], R[9], p[3];
-  for (int k = 0; k < 9; ++k) A[k] = oMp.R.data()[k], B[k] = M.R.data()[k];
-  for (int k = 0; k < 3; ++k) mp[k] = M.p[k], pp[k] = oMp.p[k];
+  for (int k = 0; k < 9; ++k) B[k] = M.R.data()[k];
+  for (int k = 0; k < 3; ++k) mp[k] = M.p[k];
+  if constexpr (!kRoot) {
+    for (int k = 0; k < 9; ++k) A[k] = oMp.R.data()[k];
+    for (int k = 0; k < 3; ++k) pp[k] = oMp.p[k];
+  }
   for (int r = 0; r < 3; ++r) {
-    const double Pa = A[r] * B[3 * a] + A[r + 3] * B[3 * a + 1] + A[r + 6] * B[3 * a + 2];
-    const double Pb = A[r] * B[3 * b] + A[r + 3] * B[3 * b + 1] + A[r + 6] * B[3 * b + 2];
-    const double Pd = A[r] * B[3 * d] + A[r + 3] * B[3 * d + 1] + A[r + 6] * B[3 * d + 2];
+    double Pa, Pb, Pd;
+    if constexpr (kRoot) {
+      Pa = B[r + 3 * a], Pb = B[r + 3 * b], Pd = B[r + 3 * d];
+      p[r] = mp[r];
+    } else {
+      Pa = A[r] * B[3 * a] + A[r + 3] * B[3 * a + 1] + A[r + 6] * B[3 * a + 2];
+      Pb = A[r] * B[3 * b] + A[r + 3] * B[3 * b + 1] + A[r + 6] * B[3 * b + 2];
+      Pd = A[r] * B[3 * d] + A[r + 3] * B[3 * d + 1] + A[r + 6] * B[3 * d + 2];
+      p[r] = A[r] * mp[0] + A[r + 3] * mp[1] + A[r + 6] * mp[2] + pp[r];
+    }
     R[r + 3 * a] = Pa;
     R[r + 3 * b] = c * Pb + s * Pd;
     R[r + 3 * d] = c * Pd - s * Pb;
-    p[r] = A[r] * mp[0] + A[r + 3] * mp[1] + A[r + 6] * mp[2] + pp[r];
   }
   const double k = j.sign * j.scale;
   const double w0 = k * R[3 * a], w1 = k * R[3 * a + 1], w2 = k * R[3 * a + 2];
@@ -84,15 +95,20 @@ void BodyInBase(const Model& model, Data& data, int i, double qi, double sin_the
   const int p = model.parent[i];
   const SE3& oMp = p < 0 ? kIdentity : data.oMi[p];
   SE3& oMi = data.oMi[i];
+  const SE3& M = model.M[i];
+  Vector6d& S = data.S0[i];
   switch (joint.kind) {
     case JointMotionKind::kRotationX:
-      AxisBodyInBase<0>(oMp, model.M[i], joint, sin_theta, cos_theta, oMi, data.S0[i]);
+      if (p < 0) AxisBodyInBase<0, true>(oMp, M, joint, sin_theta, cos_theta, oMi, S);
+      else AxisBodyInBase<0, false>(oMp, M, joint, sin_theta, cos_theta, oMi, S);
       break;
     case JointMotionKind::kRotationY:
-      AxisBodyInBase<1>(oMp, model.M[i], joint, sin_theta, cos_theta, oMi, data.S0[i]);
+      if (p < 0) AxisBodyInBase<1, true>(oMp, M, joint, sin_theta, cos_theta, oMi, S);
+      else AxisBodyInBase<1, false>(oMp, M, joint, sin_theta, cos_theta, oMi, S);
       break;
     case JointMotionKind::kRotationZ:
-      AxisBodyInBase<2>(oMp, model.M[i], joint, sin_theta, cos_theta, oMi, data.S0[i]);
+      if (p < 0) AxisBodyInBase<2, true>(oMp, M, joint, sin_theta, cos_theta, oMi, S);
+      else AxisBodyInBase<2, false>(oMp, M, joint, sin_theta, cos_theta, oMi, S);
       break;
     default:
       data.Yc[i] = detail::BaseFrameBody(model, data, i, qi);
@@ -124,7 +140,11 @@ void Crba(const Model& model, Data& data, VecIn q) {
   //      M_ji = M_ij = S_j^T F_i for j = i and its ancestors;
   //      Yc_lambda(i) += Yc_i (all in {0}: a plain sum of the ten parameters) ----------------
   double* M = data.Mq.data();
-  data.Mq.setZero();  // bodies that are neither ancestors nor descendants couple through nothing
+  // Bodies that are neither ancestors nor descendants couple through nothing; in a serial chain
+  // every pair is one or the other, and every entry is written below.
+  bool chain = true;
+  for (int i = 0; i < n && chain; ++i) chain = model.parent[i] == i - 1;
+  if (!chain) data.Mq.setZero();
   for (int i = n - 1; i >= 0; --i) {
     const BodyInertia& Yi = data.Yc[i];
     const double* S = data.S0[i].data();
