@@ -83,7 +83,7 @@ Setting RenderProcessesRow() {
       "child processes (chaindyn-renderer) that draw the pictures, one picture each at a time; 0 = draw in the "
       "server's own process, whose pictures llvmpipe rasterizes one at a time (one rasterizer per process)");
   s.show = [](const Options& o) { return o.render_processes < 0 ? std::string() : Text(o.render_processes); };
-  s.unset = "one per hardware thread if chaindyn-renderer is beside the server, else 0";
+  s.unset = "one per available core (affinity, cgroup CPU quota) if chaindyn-renderer is beside the server, else 0";
   return s;
 }
 

@@ -65,7 +65,7 @@ struct Options {
   double shutdown_grace_s = 10;                // SIGTERM: requests in flight get this long
   int renderers = 0;                           // shared OSMesa renderers (0 = 2 x hardware threads)
   int render_threads = 0;                      // llvmpipe threads per picture (0 = LP_NUM_THREADS, else 1)
-  int render_processes = -1;                   // chaindyn-renderer children (-1 = one per hardware thread, 0 = none)
+  int render_processes = -1;                   // chaindyn-renderer children (-1 = one per available core, 0 = none)
   std::string access_log = "-";                // "-" = stderr, "off", or a file path
   std::string api_key;                         // non-empty: every route but /healthz needs it
   std::filesystem::path api_keys_file;         // non-empty: keys (one a line, with a name) accepted too

@@ -94,7 +94,9 @@ int main(int argc, char**) {
   std::signal(SIGPIPE, SIG_IGN);
   // As the server: freed picture buffers (a supersampled frame is ~5 MB) stay mapped for the
   // next picture instead of going back to the kernel and faulting in again, zeroed, every frame.
-  if (!std::getenv("MALLOC_MMAP_THRESHOLD_") && !std::getenv("MALLOC_TRIM_THRESHOLD_")) {
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  if (!(tunables && std::strstr(tunables, "glibc.malloc.")) && !std::getenv("MALLOC_MMAP_THRESHOLD_") &&
+      !std::getenv("MALLOC_TRIM_THRESHOLD_")) {
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_TRIM_THRESHOLD, 256 << 20);
   }

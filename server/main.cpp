@@ -6,6 +6,7 @@
 // waiting for a request, finish the requests in flight (up to --shutdown-grace), exit 0.
 #include "api/http.hpp"
 #include <malloc.h>
+#include <sched.h>
 #include <signal.h>
 
 #include <algorithm>
@@ -40,6 +41,27 @@ void KeepFreedMemoryMapped() {
     return;
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
+}
+
+// The cores this process may use: the hardware threads, at most the CPUs of its affinity mask
+// (taskset, a cpuset) and the cgroup v2 CPU quota rounded up (a container's --cpus or a
+// Kubernetes CPU limit; /sys/fs/cgroup/cpu.max is "max 100000" without one).
+// std::thread::hardware_concurrency() counts the machine's CPUs: a replica limited to 2 of 32
+// cores would start 32 renderer processes.
+int AvailableCores() {
+  int n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) n = std::min(n, std::max(1, CPU_COUNT(&set)));
+  if (std::FILE* f = std::fopen("/sys/fs/cgroup/cpu.max", "r")) {
+    char quota[32] = "";
+    long long period = 0;
+    if (std::fscanf(f, "%31s %lld", quota, &period) == 2 && std::strcmp(quota, "max") != 0 && period > 0) {
+      const long long q = std::atoll(quota);
+      if (q > 0) n = std::min<long long>(n, std::max<long long>(1, (q + period - 1) / period));
+    }
+    std::fclose(f);
+  }
+  return n;
 }
 
 // The robots/ folder of the source tree, found from the binary's location (build/server/..).
@@ -126,7 +148,7 @@ int main(int argc, char** argv) {
     }
     // Pictures drawn in renderer processes, one per core unless told otherwise: one process
     // rasterizes its pictures one at a time (docs/render.md, "Renderer processes").
-    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int cores = AvailableCores();
     int processes = options.render_processes;
     if (processes < 0) processes = chaindyn::render::RendererPath().empty() ? 0 : cores;
     if (processes > 0) chaindyn::render::SetRendererProcesses(processes);

@@ -43,6 +43,8 @@ spec:
             - {name: CHAINDYN_THREADS, value: "64"}
             - {name: CHAINDYN_SHUTDOWN_GRACE, value: "10"}
             - {name: LP_NUM_THREADS, value: "1"}
+            # One renderer process (~100 MB each) per core of the CPU limit below.
+            - {name: CHAINDYN_RENDER_PROCESSES, value: "2"}
           ports:
             - {name: http, containerPort: 8080}
           resources:
