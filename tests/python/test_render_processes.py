@@ -38,8 +38,20 @@ def frames_of(url, k_range):
         c.close()
 
 
+def available_cores():
+    """As the server counts them: CPUs, at most the affinity mask's and the cgroup v2 quota."""
+    n = min(os.cpu_count() or 1, len(os.sched_getaffinity(0)))
+    try:
+        quota, period = open("/sys/fs/cgroup/cpu.max").read().split()
+        if quota != "max" and int(period) > 0:
+            n = min(n, max(1, -(-int(quota) // int(period))))
+    except (OSError, ValueError):
+        pass
+    return n
+
+
 def test_frames_from_renderer_processes_equal_frames_drawn_in_process(tmp_path):
-    cores = os.cpu_count() or 1
+    cores = available_cores()
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
     default = Server(tmp_path / "a")
