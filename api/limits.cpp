@@ -76,7 +76,7 @@ Setting NumberRowAtMost(const char* flag, const char* value_name, const char* he
   return s;
 }
 
-// --render-processes: unset (-1) means one per hardware thread if the executable is found.
+// --render-processes: unset (-1) means one per available core (server/main.cpp) if the executable is found.
 Setting RenderProcessesRow() {
   Setting s = NumberRow<&Options::render_processes, 0>(
       "render-processes", "N",
