@@ -385,25 +385,26 @@ TEST(Gate, AnswersTheFrontCannotSendAtOnceArriveWholeInOrderAndTheFrontGoesOn) {
   EXPECT_GT(all.size(), 5u << 20);
 }
 
-// An address whose requests held the front too long twice (a 400-joint chain's mass matrix:
-// 160,000 numbers) has its next requests served by workers; other addresses still by the front.
+// An address whose requests held the front too long twice (a 500-joint chain's mass matrix:
+// 250,000 numbers, ~5 MB of JSON; robots have at most 512 links) has its next requests served
+// by workers; other addresses still by the front.
 TEST(Gate, AnAddressWithASlowFrontRequestIsServedByWorkersForAWhile) {
   const std::filesystem::path robots = TempDir("gate-slow-robots");
-  std::ofstream(robots / "chain400.urdf") << ChainUrdf(400);
+  std::ofstream(robots / "chain500.urdf") << ChainUrdf(500);
   Options o = FewWorkers("gate-slow", 2);
   o.robots_dir = robots;
   o.limits.max_urdf_bytes = 4u << 20;
   TestServer server(o);
   GatedServer& gate = server.server();
   std::string q = "[";
-  for (int i = 0; i < 400; ++i) q += i ? ",0" : "0";
+  for (int i = 0; i < 500; ++i) q += i ? ",0" : "0";
   q += "]";
-  const std::string heavy = R"({"robot":"chain400","q":)" + q + "}";
+  const std::string heavy = R"({"robot":"chain500","q":)" + q + "}";
   auto in_front = [&](const char* from, const std::string& body) {
     const std::uint64_t before = gate.served_in_front();
     RawSocket s(server.port(), from);
     s.Send(Post("/mass-matrix", body, "Connection: close\r\n"));
-    const std::string answer = s.ReadAll(10);
+    const std::string answer = s.ReadAll(20);
     EXPECT_EQ(answer.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << answer.substr(0, 300);
     return gate.served_in_front() - before;
   };
