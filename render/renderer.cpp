@@ -532,6 +532,10 @@ void SetRendererProcesses(int n) {
   if (n > 0 && exe.empty())
     throw std::runtime_error("the renderer executable chaindyn-renderer was not found (beside this program, or $CHAINDYN_RENDERER)");
   std::lock_guard lock(s.mutex);
+  if (s.processes != std::max(0, n)) {  // the idle renderers of the other kind go
+    s.created -= static_cast<int>(s.idle.size());
+    s.idle.clear();
+  }
   s.processes = std::max(0, n);
   s.exe = exe;
   if (n > 0) s.bound = n;

@@ -163,8 +163,9 @@ int SharedRendererCount();
 // Borrows a shared renderer, waiting while all are in use; created on demand up to the bound.
 RendererLease AcquireRenderer();
 // n > 0: the shared renderers made from now on draw in chaindyn-renderer child processes
-// (RendererPath()), at most n of them (the bound becomes n); 0: in this process. Call before
-// the first AcquireRenderer. Throws std::runtime_error if n > 0 and no renderer executable is
+// (RendererPath()), at most n of them (the bound becomes n); 0: in this process. Idle shared
+// renderers of the other kind are dropped. Call before the first AcquireRenderer (or with
+// none leased). Throws std::runtime_error if n > 0 and no renderer executable is
 // found. One process rasterizes one picture at a time however many contexts it holds, so a
 // process per core lets every core rasterize (docs/render.md, "Renderer processes").
 void SetRendererProcesses(int n);

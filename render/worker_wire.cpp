@@ -16,7 +16,9 @@ class Out {
     static_assert(std::is_trivially_copyable_v<T>);
     s_.append(reinterpret_cast<const char*>(&v), sizeof v);
   }
-  void Bytes(const void* p, std::size_t n) { s_.append(static_cast<const char*>(p), n); }
+  void Bytes(const void* p, std::size_t n) {
+    if (n > 0) s_.append(static_cast<const char*>(p), n);  // an empty vector's data() may be null
+  }
   void Str(std::string_view v) {
     Put(static_cast<std::uint32_t>(v.size()));
     s_.append(v);
@@ -77,7 +79,7 @@ class In {
   std::vector<T> Vec() {
     const std::uint32_t n = Count(sizeof(T));
     std::vector<T> v(n);
-    std::memcpy(v.data(), Take(n * sizeof(T)), n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), Take(n * sizeof(T)), n * sizeof(T));  // data() of an empty one may be null
     return v;
   }
   Vector3d V3() {

@@ -155,8 +155,18 @@ int main(int argc, char** argv) {
     else if (options.render_processes < 0)
       std::fprintf(stderr, "chaindyn-server: chaindyn-renderer not found: pictures are drawn in this process\n");
     // The first pictures pay a new context's set-up and code generation: paid here, before the
-    // health check answers, on as many renderers as there are cores.
-    chaindyn::render::WarmSharedRenderers(processes > 0 ? processes : cores);
+    // health check answers, on as many renderers as there are cores. Renderer processes that
+    // cannot draw (a broken or foreign chaindyn-renderer) leave the pictures to this process.
+    try {
+      chaindyn::render::WarmSharedRenderers(processes > 0 ? processes : cores);
+    } catch (const std::exception& e) {
+      if (processes == 0) throw;
+      std::fprintf(stderr, "chaindyn-server: renderer processes failed (%s): pictures are drawn in this process\n",
+                   e.what());
+      chaindyn::render::SetRendererProcesses(0);
+      chaindyn::render::SetSharedRendererCount(options.renderers > 0 ? options.renderers : 2 * cores);
+      chaindyn::render::WarmSharedRenderers(cores);
+    }
     GatedServer server(options);
     service.Attach(server);
 

@@ -88,3 +88,36 @@ def test_a_killed_renderer_process_is_replaced_and_no_frame_fails(tmp_path):
         assert s.proc.poll() is None
     finally:
         s.stop()
+
+
+def test_a_server_whose_renderer_processes_cannot_draw_draws_in_process(tmp_path):
+    """A broken chaindyn-renderer (here one that exits at once) fails the warm-up: the server says
+    so, starts all the same and draws in its own process."""
+    import subprocess
+    from conftest import server_binary, ROOT
+    env = {k: v for k, v in os.environ.items() if not k.startswith("CHAINDYN_")}
+    env["CHAINDYN_RENDERER"] = "/bin/true"
+    log = open(tmp_path / "server.log", "w+b")
+    proc = subprocess.Popen([str(server_binary()), "--port", "0", "--robots", str(ROOT / "robots"),
+                             "--data", str(tmp_path / "data"), "--access-log", "off"],
+                            stdout=subprocess.DEVNULL, stderr=log, env=env)
+    try:
+        deadline = time.monotonic() + 30
+        text = ""
+        while "listening on" not in text:
+            assert proc.poll() is None and time.monotonic() < deadline, text
+            time.sleep(0.05)
+            log.seek(0)
+            text = log.read().decode()
+        assert "renderer processes failed" in text and "drawn in this process" in text
+        port = int(text.split("listening on http://127.0.0.1:")[1].split()[0])
+        assert renderers(proc.pid) == []
+        c = chaindyn.Client(f"http://127.0.0.1:{port}", timeout=60)
+        png = c.request("POST", "/render", {"robot": "planar_2r", "q": [0.1, 0.2], "width": 64, "height": 48},
+                        accept="image/png").body
+        c.close()
+        assert png.startswith(b"\x89PNG")
+    finally:
+        proc.terminate()
+        proc.wait(timeout=15)
+        log.close()
