@@ -219,19 +219,28 @@ void SetConverterPath(const fs::path& path) {
   configured_path = path;
 }
 
+fs::path FindHelperExecutable(const fs::path& configured, const char* env, const char* name, const char* build_path) {
+  if (!configured.empty()) return configured;
+  if (const char* v = std::getenv(env); v && *v) return v;
+  std::error_code ec;
+  const fs::path beside = fs::read_symlink("/proc/self/exe", ec).parent_path() / name;
+  if (!ec && access(beside.c_str(), X_OK) == 0) return beside;
+  if (build_path && access(build_path, X_OK) == 0) return build_path;
+  return {};
+}
+
 fs::path ConverterPath() {
+  fs::path configured;
   {
     std::lock_guard lock(path_mutex);
-    if (!configured_path.empty()) return configured_path;
+    configured = configured_path;
   }
-  if (const char* env = std::getenv("CHAINDYN_MESHCONV"); env && *env) return env;
-  std::error_code ec;
-  const fs::path beside = fs::read_symlink("/proc/self/exe", ec).parent_path() / "chaindyn-meshconv";
-  if (!ec && access(beside.c_str(), X_OK) == 0) return beside;
 #ifdef CHAINDYN_MESHCONV_BUILD_PATH
-  if (access(CHAINDYN_MESHCONV_BUILD_PATH, X_OK) == 0) return CHAINDYN_MESHCONV_BUILD_PATH;
+  const char* build_path = CHAINDYN_MESHCONV_BUILD_PATH;
+#else
+  const char* build_path = nullptr;
 #endif
-  return {};
+  return FindHelperExecutable(configured, "CHAINDYN_MESHCONV", "chaindyn-meshconv", build_path);
 }
 
 ConvertResult ConvertMesh(const fs::path& source, const fs::path& out, const ConvertLimits& limits) {

@@ -47,4 +47,11 @@ void SetConverterPath(const std::filesystem::path& path);
 // The executable ConvertMesh starts (see above); empty if none is found.
 std::filesystem::path ConverterPath();
 
+// How the server finds a helper executable of its own (this converter, render/'s
+// chaindyn-renderer): `configured` if not empty, else the environment variable `env` if set,
+// else `name` beside the running executable (/proc/self/exe), else `build_path` (may be null:
+// the build tree's); empty if none of them is an executable.
+std::filesystem::path FindHelperExecutable(const std::filesystem::path& configured, const char* env, const char* name,
+                                           const char* build_path);
+
 }  // namespace chaindyn::meshconv

@@ -14,6 +14,7 @@
 #include <thread>
 #include <unordered_set>
 
+#include "meshconv/client.hpp"
 #include "render/worker_wire.hpp"
 
 extern char** environ;
@@ -65,18 +66,17 @@ void SetRendererPath(const fs::path& path) {
 }
 
 fs::path RendererPath() {
+  fs::path configured;
   {
     std::lock_guard lock(path_mutex);
-    if (!configured_path.empty()) return configured_path;
+    configured = configured_path;
   }
-  if (const char* env = std::getenv("CHAINDYN_RENDERER"); env && *env) return env;
-  std::error_code ec;
-  const fs::path beside = fs::read_symlink("/proc/self/exe", ec).parent_path() / "chaindyn-renderer";
-  if (!ec && ::access(beside.c_str(), X_OK) == 0) return beside;
 #ifdef CHAINDYN_RENDERER_BUILD_PATH
-  if (::access(CHAINDYN_RENDERER_BUILD_PATH, X_OK) == 0) return CHAINDYN_RENDERER_BUILD_PATH;
+  const char* build_path = CHAINDYN_RENDERER_BUILD_PATH;
+#else
+  const char* build_path = nullptr;
 #endif
-  return {};
+  return meshconv::FindHelperExecutable(configured, "CHAINDYN_RENDERER", "chaindyn-renderer", build_path);
 }
 
 RenderProcess::RenderProcess(fs::path executable) : exe_(std::move(executable)) {}

@@ -30,17 +30,6 @@ std::string ManySpheres(int visuals) {
          "<axis xyz=\"0 0 1\"/><limit lower=\"-3\" upper=\"3\" effort=\"1\" velocity=\"1\"/></joint></robot>";
 }
 
-// A serial chain of n revolute joints (alternating axes), 0.1 m links.
-std::string Chain(int n) {
-  std::string x = "<robot name=\"chain\"><link name=\"l0\"/>";
-  for (int i = 1; i <= n; ++i)
-    x += "<link name=\"l" + std::to_string(i) + "\"><inertial><origin xyz=\"0.05 0 0\"/><mass value=\"0.5\"/>"
-         "<inertia ixx=\"0.001\" iyy=\"0.001\" izz=\"0.001\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>"
-         "<joint name=\"j" + std::to_string(i) + "\" type=\"revolute\"><parent link=\"l" + std::to_string(i - 1) +
-         "\"/><child link=\"l" + std::to_string(i) + "\"/><origin xyz=\"0.1 0 0\"/><axis xyz=\"" +
-         (i % 2 ? "0 0 1" : "0 1 0") + "\"/><limit lower=\"-3\" upper=\"3\" effort=\"1\" velocity=\"1\"/></joint>";
-  return x + "</robot>";
-}
 
 nlohmann::json Inline(const std::string& urdf) { return {{"urdf", urdf}}; }
 
@@ -114,14 +103,14 @@ TEST(ComputeBudget, InverseKinematicsStopsBetweenIterationsAndStates) {
     l.compute_timeout_s = 0.02;
     TestServer tight(TestRobotsDir(), TempDir("budget"), l);
     auto ct = tight.Client();
-    const Timed one = Post(ct, "/inverse-kinematics", {{"robot", Inline(Chain(500))}, {"target", T},
+    const Timed one = Post(ct, "/inverse-kinematics", {{"robot", Inline(ChainUrdf(500))}, {"target", T},
                                                        {"q0", std::vector<double>(500, 0.01)}, {"max_iterations", 1000}});
     ExpectTimeout(one, "/inverse-kinematics, one state");
   }
   // A batch of 64 such solves on a 200-joint chain.
   nlohmann::json states = nlohmann::json::array();
   for (int s = 0; s < 64; ++s) states.push_back({{"target", T}, {"q0", std::vector<double>(200, 0.01 * s)}});
-  const Timed batch = Post(c, "/inverse-kinematics", {{"robot", Inline(Chain(200))}, {"states", states},
+  const Timed batch = Post(c, "/inverse-kinematics", {{"robot", Inline(ChainUrdf(200))}, {"states", states},
                                                       {"max_iterations", 1000}});
   ExpectTimeout(batch, "/inverse-kinematics, 64 states");
 }
@@ -176,7 +165,7 @@ TEST(ComputeBudget, BatchStopsBetweenStates) {
   for (int s = 0; s < 400; ++s)
     states.push_back({{"q", std::vector<double>(n, 0.01 * s)}, {"qd", std::vector<double>(n, 0.1)},
                       {"tau", std::vector<double>(n, 0.0)}});
-  const Timed fd = Post(c, "/forward-dynamics", {{"robot", Inline(Chain(n))}, {"method", "newton_euler"},
+  const Timed fd = Post(c, "/forward-dynamics", {{"robot", Inline(ChainUrdf(n))}, {"method", "newton_euler"},
                                                  {"states", states}});
   ExpectTimeout(fd, "/forward-dynamics batch");
 }
@@ -185,7 +174,7 @@ TEST(ComputeBudget, SimulationOfALongChainStops) {
   TestServer server(TestRobotsDir(), TempDir("budget"), Budget());
   auto c = server.Client();
   const int n = 300;
-  const Timed t = Post(c, "/simulate", {{"robot", Inline(Chain(n))}, {"q0", std::vector<double>(n, 0.1)},
+  const Timed t = Post(c, "/simulate", {{"robot", Inline(ChainUrdf(n))}, {"q0", std::vector<double>(n, 0.1)},
                                         {"dt", 0.001}, {"steps", 10000}, {"record_every", 1000},
                                         {"integrator", "rk4"}});
   ExpectTimeout(t, "/simulate");

@@ -134,6 +134,18 @@ inline std::filesystem::path TestRobotsDir() {
   return dir;
 }
 
+// A serial chain of n revolute joints (alternating axes), 0.1 m links.
+inline std::string ChainUrdf(int n) {
+  std::string x = "<robot name=\"chain\"><link name=\"l0\"/>";
+  for (int i = 1; i <= n; ++i)
+    x += "<link name=\"l" + std::to_string(i) + "\"><inertial><origin xyz=\"0.05 0 0\"/><mass value=\"0.5\"/>"
+         "<inertia ixx=\"0.001\" iyy=\"0.001\" izz=\"0.001\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>"
+         "<joint name=\"j" + std::to_string(i) + "\" type=\"revolute\"><parent link=\"l" + std::to_string(i - 1) +
+         "\"/><child link=\"l" + std::to_string(i) + "\"/><origin xyz=\"0.1 0 0\"/><axis xyz=\"" +
+         (i % 2 ? "0 0 1" : "0 1 0") + "\"/><limit lower=\"-3\" upper=\"3\" effort=\"1\" velocity=\"1\"/></joint>";
+  return x + "</robot>";
+}
+
 inline nlohmann::json Json(const httplib::Result& r) { return nlohmann::json::parse(r->body); }
 
 }  // namespace chaindyn::api::test
