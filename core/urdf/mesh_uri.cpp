@@ -194,6 +194,7 @@ fs::path MeshResolver::Resolve(const std::string& uri, const std::string& link, 
                                std::vector<Warning>& warnings) {
   const std::string owner = Owner(link);
   found = false;
+  outside_ = false;
   const MeshUri u = ParseMeshUri(uri, link);
   std::vector<fs::path> roots;  // canonical allowed roots
   if (!base_dir_.empty()) roots.push_back(Canonical(base_dir_));
@@ -220,6 +221,21 @@ fs::path MeshResolver::Resolve(const std::string& uri, const std::string& link, 
   const fs::path resolved = Canonical(candidate);
   bool inside = false;
   for (const auto& r : roots) inside = inside || Inside(resolved, r);
+  // An absolute path that does not name a place inside a root (as written, before symlinks)
+  // is a vendor's path on another machine (file:///home/them/ws/...): not found, like an
+  // unknown package, whether or not the server has such a file (no existence oracle). One
+  // that is inside a root as written but leaves it through a symlink is refused below.
+  if (!inside && u.kind == MeshUri::Kind::kAbsolute && chosen == options_.mesh_files.end()) {
+    const fs::path as_written = candidate.lexically_normal();
+    bool written_inside = false;
+    for (const auto& r : roots) written_inside = written_inside || Inside(as_written, r);
+    if (!base_dir_.empty()) written_inside = written_inside || Inside(as_written, base_dir_.lexically_normal());
+    for (const auto& r : options_.package_paths) written_inside = written_inside || Inside(as_written, r.lexically_normal());
+    if (!written_inside) {
+      outside_ = true;
+      return {};
+    }
+  }
   // The message names neither the resolved path nor the roots: both are the server's folders
   // (an inline URDF could otherwise map them, e.g. through /proc/self/cwd).
   if (!inside)

@@ -60,9 +60,14 @@ class MeshResolver {
   MeshResolver(const std::filesystem::path& base_dir, const LoadOptions& options);
   // The canonical file path for `uri` (empty if its package is unknown); `found` tells
   // whether the file exists. Throws UrdfError naming `link` if the URI is malformed or leaves
-  // the allowed roots. Appends kWarnPackageUriThreeSlashes to `warnings` when it applies.
+  // the allowed roots. An absolute path (file:///..., /...) outside every allowed root is not
+  // an error but not found (empty path, outside() true), whether or not such a file exists:
+  // the answer tells nothing about the server's files. Appends kWarnPackageUriThreeSlashes to
+  // `warnings` when it applies.
   std::filesystem::path Resolve(const std::string& uri, const std::string& link, bool& found,
                                 std::vector<Warning>& warnings);
+  // Whether the last Resolve met an absolute path outside the allowed roots.
+  bool outside() const { return outside_; }
 
  private:
   struct Package {
@@ -74,6 +79,7 @@ class MeshResolver {
   std::filesystem::path base_dir_;
   const LoadOptions& options_;
   std::map<std::string, Package> packages_;  // found (dir empty: looked up, not found)
+  bool outside_ = false;
 };
 
 }  // namespace detail

@@ -107,14 +107,14 @@ Vector3d ToVec(const ::urdf::Vector3& v) { return Vector3d(v.x, v.y, v.z); }
 // <inertial>: mass m, COM c = origin.xyz, I_c = R I R^T with R from origin.rpy and I the
 // <inertia> tensor in the inertial frame; all expressed in the link frame. Checked (and
 // possibly clamped) by detail::CheckInertia.
-SpatialInertia ToInertia(const ::urdf::Inertial& in, const std::string& link, bool strict,
+SpatialInertia ToInertia(const ::urdf::Inertial& in, const std::string& link, const detail::InertiaContext& context,
                          std::vector<Warning>& warnings) {
   detail::InertialValues v;
   v.mass = in.mass;
   v.I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
-  const Matrix3d I = detail::CheckInertia(v, link, strict, warnings);
+  const detail::InertialValues checked = detail::CheckInertia(v, link, context, warnings);
   const SE3 X = ToSE3(in.origin);
-  return SpatialInertia(in.mass, X.p, X.R * I * X.R.transpose());
+  return SpatialInertia(checked.mass, X.p, X.R * checked.I * X.R.transpose());
 }
 
 std::string ReadFile(const fs::path& file, std::size_t max_bytes) {
@@ -229,6 +229,30 @@ void CheckDistance(const std::string& owner, const char* what, const Vector3d& p
   throw UrdfError(owner, text);
 }
 
+// The robot's length scale L for judging inertias (core/urdf/inertia.hpp): the largest distance
+// from the base origin of a joint origin or a centre of mass at q = 0. A link of mass m then
+// contributes up to ~m L^2 to the mass matrix, the scale its inertia's rounding is measured on.
+double RobotLengthScale(const Parsed& p) {
+  double L = 0;
+  std::vector<std::pair<std::string, SE3>> stack{{p.root, SE3()}};  // link, T_{0,link} at q = 0
+  while (!stack.empty()) {
+    const auto [name, world] = stack.back();
+    stack.pop_back();
+    const ::urdf::LinkConstSharedPtr link = p.urdf->getLink(name);
+    if (link && link->inertial) L = std::max(L, (world * ToSE3(link->inertial->origin)).p.norm());
+    const auto ch = p.children.find(name);
+    if (ch == p.children.end()) continue;
+    for (const detail::XmlJoint* xj : ch->second) {
+      const ::urdf::JointConstSharedPtr j = p.urdf->getJoint(xj->name);
+      if (!j) continue;
+      const SE3 child = world * ToSE3(j->parent_to_joint_origin_transform);
+      L = std::max(L, child.p.norm());
+      stack.push_back({xj->child, child});
+    }
+  }
+  return std::isfinite(L) ? L : 0.0;
+}
+
 // Joint order = the pre-order of a depth-first walk from the root, children in document
 // order: a joint's index is the order in which the walk reaches it. Fixed joints merge their
 // child into the parent body (the link stays a frame).
@@ -242,6 +266,9 @@ Tree BuildTree(const Parsed& p, const LoadOptions& options, ModelBuilder& builde
     SE3 world;                      // T_{0,link} at q = 0
   };
   Tree tree;
+  detail::InertiaContext judge;
+  judge.strict = options.strict;
+  judge.length_scale = RobotLengthScale(p);
   std::vector<Item> stack{{p.root, nullptr, -1, SE3(), 0, 0, SE3()}};
   while (!stack.empty()) {
     const Item it = stack.back();
@@ -259,8 +286,10 @@ Tree BuildTree(const Parsed& p, const LoadOptions& options, ModelBuilder& builde
       world = it.world * ToSE3(j->parent_to_joint_origin_transform);
       CheckDistance(owner, "its origin", world.p);
       if (child->inertial) CheckDistance("link '" + child->name + "'", "its centre of mass", (world * ToSE3(child->inertial->origin)).p);
+      // A fixed joint on a link attached to the base welds the child to the (fixed) base.
+      judge.welded = j->type == ::urdf::Joint::FIXED && it.parent_body == -1;
       const SpatialInertia I =
-          child->inertial ? ToInertia(*child->inertial, child->name, options.strict, warnings) : SpatialInertia();
+          child->inertial ? ToInertia(*child->inertial, child->name, judge, warnings) : SpatialInertia();
       if (j->type == ::urdf::Joint::FIXED) {
         Named(owner, [&] { return builder.AddFrame(child->name, it.parent_body, origin); });
         Named("link '" + child->name + "'", [&] {
@@ -312,8 +341,10 @@ void ChooseTip(const Tree& tree, const LoadOptions& options, ModelBuilder& build
 
 // ---- stage: <mimic> -> JointCoupling -------------------------------------------------------------
 // On a moving joint K: q_K = m q_J + o with J a moving joint (chains resolved by JointCoupling,
-// cycles refused); on a fixed joint: ignored, warned.
-void BuildCoupling(const Parsed& p, Robot& robot, std::vector<Warning>& warnings) {
+// cycles refused); on a fixed joint: ignored, warned. A J that does not exist (a published
+// URDF bug): the tag is ignored with a warning and K stays independent, as Pinocchio loads it;
+// strict refuses it.
+void BuildCoupling(const Parsed& p, const LoadOptions& options, Robot& robot, std::vector<Warning>& warnings) {
   const Model& model = robot.model;
   std::vector<MimicSpec> specs;
   for (const auto& xj : p.doc.joints) {
@@ -327,7 +358,13 @@ void BuildCoupling(const Parsed& p, Robot& robot, std::vector<Warning>& warnings
       continue;
     }
     const ::urdf::JointConstSharedPtr lj = p.urdf->getJoint(leader);
-    if (!lj) throw UrdfError(owner, "<mimic joint=\"" + leader + "\"> names a joint that does not exist");
+    if (!lj) {
+      if (options.strict) throw UrdfError(owner, "<mimic joint=\"" + leader + "\"> names a joint that does not exist");
+      warnings.push_back({j->child_link_name, kWarnMimicJointMissing,
+                          owner + ": <mimic joint=\"" + leader + "\"> names a joint that does not exist: the tag is " +
+                              "ignored, the joint moves on its own"});
+      continue;
+    }
     if (lj->type == ::urdf::Joint::FIXED)
       throw UrdfError(owner, "<mimic joint=\"" + leader + "\"> names a fixed joint (it has no coordinate to follow)");
     specs.push_back({model.FindJoint(j->name), model.FindJoint(leader), j->mimic->multiplier, j->mimic->offset});
@@ -396,10 +433,12 @@ void AddVisuals(const Parsed& p, const Tree& tree, const fs::path& base_dir, con
         if (found) {
           vis.mesh_path = path;
           meshes.insert(path);
-        } else if (options.require_meshes) {
-          throw UrdfError("link '" + name + "'", "mesh '" + vis.mesh_uri + "' not found" + where);
         } else {
-          warnings.push_back({name, kWarnMeshMissing, "link '" + name + "': mesh '" + vis.mesh_uri + "' not found; not drawn"});
+          const std::string why = resolver.outside()
+                                      ? " not found (an absolute path outside the URDF's folder and the package roots)"
+                                      : " not found";
+          if (options.require_meshes) throw UrdfError("link '" + name + "'", "mesh '" + vis.mesh_uri + "'" + why + where);
+          warnings.push_back({name, kWarnMeshMissing, "link '" + name + "': mesh '" + vis.mesh_uri + "'" + why + "; not drawn"});
         }
       }
       robot.visuals.push_back(std::move(vis));
@@ -480,7 +519,7 @@ Robot LoadUrdfString(const std::string& xml, const fs::path& base_dir, const Loa
   const Tree tree = BuildTree(parsed, options, builder, warnings);
   ChooseTip(tree, options, builder);
   robot.model = builder.Build();
-  BuildCoupling(parsed, robot, warnings);
+  BuildCoupling(parsed, options, robot, warnings);
   AddVisuals(parsed, tree, base_dir, options, robot, warnings);
   MassWarnings(parsed, tree, robot, warnings);
   for (const Warning& w : warnings) robot.warnings.push_back(w.detail);

@@ -54,7 +54,9 @@ inline constexpr const char* kWarnSingularMassMatrix = "mass_matrix_singular";  
 inline constexpr const char* kWarnTriangleInequality = "inertia_triangle_inequality";  // l3 > l1 + l2
 inline constexpr const char* kWarnInertiaClamped = "inertia_clamped";              // noise-level negative moment -> 0
 inline constexpr const char* kWarnInertiaZeroMoment = "inertia_zero_moment";       // a zero principal moment (rod)
+inline constexpr const char* kWarnInertiaIgnored = "inertia_ignored";              // welded to the fixed base: not judged
 inline constexpr const char* kWarnMimicOnFixedJoint = "mimic_on_fixed_joint";      // <mimic> on a fixed joint: ignored
+inline constexpr const char* kWarnMimicJointMissing = "mimic_joint_missing";       // <mimic joint> names no joint: ignored
 inline constexpr const char* kWarnMeshMissing = "mesh_missing";                    // a mesh file that does not exist
 inline constexpr const char* kWarnPackageUriThreeSlashes = "package_uri_three_slashes";  // package:///pkg/path
 
@@ -98,7 +100,8 @@ struct LoadOptions {
   int max_links = 512;                // link count limit (also bounds DOF)
   bool require_meshes = false;        // true: a mesh file that does not exist is an error
   // true: refuse inertias that are not positive definite or break the triangle inequality
-  // (instead of the warnings), as loaders of physics engines do.
+  // (instead of the warnings), welded links included, and a <mimic> naming a joint that does
+  // not exist (instead of ignoring the tag), as loaders of physics engines do.
   bool strict = false;
   std::optional<std::string> tip_frame;  // override the default tip frame
 };
@@ -128,9 +131,10 @@ class UrdfError : public std::runtime_error {
 //    the one reached through fewer moving joints, then the first in joint order;
 //  - rejected with UrdfError: size/depth over the limits, DOCTYPE/ENTITY, malformed XML,
 //    non-finite or unparsable numbers, cycles, several roots, missing links, floating/planar
-//    joints, a <mimic> naming a missing or fixed joint or closing a cycle, negative mass, a
-//    principal moment below -1e-9 of the largest (strict: not positive definite, or breaking
-//    the triangle inequality), mesh paths leaving the allowed roots, no moving joint;
+//    joints, a <mimic> naming a fixed joint or closing a cycle (strict: or a missing joint), a
+//    negative mass or a principal moment below the noise level on a link that moves (strict:
+//    any link, not positive definite, or breaking the triangle inequality; see
+//    core/urdf/inertia.hpp), mesh paths leaving the allowed roots, no moving joint;
 //  - warnings (Robot::load_warnings, kinds kWarn* above).
 // Thread-safe: urdfdom itself runs under a mutex in the "C" numeric locale.
 Robot LoadUrdfFile(const std::filesystem::path& file, const LoadOptions& options = {});

@@ -156,8 +156,10 @@ TEST(BadUrdf, UnsupportedJoints) {
   ExpectError(Arm(kInertial, "", "floating"), "joint 'j'", "type 'floating' is not supported (fixed-base robots only)");
   ExpectError(Arm(kInertial, "", "planar"), "joint 'j'", "type 'planar' is not supported (fixed-base robots only)");
   ExpectError(Arm(kInertial, "", "ball"), "joint 'j'", "unknown joint type 'ball'");
+  LoadOptions strict;
+  strict.strict = true;  // without it, the tag is ignored with a warning (mimic_test.cpp)
   ExpectError(Arm(kInertial, kLimit + "<mimic joint=\"other\" multiplier=\"1\"/>"), "joint 'j'",
-              "<mimic joint=\"other\"> names a joint that does not exist");
+              "<mimic joint=\"other\"> names a joint that does not exist", strict);
   ExpectError(Arm(kInertial, ""), "joint 'j'", "a revolute joint needs <limit");
   ExpectError(Arm(kInertial, "", "prismatic"), "joint 'j'", "a prismatic joint needs <limit");
 }

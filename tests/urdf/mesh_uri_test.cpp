@@ -1,6 +1,6 @@
 // Mesh URIs: package:// against the package roots, file:// and relative paths against the
-// URDF's folder, scale honoured, and no path may leave the allowed roots ('..', absolute
-// paths elsewhere, symlinks pointing out).
+// URDF's folder, scale honoured, and no path may leave the allowed roots ('..', symlinks
+// pointing out); an absolute path elsewhere is a missing mesh, never read.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -98,10 +98,9 @@ TEST_F(MeshUri, EscapesAreErrorsNamingTheLink) {
   ExpectEscape("../../../outside/secret.stl", "leaves the URDF's folder ('..')");
   ExpectEscape("package://mybot/../../outside/secret.stl", "outside the allowed roots");
   ExpectEscape("package://mybot/meshes/../../../../../../etc/passwd", "outside the allowed roots");
-  ExpectEscape("/etc/passwd", "outside the allowed roots");
-  ExpectEscape("file:///etc/passwd", "outside the allowed roots");
-  ExpectEscape("file://" + (tmp_ / "outside" / "secret.stl").string(), "outside the allowed roots");
   ExpectEscape("link_out.stl", "outside the allowed roots");  // symlink pointing out
+  // an absolute path inside a root as written, leaving it through a symlink
+  ExpectEscape("file://" + (base_ / "link_out.stl").string(), "outside the allowed roots");
   ExpectEscape("package://../outside/secret.stl", "package://<package>/<path>");
   ExpectEscape("http://example.com/a.stl", "unsupported URI scheme");
   ExpectEscape("", "mesh filename is empty");
@@ -120,6 +119,34 @@ TEST_F(MeshUri, MissingMeshIsAWarningOrAnErrorOnRequest) {
   // no base folder (a URDF uploaded as a string): relative meshes cannot resolve
   const auto s = LoadUrdfString(WithMesh("local.obj"), "", LoadOptions{});
   EXPECT_EQ(s.warnings.size(), 1u);
+}
+
+// An absolute path outside every root is a vendor's path on another machine: a mesh_missing
+// warning like an unknown package, the same whether or not the server has such a file (an
+// existing one is not read and its existence is not told).
+TEST_F(MeshUri, AbsolutePathsOutsideTheRootsAreMissingWhetherOrNotTheyExist) {
+  const std::vector<std::string> uris{"file:///home/vendor/ws/src/bot/meshes/gone.stl", "/home/vendor/gone.stl",
+                                      "file:///etc/passwd", "/etc/passwd",
+                                      "file://" + (tmp_ / "outside" / "secret.stl").string()};
+  for (const std::string& uri : uris) {
+    const auto r = LoadUrdfString(WithMesh(uri), base_, opt_);
+    ASSERT_EQ(r.load_warnings.size(), 1u) << uri;
+    EXPECT_EQ(r.load_warnings[0].kind, "mesh_missing");
+    EXPECT_EQ(r.load_warnings[0].link, "arm");
+    EXPECT_EQ(r.warnings[0], "link 'arm': mesh '" + uri +
+                                 "' not found (an absolute path outside the URDF's folder and the package roots); not drawn");
+    EXPECT_TRUE(r.visuals[0].mesh_path.empty()) << uri;
+    EXPECT_TRUE(r.meshes.empty());
+  }
+  // require_meshes: an error, again the same for a file that exists and one that does not
+  LoadOptions strict = opt_;
+  strict.require_meshes = true;
+  std::string a, b;
+  try { LoadUrdfString(WithMesh("file:///etc/passwd"), base_, strict); } catch (const UrdfError& e) { a = e.what(); }
+  try { LoadUrdfString(WithMesh("file:///etc/passwd_gone"), base_, strict); } catch (const UrdfError& e) { b = e.what(); }
+  EXPECT_NE(a.find("an absolute path outside"), std::string::npos) << a;
+  EXPECT_EQ(a.substr(0, a.find("passwd")), b.substr(0, b.find("passwd")));
+  EXPECT_EQ(a.substr(a.find("passwd") + 6), b.substr(b.find("passwd_gone") + 11));
 }
 
 TEST_F(MeshUri, ThreeSlashesAreAcceptedWithAWarning) {

@@ -70,9 +70,10 @@ TEST(UrdfMimic, WithoutMimicsTheJointsAreTheModelsJoints) {
   EXPECT_TRUE(plain.mimic.empty());
 }
 
-void ExpectError(const std::string& xml, const std::string& element, const std::string& text) {
+void ExpectError(const std::string& xml, const std::string& element, const std::string& text,
+                 const urdf::LoadOptions& options = {}) {
   try {
-    LoadUrdfString(xml, "");
+    LoadUrdfString(xml, "", options);
     ADD_FAILURE() << "no error; expected: " << text;
   } catch (const UrdfError& e) {
     EXPECT_EQ(e.element(), element) << e.what();
@@ -80,7 +81,7 @@ void ExpectError(const std::string& xml, const std::string& element, const std::
   }
 }
 
-TEST(UrdfMimic, CyclesMissingAndFixedLeadersAreErrors) {
+TEST(UrdfMimic, CyclesFixedLeadersAndStrictlyMissingLeadersAreErrors) {
   const std::string cyc = "<robot name=\"g\"><link name=\"base\"/>" + Link("a") + Link("b") +
                           Joint("j1", "base", "a", "<mimic joint=\"j2\"/>") + Joint("j2", "a", "b", "<mimic joint=\"j1\"/>") +
                           "</robot>";
@@ -91,10 +92,39 @@ TEST(UrdfMimic, CyclesMissingAndFixedLeadersAreErrors) {
     EXPECT_TRUE(e.element() == "joint 'j1'" || e.element() == "joint 'j2'") << e.what();
     EXPECT_NE(std::string(e.what()).find("cycle"), std::string::npos) << e.what();
   }
-  ExpectError(Gripper("<mimic joint=\"nope\"/>"), "joint 'j3'", "<mimic joint=\"nope\"> names a joint that does not exist");
+  urdf::LoadOptions strict;
+  strict.strict = true;
+  ExpectError(Gripper("<mimic joint=\"nope\"/>"), "joint 'j3'", "<mimic joint=\"nope\"> names a joint that does not exist",
+              strict);
   ExpectError(Gripper("<mimic joint=\"jf\"/>"), "joint 'j3'", "names a fixed joint");
   ExpectError(Gripper("<mimic joint=\"j3\"/>"), "joint 'j3'", "mimics itself");
   ExpectError(Gripper("<mimic joint=\"j1\" multiplier=\"nan\"/>"), "joint 'j3'", "not a finite number");
+}
+
+// A <mimic> naming a joint that does not exist (a published URDF bug) is ignored with a
+// warning, as Pinocchio ignores mimic tags: the joint moves on its own; the rest of the coupling
+// stays (j2 still follows j1).
+TEST(UrdfMimic, AMissingLeaderIsIgnoredWithAWarning) {
+  const urdf::Robot r = LoadUrdfString(Gripper("<mimic joint=\"nope\" multiplier=\"3\"/>"), "");
+  EXPECT_EQ(r.model.dof(), 4);
+  EXPECT_EQ(r.joints, (std::vector<std::string>{"j1", "j3", "j4"}));
+  ASSERT_EQ(r.mimic.size(), 1u);
+  EXPECT_EQ(r.mimic[0].name, "j2");
+  MatrixXd G(4, 3);
+  G << 1, 0, 0, 2, 0, 0, 0, 1, 0, 0, 0, 1;
+  EXPECT_TRUE(r.coupling.Matrix().isApprox(G, 1e-15)) << r.coupling.Matrix();
+  ASSERT_EQ(r.load_warnings.size(), 2u);
+  EXPECT_EQ(r.load_warnings[0].kind, "mimic_joint_missing");
+  EXPECT_EQ(r.load_warnings[0].link, "c");
+  EXPECT_EQ(r.warnings[0], "joint 'j3': <mimic joint=\"nope\"> names a joint that does not exist: the tag is ignored, "
+                           "the joint moves on its own");
+  EXPECT_EQ(r.load_warnings[1].kind, "mimic_on_fixed_joint");
+  // j3 independent: its mass matrix entry is the one of the robot written without the tag
+  const urdf::Robot plain = LoadUrdfString(Gripper(""), "");
+  CoupledData a(r.model, r.coupling), b(plain.model, plain.coupling);
+  const VectorXd q = (VectorXd(3) << 0.3, -0.7, 0.1).finished();
+  EXPECT_LT((CoupledMassMatrix(r.model, r.coupling, a, q) - CoupledMassMatrix(plain.model, plain.coupling, b, q)).norm(),
+            1e-14);
 }
 
 // The coupled dynamics of the loaded robot: M from the kinetic energy's Hessian, tau from
