@@ -146,6 +146,7 @@ std::vector<std::string> Argv(const fs::path& exe, const std::string& name, cons
           "--max-cpu-s", std::to_string(std::max<std::uint64_t>(1, l.max_cpu_seconds)),
           "--max-output-mb", std::to_string(std::max<std::uint64_t>(1, l.max_output_bytes >> 20)),
           "--max-input-mb", std::to_string(std::max<std::uint64_t>(1, l.max_input_bytes >> 20)),
+          "--collada-up-axis", l.collada_honour_up_axis ? "honour" : "ignore",
           name};
 }
 

@@ -31,6 +31,9 @@ struct ConvertLimits {
   std::uint64_t max_output_bytes = 256ull << 20; // the converted file
   std::uint64_t max_input_bytes = 128ull << 20;  // the mesh plus its .mtl files
   std::size_t max_triangles = 2'000'000;         // per mesh file
+  // COLLADA <up_axis>: false ignores it (rviz's rule, the default), true honours it
+  // (meshconv/import.hpp); the converter's --collada-up-axis ignore|honour.
+  bool collada_honour_up_axis = false;
 };
 
 struct ConvertResult {

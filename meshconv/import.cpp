@@ -118,8 +118,8 @@ void ReadMaterial(const aiMaterial* mat, bool colourless, Submesh& out, std::vec
   out.opacity = opacity;
 }
 
-// One assimp mesh (triangles, normals present) to a submesh; collada: Y up to Z up.
-Submesh ToSubmesh(const aiMesh* am, bool collada) {
+// One assimp mesh (triangles, normals present) to a submesh; y_up: from assimp's Y up to Z up.
+Submesh ToSubmesh(const aiMesh* am, bool y_up) {
   Submesh part;
   part.positions.resize(3 * static_cast<size_t>(am->mNumVertices));
   part.normals.resize(3 * static_cast<size_t>(am->mNumVertices));
@@ -128,10 +128,10 @@ Submesh ToSubmesh(const aiMesh* am, bool collada) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       throw ImportError("vertex " + std::to_string(v) + " is not finite");
     const float len = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
-    if (!(len > 0) || !std::isfinite(len)) n = aiVector3D(0, 0, collada ? -1 : 1);  // (0,0,1) after the turn
+    if (!(len > 0) || !std::isfinite(len)) n = aiVector3D(0, 0, y_up ? -1 : 1);  // (0,0,1) after the turn
     else n /= len;
     // p_link = R_x(+90 deg) p_assimp = (x, -z, y)
-    if (collada) p = aiVector3D(p.x, -p.z, p.y), n = aiVector3D(n.x, -n.z, n.y);
+    if (y_up) p = aiVector3D(p.x, -p.z, p.y), n = aiVector3D(n.x, -n.z, n.y);
     float* P = &part.positions[3 * v];
     float* N = &part.normals[3 * v];
     P[0] = p.x, P[1] = p.y, P[2] = p.z;
@@ -191,7 +191,17 @@ ImportResult ImportMesh(const std::vector<InputFile>& files, const std::string& 
   importer.SetIOHandler(new MemoryFiles(files, main, out.warnings));  // the importer owns it
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
-  const aiScene* ai = importer.ReadFile(main, aiProcess_ValidateDataStructure);
+  // Cameras and lights are no part of a link's shape; a file's (two cameras sharing a name)
+  // fail assimp's structure validation, so they go before it (see the header).
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_CAMERAS | aiComponent_LIGHTS);
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, limits.collada_up_axis == ColladaUpAxis::kIgnore);
+  const aiScene* ai = importer.ReadFile(main, 0);
+  if (!ai) throw ImportError(std::string("cannot parse: ") + importer.GetErrorString());
+  if (ai->mNumCameras > 0 || ai->mNumLights > 0) {
+    ai = importer.ApplyPostProcessing(aiProcess_RemoveComponent);
+    if (!ai) throw ImportError(std::string("cannot drop the file's cameras and lights: ") + importer.GetErrorString());
+  }
+  ai = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure);
   if (!ai) throw ImportError(std::string("cannot parse: ") + importer.GetErrorString());
   if (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE) throw ImportError("incomplete scene (no meshes)");
   std::size_t raw = 0;
@@ -210,7 +220,7 @@ ImportResult ImportMesh(const std::vector<InputFile>& files, const std::string& 
   for (unsigned m = 0; m < ai->mNumMeshes; ++m) {
     const aiMesh* am = ai->mMeshes[m];
     if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || am->mNumFaces == 0 || !am->mNormals) continue;
-    Submesh part = ToSubmesh(am, collada);
+    Submesh part = ToSubmesh(am, collada && limits.collada_up_axis == ColladaUpAxis::kHonour);
     if (part.indices.empty()) continue;
     if (am->mMaterialIndex < ai->mNumMaterials)
       ReadMaterial(ai->mMaterials[am->mMaterialIndex], stl || ext == ".ply", part, out.warnings);

@@ -9,11 +9,18 @@
 // bytes are never sniffed into another format.
 //
 // Geometry: triangles only (points and lines dropped), node transforms baked in, smooth normals
-// generated with a 60 degree crease angle (STL's per-face normals are dropped first). COLLADA:
-// <unit meter> applied, and <up_axis> applied: assimp turns X_UP/Z_UP into its Y-up convention,
-// and the result is turned from Y up to the link frame's Z up,
-//   p_link = R_x(+90 deg) p_assimp = (x, -z, y),
-// so a Z_UP file keeps its coordinates as authored and a Y_UP file has its +y turned onto +z.
+// generated with a 60 degree crease angle (STL's per-face normals are dropped first). Cameras
+// and lights are dropped before assimp validates the scene (they draw nothing, and a file whose
+// cameras share a name would fail the validation). COLLADA: <unit meter> applied; <up_axis> as
+// ImportLimits::collada_up_axis says:
+//   kIgnore (default, the rule of rviz and of hpp-fcl/coal, which Pinocchio uses): the file's
+//     coordinates are the link frame's whatever <up_axis> says (rviz 2 sets assimp's
+//     AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION; rviz 1 and coal skip the root node's
+//     transform, where assimp puts the up-axis turn); vendors check their robots in rviz, so
+//     their meshes are authored for it;
+//   kHonour: assimp turns X_UP/Z_UP into its Y-up convention and the result is turned from Y
+//     up to the link frame's Z up, p_link = R_x(+90 deg) p_assimp = (x, -z, y), so a Z_UP file
+//     keeps its coordinates and a Y_UP file has its +y turned onto +z.
 //
 // Materials: one submesh per assimp mesh, with its material's diffuse colour and
 //   opacity = AI_MATKEY_OPACITY if the file gives one, else the diffuse alpha;
@@ -37,8 +44,12 @@ struct InputFile {
   std::string bytes;
 };
 
+// What a COLLADA file's <up_axis> does (the header).
+enum class ColladaUpAxis { kIgnore, kHonour };
+
 struct ImportLimits {
   std::size_t max_triangles = 2'000'000;  // after baking node instances, over all submeshes
+  ColladaUpAxis collada_up_axis = ColladaUpAxis::kIgnore;
 };
 
 struct ImportResult {

@@ -1,7 +1,7 @@
 // chaindyn-meshconv: converts one mesh file to the chaindyn triangle format (meshconv/format.hpp).
 //
 //   chaindyn-meshconv [--max-triangles N] [--max-memory-mb N] [--max-cpu-s N]
-//                     [--max-output-mb N] [--max-input-mb N] INPUT
+//                     [--max-output-mb N] [--max-input-mb N] [--collada-up-axis ignore|honour] INPUT
 //
 // Run with its working directory a private folder holding INPUT and the files beside it it may
 // read (an OBJ's .mtl files). It confines itself (meshconv/confine.hpp), reads the folder's
@@ -91,6 +91,11 @@ Args Parse(int argc, char** argv) {
     else if (f == "--max-cpu-s") a.confine.max_cpu_seconds = Number(argv[i], argv[i + 1]), ++i;
     else if (f == "--max-output-mb") a.confine.max_output_bytes = Number(argv[i], argv[i + 1]) << 20, ++i;
     else if (f == "--max-input-mb") a.max_input_bytes = Number(argv[i], argv[i + 1]) << 20, ++i;
+    else if (f == "--collada-up-axis") {
+      const std::string v = argv[++i];
+      if (v != "honour" && v != "ignore") Fail("--collada-up-axis is honour or ignore", 64);
+      a.import.collada_up_axis = v == "honour" ? ColladaUpAxis::kHonour : ColladaUpAxis::kIgnore;
+    }
     else if (f.rfind("--", 0) == 0) Fail("unknown flag " + f, 64);
     else if (a.input.empty()) a.input = f;
     else Fail("one input file only", 64);

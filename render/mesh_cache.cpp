@@ -133,7 +133,8 @@ struct CacheEntry {
 CacheEntry EntryOf(const fs::path& dir, const fs::path& source, const std::string& stamp, const MeshLimits& limits) {
   CacheEntry e;
   e.key = "file " + stamp + "\nformat " + std::to_string(meshconv::kFormatVersion) + "\ntriangles " +
-          std::to_string(limits.max_triangles) + "\n";
+          std::to_string(limits.max_triangles) + "\ncollada_up_axis " +
+          (limits.convert.collada_honour_up_axis ? "honour" : "ignore") + "\n";
   e.source = "source " + source.string() + "\n";
   char name[17];
   std::snprintf(name, sizeof name, "%016llx", static_cast<unsigned long long>(Fnv1a(e.key)));

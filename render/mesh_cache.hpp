@@ -10,7 +10,7 @@
 //
 // The converted-file cache (MeshLimits::cache_dir, default <tmp>/chaindyn-mesh-cache-<uid>): the
 // file <h>.cdm holds the conversion of the source whose identity key (device, inode, size, mtime
-// of the file, format version, triangle limit) hashes to h, and <h>.key holds that key, then the
+// of the file, format version, triangle limit, COLLADA up-axis rule) hashes to h, and <h>.key holds that key, then the
 // source's canonical path as it was converted, then the conversion's warnings; a hit needs both
 // files and an equal key, so a replaced source is converted again and a hash collision is a
 // miss. The key names the file, not its path: a renamed file, or a hard link to it, is a hit. Several processes may share the folder: files are written whole and renamed.
@@ -18,8 +18,9 @@
 // robot's entries are removed with it (PruneMeshCache); the folder is bounded by
 // MeshLimits::max_disk_cache_bytes, least recently used entries first (BoundMeshCache).
 //
-// Colours: a submesh's material diffuse colour (used when the URDF gives no colour; a URDF
-// <material> on the visual wins, as in rviz) and its opacity as the alpha; STL has no colour.
+// Colours: a submesh's material diffuse colour and its opacity as the alpha; it beats a URDF
+// <material> on the visual, as in rviz, which colours only submeshes without a material of
+// their own (STL, PLY, a file without materials) with the URDF's.
 //
 // Limits: files over MeshLimits::max_file_bytes or meshes over max_triangles are refused by
 // the converter; the conversion's memory, CPU time and wall-clock time are capped (convert).

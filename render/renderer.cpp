@@ -269,7 +269,8 @@ const Mesh* MeshOf(const Drawable& d, const RobotMeshes& meshes) {
 }
 
 // One drawable's parts whose opacity belongs to this pass (0: opaque, 1: translucent). Colour:
-// the URDF <material> of the visual if it has one, else the mesh part's material, else grey.
+// the mesh part's own material if it has one, else the URDF <material> of the visual, else grey
+// (rviz's rule: the URDF material only colours submeshes without a material of their own).
 void DrawDrawable(const Drawable& d, const Mesh* mesh, int pass) {
   // T_{0,geom} diag(scale): the unit shape or the mesh's vertices to the world
   Eigen::Matrix4d M = d.pose.matrix();
@@ -281,7 +282,7 @@ void DrawDrawable(const Drawable& d, const Mesh* mesh, int pass) {
   glMultMatrixd(M.data());
   if (mesh) {
     for (const MeshPart& part : mesh->parts) {
-      const urdf::Color c = d.has_color ? d.color : part.has_color ? part.color : kDefaultColor;
+      const urdf::Color c = part.has_color ? part.color : d.has_color ? d.color : kDefaultColor;
       if ((c.a < 1.0f) != (pass == 1)) continue;
       SetColor(c);
       DrawArrays(part.positions.data(), part.normals.data(), part.indices.data(), part.indices.size());

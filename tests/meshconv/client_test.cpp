@@ -8,7 +8,9 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 
 #include "meshconv/format.hpp"
@@ -51,6 +53,52 @@ TEST_F(Convert, PublishedColladaWithSeveralMeshesConverts) {
   int entries = 0;
   for (const auto& e : fs::directory_iterator(dir)) entries += 1 + 0 * e.path().empty();
   EXPECT_EQ(entries, 1);
+}
+
+// The regression packages through the real converter: the COLLADA whose two cameras share a
+// name converts; the Y_UP file authored for rviz stands along +z by default and lies along -y
+// with --collada-up-axis honour (ConvertLimits::collada_honour_up_axis).
+TEST_F(Convert, RegressionColladaCamerasDroppedAndUpAxisRule) {
+  const fs::path regressions = kSource / "tests/data/regressions";
+  ConvertResult r = ConvertMesh(regressions / "dae_duplicate_cameras/meshes/upper_arm.dae", dir / "cam.cdm");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(Read(dir / "cam.cdm").triangles(), 12u);
+  r = ConvertMesh(regressions / "collada_y_up/meshes/upper_arm.dae", dir / "ignored.cdm");
+  ASSERT_TRUE(r.ok) << r.error;
+  const TriMesh ignored = Read(dir / "ignored.cdm");
+  EXPECT_NEAR(ignored.bounds_max[2], 0.3f, 1e-6);
+  EXPECT_NEAR(ignored.bounds_min[1], -0.02f, 1e-6);
+  ConvertLimits honour;
+  honour.collada_honour_up_axis = true;
+  r = ConvertMesh(regressions / "collada_y_up/meshes/upper_arm.dae", dir / "honoured.cdm", honour);
+  ASSERT_TRUE(r.ok) << r.error;
+  const TriMesh honoured = Read(dir / "honoured.cdm");
+  EXPECT_NEAR(honoured.bounds_min[1], -0.3f, 1e-6);
+  EXPECT_NEAR(honoured.bounds_max[2], 0.02f, 1e-6);
+}
+
+// The vendor's own evidence for rviz's rule: the Robotiq 2F-85's finger parts each have a Z_UP
+// visual and a Y_UP collision COLLADA of the same shape; they coincide only with <up_axis>
+// ignored (honoured, the Y_UP one is turned by 90 degrees about x).
+TEST_F(Convert, RobotiqVisualAndCollisionMeshesCoincideOnlyWithTheUpAxisIgnored) {
+  const fs::path meshes = kSource / "tests/data/realworld/kortex_description/grippers/robotiq_2f_85/meshes";
+  ConvertLimits honour;
+  honour.collada_honour_up_axis = true;
+  for (const char* part : {"inner_knuckle", "inner_finger", "outer_finger"}) {
+    SCOPED_TRACE(part);
+    const std::string file = std::string("robotiq_arg2f_85_") + part + ".dae";
+    ASSERT_TRUE(ConvertMesh(meshes / "visual" / file, dir / "v.cdm").ok);
+    ASSERT_TRUE(ConvertMesh(meshes / "collision" / file, dir / "c.cdm").ok);
+    ASSERT_TRUE(ConvertMesh(meshes / "collision" / file, dir / "h.cdm", honour).ok);
+    const TriMesh v = Read(dir / "v.cdm"), c = Read(dir / "c.cdm"), h = Read(dir / "h.cdm");
+    float ignored = 0, honoured = 0;
+    for (int k = 0; k < 3; ++k) {
+      ignored = std::max({ignored, std::abs(v.bounds_min[k] - c.bounds_min[k]), std::abs(v.bounds_max[k] - c.bounds_max[k])});
+      honoured = std::max({honoured, std::abs(v.bounds_min[k] - h.bounds_min[k]), std::abs(v.bounds_max[k] - h.bounds_max[k])});
+    }
+    EXPECT_LT(ignored, 0.01f);   // the file's units: millimetres (the URDF scales by 0.001)
+    EXPECT_GT(honoured, 10.0f);
+  }
 }
 
 TEST_F(Convert, EveryFuzzReproducerFailsCleanlyNamingTheFile) {

@@ -1,10 +1,16 @@
-// The importer in process: COLLADA unit, up axis, node transforms, submeshes and materials,
-// opacity 0, the files assimp may open, STL header checks, PLY.
+// The importer in process: COLLADA unit, up axis (ignored as rviz does, or honoured), cameras
+// and lights dropped, node transforms, submeshes and materials, opacity 0, the files assimp may
+// open, STL header checks, PLY.
 #include "meshconv/import.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
 
 #include "meshconv_test_util.hpp"
 
@@ -28,9 +34,23 @@ void ExpectBox(const Submesh& m, std::initializer_list<float> lo, std::initializ
   }
 }
 
-ImportResult Import(const std::string& name, const std::string& bytes, std::vector<InputFile> more = {}) {
+ImportResult Import(const std::string& name, const std::string& bytes, std::vector<InputFile> more = {},
+                    const ImportLimits& limits = {}) {
   more.push_back({name, bytes});
-  return ImportMesh(more, name);
+  return ImportMesh(more, name, limits);
+}
+
+ImportLimits Honour() {
+  ImportLimits l;
+  l.collada_up_axis = ColladaUpAxis::kHonour;
+  return l;
+}
+
+std::string Regression(const std::string& rel) {
+  std::ifstream in(std::string(CHAINDYN_SOURCE_DIR) + "/tests/data/regressions/" + rel, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 // The submesh with this red component (submesh order follows the materials).
@@ -57,18 +77,58 @@ TEST(Import, ColladaNodesBecomeSubmeshesWithTheirTransformsAndMaterials) {
   EXPECT_EQ(r.mesh.bounds_max[0], 2.5f);
 }
 
-TEST(Import, ColladaYUpIsTurnedOntoZAndTheUnitApplies) {
+// rviz's rule (the default): <up_axis> is ignored, the file's coordinates are the link's; the
+// unit applies.
+TEST(Import, ColladaUpAxisIsIgnoredByDefaultAndTheUnitApplies) {
+  for (const char* up : {"Y_UP", "X_UP", "Z_UP"}) {
+    const ImportResult r = Import("y.dae", test::TwoNodeDae("0.001", up, 500, ""));
+    ExpectBox(ByRed(r.mesh, 0.9f), {0.5f, 0, 0}, {0.502f, 0.002f, 0});
+    ExpectBox(ByRed(r.mesh, 0.1f), {0, 0, 0}, {0, 0.001f, 0.001f});
+  }
+  // The regression package: a Y_UP file authored in Z-up coordinates (as rviz draws it) stands
+  // upright, its 0.3 m bar along +z.
+  const ImportResult bar = Import("upper_arm.dae", Regression("collada_y_up/meshes/upper_arm.dae"));
+  ASSERT_EQ(bar.mesh.submeshes.size(), 2u);
+  EXPECT_NEAR(bar.mesh.bounds_max[2], 0.3f, 1e-6);
+  EXPECT_NEAR(bar.mesh.bounds_max[0], 0.12f, 1e-6);
+  EXPECT_NEAR(bar.mesh.bounds_min[1], -0.02f, 1e-6);
+  // honoured, it lies along -y
+  const ImportResult turned = Import("upper_arm.dae", Regression("collada_y_up/meshes/upper_arm.dae"), {}, Honour());
+  EXPECT_NEAR(turned.mesh.bounds_min[1], -0.3f, 1e-6);
+  EXPECT_NEAR(turned.mesh.bounds_max[2], 0.02f, 1e-6);
+}
+
+// Gazebo's rule, on request: <up_axis> honoured.
+TEST(Import, ColladaYUpIsTurnedOntoZWhenHonoured) {
   // Y_UP: p_link = (x, -z, y); millimetres
-  const ImportResult r = Import("y.dae", test::TwoNodeDae("0.001", "Y_UP", 500, ""));
+  const ImportResult r = Import("y.dae", test::TwoNodeDae("0.001", "Y_UP", 500, ""), {}, Honour());
   const Submesh& a = ByRed(r.mesh, 0.9f);
   const Submesh& b = ByRed(r.mesh, 0.1f);
   ExpectBox(a, {0.5f, 0, 0}, {0.502f, 0, 0.002f});
   ExpectBox(b, {0, -0.001f, 0}, {0, 0, 0.001f});
   // the same shape declared Z_UP keeps its coordinates
-  const ImportResult z = Import("z.dae", test::TwoNodeDae("0.001", "Z_UP", 500, ""));
+  const ImportResult z = Import("z.dae", test::TwoNodeDae("0.001", "Z_UP", 500, ""), {}, Honour());
   ExpectBox(ByRed(z.mesh, 0.9f), {0.5f, 0, 0}, {0.502f, 0.002f, 0});
   // normals turn with the vertices: b lies in the file's x = 0 plane, so its normal stays along x
   EXPECT_NEAR(std::abs(b.normals[0]), 1.0f, 1e-6);
+}
+
+// An upper-arm COLLADA whose two cameras share a name (and with a light): assimp's structure
+// validation refused the file; cameras and lights are dropped before it, so the arm converts,
+// the same as the file without them.
+TEST(Import, CamerasAndLightsAreDroppedBeforeValidation) {
+  const std::string dae = Regression("dae_duplicate_cameras/meshes/upper_arm.dae");
+  ASSERT_NE(dae.find("<instance_camera url=\"#cam2\"/>"), std::string::npos);
+  const ImportResult r = Import("upper_arm.dae", dae);
+  ASSERT_EQ(r.mesh.submeshes.size(), 1u);
+  EXPECT_EQ(r.mesh.triangles(), 12u);
+  EXPECT_NEAR(r.mesh.bounds_max[2], 0.3f, 1e-6);
+  EXPECT_NEAR(r.mesh.submeshes[0].color[2], 0.8f, 1e-6);
+  EXPECT_TRUE(r.warnings.empty());
+  // The file assimp's validation refused: read it as before (validation with the cameras).
+  Assimp::Importer importer;
+  EXPECT_EQ(importer.ReadFileFromMemory(dae.data(), dae.size(), aiProcess_ValidateDataStructure, "dae"), nullptr);
+  EXPECT_NE(std::string(importer.GetErrorString()).find("Camera"), std::string::npos) << importer.GetErrorString();
 }
 
 TEST(Import, OpacityZeroIsOpaqueWithAWarning) {

@@ -154,8 +154,9 @@ TEST(Golden, KinovaGen3AsPublished) {
 
 // One L-shaped part (a long bar up, a short foot along +x, a red and a blue material) written
 // twice: as COLLADA Z_UP in metres and as COLLADA Y_UP in millimetres (its coordinates turned
-// so that the file's +y is up). Drawn side by side they are the same shape: after the up-axis
-// and unit are applied both stand upright along the link's +z.
+// so that the file's +y is up). With the up axis honoured (MeshLimits::convert) they are the
+// same shape drawn side by side: after the up-axis and unit are applied both stand upright along
+// the link's +z. By default (rviz's rule) the up axis is ignored and the Y_UP one lies along +y.
 std::string LDae(bool y_up) {
   // bar: 0.04 x 0.04 x 0.4 box from z = 0; foot: 0.2 x 0.04 x 0.04 along +x at the bottom
   auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1) {
@@ -210,7 +211,9 @@ TEST(Golden, ColladaYUpAndZUpStandTheSameWay) {
     v.mesh_uri = f;
     robot.visuals.push_back(v);
   }
-  MeshCache cache;
+  MeshLimits honour;
+  honour.convert.collada_honour_up_axis = true;
+  MeshCache cache(honour);
   const RobotMeshes meshes = LoadRobotMeshes(robot, cache, /*strict=*/true);
   ASSERT_EQ(meshes.meshes[0]->parts.size(), 2u);
   for (int k = 0; k < 3; ++k) {
@@ -219,6 +222,13 @@ TEST(Golden, ColladaYUpAndZUpStandTheSameWay) {
   }
   EXPECT_NEAR(meshes.meshes[1]->bounds.max().z(), 0.4, 1e-5);  // upright
   CheckGolden("collada_up_axis", robot, meshes);
+  // The default: the Y_UP file's coordinates as written, (x, z, -y) of the upright L: its bar
+  // along +y.
+  MeshCache rviz;
+  const RobotMeshes as_written = LoadRobotMeshes(robot, rviz, /*strict=*/true);
+  EXPECT_NEAR(as_written.meshes[0]->bounds.max().z(), 0.4, 1e-5);
+  EXPECT_NEAR(as_written.meshes[1]->bounds.max().y(), 0.4, 1e-5);
+  EXPECT_NEAR(as_written.meshes[1]->bounds.max().z(), 0.02, 1e-5);
   fs::remove_all(dir);
 }
 

@@ -111,15 +111,33 @@ TEST_F(MeshFiles, ColladaZUpInMillimetresKeepsItsCoordinatesInMetres) {
   EXPECT_NEAR(mesh->parts[0].color.r, 0.8f, 1e-6);
 }
 
-TEST_F(MeshFiles, ColladaUpAxisTurnsTheFileUpOntoZ) {
+// Honoured on request (MeshLimits::convert.collada_honour_up_axis, Gazebo's reading): the
+// file's up axis is turned onto the link's +z.
+TEST_F(MeshFiles, ColladaUpAxisTurnsTheFileUpOntoZWhenHonoured) {
+  MeshLimits honour;
+  honour.convert.collada_honour_up_axis = true;
   // Y_UP: the file's +y is up, so it becomes the link's +z (x stays, y -> z, z -> -y)
   test::WriteText(dir / "y.dae", Dae("1", "Y_UP", "0 0 0 0.1 0 0 0 0.2 0"));
-  ExpectBox(LoadMesh(dir / "y.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0, 0.2));
+  ExpectBox(LoadMesh(dir / "y.dae", honour)->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0, 0.2));
   test::WriteText(dir / "y2.dae", Dae("1", "Y_UP", "0 0 0 0.1 0 0 0 0 0.3"));
-  ExpectBox(LoadMesh(dir / "y2.dae")->bounds, Vector3d(0, -0.3, 0), Vector3d(0.1, 0, 0));
+  ExpectBox(LoadMesh(dir / "y2.dae", honour)->bounds, Vector3d(0, -0.3, 0), Vector3d(0.1, 0, 0));
   // X_UP: the file's +x is up (and its +y points along the link's -x), unit 1 cm
   test::WriteText(dir / "x.dae", Dae("0.01", "X_UP", "0 0 0 10 0 0 0 20 0"));
-  ExpectBox(LoadMesh(dir / "x.dae")->bounds, Vector3d(-0.2, 0, 0), Vector3d(0, 0, 0.1));
+  ExpectBox(LoadMesh(dir / "x.dae", honour)->bounds, Vector3d(-0.2, 0, 0), Vector3d(0, 0, 0.1));
+}
+
+// By default <up_axis> is ignored, as rviz and coal do: the file's coordinates (with its unit)
+// are the link's. The rule is part of the converted-file cache key: the same file read under
+// the other rule is converted again, not served from the first conversion.
+TEST_F(MeshFiles, ColladaUpAxisIsIgnoredByDefault) {
+  test::WriteText(dir / "y.dae", Dae("1", "Y_UP", "0 0 0 0.1 0 0 0 0.2 0"));
+  ExpectBox(LoadMesh(dir / "y.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0.2, 0));
+  test::WriteText(dir / "x.dae", Dae("0.01", "X_UP", "0 0 0 10 0 0 0 20 0"));
+  ExpectBox(LoadMesh(dir / "x.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0.2, 0));
+  MeshLimits honour;
+  honour.convert.collada_honour_up_axis = true;
+  ExpectBox(LoadMesh(dir / "y.dae", honour)->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0, 0.2));
+  ExpectBox(LoadMesh(dir / "y.dae")->bounds, Vector3d(0, 0, 0), Vector3d(0.1, 0.2, 0));
 }
 
 TEST_F(MeshFiles, MissingEmptyAndUnsupportedFilesAreClearErrors) {

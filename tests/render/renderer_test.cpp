@@ -450,40 +450,47 @@ TEST(Renderer, TriangleCapIsCheckedBeforeDrawing) {
   }
 }
 
-// A URDF <material> on the visual wins over the mesh's own material (URDF rules); without one,
-// the mesh's colour is drawn, and a translucent submesh lets what is behind it show.
-TEST(Renderer, UrdfMaterialOverridesTheMeshColour) {
+// The mesh's own materials beat the URDF <material>, as rviz draws them (rviz applies the URDF
+// material only to submeshes without one of their own): a URDF that says black over a green
+// mesh draws green, not a silhouette; a mesh without materials takes the URDF colour.
+TEST(Renderer, MeshMaterialsBeatTheUrdfMaterial) {
   const fs::path dir = test::TempDir("meshcolour");
   test::WriteText(dir / "c.mtl", "newmtl green\nKd 0.1 0.9 0.2\n");
-  std::string obj = "mtllib c.mtl\nusemtl green\n";
+  std::string cube;
   for (int i = 0; i < 8; ++i)
-    obj += "v " + std::to_string((i & 1) - 0.5) + " " + std::to_string(((i >> 1) & 1) - 0.5) + " " +
-           std::to_string(((i >> 2) & 1) - 0.5) + "\n";
-  obj += "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
-  test::WriteText(dir / "c.obj", obj);
-  urdf::Robot robot = test::Arm3();
-  urdf::Visual& v = robot.visuals[2];  // link2's orange box as a green mesh
-  v.type = urdf::GeometryType::kMesh;
-  v.mesh_path = dir / "c.obj";
-  v.scale = v.size;
-  MeshCache cache;
-  const RobotMeshes rm = LoadRobotMeshes(robot, cache, true);
-  Renderer r;
-  auto centre_of_link2 = [&](const urdf::Robot& rb) {
-    const Scene scene = BuildScene(rb, Eigen::Vector3d(0, 0, 0), &rm.local_bounds);
+    cube += "v " + std::to_string((i & 1) - 0.5) + " " + std::to_string(((i >> 1) & 1) - 0.5) + " " +
+            std::to_string(((i >> 2) & 1) - 0.5) + "\n";
+  cube += "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+  test::WriteText(dir / "c.obj", "mtllib c.mtl\nusemtl green\n" + cube);
+  test::WriteText(dir / "plain.obj", cube);  // no material: assimp's default, no colour
+  const auto centre_of_link2 = [&](const char* file, bool urdf_colour, urdf::Color colour) {
+    urdf::Robot robot = test::Arm3();
+    urdf::Visual& v = robot.visuals[2];  // link2's box as a mesh
+    v.type = urdf::GeometryType::kMesh;
+    v.mesh_path = dir / file;
+    v.scale = v.size;
+    v.has_color = urdf_colour;
+    v.color = colour;
+    MeshCache cache;
+    const RobotMeshes rm = LoadRobotMeshes(robot, cache, true);
+    Renderer r;
+    const Scene scene = BuildScene(robot, Eigen::Vector3d(0, 0, 0), &rm.local_bounds);
     const Image img = r.Render(scene, rm, NoGrid());
     const auto c = ProjectToPixel(r.last_camera(), img.width, img.height, scene.drawables[2].pose.p);
     const std::uint8_t* p = img.at(static_cast<int>(c.x()), static_cast<int>(c.y()));
     return std::array<int, 3>{p[0], p[1], p[2]};
   };
-  const auto urdf_colour = centre_of_link2(robot);  // has_color: the URDF's orange
-  EXPECT_GT(urdf_colour[0], urdf_colour[1]);
-  EXPECT_GT(urdf_colour[1], urdf_colour[2] + 40);
-  urdf::Robot plain = robot;
-  plain.visuals[2].has_color = false;  // no <material>: the mesh's green
-  const auto mesh_colour = centre_of_link2(plain);
-  EXPECT_GT(mesh_colour[1], mesh_colour[0] + 60);
-  EXPECT_GT(mesh_colour[1], mesh_colour[2] + 40);
+  const urdf::Color black{0, 0, 0, 1}, orange{1.0f, 0.55f, 0.1f, 1};
+  for (const auto& [has, colour] : {std::pair{true, black}, std::pair{true, orange}, std::pair{false, black}}) {
+    const auto green = centre_of_link2("c.obj", has, colour);  // the mesh's green whatever the URDF says
+    EXPECT_GT(green[1], green[0] + 60) << has;
+    EXPECT_GT(green[1], green[2] + 40) << has;
+  }
+  const auto urdf_orange = centre_of_link2("plain.obj", true, orange);  // no mesh material: the URDF's
+  EXPECT_GT(urdf_orange[0], urdf_orange[1]);
+  EXPECT_GT(urdf_orange[1], urdf_orange[2] + 40);
+  const auto grey = centre_of_link2("plain.obj", false, orange);  // neither: the default grey
+  EXPECT_LT(std::abs(grey[0] - grey[1]), 12);
   fs::remove_all(dir);
 }
 
