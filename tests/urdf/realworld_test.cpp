@@ -2,7 +2,10 @@
 // Gen3 URDF as is, the Robotiq 2F-85 expanded from its xacro (five <mimic> joints), the two
 // together, and a UR5 on the vendor's COLLADA/STL meshes. They load with the expected
 // warnings and no refusal; DOF, masses and limits are the files'; the mimic fingers move
-// together; M is SPD; gravity torques match a hand computation.
+// together; M is SPD; gravity torques match a hand computation. Then the small regression
+// packages of tests/data/regressions/urdf, each a published-robot case that was refused: rounding
+// dust on a massless ankle, a milligram antenna welded to the base, a <mimic> naming a joint that
+// does not exist, an absolute file:// mesh of the vendor's machine.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -118,6 +121,62 @@ TEST(RealWorld, Ur5OnVendorMeshesGravityByHand) {
   EXPECT_NEAR(tau[2], -g * (2.275 * 0.25 + wrist * 0.39225), 1e-9);
   EXPECT_NEAR(tau[3], 0, 1e-9);  // the wrist's masses sit on the wrist_1 axis
   ExpectSpd(r, 4);
+}
+
+std::vector<std::string> Kinds(const urdf::Robot& r) {
+  std::vector<std::string> k;
+  for (const auto& w : r.load_warnings) k.push_back(w.kind);
+  return k;
+}
+
+urdf::Robot LoadRegression(const std::string& file, bool strict = false) {
+  urdf::LoadOptions opt;
+  opt.strict = strict;
+  return urdf::LoadUrdfFile(DataDir() / "regressions" / "urdf" / file, opt);
+}
+
+TEST(RealWorld, RegressionRoundingDustOnAMasslessAnkle) {
+  const urdf::Robot r = LoadRegression("dust_inertia.urdf");
+  EXPECT_EQ(Kinds(r), std::vector<std::string>{"inertia_clamped"});
+  EXPECT_EQ(r.load_warnings[0].link, "ankle");
+  EXPECT_EQ(r.model.dof(), 4);
+  EXPECT_FALSE(r.mass_matrix_singular);
+  ExpectSpd(r, 5);
+  EXPECT_THROW(LoadRegression("dust_inertia.urdf", true), urdf::UrdfError);
+}
+
+TEST(RealWorld, RegressionMilligramAntennaWeldedToTheBase) {
+  const urdf::Robot r = LoadRegression("welded_milligram.urdf");
+  EXPECT_EQ(Kinds(r), std::vector<std::string>{"inertia_ignored"});
+  EXPECT_EQ(r.load_warnings[0].link, "antenna");
+  EXPECT_NEAR(r.model.TotalMass(), 2 + 1.5, 1e-12);  // the base and what is welded to it do not move
+  ExpectSpd(r, 6);
+  try {
+    LoadRegression("welded_milligram.urdf", true);
+    ADD_FAILURE() << "strict accepted it";
+  } catch (const urdf::UrdfError& e) {
+    EXPECT_EQ(e.element(), "link 'antenna'");
+  }
+}
+
+TEST(RealWorld, RegressionMimicNamingNoJoint) {
+  const urdf::Robot r = LoadRegression("mimic_missing_leader.urdf");
+  EXPECT_EQ(Kinds(r), std::vector<std::string>{"mimic_joint_missing"});
+  EXPECT_EQ(r.joints, (std::vector<std::string>{"finger_joint", "right_finger_joint"}));
+  EXPECT_TRUE(r.coupling.identity());
+  ExpectSpd(r, 7);
+  EXPECT_THROW(LoadRegression("mimic_missing_leader.urdf", true), urdf::UrdfError);
+}
+
+TEST(RealWorld, RegressionAbsoluteFileMeshOfTheVendorsMachine) {
+  const urdf::Robot r = LoadRegression("file_absolute_missing.urdf");
+  EXPECT_EQ(Kinds(r), std::vector<std::string>{"mesh_missing"});
+  EXPECT_EQ(r.load_warnings[0].link, "arm");
+  EXPECT_TRUE(r.meshes.empty());
+  urdf::LoadOptions require;
+  require.require_meshes = true;
+  EXPECT_THROW(urdf::LoadUrdfFile(DataDir() / "regressions" / "urdf" / "file_absolute_missing.urdf", require),
+               urdf::UrdfError);
 }
 
 }  // namespace
