@@ -197,3 +197,108 @@ def test_upload_relative_meshes_one_request(client, tmp_path, monkeypatch):
     assert len(calls) == 1 and d["dof"] == 1 and d["meshes"] == ["tri.stl"] and d["warnings"] == []
     assert client.robot_urdf("one_py") == urdf.read_text()
     client.delete_robot("one_py")
+
+
+# ---- the files a mesh references go with it (tests/data/regressions/obj_with_mtl) ------------
+REGRESSIONS = ROOT / "tests" / "data" / "regressions"
+OBJ_PKG = REGRESSIONS / "obj_with_mtl"
+OBJ_URDF = OBJ_PKG / "urdf" / "arm.urdf"
+
+
+def decode_png(png):
+    """(width, height, channels, rows of bytes) of an 8-bit, non-interlaced RGB/RGBA PNG."""
+    import struct
+    import zlib
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, w = 8, b"", None
+    while pos < len(png):
+        n, kind = struct.unpack(">I4s", png[pos:pos + 8])
+        data = png[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            w, h, depth, ctype, _, _, interlace = struct.unpack(">IIBBBBB", data)
+            assert depth == 8 and ctype in (2, 6) and interlace == 0
+            ch = 3 if ctype == 2 else 4
+        elif kind == b"IDAT":
+            idat += data
+        pos += 12 + n
+    raw, stride, rows, prev = zlib.decompress(idat), w * ch, [], bytearray(w * ch)
+    for y in range(h):
+        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - ch] if i >= ch else 0
+            b, c = prev[i], (prev[i - ch] if i >= ch else 0)
+            if f == 1:
+                line[i] = (line[i] + a) & 255
+            elif f == 2:
+                line[i] = (line[i] + b) & 255
+            elif f == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        rows.append(bytes(line))
+        prev = line
+    return w, h, ch, rows
+
+
+def orange_pixels(png):
+    """Pixels of the MTL's orange (Kd 0.95 0.45 0.05, lit): red well above blue, green between."""
+    w, h, ch, rows = decode_png(png)
+    count = 0
+    for row in rows:
+        for x in range(w):
+            r, g, b = row[x * ch], row[x * ch + 1], row[x * ch + 2]
+            count += r > 100 and r > g + 30 and g > b + 30
+    return count
+
+
+def test_companion_files_of_an_obj(tmp_path):
+    mesh = OBJ_PKG / "meshes" / "body.obj"
+    assert packages.companion_files(mesh) == [
+        ("body.mtl", OBJ_PKG / "meshes" / "body.mtl"),
+        ("textures/body.png", OBJ_PKG / "meshes" / "textures" / "body.png")]
+    assert packages.companion_name("package://obj_with_mtl/meshes/body.obj", "textures/body.png") == \
+        "package://obj_with_mtl/meshes/textures/body.png"
+    assert packages.companion_name("body.obj", "body.mtl") == "body.mtl"
+    # only plain relative names of files that exist, with an extension the server takes
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "a.mtl").write_text("newmtl a\nKd 1 0 0\nmap_Kd -s 1 1 1 ../x.png\nmap_Ks /etc/x.png\nbump b.txt\n")
+    (tmp_path / "b.txt").write_text("x")
+    (tmp_path / "sub" / "c.mtl").write_text("newmtl c\nmap_Kd a.jpg\n")
+    (tmp_path / "m.obj").write_text("mtllib a.mtl ../a.mtl /etc/passwd.mtl sub/c.mtl gone.mtl\nv 0 0 0\n")
+    assert packages.companion_files(tmp_path / "m.obj") == [("a.mtl", tmp_path / "a.mtl"),
+                                                            ("sub/c.mtl", tmp_path / "sub" / "c.mtl")]
+    (tmp_path / "t.dae").write_text("<COLLADA><library_images><image id='i'><init_from>sub/t.png</init_from>"
+                                    "</image></library_images></COLLADA>")
+    (tmp_path / "sub" / "t.png").write_bytes(b"\x89PNG")
+    assert packages.companion_files(tmp_path / "t.dae") == [("sub/t.png", tmp_path / "sub" / "t.png")]
+
+
+def test_upload_sends_an_objs_mtl_and_texture(client, monkeypatch):
+    """An OBJ's colour is in its MTL: upload_robot sends the MTL (and the texture it names) beside
+    the OBJ, so the robot is drawn in the MTL's orange; the OBJ alone is drawn grey."""
+    sent = []
+    real = client._t.request
+
+    def spy(method, path, body=None, content_type=None, **kw):
+        sent.append(parts(body, content_type) if body else [])
+        return real(method, path, body=body, content_type=content_type, **kw)
+    monkeypatch.setattr(client._t, "request", spy)
+    d = client.upload_robot("obj_mtl_py", OBJ_URDF)
+    names = [f for _, f, _ in sent[-1][1:]]
+    assert names[0] in ("package://obj_with_mtl/meshes/body.obj", "meshes/body.obj"), names
+    head = names[0][:-len("body.obj")]
+    assert names == [head + "body.obj", head + "body.mtl", head + "textures/body.png"], names
+    assert sent[-1][2][2] == (OBJ_PKG / "meshes" / "body.mtl").read_bytes()
+    assert d["dof"] == 1 and not [w for w in d["warnings"] if "mesh" in str(w)], d["warnings"]
+    with_mtl = client.render("obj_mtl_py", [0.3], width=160, height=120, grid=False)
+    assert orange_pixels(with_mtl) > 200
+    # The same upload without the companions (the client before it sent them): grey.
+    text = OBJ_URDF.read_text()
+    client._upload("obj_alone_py", text.replace("package://obj_with_mtl/", ""),
+                   [("meshes/body.obj", (OBJ_PKG / "meshes" / "body.obj").read_bytes())])
+    alone = client.render("obj_alone_py", [0.3], width=160, height=120, grid=False)
+    assert orange_pixels(alone) == 0
+    client.delete_robot("obj_mtl_py")
+    client.delete_robot("obj_alone_py")

@@ -289,7 +289,11 @@ class Client:
         multipart parts whose filename is exactly the URDF's <mesh filename> string. A server
         that takes parts only under relative paths (before URI-named parts) gets the meshes
         under their path inside the package and a copy of the URDF whose mesh URIs name those
-        paths. A mesh that cannot be found locally is a FileNotFoundError unless allow_missing.
+        paths. The files a mesh references beside itself go with it, named beside its part: an
+        OBJ's MTL libraries (``mtllib``), the textures they name (``map_Kd`` ...) and a COLLADA
+        file's images (``<init_from>``), when they exist locally and are .mtl, .png or .jpg files
+        (chaindyn.packages.companion_files). A mesh that cannot be found locally is a
+        FileNotFoundError unless allow_missing.
         """
         text, refs = packages.find_meshes(urdf_path, package_dirs, include_collision)
         missing = [r for r in refs if r.path is None]
@@ -299,16 +303,31 @@ class Client:
                                     f"(give package_dirs=[...] or allow_missing=True):\n{lines}")
         found = [r for r in refs if r.path is not None]
         contents = {r.uri: Path(r.path).read_bytes() for r in found}
+        # What each mesh references beside itself (an OBJ's .mtl, textures), sent beside it.
+        companions = {r.uri: packages.companion_files(r.path) for r in found}
+
+        def parts(mesh_names):
+            out, taken = [], set()
+            for r in found:
+                out.append((mesh_names[r.uri], contents[r.uri]))
+                taken.add(mesh_names[r.uri])
+            for r in found:
+                for rel, local in companions[r.uri]:
+                    part = packages.companion_name(mesh_names[r.uri], rel)
+                    if part not in taken:  # two meshes sharing one .mtl send it once
+                        taken.add(part)
+                        out.append((part, local.read_bytes()))
+            return out
+
         plain = all(packages.relative_names([r])[r.uri] == r.uri for r in found)
         try:
-            return self._upload(name, text, [(r.uri, contents[r.uri]) for r in found])
+            return self._upload(name, text, parts({r.uri: r.uri for r in found}))
         except ProblemError as e:
             # Today's server: parts named by a URI are "not a safe relative path".
             if plain or not (e.status == 400 and "safe relative path" in e.detail):
                 raise
         names = packages.relative_names(found)
-        return self._upload(name, packages.rewrite_uris(text, names),
-                            [(names[r.uri], contents[r.uri]) for r in found])
+        return self._upload(name, packages.rewrite_uris(text, names), parts(names))
 
     def _upload(self, name, urdf_text, files):
         fields = [("urdf", "robot.urdf", urdf_text.encode("utf-8"))]

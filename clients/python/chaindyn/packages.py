@@ -122,6 +122,79 @@ def find_meshes(urdf_path, package_dirs=None, include_collision=False):
     return text, refs
 
 
+# Files a mesh names beside itself that the server takes with it (an OBJ's material library, the
+# textures of its materials or of a COLLADA file's images).
+COMPANION_EXTENSIONS = (".mtl", ".png", ".jpg", ".jpeg")
+_MTL_TEXTURE = re.compile(r"^\s*(map_Ka|map_Kd|map_Ks|map_Ns|map_d|map_bump|map_Bump|bump|disp|decal|refl|norm)\s+(.+?)\s*$")
+
+
+def _texture_name(rest):
+    """The file of an MTL texture statement's arguments (options such as -s 1 1 1 come first)."""
+    parts = rest.split()
+    return parts[-1] if parts else ""
+
+
+def _companions_of(path):
+    """The files mesh (or MTL) file `path` names, as the names written in it, in order."""
+    ext = path.suffix.lower()
+    try:
+        text = path.read_bytes().decode("utf-8", errors="replace")
+    except OSError:
+        return []
+    names = []
+    if ext == ".obj":
+        for line in text.splitlines():
+            if line.lstrip().startswith("mtllib"):
+                # "mtllib a.mtl b.mtl": several libraries may follow
+                names.extend(line.split()[1:])
+    elif ext == ".mtl":
+        for line in text.splitlines():
+            m = _MTL_TEXTURE.match(line)
+            if m:
+                names.append(_texture_name(m.group(2)))
+    elif ext == ".dae":
+        names.extend(n.strip() for n in re.findall(r"<init_from>\s*([^<]+?)\s*</init_from>", text))
+    return names
+
+
+def companion_files(mesh_path):
+    """[(name relative to the mesh's folder, local Path)] of the files mesh_path references that
+    exist beside it: an OBJ's MTL files, and the textures those and a COLLADA file's images name.
+
+    Only plain relative names (no '..', no absolute paths, no URL schemes) with an extension the
+    server takes (COMPANION_EXTENSIONS) are followed; each file is listed once.
+    """
+    mesh_path = Path(mesh_path)
+    base = mesh_path.parent
+    out, seen, todo = [], set(), [(mesh_path, "")]  # (file, its folder relative to the mesh's)
+    while todo:
+        source, folder = todo.pop(0)
+        for name in _companions_of(source):
+            name = name.replace("\\", "/")
+            if name.startswith("file://"):
+                name = name[len("file://"):]
+            if ("://" in name or name.startswith("/") or not name
+                    or any(part in ("..", "") for part in name.split("/"))):
+                continue
+            name = folder + "/".join(part for part in name.split("/") if part != ".")
+            if not name.lower().endswith(COMPANION_EXTENSIONS) or name in seen:
+                continue
+            local = base / name
+            if not local.is_file():
+                continue
+            seen.add(name)
+            out.append((name, local))
+            if name.lower().endswith(".mtl"):  # its textures are named from its own folder
+                todo.append((local, name[:name.rfind("/") + 1]))
+    return out
+
+
+def companion_name(mesh_name, companion):
+    """The part name of a companion file: beside the mesh's part name (a URI or a path)."""
+    head, sep, _ = mesh_name.rpartition("/")
+    return f"{head}{sep}{companion}"
+
+
 _PLAIN = re.compile(r"^[A-Za-z0-9_+.-]+(/[A-Za-z0-9_+.-]+)*$")
 
 
