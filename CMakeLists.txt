@@ -17,8 +17,22 @@ option(CHAINDYN_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(CHAINDYN_WITH_DART "Compare against DART (libdart-dev) in chaindyn_bench" ON)
 option(CHAINDYN_WITH_MUJOCO "Compare against MuJoCo (libmujoco-dev) in chaindyn_bench" ON)
 option(CHAINDYN_FUZZ "Build libFuzzer targets (clang)" OFF)
+# Warnings as errors: off for users (a newer compiler's new warning must not break their build),
+# on in CI, which sets CHAINDYN_WERROR=ON in the environment so that the README's own command
+# (run verbatim by CI) builds with it.
+set(chaindyn_werror_default OFF)
+if(DEFINED ENV{CHAINDYN_WERROR})
+  set(chaindyn_werror_default $ENV{CHAINDYN_WERROR})
+endif()
+option(CHAINDYN_WERROR "Treat compiler warnings as errors (GCC)" ${chaindyn_werror_default})
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(CHAINDYN_WERROR AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # -Wrestrict stays a warning: GCC 12 reports impossible overlaps inside libstdc++'s
+  # char_traits for std::string concatenations after inlining (a false positive of the
+  # compiler's range analysis, not of this code).
+  add_compile_options(-Werror -Wno-error=restrict)
+endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 if(CHAINDYN_NATIVE)
   add_compile_options(-march=native)
@@ -41,7 +55,7 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 
-# ---- the parts, bottom-up (arrows only point down, see docs/ARCHITECTURE.md) ----------
+# ---- the parts, bottom-up (arrows only point down, see docs/architecture.md) ----------
 # Each part owns its CMakeLists.txt; a part appears in the build once its folder has one.
 foreach(part core core/urdf meshconv render api server tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)

@@ -24,6 +24,7 @@ BUILD_PKGS=(
   locales
 )
 # Benchmarks (Google Benchmark, DART), the viewer-page test (chromium, python3), fuzzing (clang),
+# the format check (clang-format),
 # load and deploy tests (wrk, nginx, debootstrap, curl, python3). Tests needing them skip
 # without them.
 TOOL_PKGS=(
@@ -32,7 +33,7 @@ TOOL_PKGS=(
   libmujoco-dev
   curl
   chromium
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format
   wrk
   nginx debootstrap python3
   python3-numpy python3-pytest python3-cbor2 python3-setuptools python3-pip python3-venv
