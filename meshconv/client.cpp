@@ -140,14 +140,19 @@ int Reap(pid_t pid, std::chrono::steady_clock::time_point deadline, bool& timed_
 }
 
 std::vector<std::string> Argv(const fs::path& exe, const std::string& name, const ConvertLimits& l) {
-  return {exe.string(),
-          "--max-triangles", std::to_string(std::max<std::size_t>(1, l.max_triangles)),
-          "--max-memory-mb", std::to_string(std::max<std::uint64_t>(1, l.max_memory_bytes >> 20)),
-          "--max-cpu-s", std::to_string(std::max<std::uint64_t>(1, l.max_cpu_seconds)),
-          "--max-output-mb", std::to_string(std::max<std::uint64_t>(1, l.max_output_bytes >> 20)),
-          "--max-input-mb", std::to_string(std::max<std::uint64_t>(1, l.max_input_bytes >> 20)),
-          "--collada-up-axis", l.collada_honour_up_axis ? "honour" : "ignore",
-          name};
+  std::vector<std::string> a{exe.string()};
+  const auto flag = [&a](const char* f, std::string value) {
+    a.emplace_back(f);
+    a.push_back(std::move(value));
+  };
+  flag("--max-triangles", std::to_string(std::max<std::size_t>(1, l.max_triangles)));
+  flag("--max-memory-mb", std::to_string(std::max<std::uint64_t>(1, l.max_memory_bytes >> 20)));
+  flag("--max-cpu-s", std::to_string(std::max<std::uint64_t>(1, l.max_cpu_seconds)));
+  flag("--max-output-mb", std::to_string(std::max<std::uint64_t>(1, l.max_output_bytes >> 20)));
+  flag("--max-input-mb", std::to_string(std::max<std::uint64_t>(1, l.max_input_bytes >> 20)));
+  flag("--collada-up-axis", l.collada_honour_up_axis ? "honour" : "ignore");
+  a.push_back(name);
+  return a;
 }
 
 // Starts the converter (see the header, step 2). Returns the pid or -1 with errno set.

@@ -194,7 +194,8 @@ ImportResult ImportMesh(const std::vector<InputFile>& files, const std::string& 
   // Cameras and lights are no part of a link's shape; a file's (two cameras sharing a name)
   // fail assimp's structure validation, so they go before it (see the header).
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_CAMERAS | aiComponent_LIGHTS);
-  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, limits.collada_up_axis == ColladaUpAxis::kIgnore);
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION,
+                           limits.collada_up_axis == ColladaUpAxis::kIgnore);
   const aiScene* ai = importer.ReadFile(main, 0);
   if (!ai) throw ImportError(std::string("cannot parse: ") + importer.GetErrorString());
   if (ai->mNumCameras > 0 || ai->mNumLights > 0) {

@@ -77,6 +77,11 @@ std::uint64_t Number(const char* flag, const char* s) {
   return v;
 }
 
+ColladaUpAxis UpAxis(const std::string& v) {
+  if (v != "honour" && v != "ignore") Fail("--collada-up-axis is honour or ignore", 64);
+  return v == "honour" ? ColladaUpAxis::kHonour : ColladaUpAxis::kIgnore;
+}
+
 Args Parse(int argc, char** argv) {
   Args a;
   for (int i = 1; i < argc; ++i) {
@@ -91,11 +96,7 @@ Args Parse(int argc, char** argv) {
     else if (f == "--max-cpu-s") a.confine.max_cpu_seconds = Number(argv[i], argv[i + 1]), ++i;
     else if (f == "--max-output-mb") a.confine.max_output_bytes = Number(argv[i], argv[i + 1]) << 20, ++i;
     else if (f == "--max-input-mb") a.max_input_bytes = Number(argv[i], argv[i + 1]) << 20, ++i;
-    else if (f == "--collada-up-axis") {
-      const std::string v = argv[++i];
-      if (v != "honour" && v != "ignore") Fail("--collada-up-axis is honour or ignore", 64);
-      a.import.collada_up_axis = v == "honour" ? ColladaUpAxis::kHonour : ColladaUpAxis::kIgnore;
-    }
+    else if (f == "--collada-up-axis") a.import.collada_up_axis = UpAxis(argv[i + 1]), ++i;
     else if (f.rfind("--", 0) == 0) Fail("unknown flag " + f, 64);
     else if (a.input.empty()) a.input = f;
     else Fail("one input file only", 64);

@@ -10,12 +10,13 @@
 //
 // The converted-file cache (MeshLimits::cache_dir, default <tmp>/chaindyn-mesh-cache-<uid>): the
 // file <h>.cdm holds the conversion of the source whose identity key (device, inode, size, mtime
-// of the file, format version, triangle limit, COLLADA up-axis rule) hashes to h, and <h>.key holds that key, then the
-// source's canonical path as it was converted, then the conversion's warnings; a hit needs both
-// files and an equal key, so a replaced source is converted again and a hash collision is a
-// miss. The key names the file, not its path: a renamed file, or a hard link to it, is a hit. Several processes may share the folder: files are written whole and renamed.
-// An upload is converted once, at upload, straight into its entry (ConvertIntoCache); a deleted
-// robot's entries are removed with it (PruneMeshCache); the folder is bounded by
+// of the file, format version, triangle limit, COLLADA up-axis rule) hashes to h, and <h>.key
+// holds that key, then the source's canonical path as it was converted, then the conversion's
+// warnings; a hit needs both files and an equal key, so a replaced source is converted again and
+// a hash collision is a miss. The key names the file, not its path: a renamed file, or a hard
+// link to it, is a hit. Several processes may share the folder: files are written whole and
+// renamed. An upload is converted once, at upload, straight into its entry (ConvertIntoCache); a
+// deleted robot's entries are removed with it (PruneMeshCache); the folder is bounded by
 // MeshLimits::max_disk_cache_bytes, least recently used entries first (BoundMeshCache).
 //
 // Colours: a submesh's material diffuse colour and its opacity as the alpha; it beats a URDF

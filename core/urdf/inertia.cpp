@@ -28,7 +28,8 @@ void CheckStrict(const InertialValues& in, const std::string& owner) {
   if (!(in.I.cwiseAbs().maxCoeff() > 0)) return;  // I = 0: a point mass
   const Vector3d l = Eigen::SelfAdjointEigenSolver<Matrix3d>(in.I, Eigen::EigenvaluesOnly).eigenvalues();
   if (!(l[0] > 0)) throw UrdfError(owner, "inertia is not positive definite " + Moments(l));
-  if (l[2] > l[0] + l[1] + 1e-4 * l.sum()) throw UrdfError(owner, "inertia breaks the triangle inequality " + Moments(l));
+  if (l[2] > l[0] + l[1] + 1e-4 * l.sum())
+    throw UrdfError(owner, "inertia breaks the triangle inequality " + Moments(l));
 }
 
 }  // namespace

@@ -36,8 +36,8 @@ struct InertialValues {
 // How one link's inertia is judged.
 struct InertiaContext {
   bool strict = false;
-  bool welded = false;        // merged into the fixed base: never enters the dynamics
-  double length_scale = 0;    // L (m): the robot's extent at q = 0
+  bool welded = false;      // merged into the fixed base: never enters the dynamics
+  double length_scale = 0;  // L (m): the robot's extent at q = 0
 };
 
 // Absolute floor of the noise level (kg m^2).

@@ -230,7 +230,8 @@ fs::path MeshResolver::Resolve(const std::string& uri, const std::string& link, 
     bool written_inside = false;
     for (const auto& r : roots) written_inside = written_inside || Inside(as_written, r);
     if (!base_dir_.empty()) written_inside = written_inside || Inside(as_written, base_dir_.lexically_normal());
-    for (const auto& r : options_.package_paths) written_inside = written_inside || Inside(as_written, r.lexically_normal());
+    for (const auto& r : options_.package_paths)
+      written_inside = written_inside || Inside(as_written, r.lexically_normal());
     if (!written_inside) {
       outside_ = true;
       return {};

@@ -437,8 +437,10 @@ void AddVisuals(const Parsed& p, const Tree& tree, const fs::path& base_dir, con
           const std::string why = resolver.outside()
                                       ? " not found (an absolute path outside the URDF's folder and the package roots)"
                                       : " not found";
-          if (options.require_meshes) throw UrdfError("link '" + name + "'", "mesh '" + vis.mesh_uri + "'" + why + where);
-          warnings.push_back({name, kWarnMeshMissing, "link '" + name + "': mesh '" + vis.mesh_uri + "'" + why + "; not drawn"});
+          if (options.require_meshes)
+            throw UrdfError("link '" + name + "'", "mesh '" + vis.mesh_uri + "'" + why + where);
+          warnings.push_back(
+              {name, kWarnMeshMissing, "link '" + name + "': mesh '" + vis.mesh_uri + "'" + why + "; not drawn"});
         }
       }
       robot.visuals.push_back(std::move(vis));

@@ -54,9 +54,9 @@ inline constexpr const char* kWarnSingularMassMatrix = "mass_matrix_singular";  
 inline constexpr const char* kWarnTriangleInequality = "inertia_triangle_inequality";  // l3 > l1 + l2
 inline constexpr const char* kWarnInertiaClamped = "inertia_clamped";              // noise-level negative moment -> 0
 inline constexpr const char* kWarnInertiaZeroMoment = "inertia_zero_moment";       // a zero principal moment (rod)
-inline constexpr const char* kWarnInertiaIgnored = "inertia_ignored";              // welded to the fixed base: not judged
+inline constexpr const char* kWarnInertiaIgnored = "inertia_ignored";              // welded to the base: not judged
 inline constexpr const char* kWarnMimicOnFixedJoint = "mimic_on_fixed_joint";      // <mimic> on a fixed joint: ignored
-inline constexpr const char* kWarnMimicJointMissing = "mimic_joint_missing";       // <mimic joint> names no joint: ignored
+inline constexpr const char* kWarnMimicJointMissing = "mimic_joint_missing";       // <mimic> names no joint: ignored
 inline constexpr const char* kWarnMeshMissing = "mesh_missing";                    // a mesh file that does not exist
 inline constexpr const char* kWarnPackageUriThreeSlashes = "package_uri_three_slashes";  // package:///pkg/path
 

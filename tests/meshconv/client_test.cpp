@@ -3,7 +3,6 @@
 #include "meshconv/client.hpp"
 
 #include <gtest/gtest.h>
-
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -93,10 +92,12 @@ TEST_F(Convert, RobotiqVisualAndCollisionMeshesCoincideOnlyWithTheUpAxisIgnored)
     const TriMesh v = Read(dir / "v.cdm"), c = Read(dir / "c.cdm"), h = Read(dir / "h.cdm");
     float ignored = 0, honoured = 0;
     for (int k = 0; k < 3; ++k) {
-      ignored = std::max({ignored, std::abs(v.bounds_min[k] - c.bounds_min[k]), std::abs(v.bounds_max[k] - c.bounds_max[k])});
-      honoured = std::max({honoured, std::abs(v.bounds_min[k] - h.bounds_min[k]), std::abs(v.bounds_max[k] - h.bounds_max[k])});
+      ignored =
+          std::max({ignored, std::abs(v.bounds_min[k] - c.bounds_min[k]), std::abs(v.bounds_max[k] - c.bounds_max[k])});
+      honoured = std::max(
+          {honoured, std::abs(v.bounds_min[k] - h.bounds_min[k]), std::abs(v.bounds_max[k] - h.bounds_max[k])});
     }
-    EXPECT_LT(ignored, 0.01f);   // the file's units: millimetres (the URDF scales by 0.001)
+    EXPECT_LT(ignored, 0.01f);  // the file's units: millimetres (the URDF scales by 0.001)
     EXPECT_GT(honoured, 10.0f);
   }
 }

@@ -3,14 +3,13 @@
 // open, STL header checks, PLY.
 #include "meshconv/import.hpp"
 
+#include <assimp/postprocess.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <fstream>
 #include <sstream>
-
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
 
 #include "meshconv_test_util.hpp"
 

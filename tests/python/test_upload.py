@@ -302,3 +302,21 @@ def test_upload_sends_an_objs_mtl_and_texture(client, monkeypatch):
     assert orange_pixels(alone) == 0
     client.delete_robot("obj_mtl_py")
     client.delete_robot("obj_alone_py")
+
+
+@pytest.mark.parametrize("file, kind, dof", [
+    ("dust_inertia.urdf", "inertia_clamped", 4),
+    ("welded_milligram.urdf", "inertia_ignored", 2),
+    ("mimic_missing_leader.urdf", "mimic_joint_missing", 2),
+    ("file_absolute_missing.urdf", "mesh_missing", 1),
+])
+def test_upload_published_robot_cases_load_with_a_warning(client, file, kind, dof):
+    """Each regression URDF was refused (400); uploaded as a user would, it loads with one warning
+    of the kind that names the case, and its dynamics answer."""
+    name = "reg_" + file.split(".")[0]
+    d = client.upload_robot(name, REGRESSIONS / "urdf" / file, allow_missing=True)
+    assert d["dof"] == dof
+    assert [w["kind"] for w in d["warnings"]] == [kind], d["warnings"]
+    tau = client.inverse_dynamics(name, np.full(dof, 0.2), np.zeros(dof), np.zeros(dof))
+    assert np.all(np.isfinite(tau))
+    client.delete_robot(name)

@@ -55,7 +55,7 @@ TEST(Regressions, YUpColladaAuthoredForRvizStandsUpright) {
   MeshCache cache;
   const RobotMeshes meshes = LoadRobotMeshes(robot, cache, /*strict=*/true);
   ASSERT_TRUE(meshes.meshes[0]);
-  EXPECT_NEAR(meshes.local_bounds[0].max().z(), 0.3, 1e-6);  // the bar along the link's +z
+  EXPECT_NEAR(meshes.local_bounds[0].max().z(), 0.3, 1e-6);   // the bar along the link's +z
   EXPECT_NEAR(meshes.local_bounds[0].max().x(), 0.12, 1e-6);  // the foot along +x
   EXPECT_NEAR(meshes.local_bounds[0].min().y(), -0.02, 1e-6);
 }

@@ -84,8 +84,10 @@ std::string TwoLink(const std::string& a_inertial, const std::string& extra = ""
   const std::string limit = "<axis xyz=\"0 0 1\"/><limit lower=\"-2\" upper=\"2\" effort=\"1\" velocity=\"1\"/>";
   return "<robot name=\"two\"><link name=\"base\"/><link name=\"a\">" + a_inertial + "</link><link name=\"b\">" +
          Inertial("1", "0.01", "0", "0.01", "0.01") + "</link>" + extra +
-         "<joint name=\"j1\" type=\"revolute\"><parent link=\"base\"/><child link=\"a\"/><origin xyz=\"1 0 0\"/>" + limit +
-         "</joint><joint name=\"j2\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/><origin xyz=\"0.5 0 0\"/>" +
+         "<joint name=\"j1\" type=\"revolute\"><parent link=\"base\"/><child link=\"a\"/><origin xyz=\"1 0 0\"/>" +
+         limit +
+         "</joint><joint name=\"j2\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/><origin xyz=\"0.5 0 "
+         "0\"/>" +
          limit + "</joint></robot>";
 }
 
@@ -93,8 +95,9 @@ std::string TwoLink(const std::string& a_inertial, const std::string& extra = ""
 // the absolute floor of 1e-12 kg m^2, so the whole tensor is taken as 0 with a warning; the
 // old rule (relative to the largest moment only) refused it, as strict still does.
 TEST(CadInertia, RoundingDustOnAMasslessLinkIsTakenAsZero) {
-  const std::string dust = "<inertial><mass value=\"0\"/><inertia ixx=\"0\" ixy=\"1.4e-20\" ixz=\"0\" iyy=\"0\" "
-                           "iyz=\"0\" izz=\"0\"/></inertial>";
+  const std::string dust =
+      "<inertial><mass value=\"0\"/><inertia ixx=\"0\" ixy=\"1.4e-20\" ixz=\"0\" iyy=\"0\" "
+      "iyz=\"0\" izz=\"0\"/></inertial>";
   const urdf::Robot r = LoadUrdfString(TwoLink(dust), "");
   EXPECT_EQ(Kinds(r), (std::vector<std::string>{"inertia_clamped"}));
   EXPECT_EQ(r.load_warnings[0].link, "a");
@@ -164,13 +167,14 @@ TEST(CadInertia, LinksWeldedToTheFixedBaseAreNotJudged) {
   EXPECT_THROW(LoadUrdfString(TwoLink(Inertial("1", "0.01", "0", "0.01", "0.01"), welded(bad)), "", Strict()),
                urdf::UrdfError);
   EXPECT_THROW(LoadUrdfString(TwoLink(bad), ""), urdf::UrdfError);  // the same link moving
-  const urdf::Robot neg = LoadUrdfString(TwoLink(Inertial("1", "0.01", "0", "0.01", "0.01"),
-                                                 welded(Inertial("-0.001", "0", "0", "0", "0"))), "");
+  const urdf::Robot neg = LoadUrdfString(
+      TwoLink(Inertial("1", "0.01", "0", "0.01", "0.01"), welded(Inertial("-0.001", "0", "0", "0", "0"))), "");
   EXPECT_EQ(Kinds(neg), (std::vector<std::string>{"inertia_ignored"}));
   EXPECT_NE(neg.warnings[0].find("negative mass"), std::string::npos) << neg.warnings[0];
   // a plausible welded inertia is silent
   EXPECT_TRUE(LoadUrdfString(TwoLink(Inertial("1", "0.01", "0", "0.01", "0.01"),
-                                     welded(Inertial("1e-6", "1e-9", "0", "1e-9", "1e-9"))), "")
+                                     welded(Inertial("1e-6", "1e-9", "0", "1e-9", "1e-9"))),
+                             "")
                   .load_warnings.empty());
 }
 

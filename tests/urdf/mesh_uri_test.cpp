@@ -133,8 +133,9 @@ TEST_F(MeshUri, AbsolutePathsOutsideTheRootsAreMissingWhetherOrNotTheyExist) {
     ASSERT_EQ(r.load_warnings.size(), 1u) << uri;
     EXPECT_EQ(r.load_warnings[0].kind, "mesh_missing");
     EXPECT_EQ(r.load_warnings[0].link, "arm");
-    EXPECT_EQ(r.warnings[0], "link 'arm': mesh '" + uri +
-                                 "' not found (an absolute path outside the URDF's folder and the package roots); not drawn");
+    EXPECT_EQ(r.warnings[0],
+              "link 'arm': mesh '" + uri +
+                  "' not found (an absolute path outside the URDF's folder and the package roots); not drawn");
     EXPECT_TRUE(r.visuals[0].mesh_path.empty()) << uri;
     EXPECT_TRUE(r.meshes.empty());
   }
@@ -142,8 +143,12 @@ TEST_F(MeshUri, AbsolutePathsOutsideTheRootsAreMissingWhetherOrNotTheyExist) {
   LoadOptions strict = opt_;
   strict.require_meshes = true;
   std::string a, b;
-  try { LoadUrdfString(WithMesh("file:///etc/passwd"), base_, strict); } catch (const UrdfError& e) { a = e.what(); }
-  try { LoadUrdfString(WithMesh("file:///etc/passwd_gone"), base_, strict); } catch (const UrdfError& e) { b = e.what(); }
+  try {
+    LoadUrdfString(WithMesh("file:///etc/passwd"), base_, strict);
+  } catch (const UrdfError& e) { a = e.what(); }
+  try {
+    LoadUrdfString(WithMesh("file:///etc/passwd_gone"), base_, strict);
+  } catch (const UrdfError& e) { b = e.what(); }
   EXPECT_NE(a.find("an absolute path outside"), std::string::npos) << a;
   EXPECT_EQ(a.substr(0, a.find("passwd")), b.substr(0, b.find("passwd")));
   EXPECT_EQ(a.substr(a.find("passwd") + 6), b.substr(b.find("passwd_gone") + 11));

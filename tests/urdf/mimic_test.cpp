@@ -94,8 +94,8 @@ TEST(UrdfMimic, CyclesFixedLeadersAndStrictlyMissingLeadersAreErrors) {
   }
   urdf::LoadOptions strict;
   strict.strict = true;
-  ExpectError(Gripper("<mimic joint=\"nope\"/>"), "joint 'j3'", "<mimic joint=\"nope\"> names a joint that does not exist",
-              strict);
+  ExpectError(Gripper("<mimic joint=\"nope\"/>"), "joint 'j3'",
+              "<mimic joint=\"nope\"> names a joint that does not exist", strict);
   ExpectError(Gripper("<mimic joint=\"jf\"/>"), "joint 'j3'", "names a fixed joint");
   ExpectError(Gripper("<mimic joint=\"j3\"/>"), "joint 'j3'", "mimics itself");
   ExpectError(Gripper("<mimic joint=\"j1\" multiplier=\"nan\"/>"), "joint 'j3'", "not a finite number");
@@ -116,15 +116,17 @@ TEST(UrdfMimic, AMissingLeaderIsIgnoredWithAWarning) {
   ASSERT_EQ(r.load_warnings.size(), 2u);
   EXPECT_EQ(r.load_warnings[0].kind, "mimic_joint_missing");
   EXPECT_EQ(r.load_warnings[0].link, "c");
-  EXPECT_EQ(r.warnings[0], "joint 'j3': <mimic joint=\"nope\"> names a joint that does not exist: the tag is ignored, "
-                           "the joint moves on its own");
+  EXPECT_EQ(r.warnings[0],
+            "joint 'j3': <mimic joint=\"nope\"> names a joint that does not exist: the tag is ignored, "
+            "the joint moves on its own");
   EXPECT_EQ(r.load_warnings[1].kind, "mimic_on_fixed_joint");
   // j3 independent: its mass matrix entry is the one of the robot written without the tag
   const urdf::Robot plain = LoadUrdfString(Gripper(""), "");
   CoupledData a(r.model, r.coupling), b(plain.model, plain.coupling);
   const VectorXd q = (VectorXd(3) << 0.3, -0.7, 0.1).finished();
-  EXPECT_LT((CoupledMassMatrix(r.model, r.coupling, a, q) - CoupledMassMatrix(plain.model, plain.coupling, b, q)).norm(),
-            1e-14);
+  EXPECT_LT(
+      (CoupledMassMatrix(r.model, r.coupling, a, q) - CoupledMassMatrix(plain.model, plain.coupling, b, q)).norm(),
+      1e-14);
 }
 
 // The coupled dynamics of the loaded robot: M from the kinetic energy's Hessian, tau from

@@ -154,9 +154,7 @@ TEST(RealWorld, RegressionMilligramAntennaWeldedToTheBase) {
   try {
     LoadRegression("welded_milligram.urdf", true);
     ADD_FAILURE() << "strict accepted it";
-  } catch (const urdf::UrdfError& e) {
-    EXPECT_EQ(e.element(), "link 'antenna'");
-  }
+  } catch (const urdf::UrdfError& e) { EXPECT_EQ(e.element(), "link 'antenna'"); }
 }
 
 TEST(RealWorld, RegressionMimicNamingNoJoint) {
