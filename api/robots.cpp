@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <set>
+#include <sstream>
 #include <system_error>
 
 #include "api/atomic_file.hpp"
@@ -63,6 +64,9 @@ bool SafeRelativePath(const std::string& p) {
 constexpr const char* kMeshPartsFile = "mesh-parts.tsv";
 // An uploaded archive's files are stored under this folder of the robot's.
 constexpr const char* kArchiveFolder = "archive/";
+// Beside robot.urdf: one line "stored path<TAB>reason" per visual mesh the converter refused at
+// upload (the robot is kept and draws it as a placeholder).
+constexpr const char* kMeshFailuresFile = "mesh-failures.tsv";
 // Beside robot.urdf: the client the upload is attributed to (a hidden name: no part can have it).
 constexpr const char* kOwnerFile = ".owner";
 
@@ -114,17 +118,64 @@ std::string MapUploadedParts(const std::string& urdf_text, std::vector<UploadFil
 // Converts every mesh of an upload in the confined converter (meshconv/client.hpp), once: into
 // the renderer's converted-file cache under the name the robot's folder will have (`final`; the
 // rename into place keeps each file's identity), so drawing it reads that conversion
-// (render/mesh_cache.hpp ConvertIntoCache). Throws a 422 naming the file the converter failed on.
-// `meshes`: stored path -> the name the client gave the file.
+// (render/mesh_cache.hpp ConvertIntoCache). A mesh a <visual> names (`visual`: stored paths) that
+// the converter refuses is no refusal of the robot, whose dynamics are fine: it is written to
+// kMeshFailuresFile in `dir` and drawn as a placeholder. Any other file it refuses is a 422
+// naming it. `meshes`: stored path -> the name the client gave the file.
 void ConvertUploadedMeshes(const fs::path& dir, const fs::path& final,
-                           const std::vector<std::pair<fs::path, std::string>>& meshes) {
+                           const std::vector<std::pair<fs::path, std::string>>& meshes,
+                           const std::set<std::string>& visual) {
+  std::string failures;
   for (const auto& [m, given] : meshes) {
     CheckThreadDeadline();  // the request's --compute-timeout, between files
     const meshconv::ConvertResult r = render::ConvertIntoCache(dir / m, final / m);
-    if (!r.ok)
-      throw ApiError(422, "mesh-conversion-failed", "mesh conversion failed",
-                     "file \"" + given + "\": " + (r.reason.empty() ? r.error : r.reason));
+    if (r.ok) continue;
+    std::string reason = r.reason.empty() ? r.error : r.reason;
+    if (!visual.count(m.generic_string()))
+      throw ApiError(422, "mesh-conversion-failed", "mesh conversion failed", "file \"" + given + "\": " + reason);
+    for (char& c : reason)
+      if (c == '\t' || c == '\n' || c == '\r') c = ' ';
+    failures += m.generic_string() + '\t' + reason + '\n';
   }
+  if (!failures.empty()) WriteFileSynced(dir / kMeshFailuresFile, failures);
+}
+
+// The stored paths of a parts table ("URI<TAB>stored path" lines).
+std::set<std::string> StoredPaths(const std::string& table) {
+  std::set<std::string> out;
+  std::istringstream in(table);
+  std::string line;
+  while (std::getline(in, line))
+    if (const std::size_t tab = line.find('\t'); tab != std::string::npos) out.insert(line.substr(tab + 1));
+  return out;
+}
+
+// Appends `more` to the robot's load warnings (structured and as sentences).
+void AddWarnings(urdf::Robot& robot, const std::vector<urdf::Warning>& more) {
+  for (const auto& w : more) {
+    robot.load_warnings.push_back(w);
+    robot.warnings.push_back(w.detail);
+  }
+}
+
+// kMeshFailuresFile of an uploaded robot's folder as warnings, one per visual mesh URI.
+std::vector<urdf::Warning> MeshFailures(const fs::path& dir, const urdf::Robot& robot) {
+  std::vector<urdf::Warning> out;
+  std::ifstream in(dir / kMeshFailuresFile);
+  std::string line;
+  std::set<std::string> seen;
+  while (std::getline(in, line)) {
+    const std::size_t tab = line.find('\t');
+    if (tab == std::string::npos) continue;
+    std::error_code ec;
+    const fs::path file = fs::weakly_canonical(dir / line.substr(0, tab), ec);
+    for (const auto& v : robot.visuals)
+      if (!v.mesh_path.empty() && v.mesh_path == file && seen.insert(v.mesh_uri).second)
+        out.push_back({v.link, "mesh_failed",
+                       "link '" + v.link + "': mesh '" + v.mesh_uri + "' cannot be converted (" + line.substr(tab + 1) +
+                           "); drawn as a placeholder"});
+  }
+  return out;
 }
 }  // namespace
 
@@ -190,23 +241,34 @@ std::vector<std::string> RobotRegistry::LoadBundled() {
   // As an upload of the folder as a package archive: the packages under --robots (and
   // --package-path) resolve package:// URIs, and every mesh goes through the confined converter
   // now (once: a later start finds its conversion in the cache); a robot with a mesh the
-  // converter refuses is reported and skipped, as such an upload is refused.
+  // converter refuses is reported and kept, the mesh drawn as a placeholder, as such an upload is.
   const urdf::LoadOptions lo = load_options();
   for (const auto& f : files) {
     const std::string name = f.stem().string();
     if (!ValidRobotName(name) || bundled_.count(name)) continue;
     try {
       urdf::Robot robot = urdf::LoadUrdfFile(f, lo);
+      std::vector<urdf::Warning> failures;
       for (const fs::path& mesh : robot.meshes) {
         const meshconv::ConvertResult r = render::EnsureConverted(mesh);
-        if (!r.ok) throw std::runtime_error("mesh '" + mesh.lexically_relative(options_.robots_dir).generic_string() +
-                                            "' cannot be converted: " + r.reason);
+        if (r.ok) continue;
+        const std::string rel = mesh.lexically_relative(options_.robots_dir).generic_string();
+        problems.push_back(f.string() + ": mesh '" + rel + "' cannot be converted: " + r.reason +
+                           " (the robot is kept; the mesh is drawn as a placeholder)");
+        for (const auto& v : robot.visuals)
+          if (v.mesh_path == mesh) {
+            failures.push_back({v.link, "mesh_failed",
+                                "link '" + v.link + "': mesh '" + v.mesh_uri + "' cannot be converted (" + r.reason +
+                                    "); drawn as a placeholder"});
+            break;
+          }
       }
+      AddWarnings(robot, failures);
       auto entry = Make(name, RobotSource::kBundled, std::move(robot), f);
       std::unique_lock lock(mutex_);
       bundled_[name] = entry;
     } catch (const std::exception& e) {
-      problems.push_back(f.string() + ": " + e.what());
+      problems.push_back(f.string() + ": not loaded: " + e.what());
     }
   }
   return problems;
@@ -219,8 +281,9 @@ RobotPtr RobotRegistry::LoadUploaded(const std::string& name) {
   const auto mtime = fs::last_write_time(file, ec);
   if (ec) return nullptr;
   try {
-    return Make(name, RobotSource::kUploaded, urdf::LoadUrdfFile(file, UploadLoadOptions(file.parent_path(), false)),
-                file);
+    urdf::Robot robot = urdf::LoadUrdfFile(file, UploadLoadOptions(file.parent_path(), false));
+    AddWarnings(robot, MeshFailures(file.parent_path(), robot));
+    return Make(name, RobotSource::kUploaded, std::move(robot), file);
   } catch (const std::exception&) {
     return nullptr;  // stored uploads were validated; a broken one is treated as absent
   }
@@ -406,6 +469,7 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
   const std::string parts_table = MapUploadedParts(urdf_text, files);
   for (const auto& f : files)
     if (!SafeRelativePath(f.stored) || f.stored == "robot.urdf" || f.stored == kMeshPartsFile ||
+        f.stored == kMeshFailuresFile ||
         f.stored.rfind(kArchiveFolder, 0) == 0)
       throw Invalid("", "file name \"" + f.path + "\" is not a safe relative path (nor a mesh URI the URDF names)");
   // A file that is also a folder of another ("meshes" and "meshes/a.stl", "robot.urdf/x") cannot
@@ -427,12 +491,13 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
   }
   return Store(name, urdf_text, files, strict, owner, [&](const fs::path& tmp) {
     WriteFileSynced(tmp / kMeshPartsFile, parts_table);
-    // Every mesh goes through the confined converter now: a file it cannot convert (a crash,
-    // an out-of-memory, a timeout, a corrupt file) is refused with the upload.
+    // Every mesh goes through the confined converter now: a visual mesh it cannot convert (a
+    // crash, an out-of-memory, a timeout, a corrupt file) becomes a placeholder and a warning;
+    // any other file it cannot convert is refused with the upload.
     std::vector<std::pair<fs::path, std::string>> meshes;
     for (const auto& f : files)
       if (IsMeshExtension(LowerExtension(f.stored))) meshes.emplace_back(f.stored, f.path);
-    ConvertUploadedMeshes(tmp, uploads_dir() / name, meshes);
+    ConvertUploadedMeshes(tmp, uploads_dir() / name, meshes, StoredPaths(parts_table));
   });
 }
 
@@ -471,7 +536,7 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
     std::string text;
     for (const auto& [uri, rel] : table) text += uri + '\t' + rel + '\n';
     WriteFileSynced(tmp / kMeshPartsFile, text);
-    ConvertUploadedMeshes(tmp, uploads_dir() / name, meshes);
+    ConvertUploadedMeshes(tmp, uploads_dir() / name, meshes, StoredPaths(text));  // all are visual meshes
   });
 }
 

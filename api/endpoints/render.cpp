@@ -1,4 +1,6 @@
 // chaindyn/api/endpoints/render.cpp — POST /render: one picture of a robot at q.
+#include <algorithm>
+
 #include "api/endpoints/families.hpp"
 #include "api/endpoints/picture.hpp"
 #include "api/http.hpp"
@@ -18,8 +20,14 @@ using namespace openapi;
 std::string RenderWarnings(const urdf::Robot& robot, const render::RobotMeshes& meshes) {
   json out = json::array();
   for (const auto& w : robot.load_warnings) out.push_back({{"link", w.link}, {"kind", w.kind}, {"detail", w.detail}});
-  for (const auto& w : meshes.warnings)
-    out.push_back({{"link", w.link}, {"kind", w.failed ? "mesh_failed" : "mesh_conversion"}, {"detail", w.message()}});
+  for (const auto& w : meshes.warnings) {
+    // A visual mesh the converter refused at upload is already a load warning of that kind.
+    const bool listed = w.failed && std::any_of(robot.load_warnings.begin(), robot.load_warnings.end(), [&](const auto& l) {
+                          return l.kind == "mesh_failed" && l.link == w.link && l.detail.find(w.uri) != std::string::npos;
+                        });
+    if (!listed)
+      out.push_back({{"link", w.link}, {"kind", w.failed ? "mesh_failed" : "mesh_conversion"}, {"detail", w.message()}});
+  }
   return out.dump(-1, ' ', true, json::error_handler_t::replace);
 }
 

@@ -101,16 +101,38 @@ TEST(Robots, MultipartUploadWithAMesh) {
   httplib::MultipartFormDataItems evil = {{"urdf", urdf, "robot.urdf", "application/xml"},
                                           {"mesh", stl, "../../tri.stl", "model/stl"}};
   EXPECT_EQ(s.Client().Post("/robots?name=evil", evil)->status, 400);
-  // Every mesh goes through the confined converter at upload: a file it cannot convert is a
-  // 422 naming the file, and no robot is stored.
+  // Every mesh goes through the confined converter at upload. A visual mesh it cannot convert
+  // is no refusal of the robot (its dynamics are fine): a mesh_failed warning naming it, kept
+  // by GET /robots/{name}, and a placeholder in the picture. A file no visual names that it
+  // cannot convert is a 422 naming the file, and no robot is stored.
   const std::string dae_urdf = std::string(urdf).replace(urdf.find("meshes/tri.stl"), 14, "meshes/tri.dae");
   httplib::MultipartFormDataItems dae = {{"urdf", dae_urdf, "robot.urdf", "application/xml"},
                                          {"mesh", "<COLLADA/>", "meshes/tri.dae", "model/vnd.collada+xml"}};
   auto rd = s.Client().Post("/robots?name=dae", dae);
   ASSERT_TRUE(rd);
-  EXPECT_EQ(rd->status, 422) << rd->body;
-  EXPECT_NE(rd->body.find("meshes/tri.dae"), std::string::npos) << rd->body;
-  EXPECT_EQ(s.Client().Get("/robots/dae")->status, 404);
+  ASSERT_EQ(rd->status, 201) << rd->body;
+  const auto failed = [](const json& d) {
+    for (const auto& w : d["warnings"])
+      if (w["kind"] == "mesh_failed" && w["detail"].get<std::string>().find("'meshes/tri.dae' cannot be converted") !=
+                                            std::string::npos)
+        return true;
+    return false;
+  };
+  EXPECT_TRUE(failed(json::parse(rd->body))) << rd->body;
+  auto gd = s.Client().Get("/robots/dae");
+  ASSERT_EQ(gd->status, 200);
+  EXPECT_TRUE(failed(json::parse(gd->body))) << gd->body;
+  auto pd = s.Client().Post("/render", R"({"robot":"dae","q":[0.3],"width":64,"height":48})", "application/json");
+  ASSERT_EQ(pd->status, 200) << pd->body;
+  EXPECT_NE(pd->get_header_value("Chaindyn-Warnings").find("mesh_failed"), std::string::npos);
+  httplib::MultipartFormDataItems junk = {{"urdf", urdf, "robot.urdf", "application/xml"},
+                                          {"mesh", stl, "meshes/tri.stl", "model/stl"},
+                                          {"mesh", "<COLLADA/>", "meshes/junk.dae", "model/vnd.collada+xml"}};
+  auto rj = s.Client().Post("/robots?name=junk", junk);
+  ASSERT_TRUE(rj);
+  EXPECT_EQ(rj->status, 422) << rj->body;
+  EXPECT_NE(rj->body.find("meshes/junk.dae"), std::string::npos) << rj->body;
+  EXPECT_EQ(s.Client().Get("/robots/junk")->status, 404);
   // An OBJ's mtllib is read by the converter in its private folder only: a path out of it
   // opens nothing, and the mesh converts without its material.
   const std::string obj_urdf = std::string(urdf).replace(urdf.find("meshes/tri.stl"), 14, "meshes/tri.obj");
@@ -276,24 +298,37 @@ TEST(Robots, AnUploadsConversionIsCachedAndLeavesWithTheRobot) {
   EXPECT_EQ(entries(), 0);
 }
 
-TEST(Robots, AConverterCrashIsA422NamingTheFileAndTheServerLivesOn) {
-  TestServer s(TestRobotsDir(), TempDir("data-hostile-dae"));
+// A visual mesh that crashes or exhausts the converter: the robot is stored with a mesh_failed
+// warning naming it (also after a restart), the server lives on.
+TEST(Robots, AConverterCrashOnAVisualMeshIsAWarningAndTheServerLivesOn) {
+  const auto data = TempDir("data-hostile-dae");
   const std::filesystem::path known = std::filesystem::path(CHAINDYN_SOURCE_DIR) / "fuzz" / "known" / "fuzz_mesh_dae";
-  int tried = 0;
-  for (const char* f : {"self_instance_node_stack_overflow.dae", "huge_float_array_count_oom.dae"}) {
-    std::ifstream in(known / f, std::ios::binary);
-    ASSERT_TRUE(in) << f;
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const std::string uri = std::string("package://evil/meshes/") + f;
-    httplib::MultipartFormDataItems items = {{"urdf", ChainUrdf({uri}), "robot.urdf", "application/xml"},
-                                             {"m", bytes, uri, "model/vnd.collada+xml"}};
-    auto r = s.Client().Post("/robots?name=evil" + std::to_string(tried++), items);
-    ASSERT_TRUE(r) << f;
-    EXPECT_EQ(r->status, 422) << f << ": " << r->body;
-    EXPECT_NE(r->body.find(uri), std::string::npos) << r->body;
-    EXPECT_EQ(s.Client().Get("/healthz")->status, 200);
+  const std::vector<std::string> files{"self_instance_node_stack_overflow.dae", "huge_float_array_count_oom.dae"};
+  const auto named = [](const std::string& body, const std::string& uri) {
+    for (const auto& w : json::parse(body)["warnings"])
+      if (w["kind"] == "mesh_failed" && w["detail"].get<std::string>().find(uri) != std::string::npos) return true;
+    return false;
+  };
+  {
+    TestServer s(TestRobotsDir(), data);
+    for (std::size_t k = 0; k < files.size(); ++k) {
+      std::ifstream in(known / files[k], std::ios::binary);
+      ASSERT_TRUE(in) << files[k];
+      const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      const std::string uri = "package://evil/meshes/" + files[k];
+      httplib::MultipartFormDataItems items = {{"urdf", ChainUrdf({uri}), "robot.urdf", "application/xml"},
+                                               {"m", bytes, uri, "model/vnd.collada+xml"}};
+      auto r = s.Client().Post("/robots?name=evil" + std::to_string(k), items);
+      ASSERT_TRUE(r) << files[k];
+      EXPECT_EQ(r->status, 201) << files[k] << ": " << r->body;
+      EXPECT_TRUE(named(r->body, uri)) << r->body;
+      EXPECT_EQ(s.Client().Get("/healthz")->status, 200);
+    }
   }
-  EXPECT_EQ(s.Client().Get("/robots/evil0")->status, 404);
+  TestServer again(TestRobotsDir(), data);  // the warning is stored with the robot
+  auto g = again.Client().Get("/robots/evil0");
+  ASSERT_EQ(g->status, 200);
+  EXPECT_TRUE(named(g->body, "package://evil/meshes/" + files[0])) << g->body;
 }
 
 TEST(Robots, MimicJointsAreListedAndTheCoordinatesAreTheIndependentJoints) {
