@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "api/limits.hpp"
-#include "api/value.hpp"
-#include "api/writer.hpp"
+#include "api/wire/value.hpp"
+#include "api/wire/writer.hpp"
 
 namespace httplib {
 struct Request;
@@ -37,7 +37,7 @@ struct Call {
   Format out = Format::kJson;       // from Accept
   // Whom the request's results and uploads are attributed to: "key:NAME" (the API key's name)
   // when keys are in use, else "addr:ADDRESS" (the peer address, as the access log and the
-  // per-address caps of api/gate.hpp see it).
+  // per-address caps of api/http/gate.hpp see it).
   std::string client;
   std::chrono::steady_clock::time_point deadline;
 
@@ -81,7 +81,14 @@ struct Route {
   const char* summary;    // one line, also on GET /
   const char* example;    // a copy-paste command for GET /; BASE stands for the server's URL
   OperationFn operation;  // the OpenAPI fragment of this route
+  // The gate's front thread may answer the route itself (api/http/gate.hpp): its single-state
+  // requests are microseconds of work on a robot in memory, never a disk or a renderer. The
+  // front answers them only when small (no "states" batch, a body of at most a few KB).
+  bool front_may_answer = false;
 };
+
+// The value of Route::front_may_answer that says yes, so a row reads as what it means.
+inline constexpr bool kFrontMayAnswer = true;
 
 // One family of endpoints (one file under api/endpoints/): its routes, in the order GET /
 // lists them, and the OpenAPI component schemas its routes refer to ("#/components/schemas/X").
@@ -96,7 +103,7 @@ const std::vector<EndpointFamily>& Families();
 // Every route of the API: the routes of Families(), in order.
 const std::vector<Route>& Routes();
 
-// The OpenAPI 3.1 document of Routes() (api/openapi.cpp).
+// The OpenAPI 3.1 document of Routes() (api/endpoints/openapi.cpp).
 std::string OpenApiJson(const Options& options);
 
 }  // namespace chaindyn::api

@@ -18,8 +18,8 @@
 // The service runs on the bundled robots with small limits (so inputs stay fast) and a data
 // dir in a private tmpfs folder; it is rebuilt, with an empty data dir, every 512 inputs so
 // stored simulations do not pile up.
-#include "api/http.hpp"
-#include "api/service.hpp"
+#include "api/http/http.hpp"
+#include "api/http/service.hpp"
 
 #include <cstdint>
 #include <cstdio>

@@ -4,7 +4,7 @@
 // Every flag also reads CHAINDYN_<FLAG> from the environment (flags win); `--help` lists
 // them all with their defaults, `--help-markdown` prints them as the README's table. SIGTERM/SIGINT: stop accepting, close the connections
 // waiting for a request, finish the requests in flight (up to --shutdown-grace), exit 0.
-#include "api/http.hpp"
+#include "api/http/http.hpp"
 #include <malloc.h>
 #include <sched.h>
 #include <signal.h>
@@ -19,10 +19,10 @@
 #include <string>
 #include <thread>
 
-#include "api/atomic_file.hpp"
-#include "api/gate.hpp"
+#include "api/storage/atomic_file.hpp"
+#include "api/http/gate.hpp"
 #include "api/limits.hpp"
-#include "api/service.hpp"
+#include "api/http/service.hpp"
 #include "render/render_process.hpp"
 #include "render/renderer.hpp"
 

@@ -1,6 +1,6 @@
 // chaindyn/api/endpoints/dynamics.cpp — the query endpoints: thin glue from request fields to
 // the book's algorithms in core/ and back. Each takes one state at the top level or a batch
-// under "states" (RunStates, api/query.hpp).
+// under "states" (RunStates, api/wire/query.hpp).
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "api/endpoints/families.hpp"
-#include "api/openapi.hpp"
-#include "api/query.hpp"
+#include "api/endpoints/openapi.hpp"
+#include "api/wire/query.hpp"
 #include "core/batch.hpp"
 #include "core/bias_forces.hpp"
 #include "core/coupled_dynamics.hpp"
@@ -702,22 +702,23 @@ const std::vector<Route>& DynamicsRoutes() {
       {"POST", "/inverse-dynamics", InverseDynamics, "tau = M(q) qdd + c(q, qd) + g(q) + J^T F_tip",
        "curl BASE/inverse-dynamics " CHAINDYN_JSON_POST
        "'{\"robot\":\"ur5\",\"q\":[0,0,0,0,0,0],\"qd\":[0,0,0,0,0,0],\"qdd\":[0,0,0,0,0,0]}'",
-       InverseDynamicsOperation},
+       InverseDynamicsOperation, kFrontMayAnswer},
       {"POST", "/mass-matrix", MassMatrix, "the mass matrix M(q)",
-       "curl BASE/mass-matrix " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0.5,0,0,0,0]}'", MassMatrixOperation},
+       "curl BASE/mass-matrix " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0.5,0,0,0,0]}'", MassMatrixOperation,
+       kFrontMayAnswer},
       {"POST", "/forward-dynamics", ForwardDynamics, "qdd = M(q)^-1 (tau - c - g - J^T F_tip)",
        "curl BASE/forward-dynamics " CHAINDYN_JSON_POST
        "'{\"robot\":\"ur5\",\"q\":[0,0,0,0,0,0],\"qd\":[0,0,0,0,0,0],\"tau\":[0,0,0,0,0,0]}'",
-       ForwardDynamicsOperation},
+       ForwardDynamicsOperation, kFrontMayAnswer},
       {"POST", "/bias-forces", BiasForces, "c(q, qd), g(q) and J^T(q) F_tip separately",
        "curl BASE/bias-forces " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0.5,0,0,0,0],\"qd\":[1,0,0,0,0,0]}'",
-       BiasForcesOperation},
+       BiasForcesOperation, kFrontMayAnswer},
       {"POST", "/forward-kinematics", ForwardKinematics, "the 4x4 pose of a frame in the base frame",
        "curl BASE/forward-kinematics " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0,0,0,0,0]}'",
-       ForwardKinematicsOperation},
+       ForwardKinematicsOperation, kFrontMayAnswer},
       {"POST", "/jacobian", Jacobian, "the space or body Jacobian (6 x n, angular rows first)",
        "curl BASE/jacobian " CHAINDYN_JSON_POST "'{\"robot\":\"ur5\",\"q\":[0,0,0,0,0,0],\"kind\":\"space\"}'",
-       JacobianOperation},
+       JacobianOperation, kFrontMayAnswer},
       {"POST", "/inverse-kinematics", InverseKinematics, "joint angles that reach a target pose",
        "curl BASE/inverse-kinematics " CHAINDYN_JSON_POST
        "'{\"robot\":\"ur5\",\"target\":[[1,0,0,0.4],[0,1,0,0.1],[0,0,1,0.4],[0,0,0,1]],\"q0\":[0,-1,1,0,1,0]}'",

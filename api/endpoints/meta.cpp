@@ -1,10 +1,10 @@
 // chaindyn/api/endpoints/meta.cpp — GET /, /healthz, /metrics, /openapi.json: the service
 // describing itself.
 #include "api/endpoints/families.hpp"
-#include "api/http.hpp"
-#include "api/openapi.hpp"
-#include "api/service.hpp"
-#include "api/store.hpp"
+#include "api/http/http.hpp"
+#include "api/endpoints/openapi.hpp"
+#include "api/http/service.hpp"
+#include "api/storage/store.hpp"
 
 namespace chaindyn::api::endpoints {
 
@@ -85,7 +85,8 @@ const std::vector<Route>& MetaRoutes() {
        [](const Limits&) -> json {
          return {{"responses",
                   {{"200", JsonOk(Obj({{"status", {{"type", "string"}}}, {"robots", {{"type", "integer"}}}}))}}}};
-       }},
+       },
+       kFrontMayAnswer},
       {"GET", "/metrics", MetricsText, "Prometheus metrics", "curl BASE/metrics",
        [](const Limits&) -> json {
          return {{"responses", {{"200", MediaOk("Prometheus text format 0.0.4", "text/plain")}}}};

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <functional>
 
-#include "api/request.hpp"
-#include "api/service.hpp"
-#include "api/writer.hpp"
+#include "api/wire/request.hpp"
+#include "api/http/service.hpp"
+#include "api/wire/writer.hpp"
 
 namespace chaindyn::api::endpoints {
 

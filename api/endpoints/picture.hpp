@@ -7,7 +7,7 @@
 
 #include "api/limits.hpp"
 #include "api/route.hpp"
-#include "api/value.hpp"
+#include "api/wire/value.hpp"
 #include "core/urdf/robot.hpp"
 #include "render/renderer.hpp"
 

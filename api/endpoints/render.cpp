@@ -1,9 +1,9 @@
 // chaindyn/api/endpoints/render.cpp — POST /render: one picture of a robot at q.
 #include "api/endpoints/families.hpp"
 #include "api/endpoints/picture.hpp"
-#include "api/http.hpp"
-#include "api/openapi.hpp"
-#include "api/query.hpp"
+#include "api/http/http.hpp"
+#include "api/endpoints/openapi.hpp"
+#include "api/wire/query.hpp"
 #include "render/mesh_cache.hpp"
 #include "render/scene.hpp"
 

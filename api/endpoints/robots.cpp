@@ -2,9 +2,9 @@
 #include <set>
 
 #include "api/endpoints/families.hpp"
-#include "api/http.hpp"
-#include "api/openapi.hpp"
-#include "api/query.hpp"
+#include "api/http/http.hpp"
+#include "api/endpoints/openapi.hpp"
+#include "api/wire/query.hpp"
 
 namespace chaindyn::api::endpoints {
 
@@ -123,7 +123,7 @@ void Created(Call& call, const RobotPtr& r) {
   call.Reply(w, 201);
 }
 
-// A whole package: ?urdf= names the URDF inside the archive (api/archive.hpp for the checks).
+// A whole package: ?urdf= names the URDF inside the archive (api/storage/archive.hpp for the checks).
 void UploadArchive(Call& call, const std::string& name) {
   const httplib::Request& req = call.req;
   if (!req.has_param("urdf"))

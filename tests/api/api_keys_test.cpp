@@ -1,6 +1,6 @@
 // api/api_keys: the --api-keys file (one key per line, an optional name, '#' comments), its
 // errors by line number (a bad file refuses start-up), and requests attributed to the name.
-#include "api/api_keys.hpp"
+#include "api/http/api_keys.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// POST /robots with a whole package archive (api/archive.cpp): the real Kinova kortex_description
+// POST /robots with a whole package archive (api/storage/archive.cpp): the real Kinova kortex_description
 // package as .tar.gz and .zip (written here with libarchive), the Gen3 and the Gen3 + Robotiq
 // 2F-85 (mimic fingers) loaded from it, computed and drawn; hostile archives refused naming the
 // entry: links, '..', absolute paths, too many files, a compression bomb.

@@ -1,7 +1,7 @@
 // BackgroundPool: tasks run off the caller's thread; a key queued or running is not queued
 // twice, a full queue drops, a throwing task does not stop the pool, and the destructor drops
 // what is queued but finishes what runs.
-#include "api/background.hpp"
+#include "api/http/background.hpp"
 
 #include <gtest/gtest.h>
 

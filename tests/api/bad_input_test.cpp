@@ -33,7 +33,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "api/writer.hpp"
+#include "api/wire/writer.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {

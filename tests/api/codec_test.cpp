@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "api/value.hpp"
-#include "api/writer.hpp"
+#include "api/wire/value.hpp"
+#include "api/wire/writer.hpp"
 
 namespace chaindyn::api {
 namespace {

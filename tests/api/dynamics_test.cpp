@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include "api/gzip.hpp"
+#include "api/wire/gzip.hpp"
 #include "core/inverse_dynamics.hpp"
 #include "test_server.hpp"
 

@@ -8,7 +8,7 @@
 #include <chrono>
 #include <fstream>
 
-#include "api/atomic_file.hpp"
+#include "api/storage/atomic_file.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {

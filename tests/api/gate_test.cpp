@@ -1,6 +1,6 @@
-// The poll() front of GatedServer (api/gate.cpp): idle, slowloris and keep-alive connections
+// The poll() front of GatedServer (api/http/gate.cpp): idle, slowloris and keep-alive connections
 // hold no worker; header deadlines, per-address caps, pipelining, stop with hostile clients.
-#include "api/gate.hpp"
+#include "api/http/gate.hpp"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // api/gzip: round trips through zlib at every level, the cap on the inflated size (a "gzip
 // bomb" stops at the cap), and damaged input.
-#include "api/gzip.hpp"
+#include "api/wire/gzip.hpp"
 
 #include <gtest/gtest.h>
 

@@ -9,7 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "api/jobs.hpp"
+#include "api/storage/jobs.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {

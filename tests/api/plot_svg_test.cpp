@@ -1,7 +1,7 @@
 // plot.svg stays well-formed XML whatever the joint names hold: a real XML parser (Python's
 // expat, as a browser's) reads the plot of a robot whose joint names carry control characters
 // ("&#1;"), bytes that are not UTF-8 and markup characters.
-#include "api/plot_svg.hpp"
+#include "api/endpoints/plot_svg.hpp"
 
 #include <gtest/gtest.h>
 

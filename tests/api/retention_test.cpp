@@ -6,7 +6,7 @@
 #include <chrono>
 #include <thread>
 
-#include "api/store.hpp"
+#include "api/storage/store.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {

@@ -4,6 +4,7 @@
 
 #include <regex>
 #include <set>
+#include <string>
 
 #include "test_server.hpp"
 
@@ -35,6 +36,22 @@ TEST(RouteTable, EveryRouteHasSummaryExampleAndSchemaOnce) {
   std::size_t in_families = 0;
   for (const EndpointFamily& f : Families()) in_families += f.routes().size();
   EXPECT_EQ(in_families, Routes().size());
+}
+
+// The gate's front thread matches a request to these rows by method and exact path
+// (api/http/gate.cpp, CheapRoute): a row with path parameters would never match. Its rows are
+// the single-state queries and the health check, never a body that is stored or drawn.
+TEST(RouteTable, FrontAnswersOnlyRoutesWithoutPathParameters) {
+  std::set<std::string> front;
+  for (const Route& r : Routes())
+    if (r.front_may_answer) {
+      front.insert(Label(r));
+      EXPECT_EQ(std::string(r.path).find('{'), std::string::npos) << Label(r);
+    }
+  EXPECT_TRUE(front.count("GET /healthz"));
+  EXPECT_TRUE(front.count("POST /inverse-dynamics"));
+  for (const char* never : {"POST /simulate", "POST /render", "POST /robots", "POST /inverse-kinematics"})
+    EXPECT_FALSE(front.count(never)) << never;
 }
 
 class RouteListing : public ::testing::Test {

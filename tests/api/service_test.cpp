@@ -12,7 +12,7 @@
 #include <sstream>
 #include <thread>
 
-#include "api/store.hpp"
+#include "api/storage/store.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {

@@ -1,4 +1,4 @@
-// GET /simulations/{id} from the stored answer (api/endpoints/simulations.cpp): the bytes
+// GET /simulations/{id} from the stored answer (api/endpoints/results.cpp): the bytes
 // streamed from answer.json.gz are those the answer writer makes from the trajectory, gzip'd
 // for a client that accepts it (Content-Encoding, Vary) and inflated for one that does not;
 // ?fields= and the other formats keep the written path; a client that goes away mid-stream
@@ -12,8 +12,8 @@
 
 #include <fstream>
 
-#include "api/gzip.hpp"
-#include "api/store.hpp"
+#include "api/wire/gzip.hpp"
+#include "api/storage/store.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {

@@ -1,5 +1,5 @@
-// api/single_flight.hpp: one computation per key; joiners get the leader's value or exception.
-#include "api/single_flight.hpp"
+// api/endpoints/single_flight.hpp: one computation per key; joiners get the leader's value or exception.
+#include "api/endpoints/single_flight.hpp"
 
 #include <gtest/gtest.h>
 

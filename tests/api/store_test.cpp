@@ -1,4 +1,4 @@
-// The result store's retention contract (api/store.hpp): a result is fetchable until the
+// The result store's retention contract (api/storage/store.hpp): a result is fetchable until the
 // expiry it was given, never evicted before; expired results answer "expired" and are
 // deleted by the sweep; the store is bounded and refuses (StorageFull) rather than evicts;
 // replicas sharing the folder see each other's results and deletions; crash debris goes.
@@ -9,8 +9,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "api/atomic_file.hpp"
-#include "api/store.hpp"
+#include "api/storage/atomic_file.hpp"
+#include "api/storage/store.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {

@@ -1,7 +1,7 @@
 // A real chaindyn server on a free loopback port, for the integration tests.
 #pragma once
 
-#include "api/http.hpp"
+#include "api/http/http.hpp"
 
 #include <chrono>
 #include <filesystem>
@@ -11,8 +11,8 @@
 #include <string>
 #include <thread>
 
-#include "api/gate.hpp"
-#include "api/service.hpp"
+#include "api/http/gate.hpp"
+#include "api/http/service.hpp"
 
 namespace chaindyn::api::test {
 

@@ -1,5 +1,5 @@
-// api/trusted_proxies.hpp: CIDR matching and the rightmost untrusted X-Forwarded-For entry.
-#include "api/trusted_proxies.hpp"
+// api/http/trusted_proxies.hpp: CIDR matching and the rightmost untrusted X-Forwarded-For entry.
+#include "api/http/trusted_proxies.hpp"
 
 #include <gtest/gtest.h>
 
