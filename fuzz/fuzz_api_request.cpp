@@ -2,15 +2,17 @@
 // dispatcher (chaindyn::api::Service::Dispatch), without a socket, on every route of Routes().
 //
 // Input layout (fuzz/corpus/fuzz_api_request/ has one seed per route, made from docs/api.md):
-//   byte 0   route: index into Routes() (mod its size)
-//   byte 1   bits 0-2: Content-Type   none | json | cbor | msgpack | text/plain | xml |
+//   line 1   the route as its Route row names it, method and path template: "POST /simulate",
+//            "GET /simulations/{id}/frames/{k}.png" (named, not numbered, so a route added to
+//            Routes() leaves every seed on its route); an input naming no route is skipped
+//   byte     bits 0-2: Content-Type   none | json | cbor | msgpack | text/plain | xml |
 //                                     multipart/form-data | "application/json; charset=utf-8"
 //            bits 3-5: Accept         none | json | cbor | msgpack | */* | image/png | text/html | q-list
 //   then     the path parameters, '|'-separated, up to the first '\n' (also ?name= of an upload;
 //            "@sim" stands for the id of a small simulation made at start-up)
 //   rest     the body. With multipart, parts separated by "\n--\n", each "<name> <filename>\n<content>".
 //
-// Contract under test (docs/api.md, api/service.hpp): every request gets a status and a body;
+// Contract under test (docs/api.md, api/http/service.hpp): every request gets a status and a body;
 // bad input is a 4xx problem document naming the field; a 500 means a handler let an
 // unexpected exception through (a validation gap), so it is reported as a bug here, as are
 // crashes, hangs, leaks and sanitizer reports. Uploads must not write outside the data dir.
@@ -124,6 +126,16 @@ std::string DrainProvider(httplib::Response& res) {
   return out;
 }
 
+// The route named by an input's first line "<method> <path template>"; null if none is.
+const chaindyn::api::Route* NamedRoute(std::string_view line) {
+  const std::size_t sp = line.find(' ');
+  if (sp == std::string_view::npos) return nullptr;
+  const std::string_view method = line.substr(0, sp), path = line.substr(sp + 1);
+  for (const chaindyn::api::Route& r : chaindyn::api::Routes())
+    if (method == r.method && path == r.path) return &r;
+  return nullptr;
+}
+
 std::vector<std::string> Split(std::string_view s, std::string_view sep) {
   std::vector<std::string> out;
   std::size_t start = 0;
@@ -137,12 +149,16 @@ std::vector<std::string> Split(std::string_view s, std::string_view sep) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static Setup setup;
-  if (size < 2) return 0;
+  const std::string_view input(reinterpret_cast<const char*>(data), size);
+  const std::size_t eol = input.find('\n');
+  if (eol == std::string_view::npos || eol + 1 >= input.size()) return 0;
+  const chaindyn::api::Route* named = NamedRoute(input.substr(0, eol));
+  if (!named) return 0;
+  const chaindyn::api::Route& route = *named;
   if (++setup.inputs % 512 == 0) setup.Reset();
-  const auto& routes = chaindyn::api::Routes();
-  const chaindyn::api::Route& route = routes[data[0] % routes.size()];
-  const int ct = data[1] & 7, accept = (data[1] >> 3) & 7;
-  const std::string_view rest(reinterpret_cast<const char*>(data + 2), size - 2);
+  const auto flags = static_cast<unsigned char>(input[eol + 1]);
+  const int ct = flags & 7, accept = (flags >> 3) & 7;
+  const std::string_view rest = input.substr(eol + 2);
   const std::size_t nl = rest.find('\n');
   std::vector<std::string> params = Split(rest.substr(0, nl == std::string_view::npos ? rest.size() : nl), "|");
   const std::string_view body = nl == std::string_view::npos ? std::string_view() : rest.substr(nl + 1);

@@ -1,4 +1,4 @@
-// api/api_keys: the --api-keys file (one key per line, an optional name, '#' comments), its
+// api/http/api_keys: the --api-keys file (one key per line, an optional name, '#' comments), its
 // errors by line number (a bad file refuses start-up), and requests attributed to the name.
 #include "api/http/api_keys.hpp"
 

@@ -1,4 +1,4 @@
-// api/gzip: round trips through zlib at every level, the cap on the inflated size (a "gzip
+// api/wire/gzip: round trips through zlib at every level, the cap on the inflated size (a "gzip
 // bomb" stops at the cap), and damaged input.
 #include "api/wire/gzip.hpp"
 

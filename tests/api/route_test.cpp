@@ -2,6 +2,8 @@
 // example and OpenAPI fragment, and GET / and /openapi.json list exactly the table's routes.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <regex>
 #include <set>
 #include <string>
@@ -52,6 +54,25 @@ TEST(RouteTable, FrontAnswersOnlyRoutesWithoutPathParameters) {
   EXPECT_TRUE(front.count("POST /inverse-dynamics"));
   for (const char* never : {"POST /simulate", "POST /render", "POST /robots", "POST /inverse-kinematics"})
     EXPECT_FALSE(front.count(never)) << never;
+}
+
+// fuzz/fuzz_api_request.cpp reads the route from an input's first line, "<method> <path
+// template>", and skips an input that names none: a renamed route must take its seeds along.
+TEST(RouteTable, EveryFuzzSeedNamesARoute) {
+  std::set<std::string> routes;
+  for (const Route& r : Routes()) routes.insert(Label(r));
+  const std::filesystem::path dir = std::filesystem::path(CHAINDYN_SOURCE_DIR) / "fuzz/corpus/fuzz_api_request";
+  std::size_t seeds = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    std::ifstream in(e.path(), std::ios::binary);
+    std::string line;
+    ASSERT_TRUE(std::getline(in, line)) << e.path();
+    EXPECT_TRUE(routes.count(line)) << e.path().filename() << " names \"" << line << "\", no route";
+    char flags;
+    EXPECT_TRUE(in.get(flags)) << e.path().filename() << ": no Content-Type/Accept byte after the route";
+    ++seeds;
+  }
+  EXPECT_GT(seeds, 0u);
 }
 
 class RouteListing : public ::testing::Test {
