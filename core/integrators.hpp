@@ -6,7 +6,7 @@
 //                         q  <- q + qd dt + 1/2 qdd dt^2
 //                         qd <- qd + qdd dt
 //                       NOTE: the book's code library (EulerStep) uses q <- q + qd dt; this
-//                       project follows the brief's rule with the 1/2 qdd dt^2 term, which is
+//                       project follows the step as the book's text writes it, with the 1/2 qdd dt^2 term, which is
 //                       exact for a constant acceleration over the step. Both are first order.
 //   kSemiImplicitEuler  (symplectic Euler):   qd <- qd + qdd dt;  q <- q + qd_new dt
 //   kRK4                classic 4th-order Runge-Kutta on x = (q, qd), xdot = (qd, qdd(t, q, qd)):

@@ -57,7 +57,7 @@ struct SimulationOptions {
   // enforce: stops at the position limits, tau saturated at the effort limits; q0 must be within
   // the limits. ignore: the equations above without limits (position and velocity events are
   // still reported; effort events are not, nothing is saturated). The core's default is ignore,
-  // the seed's equations; the API's default is enforce.
+  // the book's equations (8.5); the API's default is enforce.
   JointLimitMode joint_limits = JointLimitMode::kIgnore;
   double restitution = 0;      // stop restitution e in [0, 1]: 0 inelastic, 1 elastic
   int max_events = 1000;       // events kept (>= 0); the rest are counted in events_dropped

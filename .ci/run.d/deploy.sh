@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# CI: the deployment proofs of issue 6 against the README build (build/).
+# CI: the deployment proofs (docs/deploy.md) against the README build (build/).
 #  - two replicas on one data dir behind a real nginx, kill -9 under load;
 #  - the Dockerfile's runtime package list in a debootstrapped minimal bookworm (chroot).
 set -euo pipefail

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# CI: the container image run as users do (issue 17): tests/deploy/image.sh around the binaries
+# CI: the container image run as users do: tests/deploy/image.sh around the binaries
 # step 1 built and tested (build/, portable x86-64-v2): the Dockerfile's runtime stage, then the
 # run checks (env configuration, health check, simulation + frame, upload surviving a restart,
 # flags over env, docker stop). The build stage (compile + ctest inside the image) is the same

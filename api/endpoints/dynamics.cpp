@@ -59,7 +59,7 @@ Vector6d StateFtip(ObjectReader& s, const Query& qr) {
   return qr.loads.f_tip;
 }
 
-// "method": `fast` (the default) or `naive` (the seed's n inverse-dynamics calls); true for naive.
+// "method": `fast` (the default) or `naive` (the book's n inverse-dynamics calls, 8.4); true for naive.
 bool NaiveMethod(ObjectReader& top, const char* fast, const char* naive) {
   const std::string m = top.String("method", std::string(fast));
   if (m != fast && m != naive)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Frames of one simulation fetched cold (issue 15 goal 5), standard library only.
+"""Frames of one simulation fetched cold (the goal: >= 150 frames/s for 60 cold frames, 2 clients), standard library only.
 
 POSTs a 2 s Panda /simulate with render {fps 30, 640 x 480} (60 frames, none drawn yet), then
 `clients` threads, each on its own keep-alive connection, fetch every frame once between them

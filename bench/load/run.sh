@@ -36,7 +36,7 @@ curl -s "$base/metrics" | grep -E '^chaindyn_http_requests_total' > "$tmp/metric
   echo "wrk and the server share the cores; the server runs with --threads 64 --access-log off)."
   echo "Load average of the machine when the run started: $load_before (1/5/15 min). A load above the"
   echo "core count means other processes shared the CPU and the numbers below are pessimistic."
-  echo "Re-run it to refresh this file. Goals (issue 4): >= 30,000 req/s single-state with p99 <= 5 ms at"
+  echo "Re-run it to refresh this file. Goals: >= 30,000 req/s single-state with p99 <= 5 ms at"
   echo "64 connections; 10,000-state batch <= 30 ms (JSON) and <= 10 ms (CBOR); 10 s at 1 kHz RK4"
   echo "Panda simulation <= 40 ms including the JSON. Zero non-2xx."
   echo

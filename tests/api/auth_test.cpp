@@ -1,4 +1,4 @@
-// --api-key and --cors-origin (issue 7): off by default; when set, every route but /healthz needs
+// --api-key and --cors-origin: off by default; when set, every route but /healthz needs
 // the key, and CORS headers name exactly the configured origin.
 #include <gtest/gtest.h>
 
@@ -69,7 +69,7 @@ TEST(Auth, CorsOnlyForTheConfiguredOrigin) {
   EXPECT_NE(p->get_header_value("Access-Control-Allow-Headers").find("Content-Type"), std::string::npos);
 }
 
-// Issue 14, item 8: two credentials in one request must both be valid and name one key (the
+// Two credentials in one request must both be valid and name one key (the
 // bad-input rows auth-wrong-header-valid-bearer, auth-valid-header-wrong-bearer with one key).
 TEST(Auth, TwoCredentialsMustNameOneValidKey) {
   const auto dir = TempDir("data-auth");

@@ -1,4 +1,4 @@
-// The bad-input table (docs/bad-input.md, issue 7), kept true: every row of the table is sent
+// The bad-input table (docs/bad-input.md), kept true: every row of the table is sent
 // to a real server as raw bytes over a socket (so paths, headers and bodies reach the server
 // exactly as written, with no client-side normalisation), and the answer is checked: status,
 // Content-Type application/problem+json, the problem's type, status, title, detail and pointer.

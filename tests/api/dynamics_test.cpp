@@ -363,7 +363,7 @@ TEST_F(Dynamics, InlineRobotGivesTheSameAnswerAsTheNamedOne) {
   EXPECT_EQ(Post("/inverse-dynamics", named)["tau"], Post("/inverse-dynamics", inl)["tau"]);
 }
 
-// "method": the seed's n inverse-dynamics calls agree with CRBA / ABA to 1e-10 (Panda, 9 joints).
+// "method": the book's n inverse-dynamics calls (8.4) agree with CRBA / ABA to 1e-10 (Panda, 9 joints).
 TEST_F(Dynamics, MethodsAgree) {
   const std::vector<double> q = {0.3, -0.7, 0.2, -2.0, 0.4, 1.3, -0.5, 0.01, 0.03};
   const std::vector<double> qd = {0.5, -0.2, 0.9, 0.1, -0.7, 0.3, 0.6, 0.02, -0.01};

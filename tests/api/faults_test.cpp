@@ -1,4 +1,4 @@
-// Faults of the data dir (issue 7): the start-up sweep of crash leftovers, write errors that
+// Faults of the data dir: the start-up sweep of crash leftovers, write errors that
 // carry errno (a full disk is told apart), and uploads that fail to store answering a problem
 // document (503/507, never 500) without leaving anything behind. The end-to-end proofs (kill -9
 // during writes, a real full tmpfs) are tests/deploy/faults.sh; see docs/faults.md.

@@ -87,7 +87,7 @@ double TimedGet(const TestServer& server, const char* path) {
   return took;
 }
 
-// Issue 14, item 4: /healthz and a small query answer within 1 s beside 200 idle and slowloris
+// /healthz and a small query answer within 1 s beside 200 idle and slowloris
 // connections. Before the front, each of these connections held one of the 2 workers until its
 // timeout. The hostile clients come from two other addresses (100 each, under the per-address
 // cap of 128 waiting connections).

@@ -327,7 +327,7 @@ TEST(Robots, MimicJointsAreListedAndTheCoordinatesAreTheIndependentJoints) {
   EXPECT_NE(rc->body.find("mimic"), std::string::npos) << rc->body;
 }
 
-// Issue 14, item 6: a client's uploads are bounded by --max-robots (429) and
+// A client's uploads are bounded by --max-robots (429) and
 // --max-robot-store-bytes (507), with its own numbers; another client still uploads; the
 // attribution is kept in the robot's folder across a restart; a DELETE frees room.
 TEST(Robots, AClientOverItsShareOfUploadsIs429Or507AndTheOthersUpload) {

@@ -218,7 +218,7 @@ TEST(ServiceLog, ControlBytesInThePathNeverSplitOrColourTheAccessLog) {
   }
 }
 
-// Issue 14, item 2: an answer whose size is known before computing it (batch states x the first
+// An answer whose size is known before computing it (batch states x the first
 // state's bytes, vectorised batches states x dof, simulation records x dof) is refused over
 // --max-response-bytes with 413, naming the estimate and the cap; smaller ones are answered.
 TEST(ServiceLimits, AnAnswerOverMaxResponseBytesIsRefusedBeforeComputing) {

@@ -84,7 +84,7 @@ TEST_F(Simulation, FreeSwingConservesEnergyAndStartsAtQ0) {
 
 TEST_F(Simulation, EqualsTheCoreSimulationBitForBit) {
   json b = Swing(200, "euler");
-  b["joint_limits"] = "ignore";  // the seed's equations alone: the core's default mode
+  b["joint_limits"] = "ignore";  // the book's equations alone (8.5): the core's default mode
   const json r = Post("/simulate", b);
   EXPECT_EQ(r["status"], "done");
   EXPECT_EQ(r["joint_limits"], "ignore");

@@ -195,7 +195,7 @@ httplib::Result SimulateAs(TestServer& s, const char* key, int steps) {
   return s.Client().Post("/simulate", {{"X-API-Key", key}}, Swing(steps).dump(), "application/json");
 }
 
-// Issue 14, item 6: client A fills its share of the result store; it gets 507 with its own
+// Client A fills its share of the result store; it gets 507 with its own
 // numbers, client B still simulates; the attribution survives a restart; a DELETE frees room.
 TEST(ClientShare, AClientOverItsShareOfResultsIs507AndTheOthersAreServed) {
   const fs::path dir = TempDir("share");

@@ -323,7 +323,7 @@ TEST(Simulate, RejectsBadArguments) {
   EXPECT_EQ(r0.q.rows(), 1);
 }
 
-// ignore is the seed's equations bit for bit: a hand-written loop of ForwardDynamics and the
+// ignore is the book's equations (8.5) bit for bit: a hand-written loop of ForwardDynamics and the
 // integrator formulas (RK4 written out) gives exactly the recorded states, with a tip wrench.
 TEST(Simulate, IgnoreIsTheEquationsBitForBit) {
   const Model model = test::AxisTree(6, 21, true);

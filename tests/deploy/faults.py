@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Fault-injection proofs of issue 7, driven by tests/deploy/faults.sh (see docs/faults.md).
+"""Fault-injection proofs (crashes, a full disk, vanishing clients), driven by tests/deploy/faults.sh (see docs/faults.md).
 
   faults.py --server BIN --work DIR [--tmpfs DIR] [--nginx BIN] [--cases 1,2,3,4]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Fault-injection proofs of issue 7 (docs/faults.md):
+# Fault-injection proofs (docs/faults.md):
 #   tests/deploy/faults.sh [build-dir] [faults.py options, e.g. --cases 1,3 --seed 42]
 #  1. kill -9 during concurrent uploads and simulation writes, restart: every acknowledged
 #     write intact (same bytes), nothing half-written listed, stale temps swept at start-up;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The container image, built and run as users do (issue 17):
+# The container image, built and run as users do:
 #  1. a Docker engine: installs docker.io if missing, starts dockerd (niced) if none answers;
 #  2. the base: debian:bookworm-slim from the registry, or, when the registry cannot be
 #     reached, a debootstrapped minimal bookworm imported under that name (the root is cached
@@ -24,7 +24,7 @@ IMAGE=${CHAINDYN_IMAGE:-chaindyn:ci}
 BASE=debian:bookworm-slim
 LOGS=${CHAINDYN_IMAGE_LOGS:-/tmp/chaindyn-image}
 CACHE=${CHAINDYN_CHROOT_CACHE:-/var/tmp/chaindyn-bookworm-minbase.tar}
-GRACE=10             # docker stop -t: the server's shutdown grace (issue 14: 10 s default)
+GRACE=10             # docker stop -t: the server's shutdown grace (10 s by default)
 INNER_PORT=18990     # the port the container is told by CHAINDYN_PORT (not the image's 8080)
 mkdir -p "$LOGS"
 t0=$(date +%s)

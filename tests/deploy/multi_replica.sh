@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Two chaindyn-server replicas on one data dir behind a real nginx on loopback (issue 6).
+# Two chaindyn-server replicas on one data dir behind a real nginx on loopback.
 #   tests/deploy/multi_replica.sh [build-dir]
 # Proves: a simulation created through replica A is fetched (frames, plot) through replica B;
 # a robot uploaded through A is used through B; kill -9 of one replica under load leaves the

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Proves the Dockerfile's runtime stage without a Docker engine (issue 6): debootstraps a
+# Proves the Dockerfile's runtime stage without a Docker engine: debootstraps a
 # minimal bookworm root, installs ONLY `scripts/install-deps.sh --runtime` (the list the
 # Dockerfile's runtime stage installs), copies the server binary and robots/ in, starts the
 # server inside the chroot as an unprivileged user and asks /healthz and one /render.

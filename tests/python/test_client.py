@@ -158,14 +158,10 @@ def test_problem_error_fields(any_client):
 
 
 def test_method_choice(client):
-    """The seed's methods (issue 12): the same M and qdd as the defaults, where the server has them."""
+    """The book's methods (n inverse-dynamics calls; n + 1 calls and Cholesky): the same M and qdd
+    as the defaults."""
     q, qd, tau = states(6, 3)
-    try:
-        M = client.mass_matrix("ur5", q, method="newton_euler")
-    except chaindyn.ProblemError as e:
-        if e.status == 400 and e.pointer == "/method":
-            pytest.skip(f"this server has no method choice yet (issue 12): {e.detail}")
-        raise
+    M = client.mass_matrix("ur5", q, method="newton_euler")
     np.testing.assert_allclose(M, client.mass_matrix("ur5", q), rtol=1e-10, atol=1e-10)
     np.testing.assert_allclose(client.forward_dynamics("ur5", q, qd, tau, method="newton_euler"),
                                client.forward_dynamics("ur5", q, qd, tau), rtol=1e-10, atol=1e-10)

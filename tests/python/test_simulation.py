@@ -61,13 +61,10 @@ def test_simulate_problem(client):
 
 
 def test_async_job(client):
-    """Issue 12's jobs: 202 + Location, status/progress, wait, cancel (DELETE) then 404."""
+    """Jobs: 202 + Location, status/progress, wait, cancel (DELETE) then 404."""
     sim = client.simulate("panda", [0, -0.5, 0, -2, 0, 1.6, 0.8, 0.02, 0.02], dt=0.001, steps=20000,
                           integrator="rk4", wait=False)
-    if not sim.asynchronous:
-        assert sim.ok and len(sim.t) == 20001  # the synchronous answer the client fell back to
-        pytest.skip("this server has no asynchronous jobs yet (issue 12): it answered the simulation "
-                    "synchronously, so status/progress/wait/cancel cannot be exercised")
+    assert sim.asynchronous
     assert sim.status() in ("queued", "running", "done")
     assert 0.0 <= sim.progress <= 1.0
     sim.wait(timeout=120)
@@ -82,12 +79,7 @@ def test_async_job(client):
 
 def test_simulation_list_and_delete(client):
     sim = client.simulate("planar_2r", [0.1, 0.2], dt=0.01, steps=3)
-    try:
-        listed = client.simulations(limit=50)
-    except chaindyn.ProblemError as e:
-        if e.status in (404, 405):
-            pytest.skip(f"this server has no GET /simulations yet (issue 12): {e.status} {e.detail}")
-        raise
+    listed = client.simulations(limit=50)
     assert sim.id in [s["id"] for s in listed]
     client.delete_simulation(sim.id)
     with pytest.raises(chaindyn.ProblemError) as e:
@@ -99,6 +91,5 @@ def test_fields_selects_arrays(client):
     sim = client.simulate("planar_2r", [0.1, 0.2], dt=0.01, steps=4)
     part = client.simulation(sim.id, fields=["t", "q"])
     assert np.array_equal(part.t, sim.t) and np.array_equal(part.q, sim.q)
-    if part.qd is not None:
-        pytest.skip("this server sends every array whatever ?fields= says (issue 12 adds the selection)")
+    assert part.qd is None
     assert part.tau is None and part.energy is None

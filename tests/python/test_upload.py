@@ -86,7 +86,7 @@ def parts(body, content_type):
 
 
 def test_upload_sends_the_urdf_strings_then_what_the_server_takes(client, monkeypatch):
-    """Issue 11's contract: parts named exactly as the URDF writes; today's server: relative paths."""
+    """Parts named exactly as the URDF writes; a server that takes only relative paths gets those."""
     sent = []
     real = client._t.request
 
@@ -105,7 +105,7 @@ def test_upload_sends_the_urdf_strings_then_what_the_server_takes(client, monkey
     assert first[0][0] == "urdf" and first[0][2] == GEN3.read_bytes()  # the URDF untouched
     assert [(n, f) for n, f, _ in first[1:]] == [("mesh", r.uri) for r in refs]
     assert all(data == r.path.read_bytes() for (_, _, data), r in zip(first[1:], refs))
-    if isinstance(sent[0][4], chaindyn.ProblemError):  # a server before issue 11's URI-named parts
+    if isinstance(sent[0][4], chaindyn.ProblemError):  # a server that predates URI-named parts
         assert sent[0][4].status == 400 and "safe relative path" in sent[0][4].detail
         second = parts(sent[1][2], sent[1][3])
         assert [f for _, f, _ in second[1:]] == [r.package_rel for r in refs]

@@ -234,7 +234,7 @@ class Client:
     def simulate_request(self, doc, wait=True):
         """POSTs a /simulate document as it is (e.g. read from a JSON file): a Simulation.
 
-        wait=False adds "async": true (issue 12's jobs: 202 + Location). A server without jobs
+        wait=False adds "async": true (a job: 202 + Location). A server without jobs
         refuses the field; the request is then sent again without it and the Simulation is
         complete at once (its .asynchronous is False).
         """
