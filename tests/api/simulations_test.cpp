@@ -1,4 +1,4 @@
-// GET /simulations/{id} from the stored answer (api/endpoints/simulations.cpp): the bytes
+// GET /simulations/{id} from the stored answer (api/endpoints/results.cpp): the bytes
 // streamed from answer.json.gz are those the answer writer makes from the trajectory, gzip'd
 // for a client that accepts it (Content-Encoding, Vary) and inflated for one that does not;
 // ?fields= and the other formats keep the written path; a client that goes away mid-stream
@@ -12,8 +12,8 @@
 
 #include <fstream>
 
-#include "api/gzip.hpp"
-#include "api/store.hpp"
+#include "api/wire/gzip.hpp"
+#include "api/storage/store.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -195,7 +195,7 @@ httplib::Result SimulateAs(TestServer& s, const char* key, int steps) {
   return s.Client().Post("/simulate", {{"X-API-Key", key}}, Swing(steps).dump(), "application/json");
 }
 
-// Issue 14, item 6: client A fills its share of the result store; it gets 507 with its own
+// Client A fills its share of the result store; it gets 507 with its own
 // numbers, client B still simulates; the attribution survives a restart; a DELETE frees room.
 TEST(ClientShare, AClientOverItsShareOfResultsIs507AndTheOthersAreServed) {
   const fs::path dir = TempDir("share");
