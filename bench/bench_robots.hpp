@@ -11,10 +11,13 @@
 //   identification of Gaz et al., RA-L 2019): per link mass, COM and inertia about the COM
 //   in the link frame. The tip frame is the flange (107 mm along z7).
 //
+// chainN (generated): an n-joint serial chain for the large-n rows (ChainModel below).
+//
 // Joint frames are put on the joint axes (A_i = (0, 0, 1, 0, 0, 0), as a URDF gives them), so
 // the benchmark exercises the same code paths as a loaded URDF.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -118,6 +121,29 @@ inline Model PandaModel() {
   }
   b.AddFrame("panda_link8", 6, Trans(0, 0, 0.107));
   b.SetTipFrame("panda_link8");
+  return b.Build();
+}
+
+// An n-joint serial chain (a snake arm): joint i about z_i, M_{i-1,i} = RotX(+-pi/2)
+// TransZ(0.1 m) (the sign alternates, so consecutive axes are perpendicular and M(q) is full);
+// link i a solid cylinder along z_i, 0.1 m long, radius 0.03 m, its mass tapering linearly from
+// 2 kg at the base to 0.2 kg at the tip, its COM 5 cm out along z_i. The tip frame is 0.1 m
+// along z_n.
+inline Model ChainModel(int n) {
+  const double pi = 3.14159265358979323846;
+  ModelBuilder b("chain" + std::to_string(n), "base_link");
+  for (int i = 0; i < n; ++i) {
+    JointSpec j;
+    j.name = "joint" + std::to_string(i + 1);
+    j.parent = i - 1;
+    j.origin = RotX(i % 2 == 0 ? pi / 2 : -pi / 2) * Trans(0, 0, i == 0 ? 0 : 0.1);
+    j.A = JointSpec::RevoluteAxis(Vector3d::UnitZ());
+    const double m = 2.0 - 1.8 * i / std::max(1, n - 1);
+    b.AddBody(j, SpatialInertia(m, Vector3d(0, 0, 0.05), CylinderInertia(m, 0.03, 0.1, Vector3d::UnitZ())),
+              "link" + std::to_string(i + 1));
+  }
+  b.AddFrame("tip", n - 1, Trans(0, 0, 0.1));
+  b.SetTipFrame("tip");
   return b.Build();
 }
 

@@ -1,6 +1,7 @@
 // chaindyn/bench/dynamics_bench.cpp — main() of chaindyn_bench and the dynamics benchmarks.
 //
-// Benchmarks, per robot (ur5, panda), named <Function>/<robot>:
+// Benchmarks, per robot (ur5, panda), named <Function>/<robot>; for the generated 48-joint serial
+// chain (chain48, bench/bench_robots.hpp) only MassMatrixCRBA and MassMatrixBatch:
 //   InverseDynamics        Newton-Euler (book 8.3.2)
 //   MassMatrixNaive        n inverse-dynamics calls (book 8.3.3)
 //   MassMatrixCRBA         composite rigid body algorithm
@@ -369,6 +370,33 @@ bool CheckAgreement(BenchRobot& r) {
   return c.ok;
 }
 
+// The generated robots (no peers): CRBA vs the book's n ID calls, the batch on every ISA vs
+// the single-state CRBA.
+bool CheckGenerated(BenchRobot& r) {
+  const int n = r.model.dof();
+  Data data(r.model);
+  Checker c;
+  std::fprintf(stderr, "chaindyn_bench: %s (%d DOF, %s), %d states\n", r.name.c_str(), n, r.source.c_str(),
+               kStates);
+  double e_crba = 0;
+  for (int k = 0; k < kStates; ++k) {
+    const MatrixXd Mn = MassMatrixNaive(r.model, data, r.q[k]);
+    e_crba = std::max(e_crba, RelErr(MassMatrix(r.model, data, r.q[k]).data(), Mn.data(), n * n));
+  }
+  c.Expect("MassMatrixCRBA vs MassMatrixNaive", e_crba, kTol);
+  MatrixXd BM(n * n, kBatch);
+  for (const BatchIsa isa : {BatchIsa::kBaseline, BatchIsa::kAvx2, BatchIsa::kAvx512}) {
+    if (!BatchIsaSupported(isa)) continue;
+    BatchData bd(r.model, isa);
+    MassMatrixBatch(r.model, bd, r.Bq, BM);
+    double em = 0;
+    for (int s = 0; s < kBatch; ++s)
+      em = std::max(em, RelErr(BM.col(s).data(), MassMatrix(r.model, data, r.Bq.col(s)).data(), n * n));
+    c.Expect(std::string("MassMatrixBatch (") + BatchIsaName(isa) + ") vs MassMatrix", em, 1e-13);
+  }
+  return c.ok;
+}
+
 // ---- benchmarks ----------------------------------------------------------------------------------
 
 // Runs body(k) for state k = 0, 1, ..., kStates-1, 0, ... and reports allocs_per_iter.
@@ -395,6 +423,33 @@ void Register(const std::string& name, std::function<void(benchmark::State&)> fn
   benchmark::RegisterBenchmark(name.c_str(), [fn](benchmark::State& st) { fn(st); });
 }
 
+void RegisterMassMatrixBatch(BenchRobot& r) {
+  const BenchRobot* R = &r;
+  Register("MassMatrixBatch/" + r.name, [R](benchmark::State& st) {
+    BatchData bd(R->model);
+    MatrixXd M(R->model.dof() * R->model.dof(), kBatch);
+    Loop(st, [&](int) {
+      MassMatrixBatch(R->model, bd, R->Bq, M);
+      benchmark::DoNotOptimize(M.data());
+    });
+    PerState(st);
+  });
+}
+
+void RegisterMassMatrixCrba(BenchRobot& r) {
+  const BenchRobot* R = &r;
+  Register("MassMatrixCRBA/" + r.name, [R](benchmark::State& st) {
+    Data d(R->model);
+    Loop(st, [&](int k) { benchmark::DoNotOptimize(MassMatrix(R->model, d, R->q[k]).data()); });
+  });
+}
+
+// The generated large-n robots: only the mass-matrix rows (the batch's cost per dof at large n).
+void RegisterGenerated(BenchRobot& r) {
+  RegisterMassMatrixCrba(r);
+  RegisterMassMatrixBatch(r);
+}
+
 void RegisterChaindyn(BenchRobot& r) {
   const BenchRobot* R = &r;
   const std::string s = "/" + r.name;
@@ -416,15 +471,7 @@ void RegisterChaindyn(BenchRobot& r) {
       PerState(st);
     });
   }
-  Register("MassMatrixBatch" + s, [R](benchmark::State& st) {
-    BatchData bd(R->model);
-    MatrixXd M(R->model.dof() * R->model.dof(), kBatch);
-    Loop(st, [&](int) {
-      MassMatrixBatch(R->model, bd, R->Bq, M);
-      benchmark::DoNotOptimize(M.data());
-    });
-    PerState(st);
-  });
+  RegisterMassMatrixBatch(r);
   Register("ForwardDynamicsBatch" + s, [R](benchmark::State& st) {
     BatchData bd(R->model);
     MatrixXd qdd(R->model.dof(), kBatch);
@@ -447,10 +494,7 @@ void RegisterChaindyn(BenchRobot& r) {
     Data d(R->model);
     Loop(st, [&](int k) { benchmark::DoNotOptimize(MassMatrixNaive(R->model, d, R->q[k]).data()); });
   });
-  Register("MassMatrixCRBA" + s, [R](benchmark::State& st) {
-    Data d(R->model);
-    Loop(st, [&](int k) { benchmark::DoNotOptimize(MassMatrix(R->model, d, R->q[k]).data()); });
-  });
+  RegisterMassMatrixCrba(r);
   Register("ForwardDynamicsNaive" + s, [R](benchmark::State& st) {
     Data d(R->model);
     Loop(st, [&](int k) { benchmark::DoNotOptimize(ForwardDynamicsNaive(R->model, d, R->q[k], R->qd[k], R->tau[k]).data()); });
@@ -598,6 +642,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
 
   static std::vector<BenchRobot> robots;  // outlives the registered benchmarks
+  static std::vector<BenchRobot> generated;  // the large-n rows: no peers, mass matrix only
   robots.reserve(2);
   try {
     robots.push_back(LoadRobot("ur5", 6, &Ur5Model));
@@ -612,6 +657,12 @@ int main(int argc, char** argv) {
       r.mj = std::make_unique<MujocoPeer>(ToPeerModel(r.model));
 #endif
     }
+    BenchRobot chain;
+    chain.name = "chain48";
+    chain.model = ChainModel(48);
+    chain.source = "generated (bench/bench_robots.hpp ChainModel)";
+    FillStates(chain, seed++);
+    generated.push_back(std::move(chain));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "chaindyn_bench: setting up the robots failed: %s\n", e.what());
     return 1;
@@ -633,6 +684,10 @@ int main(int argc, char** argv) {
     ok = CheckAgreement(r) && ok;
     benchmark::AddCustomContext(r.name + "_model", r.source);
   }
+  for (BenchRobot& r : generated) {
+    ok = CheckGenerated(r) && ok;
+    benchmark::AddCustomContext(r.name + "_model", r.source);
+  }
   if (!ok) {
     std::fprintf(stderr, "chaindyn_bench: the libraries disagree (see above); not benchmarking\n");
     return 1;
@@ -646,6 +701,7 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("batch_isa", chaindyn::BatchIsaName(chaindyn::BestBatchIsa()));
 
   for (BenchRobot& r : robots) RegisterChaindyn(r);
+  for (BenchRobot& r : generated) RegisterGenerated(r);
 #if CHAINDYN_BENCH_HAVE_DART
   for (BenchRobot& r : robots) RegisterDart(r);
 #endif

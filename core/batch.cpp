@@ -87,7 +87,11 @@ BatchData::BatchData(const Model& model, BatchIsa isa) : isa_(isa), n_(model.dof
     throw InvalidArgument("isa", std::string("the batch kernel '") + BatchIsaName(isa) +
                                      "' is not available on this CPU");
   joints_ = std::make_unique<FlatJoint[]>(static_cast<size_t>(n_));
-  for (int i = 0; i < n_; ++i) joints_[i] = Flatten(model, i);
+  for (int i = 0; i < n_; ++i) {
+    joints_[i] = Flatten(model, i);
+    const int p = joints_[i].parent;
+    joints_[i].depth = p < 0 ? 0 : joints_[p].depth + 1;  // parents come first (Model's order)
+  }
   constexpr size_t kAlign = 64 / sizeof(double);
   storage_.assign(detail::batch::BatchWorkDoubles(n_) + kAlign, 0.0);
   const auto addr = reinterpret_cast<std::uintptr_t>(storage_.data());
@@ -173,8 +177,8 @@ void MassMatrixBatch(const Model& model, BatchData& data, MatIn q, Eigen::Ref<Ma
   CheckOutput("M", M, static_cast<Eigen::Index>(n) * n, count);
   if (count == 0 || n == 0) return;
   detail::batch::IdBatch b = MakeBatch(model, data, count, Loads::Of(model), detail::CheckLoads(model, Loads::Of(model)));
-  b.q = b.qd = b.qdd = q.data();  // the kernel loads all three; only q is used
-  b.ldq = b.ldqd = b.ldqdd = q.outerStride();
+  b.q = q.data();  // the CRBA reads only q
+  b.ldq = q.outerStride();
   b.out = M.data();
   b.ldout = M.outerStride();
   switch (data.isa()) {

@@ -22,6 +22,7 @@ enum FlatMotion : int { kRotX = 0, kRotY = 1, kRotZ = 2, kRot = 3, kScrew = 4, k
 // One joint and its child body, in plain doubles (filled from the Model by core/batch.cpp).
 struct FlatJoint {
   int parent = -1;   // lambda(i), -1 = base
+  int depth = 0;     // number of ancestors of body i (i itself when they are bodies 0 .. i-1)
   int kind = kRot;   // FlatMotion
   double scale = 1;  // theta = scale q
   double a = 1;      // kRotX/Y/Z: A = (a e_k, 0), a = sign * scale
@@ -64,11 +65,11 @@ inline constexpr std::size_t IdWorkDoubles(int n) {
   return static_cast<std::size_t>(n) * kIdLaneVectorsPerBody * kMaxLanes;
 }
 // Lanes per body of the base-frame algorithms (CRBA, ABA): R0(9) p0(3) S(6) Y(13) IA(36)
-// pA c oV oA U (30) D u (2), then the n x n lanes of M.
+// pA c oV oA U (30) D u (2); then the CRBA's upper triangle of M, packed: n (n + 1) / 2 lanes.
 inline constexpr int kBaseLaneVectorsPerBody = 99;
 inline constexpr std::size_t BatchWorkDoubles(int n) {
-  return IdWorkDoubles(n) +
-         static_cast<std::size_t>(n) * (kBaseLaneVectorsPerBody + static_cast<std::size_t>(n)) * kMaxLanes;
+  const std::size_t un = static_cast<std::size_t>(n);
+  return IdWorkDoubles(n) + (un * kBaseLaneVectorsPerBody + un * (un + 1) / 2) * kMaxLanes;
 }
 
 void InverseDynamicsBaseline(const IdBatch& b);  // 2 lanes, the build's baseline instructions
@@ -405,18 +406,61 @@ inline void BaseFrameBody(const IdBatch& b, BodyLanes* body, BaseLanes* base, in
   O.Y.h = h;
 }
 
+// Loads only q (the CRBA reads nothing else).
+inline void LoadGroupQ(const IdBatch& b, int s0, BodyLanes* body) {
+  for (int l = 0; l < W; ++l) {
+    const std::ptrdiff_t s = s0 + l < b.count ? s0 + l : b.count - 1;
+    for (int i = 0; i < b.n; ++i) body[i].q[l] = b.q[s * b.ldq + i];
+  }
+}
+
+// a[r][e] <- a[e][r]: W lanes of W values, transposed (row r = lane vector r) by log2(W) stages
+// that each swap the off-diagonal b x b blocks of every 2b x 2b block (b = W/2, ..., 1):
+// row x (x / b even) takes its first b of each 2b from itself and the next b from row x + b.
+inline void TransposeLanes(Lane* a) {
+  typedef long long Index __attribute__((vector_size(W * sizeof(long long))));
+  auto stage = [a](int b, Index lo, Index hi) {
+    for (int x = 0; x < W; ++x)
+      if ((x / b) % 2 == 0) {
+        const Lane X = a[x], Y = a[x + b];
+        a[x] = __builtin_shuffle(X, Y, lo);
+        a[x + b] = __builtin_shuffle(X, Y, hi);
+      }
+  };
+#if CHAINDYN_BATCH_LANES == 8
+  stage(4, Index{0, 1, 2, 3, 8, 9, 10, 11}, Index{4, 5, 6, 7, 12, 13, 14, 15});
+  stage(2, Index{0, 1, 8, 9, 4, 5, 12, 13}, Index{2, 3, 10, 11, 6, 7, 14, 15});
+  stage(1, Index{0, 8, 2, 10, 4, 12, 6, 14}, Index{1, 9, 3, 11, 5, 13, 7, 15});
+#elif CHAINDYN_BATCH_LANES == 4
+  stage(2, Index{0, 1, 4, 5}, Index{2, 3, 6, 7});
+  stage(1, Index{0, 4, 2, 6}, Index{1, 5, 3, 7});
+#else
+  stage(1, Index{0, 2}, Index{1, 3});
+#endif
+}
+
+// Index of M_ji (j <= i) in the packed upper triangle U: i (i + 1) / 2 + j.
+inline std::ptrdiff_t Packed(int j, int i) {
+  return static_cast<std::ptrdiff_t>(i) * (i + 1) / 2 + j;
+}
+
 // CRBA, tip to base:  F_i = Yc_i S_i,  M_ji = M_ij = S_j^T F_i for j = i and its ancestors,
-// Yc_lambda(i) += Yc_i.  M: n x n lanes, column-major.
-inline void CrbaGroup(const IdBatch& b, BodyLanes* body, BaseLanes* base, Lane* M) {
+// Yc_lambda(i) += Yc_i.  Only the upper triangle is kept, packed (U, n (n + 1) / 2 lanes): column
+// i is written once, rows 0 .. i contiguous; rows that are not ancestors of i (a branched tree:
+// bodies that do not support each other) are zeroed, a serial chain writes every entry.
+inline void CrbaGroup(const IdBatch& b, BodyLanes* body, BaseLanes* base, Lane* U) {
   const int n = b.n;
   for (int i = 0; i < n; ++i) BaseFrameBody(b, body, base, i);
-  for (int k = 0; k < n * n; ++k) M[k] = Lane{};
   for (int i = n - 1; i >= 0; --i) {
     const BaseLanes& O = base[i];
+    const FlatJoint& ji = b.joints[i];
     const L6 F = Apply(O.Y, O.S);
-    M[i + n * i] = Dot(O.S, F);
-    const int p = b.joints[i].parent;
-    for (int j = p; j >= 0; j = b.joints[j].parent) M[i + n * j] = M[j + n * i] = Dot(base[j].S, F);
+    Lane* col = U + Packed(0, i);
+    if (ji.depth != i)
+      for (int j = 0; j < i; ++j) col[j] = Lane{};
+    col[i] = Dot(O.S, F);
+    const int p = ji.parent;
+    for (int j = p; j >= 0; j = b.joints[j].parent) col[j] = Dot(base[j].S, F);
     if (p < 0) continue;
     LInertia& Yp = base[p].Y;
     Yp.m += O.Y.m;
@@ -425,17 +469,43 @@ inline void CrbaGroup(const IdBatch& b, BodyLanes* body, BaseLanes* base, Lane* 
   }
 }
 
+// Copy-out of the group: for each column c of M and each block of W rows r0 .. r0 + W - 1, the
+// W lanes M_rc (from U: M_rc for r <= c, the mirror M_cr below the diagonal) are transposed into
+// W per-state vectors, each stored whole into column c of its state's M (column-major). The
+// last block of a column starts at n - W (it overlaps the one before: the same values again);
+// with n < W each state takes the first n values.
+inline void CopyOutGroup(const IdBatch& b, const Lane* U, int s0) {
+  const int n = b.n;
+  const int valid = b.count - s0 < W ? b.count - s0 : W;
+  Lane a[W];
+  for (int c = 0; c < n; ++c) {
+    for (int r0 = 0; r0 < n; r0 += W) {
+      const int r1 = n < W ? 0 : r0 + W <= n ? r0 : n - W;
+      for (int k = 0; k < W; ++k) {
+        const int r = r1 + k < n ? r1 + k : n - 1;
+        a[k] = r <= c ? U[Packed(r, c)] : U[Packed(c, r)];
+      }
+      TransposeLanes(a);
+      for (int l = 0; l < valid; ++l) {
+        double* dst = b.out + (s0 + l) * b.ldout + static_cast<std::ptrdiff_t>(n) * c + r1;
+        if (n >= W) {
+          __builtin_memcpy(dst, &a[l], sizeof(Lane));
+        } else {
+          for (int k = 0; k < n; ++k) dst[k] = a[l][k];
+        }
+      }
+    }
+  }
+}
+
 inline void MassMatrixLanes(const IdBatch& b) {
   BodyLanes* body = reinterpret_cast<BodyLanes*>(b.work);
   BaseLanes* base = BaseOf(b);
-  Lane* M = reinterpret_cast<Lane*>(base + b.n);
-  const int nn = b.n * b.n;
+  Lane* U = reinterpret_cast<Lane*>(base + b.n);
   for (int s0 = 0; s0 < b.count; s0 += W) {
-    LoadGroup(b, s0, body);
-    CrbaGroup(b, body, base, M);
-    const int valid = b.count - s0 < W ? b.count - s0 : W;
-    for (int l = 0; l < valid; ++l)
-      for (int k = 0; k < nn; ++k) b.out[(s0 + l) * b.ldout + k] = M[k][l];
+    LoadGroupQ(b, s0, body);
+    CrbaGroup(b, body, base, U);
+    CopyOutGroup(b, U, s0);
   }
 }
 

@@ -174,6 +174,47 @@ TEST(MassMatrixBatch, EqualsSingleStateForEveryIsaAndCount) {
   }
 }
 
+// Large n, every ISA: a 48-joint serial chain (every joint kind; the batch writes M from a packed
+// triangle, whole columns per block of lanes, the last block of a column overlapping the one
+// before) and a 40-body branched tree (entries of bodies on different branches are exactly 0,
+// as the single-state CRBA leaves them), into a block of a bigger matrix (outer stride
+// n * n + 3) whose other rows stay untouched.
+TEST(MassMatrixBatch, LargeChainAndBranchedTreeEqualSingleStateForEveryIsa) {
+  std::mt19937 rng(17);
+  const std::vector<Model> models = {test::AxisTree(48, 21, true), test::AxisTree(40, 22), test::RandomTree(13, 5)};
+  for (const BatchIsa isa : SupportedIsas()) {
+    const int W = BatchIsaLanes(isa);
+    for (const Model& model : models) {
+      const int n = model.dof();
+      BatchData bd(model, isa);
+      Data data(model);
+      // related[i][j]: j supports i, i supports j, or i = j: where the CRBA can be nonzero
+      std::vector<std::vector<bool>> related(n, std::vector<bool>(n, false));
+      for (int i = 0; i < n; ++i)
+        for (int j = i; j >= 0; j = model.parent[j]) related[i][j] = related[j][i] = true;
+      for (const int count : {1, W + 1, 2 * W + 3}) {
+        const MatrixXd Q = RandomStates(n, count, rng, 3);
+        MatrixXd big = MatrixXd::Constant(n * n + 3, count, 42.0);
+        MassMatrixBatch(model, bd, Q, big.bottomRows(n * n));
+        EXPECT_EQ(big.topRows(3), MatrixXd::Constant(3, count, 42.0)) << BatchIsaName(isa) << " " << model.name;
+        double err = 0;
+        for (int s = 0; s < count; ++s) {
+          const MatrixXd& Ms = MassMatrix(model, data, Q.col(s));
+          const MatrixXd Mb = Eigen::Map<const MatrixXd>(big.col(s).data() + 3, n, n);
+          err = std::max(err, (Mb - Ms).cwiseAbs().maxCoeff() / Ms.cwiseAbs().maxCoeff());
+          EXPECT_EQ((Mb - Mb.transpose()).cwiseAbs().maxCoeff(), 0.0);
+          for (int i = 0; i < n; ++i)
+            for (int j = 0; j < n; ++j)
+              if (!related[i][j]) {
+                ASSERT_EQ(Mb(i, j), 0.0) << model.name << " (" << i << ", " << j << ")";
+              }
+        }
+        EXPECT_LT(err, 1e-13) << BatchIsaName(isa) << " " << model.name << " n " << n << " count " << count;
+      }
+    }
+  }
+}
+
 // Every ISA: qdd_s equals the single-state ForwardDynamics (the same ABA) to 1e-13 relative to
 // max(1, |qdd_s|), with gravity and a tip wrench; and M(q_s) qdd_s + ID(q_s, qd_s, 0) = tau_s.
 TEST(ForwardDynamicsBatch, EqualsSingleStateForEveryIsaAndCount) {
