@@ -10,6 +10,8 @@
 // J is the body Jacobian of the tip frame {n+1} (F_tip is the wrench the end-effector applies
 // to the environment, in {n+1}, (m, f) in N m and N). Each returns (n x 1) in N m | N, held in
 // data.tau (overwritten by the next algorithm call on the same Data).
+// Floating base: q nq, qd nv, each returns nv entries [root wrench in {b}, joints]; g(q) depends on
+// the root's orientation (gravity in {s}), c(q, qd) on V_b.
 #pragma once
 
 #include "core/data.hpp"

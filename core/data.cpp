@@ -2,7 +2,7 @@
 
 namespace chaindyn {
 
-Data::Data(const Model& model) : n(model.dof()), ldlt(model.dof()) {
+Data::Data(const Model& model) : n(model.dof()), nv(model.nv()), ldlt(model.nv()) {
   const auto nb = static_cast<size_t>(n);
   T.assign(nb, SE3());
   oMi.assign(nb, SE3());
@@ -10,8 +10,8 @@ Data::Data(const Model& model) : n(model.dof()), ldlt(model.dof()) {
   V.assign(nb, Vector6d::Zero());
   Vd.assign(nb, Vector6d::Zero());
   F.assign(nb, Vector6d::Zero());
-  tau = VectorXd::Zero(n);
-  Mq = MatrixXd::Zero(n, n);
+  tau = VectorXd::Zero(nv);
+  Mq = MatrixXd::Zero(nv, nv);
   Yc.assign(nb, BodyInertia());
   G0.assign(nb, BodyInertia());
   S0.assign(nb, Vector6d::Zero());
@@ -23,11 +23,12 @@ Data::Data(const Model& model) : n(model.dof()), ldlt(model.dof()) {
   U.assign(nb, Vector6d::Zero());
   D = VectorXd::Zero(n);
   u = VectorXd::Zero(n);
-  qdd = VectorXd::Zero(n);
-  bias = VectorXd::Zero(n);
-  zeros = VectorXd::Zero(n);
-  ei = VectorXd::Zero(n);
-  J = Matrix6Xd::Zero(6, n);
+  qdd = VectorXd::Zero(nv);
+  bias = VectorXd::Zero(nv);
+  zeros = VectorXd::Zero(nv);
+  ei = VectorXd::Zero(nv);
+  J = Matrix6Xd::Zero(6, nv);
+  centroidal.matrix = Matrix6Xd::Zero(6, nv);
   for (VectorXd* v : {&k1q, &k1v, &k2q, &k2v, &k3q, &k3v, &k4q, &k4v, &qtmp, &vtmp, &tau_total, &sim_q,
                       &sim_qd, &sim_tau})
     *v = VectorXd::Zero(n);

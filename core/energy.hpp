@@ -7,6 +7,9 @@
 //                   with c_i the centre of mass of body i in the base frame, g in the base frame
 // Energies in J. q (rad | m), qd (rad/s | m/s): (n x 1); gravity (m/s^2).
 // The total E = K + P of an unactuated, undamped robot is constant in time.
+// Floating base (q: nq, qd: nv): the root link counts too, K += 1/2 V_b^T G_root V_b and
+// P -= m_root g . c_root, with V_i from the recursion that starts at V_root = V_b and the
+// centres of mass in {s}. (A fixed model's root link is at rest: it is left out.)
 #pragma once
 
 #include <cmath>
@@ -42,6 +45,7 @@ namespace detail {
 // K + P from what detail::Aba left in data (twists data.oV and inertias data.G0 = G_i^0, both
 // in {0}):  K = sum_i 1/2 V_i^T G_i^0 V_i,  P = -g . sum_i h_i^0  (h^0 = m c in {0}). Unchecked.
 double EnergyAfterAba(const Model& model, const Data& data, const Vector3d& gravity);
+// Floating: the same after detail::AbaFloating (everything in {b}, g carried into {b} by R_sb^T).
 // The same two terms apart: kinetic = 1/2 sum V^T G V, potential = -g . sum h (their sum is
 // EnergyAfterAba to the last bit).
 void EnergyTermsAfterAba(const Model& model, const Data& data, const Vector3d& gravity, double& kinetic,

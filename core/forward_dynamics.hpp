@@ -29,6 +29,14 @@
 // A singular M(q) (a moving subtree without mass or inertia about its joint axis: D_i <= 1e-12
 // relative to the subtree's articulated inertia) throws NumericalError naming the joint.
 // ForwardDynamics does not allocate.
+//
+// Floating base (q: nq, qd: nv, tau: nv, or n meaning a zero root wrench; qdd: nv): Featherstone's
+// floating-base ABA in {b} (taken as the inertial frame at the instant): the root is body 0 with
+//   V_root = V_b,  IA_root = G_root + sum_c (Ia_c),  pA_root = -[ad_{V_b}]^T G_root V_b + sum_c (pa_c)
+// (passes 1 and 2 as above, the root's children with c_i = [ad_{V_i}] S_i qd_i too); then
+//   a_root = IA_root^-1 (tau_root - pA_root)     (the root's acceleration with the fake gravity)
+//   Vdot_b = a_root + (0, R_sb^T g)
+// and pass 3 from a_root. ForwardDynamicsNaive: M by nv ID calls, b by one more, LDL^T.
 #pragma once
 
 #include "core/data.hpp"
@@ -48,6 +56,10 @@ namespace detail {
 // scratch data.IA, pA, c, U, D, u (all in {0}); throws NumericalError if a D_i is not positive.
 void Aba(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vector3d& gravity,
          const Vector6d& f_tip, int tip_frame);
+// Floating ABA, unchecked: q (nq), qd (nv), tau (nv); data.qdd (nv). Also data.oMb, IA_root,
+// pA_root, oA_root; data.oV[i] / oA[i] / G0[i] in {b}.
+void AbaFloating(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vector3d& gravity,
+                 const Vector6d& f_tip, int tip_frame);
 }  // namespace detail
 
 }  // namespace chaindyn

@@ -3,6 +3,8 @@
 //
 // On a Model (tree): T_{0,i}(q) = T_{0,lambda(i)}(q) M_{lambda(i),i} exp([A_i] q_i), base to tip.
 // The book's chain forms FKinSpace / FKinBody are here too, for reference and tests.
+// Floating base (q: nq): poses in {s}, T_{s,i} = T_sb T_{b,i}; data.oMb = T_sb; frames on the
+// root link (body -1) move with it: T_{s,f} = T_sb placement.
 #pragma once
 
 #include "core/data.hpp"

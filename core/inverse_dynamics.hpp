@@ -15,6 +15,15 @@
 // F_tip enters at the body that carries the tip frame.
 //
 // Units: q (rad | m), qd (rad/s | m/s), qdd (rad/s^2 | m/s^2), tau (N m | N); all (n x 1).
+//
+// Floating base (core/floating_base.hpp: q nq = n + 7, qd / qdd / tau nv = n + 6): the root
+// link {b} is body 0 of the recursion with a given twist and acceleration,
+//   V_root = V_b,   Vdot_root = Vdot_b + (0, -R_sb^T g)     (gravity as the fake acceleration, in {b})
+// the joints' forward pass starts from the root instead of a fixed base, and the backward pass
+// ends at it:
+//   F_root = G_root Vdot_root - [ad_{V_root}]^T G_root V_root + sum_{children c} [Ad_{T_{c,b}}]^T F_c
+//            (+ F_tip carried to {b} when the tip frame is on the root link)
+//   tau    = [F_root, tau_1..tau_n]: F_root is the wrench on the root in {b} (zero for a free robot).
 #pragma once
 
 #include <vector>
@@ -47,6 +56,10 @@ struct LinkTerms {
 
 struct InverseDynamicsTerms {
   std::vector<LinkTerms> links;  // one per body, resized on first use
+  // Floating models: the root's terms (twist_from_parent = 0, twist_added = V_b,
+  // accel_from_parent = (0, -g_b), accel_added = Vdot_b, tau = 0; F = the root wrench).
+  bool floating = false;
+  LinkTerms root;
 };
 
 // tau for the model's gravity and no tip wrench. Returns data.tau.
@@ -59,9 +72,18 @@ namespace detail {
 // Checks the loads against the model and resolves tip_frame = -1; used by every entry point.
 int CheckLoads(const Model& model, const Loads& loads);
 // The recursion itself, unchecked (sizes and finiteness are the caller's job).
-// tip_frame must be a valid frame index.
+// tip_frame must be a valid frame index. Fixed models only (q, qd, qdd: n entries).
 void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Vector3d& gravity,
           const Vector6d& f_tip, int tip_frame, InverseDynamicsTerms* terms);
+// The joints' recursion from a root with twist *V0 (nullptr: at rest) and acceleration Vd0, both
+// in the root frame; tau_i goes to data.tau[offset + i] (q, qd, qdd: the n joint entries).
+void RneaFromRoot(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Vector6d* V0,
+                  const Vector6d& Vd0, const Vector6d& f_tip, int tip_frame, InverseDynamicsTerms* terms,
+                  int offset);
+// Floating models, unchecked: q (nq), qd and qdd (nv) complete; data.tau (nv) = [F_root, tau].
+// Also data.oMb = T_sb, data.V_root, data.Vd_root, data.F_root.
+void RneaFloating(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Vector3d& gravity,
+                  const Vector6d& f_tip, int tip_frame, InverseDynamicsTerms* terms);
 }  // namespace detail
 
 }  // namespace chaindyn

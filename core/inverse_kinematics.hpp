@@ -38,10 +38,14 @@ struct IKOptions {
   JacobianKind kind = JacobianKind::kBody;  // iterate with V_b, J_b (IKinBody) or V_s, J_s (IKinSpace)
   double damping = 0;          // lambda >= 0 of the damped least-squares step; 0 = pure Newton (J^+)
   bool clamp_to_limits = false;  // clamp q to [lower, upper] of each joint after every update
+  // Floating models only: false keeps the root where q0 puts it (the Newton step uses the joint
+  // columns of J); true moves it too (J 6 x nv, q <- q (+) J^+ V on the configuration group).
+  // true on a fixed model throws InvalidArgument("move_base").
+  bool move_base = false;
 };
 
 struct IKResult {
-  VectorXd q;                  // final joint vector (n x 1)
+  VectorXd q;                  // final configuration (nq x 1: n, or n + 7 when floating)
   bool success = false;        // tolerances met
   int iterations = 0;          // Newton updates performed
   double error_omega = 0;      // ||omega|| of the final error twist (rad), in the frame of `kind`
@@ -52,6 +56,7 @@ struct IKResult {
 // (4 x 4, a rigid transform within 1e-6), from q0 (n x 1). Uses data.T, data.oMi, data.J.
 // An unreachable target ends with success = false after max_iterations updates.
 // Throws InvalidArgument naming "frame", "q0", "T_target", "eomg", "ev", "max_iterations", "damping".
+// Floating models: q0 has nq entries (core/floating_base.hpp), T_target = T_{s,f} in {s}.
 IKResult InverseKinematics(const Model& model, Data& data, int frame, const Matrix4d& T_target, VecIn q0,
                            const IKOptions& options = {});
 

@@ -13,6 +13,11 @@
 //          (the screw axis of joint i expressed in the base frame {0} at the configuration q)
 //   body   J_b = [Ad_{T_{f,0}}] J_s, with T_{f,0} = T_{0,f}(q)^-1        (twist of {f} in {f})
 // Units: revolute columns (rad/s -> (rad/s, m/s)) per (rad/s); prismatic columns (0, unit) per (m/s).
+//
+// Floating base (q: nq; J: 6 x nv, the root's six columns first, qd = [V_b, joint rates]):
+//   space  J_s = [Ad_{T_sb}] [I_6, J_{s,fixed in {b}}]    (root columns [Ad_{T_sb}]; joint columns
+//                                                        S_i = [Ad_{T_{s,i}}] A_i as above)
+//   body   J_b = [Ad_{T_fb}] [I_6, J_{s,fixed in {b}}] = [Ad_{T_fs}] J_s
 #pragma once
 
 #include <string>
@@ -40,7 +45,8 @@ Matrix6Xd JacobianBody(const Matrix6Xd& Blist, VecIn thetalist);
 const Matrix6Xd& FrameJacobian(const Model& model, Data& data, VecIn q, int frame, JacobianKind kind);
 
 namespace detail {
-// data.J for frame `frame` from the already computed data.oMi (unchecked). Returns T_{0,f}.
+// data.J for frame `frame` from the already computed data.oMi (unchecked). Returns T_{0,f}
+// (floating: data.oMi and data.oMb in {s} from ForwardKinematics; J is 6 x nv).
 SE3 FrameJacobianFromKinematics(const Model& model, Data& data, int frame, JacobianKind kind);
 }  // namespace detail
 

@@ -19,6 +19,13 @@
 //   general path of core/world_frame.hpp. Equal to MassMatrixNaive to ~1e-15 relative.
 // Both leave the full symmetric matrix in data.Mq and return it. q: (n x 1).
 // MassMatrix does not allocate.
+//
+// Floating base (q: nq, M: nv x nv, core/floating_base.hpp): the algorithm runs in {b}, taken
+// as the inertial frame at the instant; the root is a 6-dof joint with motion subspace I_6, so
+//   M = [ Yc_root        Yc_i S_i ... ]    Yc_root = G_root + sum_{children of the root} Yc_c:
+//       [ (Yc_i S_i)^T   M_joints     ]    the whole robot's composite inertia in {b}
+// with M_joints the fixed robot's M(q). M depends on the joints only (not on T_sb).
+// MassMatrixNaive: column i = ID(q, 0, e_i) with g = 0, nv calls.
 #pragma once
 
 #include "core/data.hpp"
@@ -32,6 +39,8 @@ namespace detail {
 // CRBA, unchecked (q must have n finite entries). Fills data.oMi, data.S0 (S_i in {0}),
 // data.Yc (composite inertias in {0}) and data.Mq.
 void Crba(const Model& model, Data& data, VecIn q);
+// Floating CRBA, unchecked: qj the n joint entries; fills data.Mq (nv x nv), data.Yc_root.
+void CrbaFloating(const Model& model, Data& data, VecIn qj);
 }  // namespace detail
 
 }  // namespace chaindyn

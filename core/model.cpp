@@ -99,8 +99,22 @@ void ModelBuilder::AddFixedInertia(int body, const SE3& placement, const Spatial
   if (body < -1 || body >= model_.dof())
     throw InvalidArgument("body", "fixed inertia: body " + std::to_string(body) + " does not exist");
   CheckInertia(I, "fixed link on body " + std::to_string(body));
-  if (body == -1) return;  // rigidly attached to the fixed base: no dynamic effect
+  if (body == -1) {  // a link fixed to the root link
+    model_.base_inertia = model_.base_inertia + I.Transformed(placement);
+    return;
+  }
   model_.inertia[body] = model_.inertia[body] + I.Transformed(placement);
+}
+
+void ModelBuilder::SetBaseInertia(const SpatialInertia& I) {
+  CheckInertia(I, "root link '" + model_.base_name + "'");
+  model_.base_inertia = I;
+}
+
+Model WithBase(const Model& model, bool floating) {
+  Model m = model;
+  m.floating = floating;
+  return m;
 }
 
 int ResolveTipFrame(const Model& model, int tip_frame) {
@@ -127,6 +141,7 @@ Model ModelBuilder::Build() const {
   const int n = m.dof();
   m.G.clear();
   for (const auto& I : m.inertia) m.G.emplace_back(I);
+  m.base_G = BodyInertia(m.base_inertia);
   m.children.assign(n, {});
   m.children_of_base.clear();
   for (int i = 0; i < n; ++i) (m.parent[i] < 0 ? m.children_of_base : m.children[m.parent[i]]).push_back(i);

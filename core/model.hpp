@@ -1,4 +1,5 @@
-// chaindyn/core/model.hpp — the immutable description of a fixed-base kinematic tree.
+// chaindyn/core/model.hpp — the immutable description of a kinematic tree, with its root
+// link bolted to the world (fixed base) or free (floating base, core/floating_base.hpp).
 //
 // Bodies and joints are numbered 0..n-1 in topological order (parent index < own index);
 // joint i moves body i relative to its parent body lambda(i) (-1 = the fixed base {0}).
@@ -10,6 +11,14 @@
 //   joints[i].A = A_i: screw axis of joint i in {i}
 //   inertia[i]  = G_i: spatial inertia of body i in {i}
 // plus named frames rigidly attached to bodies (URDF links, tool frames, the tip {n+1}).
+//
+// The root link {b} (the URDF's root, body index -1) carries `base_inertia`: its own inertia
+// and that of every link fixed to it, in {b}. A fixed model holds it at rest at the identity of
+// the world (it counts only for the robot's mass and centre of mass, core/centroidal.hpp); a
+// floating model (`floating = true`) gives it six more coordinates:
+//   q  = [p_x, p_y, p_z, q_w, q_x, q_y, q_z, q_1..q_n]   nq = n + 7  (T_sb: p, unit quaternion of R_sb)
+//   qd = [omega_b, v_b, qd_1..qd_n]                      nv = n + 6  (the root's body twist V_b)
+// dof() stays n, the number of joints, in both cases.
 //
 // A Model is built once (ModelBuilder, or the URDF loader) and then shared read-only between
 // threads; every per-call quantity lives in a Data (core/data.hpp).
@@ -32,7 +41,12 @@ struct Frame {
 
 class Model {
  public:
+  // n: the number of joints (the root's six coordinates are not counted).
   int dof() const { return static_cast<int>(joints.size()); }
+  // Size of the configuration q: n + 7 when floating, else n.
+  int nq() const { return dof() + (floating ? 7 : 0); }
+  // Size of the velocity qd, the acceleration qdd and tau: n + 6 when floating, else n.
+  int nv() const { return dof() + (floating ? 6 : 0); }
 
   std::string name;
   std::vector<Joint> joints;               // joint i moves body i
@@ -46,7 +60,10 @@ class Model {
   std::vector<Frame> frames;               // every named frame (body frames included)
   std::string base_name = "base";
   int tip_frame = -1;                      // default {n+1} for F_tip (index into frames)
-  Vector3d gravity{0, 0, -9.81};           // default g in the base frame (m/s^2)
+  Vector3d gravity{0, 0, -9.81};           // default g in the base frame (m/s^2); {s} when floating
+  bool floating = false;                   // the root link is free (6 more coordinates)
+  SpatialInertia base_inertia;             // the root link's inertia (fixed links merged), in {b}
+  BodyInertia base_G;                      // base_inertia in applied form (ModelBuilder::Build)
 
   // Index of the frame called `name`, or -1.
   int FindFrame(const std::string& name) const;
@@ -54,8 +71,10 @@ class Model {
   int FindJoint(const std::string& name) const;
   // Frame index for `name`; throws InvalidArgument("tip_frame"/argument) naming the frame if absent.
   int FrameIndex(const std::string& name, const std::string& argument = "frame") const;
-  // Total mass of all bodies (kg).
+  // Total mass of the moving bodies (kg): the root link's base_inertia is not counted.
   double TotalMass() const;
+  // The whole robot's mass (kg): the moving bodies and the root link.
+  double RobotMass() const { return TotalMass() + base_inertia.mass; }
   // True if body j is body i or one of its descendants (j in the subtree of i).
   bool InSubtree(int i, int j) const;
 };
@@ -66,6 +85,10 @@ class Model {
 //                   one); a model without one (tip_frame < 0) resolves to the base frame {0},
 //                   frames[0], on which a tip wrench acts on no body.
 int ResolveTipFrame(const Model& model, int tip_frame);
+
+// The same tree with its root bolted to the world at the identity (floating = false) or free
+// (floating = true); everything else, base_inertia included, is shared.
+Model WithBase(const Model& model, bool floating);
 
 // What a joint contributes when a body is added: the joint and the fixed transform before it.
 struct JointSpec {
@@ -102,8 +125,13 @@ class ModelBuilder {
   // Adds a named frame on body `body` (-1 = base); returns the frame index.
   int AddFrame(const std::string& name, int body, const SE3& placement);
   // Adds a rigid body to `body` without a joint (a merged fixed link): its inertia, given in
-  // the frame `placement` = T_{body,link}, is added to the body's.
+  // the frame `placement` = T_{body,link}, is added to the body's (body -1: to the root
+  // link's base_inertia).
   void AddFixedInertia(int body, const SE3& placement, const SpatialInertia& inertia);
+  // The root link's inertia (in {b}); AddFixedInertia(-1, ...) adds to it.
+  void SetBaseInertia(const SpatialInertia& inertia);
+  // Fixed (false, the default) or floating base.
+  void SetFloating(bool floating) { model_.floating = floating; }
   void SetTipFrame(const std::string& name);
   void SetGravity(const Vector3d& g);
 

@@ -16,6 +16,15 @@
 // Every run keeps an energy account (core/energy.hpp: EnergyBalance) and reports limit events.
 // Units: q (rad | m), qd (rad/s | m/s), qdd (rad/s^2 | m/s^2), tau (N m | N), t and dt (s),
 // energy (J).
+//
+// Floating base (core/floating_base.hpp): q0 and the q records have nq = n + 7 entries, qd, qdd
+// and tau nv = n + 6; the integrators step on the group (core/integrators.hpp) and the records
+// keep unit quaternions. The torque function fills n entries (the joints: a zero root wrench) or
+// nv (the root's wrench in {b} first); tau is sized nv on entry with the root part zero, and a
+// function may resize it to n. Limits, efforts, damping, friction and events act over the joints
+// only (events name joint k = 0..n-1); the root is free. The result adds `momentum` (records x 6:
+// h_G, core/centroidal.hpp). Mimic couplings on floating models are not simulated
+// (InvalidArgument("coupling")).
 #pragma once
 
 #include <functional>
@@ -98,6 +107,7 @@ struct SimulationResult {
   // (tau = the torque function's value after effort saturation, before damping/friction).
   MatrixXd q, qd, qdd, tau;
   std::vector<double> energy;  // kinetic + potential (J) at each record
+  MatrixXd momentum;           // floating runs: rows = records, cols = 6 (h_G = (k_G, l_G)); else empty
   // ok = (status == kDone). Otherwise the run stopped at step failed_step (0-based) and message
   // says why (diverged: with the step, the time and the energy before); the records computed
   // until then are kept. energy_before_failure: E at the last finite state (J).
