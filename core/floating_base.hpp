@@ -85,6 +85,8 @@ void IntegrateConfiguration(const Model& model, VecIn q, VecIn dq, Eigen::Ref<Ve
 VectorXd DifferenceConfiguration(const Model& model, VecIn q0, VecIn q1);
 
 namespace detail {
+// exp([xi]) in SE(3) for a twist xi = (w, v) (book 3.3.3.2), accurate for any small rotation.
+SE3 ExpTwist(const Vector6d& xi);
 // g_b = R_sb^T g: gravity in the root frame; the fake root acceleration (0, -g_b) carries it.
 inline Vector6d RootGravityAcceleration(const SE3& T_sb, const Vector3d& gravity) {
   Vector6d a;

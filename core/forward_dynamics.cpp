@@ -3,6 +3,7 @@
 #include <string>
 
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 #include "core/inverse_dynamics.hpp"
 #include "core/mass_matrix.hpp"
 #include "core/world_frame.hpp"
@@ -98,7 +99,90 @@ void Aba(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vec
   }
 }
 
+void AbaFloating(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Vector3d& gravity,
+                 const Vector6d& f_tip, int tip_frame) {
+  const int n = model.dof();
+  const auto qj = q.tail(n);
+  const auto qdj = qd.tail(n);
+  const SE3 Tsb = data.oMb = BasePose(q);
+  // {b} is the inertial frame at the instant: the root's spatial velocity there is V_b.
+  const Vector6d Vb = data.V_root = qd.head<6>();
+
+  // ---- pass 1, root to tip (all in {b}) ---------------------------------------------------
+  for (int i = 0; i < n; ++i) {
+    data.G0[i] = BaseFrameBody(model, data, i, qj[i]);
+    const Vector6d& Si = data.S0[i];
+    const int p = model.parent[i];
+    const Vector6d vJ = Si * qdj[i];
+    Vector6d& Vi = data.oV[i];
+    // V_i = V_lambda(i) + S_i qd_i (the root's children from V_b);  c_i = [ad_{V_i}] S_i qd_i
+    Vi = (p < 0 ? Vb : data.oV[p]) + vJ;
+    data.c[i] = ad(Vi, vJ);
+    const BodyInertia& Gi = data.G0[i];
+    SetInertiaMatrix(Gi, data.IA[i]);
+    data.pA[i] = -adT(Vi, Gi * Vi);
+  }
+  // the root: IA_root = G_root,  pA_root = -[ad_{V_b}]^T G_root V_b
+  SetInertiaMatrix(model.base_G, data.IA_root);
+  data.pA_root = -adT(Vb, model.base_G * Vb);
+  const Frame& tip = model.frames[tip_frame];
+  if (tip.body >= 0) data.pA[tip.body] += (data.oMi[tip.body] * tip.placement).AdInvT(f_tip);
+  else data.pA_root += tip.placement.AdInvT(f_tip);
+
+  // ---- pass 2, tip to root ----------------------------------------------------------------
+  for (int i = n - 1; i >= 0; --i) {
+    const Matrix6d& IAi = data.IA[i];
+    const Vector6d& Si = data.S0[i];
+    Vector6d& Ui = data.U[i];
+    Ui.noalias() = IAi * Si;
+    const double Di = data.D[i] = Si.dot(Ui);
+    if (!(Di > 1e-12 * IAi.diagonal().sum())) ThrowSingular(model, i, Di);
+    const double ui = data.u[i] = tau[kBaseNv + i] - Si.dot(data.pA[i]);
+    const int p = model.parent[i];
+    Matrix6d Ia = IAi;
+    Ia.noalias() -= (Ui / Di) * Ui.transpose();
+    Matrix6d& IAp = p < 0 ? data.IA_root : data.IA[p];
+    Vector6d& pAp = p < 0 ? data.pA_root : data.pA[p];
+    IAp += Ia;
+    pAp += data.pA[i] + (ui / Di) * Ui;
+    pAp.noalias() += Ia * data.c[i];
+  }
+
+  // ---- the root: a_root = IA_root^-1 (tau_root - pA_root), with the fake gravity in it -------
+  const Eigen::LDLT<Matrix6d> root(data.IA_root);
+  const auto& Dr = root.vectorD();
+  if (root.info() != Eigen::Success || !(Dr.minCoeff() > 1e-12 * Dr.cwiseAbs().maxCoeff()))
+    throw NumericalError("forward dynamics: the robot has no mass or inertia (the root's articulated inertia is "
+                         "singular)");
+  data.oA_root = root.solve(Vector6d(tau.head<6>() - data.pA_root));
+  // Vdot_b = a_root + (0, g_b)
+  data.qdd.head<6>() = data.oA_root - RootGravityAcceleration(Tsb, gravity);
+
+  // ---- pass 3, root to tip ------------------------------------------------------------------
+  for (int i = 0; i < n; ++i) {
+    const int p = model.parent[i];
+    const Vector6d a = (p < 0 ? data.oA_root : data.oA[p]) + data.c[i];
+    const double qddi = data.qdd[kBaseNv + i] = (data.u[i] - data.U[i].dot(a)) / data.D[i];
+    data.oA[i] = a + data.S0[i] * qddi;
+  }
+}
+
 }  // namespace detail
+
+namespace {
+// tau of n entries on a floating model: a zero root wrench, in data.bias (nv).
+Eigen::Ref<const VectorXd> FloatingTau(const Model& model, Data& data, VecIn tau) {
+  if (tau.size() == model.nv()) {
+    CheckForce(model, tau, "tau");
+    return tau;
+  }
+  if (tau.size() != model.dof()) CheckForce(model, tau, "tau");  // throws the size message
+  CheckJointVector("tau", tau, model.dof());
+  data.bias.head<6>().setZero();
+  data.bias.tail(model.dof()) = tau;
+  return data.bias;
+}
+}  // namespace
 
 namespace {
 int CheckFd(const Model& model, VecIn q, VecIn qd, VecIn tau, const Loads& loads) {
@@ -112,6 +196,23 @@ int CheckFd(const Model& model, VecIn q, VecIn qd, VecIn tau, const Loads& loads
 
 const VectorXd& ForwardDynamicsNaive(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau,
                                      const Loads& loads) {
+  if (model.floating) {
+    CheckConfiguration(model, q, "q");
+    CheckVelocity(model, qd, "qd");
+    const int tip = detail::CheckLoads(model, loads);
+    const VectorXd tau_full = FloatingTau(model, data, tau);  // copied: data.bias is reused below
+    // M: nv inverse-dynamics calls; b = ID(q, qd, 0) with gravity and F_tip; M qdd = tau - b
+    MassMatrixNaive(model, data, q);
+    data.zeros.setZero();
+    detail::RneaFloating(model, data, q, qd, data.zeros, loads.gravity, loads.f_tip, tip, nullptr);
+    data.bias = tau_full - data.tau;
+    data.ldlt.compute(data.Mq);
+    const auto& Dv = data.ldlt.vectorD();
+    if (data.ldlt.info() != Eigen::Success || !(Dv.minCoeff() > 1e-12 * Dv.cwiseAbs().maxCoeff()))
+      throw NumericalError("forward dynamics: the mass matrix is singular (a moving subtree has no mass or inertia)");
+    data.qdd = data.ldlt.solve(data.bias);
+    return data.qdd;
+  }
   const int tip = CheckFd(model, q, qd, tau, loads);
   if (model.dof() == 0) return data.qdd;
   // M(q): n inverse-dynamics calls (book 8.3.3)
@@ -135,6 +236,14 @@ const VectorXd& ForwardDynamicsNaive(const Model& model, Data& data, VecIn q, Ve
 }
 
 const VectorXd& ForwardDynamics(const Model& model, Data& data, VecIn q, VecIn qd, VecIn tau, const Loads& loads) {
+  if (model.floating) {
+    CheckConfiguration(model, q, "q");
+    CheckVelocity(model, qd, "qd");
+    const int tip = detail::CheckLoads(model, loads);
+    const Eigen::Ref<const VectorXd> tau_full = FloatingTau(model, data, tau);
+    detail::AbaFloating(model, data, q, qd, tau_full, loads.gravity, loads.f_tip, tip);
+    return data.qdd;
+  }
   const int tip = CheckFd(model, q, qd, tau, loads);
   detail::Aba(model, data, q, qd, tau, loads.gravity, loads.f_tip, tip);
   return data.qdd;

@@ -1,11 +1,24 @@
 #include "core/forward_kinematics.hpp"
 
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 #include "core/rigid_body_motions.hpp"
 
 namespace chaindyn {
 
 void ForwardKinematics(const Model& model, Data& data, VecIn q) {
+  if (model.floating) {
+    CheckConfiguration(model, q, "q");
+    // T_{s,i} = T_{s,lambda(i)} T_{lambda(i),i}, from T_sb
+    const SE3& Tsb = data.oMb = BasePose(q);
+    const auto qj = q.tail(model.dof());
+    for (int i = 0; i < model.dof(); ++i) {
+      data.T[i] = JointPlacement(model.M[i], model.joints[i], qj[i]);
+      const int p = model.parent[i];
+      data.oMi[i] = (p < 0 ? Tsb : data.oMi[p]) * data.T[i];
+    }
+    return;
+  }
   CheckJointVector("q", q, model.dof());
   // T_{0,i} = T_{0,lambda(i)} T_{lambda(i),i}, base to tip
   for (int i = 0; i < model.dof(); ++i) {
@@ -19,7 +32,8 @@ void FramesForwardKinematics(const Model& model, Data& data, VecIn q) {
   ForwardKinematics(model, data, q);
   for (size_t k = 0; k < model.frames.size(); ++k) {
     const Frame& f = model.frames[k];
-    data.oMf[k] = f.body < 0 ? f.placement : data.oMi[f.body] * f.placement;
+    data.oMf[k] = f.body >= 0 ? data.oMi[f.body] * f.placement
+                              : (model.floating ? data.oMb * f.placement : f.placement);
   }
 }
 
@@ -27,7 +41,8 @@ Matrix4d FramePose(const Model& model, Data& data, VecIn q, int frame) {
   CheckFrameIndex("frame", model, frame);
   ForwardKinematics(model, data, q);
   const Frame& f = model.frames[frame];
-  return (f.body < 0 ? f.placement : data.oMi[f.body] * f.placement).matrix();
+  if (f.body < 0) return (model.floating ? data.oMb * f.placement : f.placement).matrix();
+  return (data.oMi[f.body] * f.placement).matrix();
 }
 
 namespace {

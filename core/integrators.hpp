@@ -23,8 +23,9 @@
 //                       (T_{k+1} = T_k exp([V_b dt + 1/2 Vdot_b dt^2]), V_{k+1} = V_b + Vdot_b dt)
 //   kSemiImplicitEuler  qd <- qd + qdd dt,                         q <- q (+) qd_new dt
 //   kRK4                Runge-Kutta-Munthe-Kaas of order 4: the root moves as T_0 exp([xi]), with
-//                       xi' = dexp^-1_xi(V_b) = V_b - 1/2 [ad_xi] V_b + 1/12 [ad_xi]^2 V_b (the
-//                       next term is of order 5); the classic RK4 tableau on (xi, joints, qd):
+//                       T^-1 Tdot = V_b gives xi' = dexp^-1_{-xi}(V_b) = V_b + 1/2 [ad_xi] V_b +
+//                       1/12 [ad_xi]^2 V_b (the next term is of order 5); the classic RK4 tableau
+//                       on (xi, joints, qd):
 //                         stage s: xi_s = c_s dt k_{s-1}, state T_0 exp([xi_s]), qd_s = qd + c_s dt a_{s-1},
 //                                  k_s = dexp^-1_{xi_s}(V_b,s) (joints: their rates), a_s = qdd(stage)
 //                         q <- q (+) dt/6 (k1 + 2 k2 + 2 k3 + k4),  qd <- qd + dt/6 (a1 + 2 a2 + 2 a3 + a4)

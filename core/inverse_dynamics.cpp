@@ -1,6 +1,7 @@
 #include "core/inverse_dynamics.hpp"
 
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 
 namespace chaindyn {
 
@@ -20,11 +21,17 @@ int CheckLoads(const Model& model, const Loads& loads) {
 
 void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Vector3d& gravity,
           const Vector6d& f_tip, int tip_frame, InverseDynamicsTerms* terms) {
-  const int n = model.dof();
-  if (terms) terms->links.resize(n);
-
   Vector6d Vd0;  // Vdot_0 = (0, -g)
   Vd0 << Vector3d::Zero(), -gravity;
+  if (terms) terms->floating = false;
+  RneaFromRoot(model, data, q, qd, qdd, nullptr, Vd0, f_tip, tip_frame, terms, 0);
+}
+
+void RneaFromRoot(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Vector6d* V0,
+                  const Vector6d& Vd0, const Vector6d& f_tip, int tip_frame, InverseDynamicsTerms* terms,
+                  int offset) {
+  const int n = model.dof();
+  if (terms) terms->links.resize(n);
 
   // ---- forward iterations, base to tip --------------------------------------------------
   for (int i = 0; i < n; ++i) {
@@ -36,7 +43,9 @@ void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Ve
 
     // V_i = [Ad_{T_{i,i-1}}] V_{i-1} + A_i qd_i
     Vector6d& Vi = data.V[i];
-    if (p < 0) Vi.setZero(); else Vi = Ti.AdInv(data.V[p]);
+    if (p >= 0) Vi = Ti.AdInv(data.V[p]);
+    else if (V0) Vi = Ti.AdInv(*V0);
+    else Vi.setZero();
     if (terms) terms->links[i].twist_from_parent = Vi;
     AddAxis(joint, qd[i], Vi);
 
@@ -79,7 +88,7 @@ void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Ve
   for (int i = n - 1; i >= 0; --i) {
     // F_i is complete: its children have added [Ad_{T_{i+1,i}}]^T F_{i+1} to it
     // tau_i = F_i^T A_i
-    data.tau[i] = AxisDot(model.joints[i], data.F[i]);
+    data.tau[offset + i] = AxisDot(model.joints[i], data.F[i]);
     const int p = model.parent[i];
     if (p >= 0) {
       const Vector6d AdTF = data.T[i].AdInvT(data.F[i]);
@@ -88,8 +97,49 @@ void Rnea(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Ve
     }
     if (terms) {
       terms->links[i].F = data.F[i];
-      terms->links[i].tau = data.tau[i];
+      terms->links[i].tau = data.tau[offset + i];
     }
+  }
+}
+
+void RneaFloating(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd, const Vector3d& gravity,
+                  const Vector6d& f_tip, int tip_frame, InverseDynamicsTerms* terms) {
+  const int n = model.dof();
+  const SE3 Tsb = data.oMb = BasePose(q);
+  // V_root = V_b;  Vdot_root = Vdot_b + (0, -g_b),  g_b = R_sb^T g
+  const Vector6d Vb = qd.head<6>();
+  const Vector6d a_g = RootGravityAcceleration(Tsb, gravity);
+  data.V_root = Vb;
+  data.Vd_root = qdd.head<6>() + a_g;
+  RneaFromRoot(model, data, q.tail(n), qd.tail(n), qdd.tail(n), &data.V_root, data.Vd_root, f_tip, tip_frame,
+               terms, kBaseNv);
+  // F_root = G_root Vdot_root - [ad_{V_root}]^T G_root V_root + sum_c [Ad_{T_{c,b}}]^T F_c (+ F_tip)
+  const BodyInertia& G = model.base_G;
+  const Vector6d inertial = G * data.Vd_root, gyroscopic = -adT(Vb, G * Vb);
+  Vector6d outboard = Vector6d::Zero();
+  for (int c : model.children_of_base) outboard += data.T[c].AdInvT(data.F[c]);
+  Vector6d tip = Vector6d::Zero();
+  const Frame& ft = model.frames[tip_frame];
+  if (ft.body < 0) tip = ft.placement.AdInvT(f_tip);
+  data.F_root = inertial + gyroscopic + outboard + tip;
+  data.tau.head<6>() = data.F_root;
+  if (terms) {
+    terms->floating = true;
+    LinkTerms& t = terms->root;
+    t.twist_from_parent.setZero();
+    t.twist_added = Vb;
+    t.V = Vb;
+    t.accel_from_parent = a_g;
+    t.velocity_product.setZero();
+    t.accel_added = qdd.head<6>();
+    t.Vd = data.Vd_root;
+    t.wrench_outboard = outboard;
+    t.wrench_tip = tip;
+    t.inertial = inertial;
+    t.gyroscopic = gyroscopic;
+    t.rigid_body = inertial + gyroscopic;
+    t.F = data.F_root;
+    t.tau = 0;
   }
 }
 
@@ -101,6 +151,14 @@ const VectorXd& InverseDynamics(const Model& model, Data& data, VecIn q, VecIn q
 
 const VectorXd& InverseDynamics(const Model& model, Data& data, VecIn q, VecIn qd, VecIn qdd,
                                 const Loads& loads, InverseDynamicsTerms* terms) {
+  if (model.floating) {
+    CheckConfiguration(model, q, "q");
+    CheckVelocity(model, qd, "qd");
+    CheckAcceleration(model, qdd, "qdd");
+    const int tip = detail::CheckLoads(model, loads);
+    detail::RneaFloating(model, data, q, qd, qdd, loads.gravity, loads.f_tip, tip, terms);
+    return data.tau;
+  }
   const int n = model.dof();
   CheckJointVector("q", q, n);
   CheckJointVector("qd", qd, n);

@@ -1,6 +1,7 @@
 #include "core/jacobian.hpp"
 
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 #include "core/forward_kinematics.hpp"
 #include "core/rigid_body_motions.hpp"
 
@@ -54,6 +55,22 @@ namespace detail {
 
 SE3 FrameJacobianFromKinematics(const Model& model, Data& data, int frame, JacobianKind kind) {
   const Frame& f = model.frames[frame];
+  if (model.floating) {
+    // J = [Ad_{T_sb}] [I_6, S_i in {b}] (space) or [Ad_{T_fs}] of it (body); data.oMi in {s}
+    data.J.setZero();
+    const SE3 sMf = f.body < 0 ? data.oMb * f.placement : data.oMi[f.body] * f.placement;
+    // root columns: [Ad_{T_sb}] e_k (space), [Ad_{T_fb}] e_k = [Ad_{T_bf}^-1] e_k (body)
+    const SE3 bMf = data.oMb.inverse() * sMf;
+    for (int k = 0; k < 6; ++k) {
+      const Vector6d e = Vector6d::Unit(k);
+      data.J.col(k) = kind == JacobianKind::kSpace ? data.oMb.Ad(e) : bMf.AdInv(e);
+    }
+    for (int i = f.body; i >= 0; i = model.parent[i]) {
+      const Vector6d Si = data.oMi[i].Ad(model.joints[i].A);
+      data.J.col(kBaseNv + i) = kind == JacobianKind::kSpace ? Si : sMf.AdInv(Si);
+    }
+    return sMf;
+  }
   data.J.setZero();
   // T_{0,f} = T_{0,b} T_{b,f}
   const SE3 oMf = f.body < 0 ? f.placement : data.oMi[f.body] * f.placement;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 #include "core/inverse_dynamics.hpp"
 #include "core/sin_cos.hpp"
 #include "core/world_frame.hpp"
@@ -117,12 +118,14 @@ void BodyInBase(const Model& model, Data& data, int i, double qi, double sin_the
   InertiaInBase(oMi, model.G[i], data.Yc[i]);
 }
 
-}  // namespace
 
-namespace detail {
-
-void Crba(const Model& model, Data& data, VecIn q) {
+// The CRBA on the joints (kFloating: M is nv x nv with the joints at offset 6, and the root's
+// rows get F_i = Yc_i S_i: the root is a 6-dof joint with motion subspace I_6).
+template <bool kFloating>
+void CrbaImpl(const Model& model, Data& data, VecIn q) {
   const int n = model.dof();
+  constexpr int o = kFloating ? 6 : 0;  // the joints' offset in M
+  const int ld = n + o;                 // M's leading dimension
 
   // ---- forward pass, base to tip: T_{0,i} = T_{0,lambda(i)} M_{lambda(i),i} exp([A_i] q_i),
   //      S_i = [Ad_{T_{0,i}}] A_i, Yc_i = G_i^{0} (completed by the backward pass) -------------
@@ -131,7 +134,7 @@ void Crba(const Model& model, Data& data, VecIn q) {
     double theta[8] = {}, s[8], c[8];
     const int end = i0 + 8 < n ? i0 + 8 : n;
     for (int i = i0; i < end; ++i) theta[i - i0] = model.joints[i].scale * q[i];
-    SinCos8(theta, s, c);
+    detail::SinCos8(theta, s, c);
     for (int i = i0; i < end; ++i) BodyInBase(model, data, i, q[i], s[i - i0], c[i - i0]);
   }
 
@@ -144,7 +147,7 @@ void Crba(const Model& model, Data& data, VecIn q) {
   // every pair is one or the other, and every entry is written below.
   bool chain = true;
   for (int i = 0; i < n && chain; ++i) chain = model.parent[i] == i - 1;
-  if (!chain) data.Mq.setZero();
+  if (!chain || kFloating) data.Mq.setZero();
   for (int i = n - 1; i >= 0; --i) {
     const BodyInertia& Yi = data.Yc[i];
     const double* S = data.S0[i].data();
@@ -158,12 +161,16 @@ void Crba(const Model& model, Data& data, VecIn q) {
     F[3] = m * S[3] - (h[1] * S[2] - h[2] * S[1]);
     F[4] = m * S[4] - (h[2] * S[0] - h[0] * S[2]);
     F[5] = m * S[5] - (h[0] * S[1] - h[1] * S[0]);
-    M[i + n * i] = S[0] * F[0] + S[1] * F[1] + S[2] * F[2] + S[3] * F[3] + S[4] * F[4] + S[5] * F[5];
+    M[(o + i) + ld * (o + i)] = S[0] * F[0] + S[1] * F[1] + S[2] * F[2] + S[3] * F[3] + S[4] * F[4] + S[5] * F[5];
     const int p = model.parent[i];
     for (int j = p; j >= 0; j = model.parent[j]) {
       const double* Sj = data.S0[j].data();
-      M[i + n * j] = M[j + n * i] =
+      M[(o + i) + ld * (o + j)] = M[(o + j) + ld * (o + i)] =
           Sj[0] * F[0] + Sj[1] * F[1] + Sj[2] * F[2] + Sj[3] * F[3] + Sj[4] * F[4] + Sj[5] * F[5];
+    }
+    if constexpr (kFloating) {
+      // root rows: I_6^T F_i = F_i
+      for (int r = 0; r < 6; ++r) M[r + ld * (o + i)] = M[(o + i) + ld * r] = F[r];
     }
     if (p < 0) continue;
     BodyInertia& Yp = data.Yc[p];
@@ -173,11 +180,42 @@ void Crba(const Model& model, Data& data, VecIn q) {
     for (int k = 0; k < 3; ++k) hp[k] += h[k];
     for (int k = 0; k < 9; ++k) Ip[k] += I[k];
   }
+  if constexpr (kFloating) {
+    // Yc_root = G_root + sum over the root's children of Yc_c (in {b}); the root block I_6^T Yc I_6
+    BodyInertia& Y = data.Yc_root = model.base_G;
+    for (int c : model.children_of_base) {
+      Y.m += data.Yc[c].m;
+      Y.h += data.Yc[c].h;
+      Y.Io += data.Yc[c].Io;
+    }
+    data.Mq.topLeftCorner<6, 6>() = Y.matrix();
+  }
 }
+
+}  // namespace
+
+namespace detail {
+
+void Crba(const Model& model, Data& data, VecIn q) { CrbaImpl<false>(model, data, q); }
+
+void CrbaFloating(const Model& model, Data& data, VecIn qj) { CrbaImpl<true>(model, data, qj); }
 
 }  // namespace detail
 
 const MatrixXd& MassMatrixNaive(const Model& model, Data& data, VecIn q) {
+  if (model.floating) {
+    CheckConfiguration(model, q, "q");
+    // column i: ID(q, qd = 0, qdd = e_i) with g = 0, F_tip = 0, nv calls
+    data.zeros.setZero();
+    for (int i = 0; i < model.nv(); ++i) {
+      data.ei.setZero();
+      data.ei[i] = 1;
+      detail::RneaFloating(model, data, q, data.zeros, data.ei, Vector3d::Zero(), Vector6d::Zero(),
+                           ResolveTipFrame(model, -1), nullptr);
+      data.Mq.col(i) = data.tau;
+    }
+    return data.Mq;
+  }
   const int n = model.dof();
   CheckJointVector("q", q, n);
   // column i: M(q) e_i = InverseDynamics(q, qd = 0, qdd = e_i, g = 0, F_tip = 0)   (book 8.3.3)
@@ -194,6 +232,12 @@ const MatrixXd& MassMatrixNaive(const Model& model, Data& data, VecIn q) {
 }
 
 const MatrixXd& MassMatrix(const Model& model, Data& data, VecIn q) {
+  if (model.floating) {
+    CheckConfiguration(model, q, "q");
+    data.oMb = BasePose(q);
+    detail::CrbaFloating(model, data, q.tail(model.dof()));
+    return data.Mq;
+  }
   CheckJointVector("q", q, model.dof());
   detail::Crba(model, data, q);
   return data.Mq;

@@ -6,7 +6,9 @@
 #include <limits>
 #include <string>
 
+#include "core/centroidal.hpp"
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 #include "core/coupled_dynamics.hpp"
 #include "core/energy.hpp"
 #include "core/forward_dynamics.hpp"
@@ -437,10 +439,260 @@ void Run::Finish() {
             std::abs(b.loss_impacts);
 }
 
+// ---- floating models -------------------------------------------------------------------------
+// The run's coordinates over the velocities: six free ones for the root (no limits, no damping
+// or friction), then the joints; the hard stops run on the positions [0 (6), joints].
+std::vector<Joint> FloatingCoordinates(const Model& model) {
+  std::vector<Joint> c(kBaseNv);
+  for (Joint& j : c) {
+    j.limits.lower = -std::numeric_limits<double>::infinity();
+    j.limits.upper = std::numeric_limits<double>::infinity();
+    j.limits.effort = std::numeric_limits<double>::infinity();
+    j.limits.velocity = std::numeric_limits<double>::infinity();
+    j.damping = j.friction = 0;
+  }
+  c.insert(c.end(), model.joints.begin(), model.joints.end());
+  return c;
+}
+
+// qdd(t, q, qd) of a floating robot: tau (n: joints, zero root wrench; or nv), saturated over
+// the joints under enforce, minus the joints' damping and friction; qdd = FD(q, qd, tau_applied).
+class FloatingEvaluator : public StateDerivative {
+ public:
+  FloatingEvaluator(const Model& model, Data& data, const std::vector<Joint>& coords, const SimulationOptions& opt,
+                    const TorqueFunction& torque)
+      : model_(model), data_(data), coords_(coords), opt_(opt), torque_(torque), tau(model.nv()),
+        tau_applied(model.nv()), fn_tau(model.nv()), effort_hit(coords.size(), 0) {}
+
+  bool Acceleration(double t, const VectorXd& q, const VectorXd& qd, VectorXd& qdd) override {
+    const int n = model_.dof(), nv = model_.nv();
+    fn_tau.resize(nv);
+    fn_tau.setZero();
+    if (torque_) torque_(t, q, qd, fn_tau);
+    if (fn_tau.size() == nv) {
+      tau = fn_tau;
+    } else if (fn_tau.size() == n) {
+      tau.head<6>().setZero();
+      tau.tail(n) = fn_tau;
+    } else {
+      throw InvalidArgument("tau", "the torque function returned " + std::to_string(fn_tau.size()) +
+                                       " entries; a floating " + model_.name + " takes " + std::to_string(n) +
+                                       " (joints) or " + std::to_string(nv) + " (the root's wrench in {b} first)");
+    }
+    if (!tau.allFinite()) return Fail(SimulationStatus::kNonFiniteTorque, "tau is not finite at t = " + std::to_string(t) + " s");
+    if (opt_.joint_limits == JointLimitMode::kEnforce)
+      for (int i = kBaseNv; i < nv; ++i)
+        if (SaturateEffort(coords_[i].limits, tau[i])) effort_hit[i] = 1;
+    tau_applied = tau;
+    if (opt_.joint_friction)
+      for (int i = kBaseNv; i < nv; ++i) {
+        const double s = qd[i] > 0 ? 1.0 : (qd[i] < 0 ? -1.0 : 0.0);
+        tau_applied[i] -= coords_[i].damping * qd[i] + coords_[i].friction * s;
+      }
+    if (!q.allFinite() || !qd.allFinite() || !(q.segment<4>(3).norm() > 0))
+      return Fail(SimulationStatus::kDiverged, "the state is not finite at t = " + std::to_string(t) + " s");
+    try {
+      qdd = opt_.dynamics == DynamicsMethod::kAba ? ForwardDynamics(model_, data_, q, qd, tau_applied, opt_.loads)
+                                                  : ForwardDynamicsNaive(model_, data_, q, qd, tau_applied, opt_.loads);
+    } catch (const NumericalError& e) {
+      return Fail(SimulationStatus::kSingular, e.what());
+    }
+    if (!qdd.allFinite()) return Fail(SimulationStatus::kDiverged, "qdd is not finite at t = " + std::to_string(t) + " s");
+    return true;
+  }
+  bool Fail(SimulationStatus s, std::string text) {
+    status = s;
+    why = std::move(text);
+    return false;
+  }
+
+  const Model& model_;
+  Data& data_;
+  const std::vector<Joint>& coords_;
+  const SimulationOptions& opt_;
+  const TorqueFunction& torque_;
+  VectorXd tau, tau_applied, fn_tau;
+  std::vector<char> effort_hit;
+  SimulationStatus status = SimulationStatus::kDone;
+  std::string why;
+};
+
+SimulationResult SimulateFloating(const Model& model, Data& data, VecIn q0_in, VecIn qd0, const SimulationOptions& opt,
+                                  const TorqueFunction& torque) {
+  const int n = model.dof(), nq = model.nq(), nv = model.nv();
+  CheckConfiguration(model, q0_in, "q");
+  CheckVelocity(model, qd0, "qd");
+  CheckSimulationOptions(opt);
+  detail::CheckLoads(model, opt.loads);
+  VectorXd q = q0_in, qd = qd0, qdd(nv), pos(nv);
+  NormaliseBaseQuaternion(model, q);
+  const std::vector<Joint> coords = FloatingCoordinates(model);
+  SimulationResult res;
+  if (opt.joint_limits == JointLimitMode::kEnforce) {
+    const std::vector<LimitViolation> outside = JointsOutsideLimits(model.joints, q.tail(n));
+    if (!outside.empty()) throw InvalidArgument("q", "q0: " + DescribeViolation(model.joints, outside.front()));
+  } else {
+    res.initial_violations = JointsOutsideLimits(model.joints, q.tail(n));
+  }
+  FloatingEvaluator eval(model, data, coords, opt, torque);
+  Rk4Workspace rk4(nq, nv);
+  JointStopWorkspace stops(nv);
+  const int records = opt.steps / opt.record_every + 1;
+  res.q.resize(records, nq);
+  res.qd.resize(records, nv);
+  res.qdd.resize(records, nv);
+  res.tau.resize(records, nv);
+  res.momentum.resize(records, 6);
+  res.t.reserve(records);
+  res.energy.reserve(records);
+  std::vector<char> active(3 * static_cast<std::size_t>(nv), 0), now(3 * static_cast<std::size_t>(nv), 0);
+  const auto note = [&](int step, LimitEventKind kind) {
+    const std::size_t base = static_cast<std::size_t>(kind) * static_cast<std::size_t>(nv);
+    for (int i = kBaseNv; i < nv; ++i) {
+      const std::size_t j = base + static_cast<std::size_t>(i);
+      if (now[j] && !active[j]) {
+        if (static_cast<int>(res.events.size()) < opt.max_events)
+          res.events.push_back({step, step * opt.dt, i - kBaseNv, kind});
+        else
+          ++res.events_dropped;
+      }
+      active[j] = now[j];
+    }
+  };
+  const auto energy = [&](const VectorXd& qq, const VectorXd& vv, double& K, double& P) {
+    K = KineticEnergy(model, data, qq, vv);
+    P = PotentialEnergy(model, data, qq, opt.loads.gravity);
+  };
+  EnergyBalance& b = res.energy_balance;
+  double power_prev[3] = {0, 0, 0}, K_max = 0, P_min = 0, P_max = 0;
+  int rec = 0;
+  const auto stop = [&](int k, SimulationStatus status, const std::string& why) {
+    res.ok = false;
+    res.status = status;
+    res.failed_step = k;
+    res.message = (status == SimulationStatus::kDiverged ? "the simulation diverged at step " : "step ") +
+                  std::to_string(k) + ": " + why;
+  };
+  for (int k = 0;; ++k) {
+    const double t = k * opt.dt;
+    std::fill(eval.effort_hit.begin(), eval.effort_hit.end(), 0);
+    if (!eval.Acceleration(t, q, qd, qdd)) {
+      stop(k, eval.status, eval.why);
+      break;
+    }
+    // the energy account (as Run::Account), the root wrench's power V_b . F_b included in tau . qd
+    double K, P;
+    energy(q, qd, K, P);
+    const double E = K + P;
+    double power[3] = {eval.tau.dot(qd), 0, 0};
+    if (opt.joint_friction)
+      for (int i = kBaseNv; i < nv; ++i)
+        power[2] += coords[i].damping * qd[i] * qd[i] + coords[i].friction * std::abs(qd[i]);
+    if (k == 0) {
+      b.start = E;
+      K_max = K;
+      P_min = P_max = P;
+    } else {
+      const double h = 0.5 * opt.dt;
+      b.work_applied += h * (power_prev[0] + power[0]);
+      b.loss_friction += h * (power_prev[2] + power[2]);
+      K_max = std::max(K_max, K);
+      P_min = std::min(P_min, P);
+      P_max = std::max(P_max, P);
+    }
+    for (int j = 0; j < 3; ++j) power_prev[j] = power[j];
+    b.end = E;
+    res.energy_before_failure = E;
+    for (int i = kBaseNv; i < nv; ++i)
+      now[2 * nv + i] = HasVelocityLimit(coords[i].limits) && std::abs(qd[i]) > coords[i].limits.velocity;
+    note(k, LimitEventKind::kVelocity);
+    if (k % opt.record_every == 0) {
+      res.t.push_back(t);
+      res.q.row(rec) = q.transpose();
+      res.qd.row(rec) = qd.transpose();
+      res.qdd.row(rec) = qdd.transpose();
+      res.tau.row(rec) = eval.tau.transpose();
+      res.energy.push_back(E);
+      res.momentum.row(rec) = Centroidal(model, data, q, qd).momentum.transpose();
+      ++rec;
+    }
+    for (int i = kBaseNv; i < nv; ++i) now[nv + i] = eval.effort_hit[i];
+    if (k == opt.steps) {
+      note(k, LimitEventKind::kEffort);
+      break;
+    }
+    if (opt.progress && k > 0 && k % opt.progress_every == 0 && !opt.progress(k)) {
+      stop(k, SimulationStatus::kCancelled, "cancelled after " + std::to_string(k) + " steps");
+      break;
+    }
+    if (!Step(model, opt.integrator, q, qd, qdd, t, opt.dt, eval, rk4)) {
+      stop(k, eval.status, eval.why);
+      break;
+    }
+    for (int i = kBaseNv; i < nv; ++i) now[nv + i] = eval.effort_hit[i];
+    note(k, LimitEventKind::kEffort);
+    if (!(q.allFinite() && qd.allFinite())) {
+      stop(k, SimulationStatus::kDiverged, "the state is not finite after the step");
+      break;
+    }
+    // stops over the joints: positions [0 (6), joints], the impulse through the floating M
+    pos.head<6>().setZero();
+    pos.tail(n) = q.tail(n);
+    bool outside = false;
+    for (int i = kBaseNv; i < nv; ++i) {
+      const JointLimits& l = coords[i].limits;
+      const bool below = HasLowerLimit(l) && pos[i] < l.lower, above = HasUpperLimit(l) && pos[i] > l.upper;
+      outside = outside || below || above;
+      now[i] = opt.joint_limits == JointLimitMode::kEnforce
+                   ? below || above || (HasLowerLimit(l) && pos[i] - l.lower <= 1e-9) ||
+                         (HasUpperLimit(l) && l.upper - pos[i] <= 1e-9)
+                   : below || above;
+    }
+    if (outside && opt.joint_limits == JointLimitMode::kEnforce) {
+      double K0, P0;
+      energy(q, qd, K0, P0);
+      const int m = ClampToLimits(coords, pos, stops);
+      q.tail(n) = pos.tail(n);
+      double approach = 0, settle = 0;
+      for (int r = 0; r < m; ++r) {
+        const int i = stops.joint[r];
+        approach = std::max(approach, std::abs(qd[i]));
+        settle = std::max(settle, 2 * opt.dt * std::abs(qdd[i]));
+      }
+      try {
+        StopImpulse(MassMatrix(model, data, q), qd, approach > settle ? opt.restitution : 0.0, stops);
+      } catch (const NumericalError& e) {
+        stop(k, SimulationStatus::kSingular, e.what());
+        break;
+      }
+      double K1, P1;
+      energy(q, qd, K1, P1);
+      if (K1 + P1 > K0 + P0 && K1 > 0) {
+        const double alpha2 = std::max(0.0, K0 + P0 - P1) / K1;
+        qd *= std::sqrt(alpha2);
+        K1 *= alpha2;
+      }
+      b.loss_impacts += (K0 + P0) - (K1 + P1);
+    }
+    note(k + 1, LimitEventKind::kPosition);
+  }
+  if (rec < records) {
+    res.q.conservativeResize(rec, nq);
+    res.qd.conservativeResize(rec, nv);
+    res.qdd.conservativeResize(rec, nv);
+    res.tau.conservativeResize(rec, nv);
+    res.momentum.conservativeResize(rec, 6);
+  }
+  b.mismatch = (b.end - b.start) - (b.work_applied - b.work_tip - b.loss_friction - b.loss_impacts);
+  b.scale = K_max + (P_max - P_min) + std::abs(b.work_applied) + b.loss_friction + std::abs(b.loss_impacts);
+  return res;
+}
+
 }  // namespace
 
 SimulationResult Simulate(const Model& model, Data& data, VecIn q0, VecIn qd0, const SimulationOptions& opt,
                           const TorqueFunction& torque) {
+  if (model.floating) return SimulateFloating(model, data, q0, qd0, opt, torque);
   const int n = model.dof();
   CheckJointVector("q", q0, n);
   CheckJointVector("qd", qd0, n);
@@ -455,6 +707,9 @@ SimulationResult Simulate(const Model& model, const JointCoupling& coupling, Cou
   if (coupling.full_dof() != model.dof() || data.n != coupling.dof() || data.full.n != model.dof())
     throw InvalidArgument("coupling", "the joint coupling, the model and the workspace do not belong together");
   if (coupling.identity()) return Simulate(model, data.full, q0, qd0, opt, torque);
+  if (model.floating)
+    throw InvalidArgument("coupling", "mimic joints on a floating robot are not simulated (simulate it without the "
+                                      "coupling, or fixed)");
   const int n = coupling.dof();
   CheckJointVector("q", q0, n);
   CheckJointVector("qd", qd0, n);
