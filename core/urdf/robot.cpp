@@ -408,6 +408,69 @@ void AddVisuals(const Parsed& p, const Tree& tree, const fs::path& base_dir, con
   robot.meshes.assign(meshes.begin(), meshes.end());
 }
 
+// ---- stage: collision shapes -------------------------------------------------------------------
+// The geometry of a <collision> (box, cylinder, sphere, mesh), on the frame of its link.
+Collision ToCollision(const ::urdf::Collision& c, const std::string& link, const Model& model) {
+  Collision col;
+  col.link = link;
+  col.frame = model.FindFrame(link);
+  col.origin = ToSE3(c.origin);
+  const auto& g = *c.geometry;
+  switch (g.type) {
+    case ::urdf::Geometry::MESH: {
+      const auto& m = static_cast<const ::urdf::Mesh&>(g);
+      col.type = GeometryType::kMesh;
+      col.mesh_uri = m.filename;
+      col.scale = ToVec(m.scale);
+      break;
+    }
+    case ::urdf::Geometry::BOX:
+      col.type = GeometryType::kBox;
+      col.size = ToVec(static_cast<const ::urdf::Box&>(g).dim);
+      break;
+    case ::urdf::Geometry::CYLINDER: {
+      const auto& cy = static_cast<const ::urdf::Cylinder&>(g);
+      col.type = GeometryType::kCylinder;
+      col.size = Vector3d(cy.radius, cy.length, 0);
+      break;
+    }
+    case ::urdf::Geometry::SPHERE:
+      col.type = GeometryType::kSphere;
+      col.size = Vector3d(static_cast<const ::urdf::Sphere&>(g).radius, 0, 0);
+      break;
+  }
+  return col;
+}
+
+// Every link's <collision> elements; a mesh that is not found collides as nothing (a
+// mesh_missing warning, or an error with require_meshes). A link without any shape touches
+// nothing; the contact simulation names those links (contact/geometry.hpp), not the loader,
+// so that a robot's load warnings stay about its dynamics.
+void AddCollisions(const Parsed& p, const Tree& tree, const fs::path& base_dir, const LoadOptions& options,
+                   Robot& robot, std::vector<Warning>& warnings) {
+  detail::MeshResolver resolver(base_dir, options);
+  for (const auto& name : tree.link_order) {
+    for (const auto& c : p.urdf->getLink(name)->collision_array) {
+      if (!c || !c->geometry) continue;
+      Collision col = ToCollision(*c, name, robot.model);
+      if (col.type == GeometryType::kMesh) {
+        bool found = false;
+        const fs::path path = resolver.Resolve(col.mesh_uri, name, found, warnings);
+        if (found) {
+          col.mesh_path = path;
+        } else if (options.require_meshes) {
+          throw UrdfError("link '" + name + "'", "collision mesh '" + col.mesh_uri + "' not found");
+        } else {
+          warnings.push_back({name, kWarnMeshMissing,
+                              "link '" + name + "': collision mesh '" + col.mesh_uri + "' not found; it touches nothing"});
+          continue;
+        }
+      }
+      robot.collisions.push_back(std::move(col));
+    }
+  }
+}
+
 // ---- stage: massless links and a singular mass matrix ------------------------------------------
 // M(q) on the independent coordinates (G^T M_full G); "singular" when its smallest eigenvalue
 // is below 1e-12 of the largest (used only for the load-time check).
@@ -482,6 +545,7 @@ Robot LoadUrdfString(const std::string& xml, const fs::path& base_dir, const Loa
   robot.model = builder.Build();
   BuildCoupling(parsed, robot, warnings);
   AddVisuals(parsed, tree, base_dir, options, robot, warnings);
+  AddCollisions(parsed, tree, base_dir, options, robot, warnings);
   MassWarnings(parsed, tree, robot, warnings);
   for (const Warning& w : warnings) robot.warnings.push_back(w.detail);
   return robot;

@@ -38,6 +38,21 @@ struct Visual {
   bool has_color = false;           // false: the URDF gave no colour
 };
 
+// One URDF <collision>, attached to the frame of its URDF link like a Visual (a link merged
+// through a fixed joint keeps its frame, so its shapes ride on the merged body at
+// T_{body,frame} T_{frame,collision}). A mesh collides as its convex hull (contact/geometry.hpp
+// reads the hull's vertices through the confined mesh converter).
+struct Collision {
+  std::string link;                 // URDF link name
+  int frame = 0;                    // index into model.frames
+  SE3 origin;                       // T_{frame,collision}: the <collision><origin>
+  GeometryType type = GeometryType::kBox;
+  std::string mesh_uri;             // as written in the URDF (kMesh)
+  std::filesystem::path mesh_path;  // resolved file inside an allowed root (kMesh; empty: not found)
+  Vector3d scale{1, 1, 1};          // <mesh scale>
+  Vector3d size{0, 0, 0};           // box: (x, y, z); cylinder: (radius, length, 0); sphere: (radius, 0, 0)
+};
+
 // A load warning: the robot loads, but something in the file deserves a look.
 //   link:   the URDF link it is about (for a joint: the joint's child link), or empty;
 //   kind:   a stable identifier, one of the kWarn* constants below;
@@ -74,6 +89,7 @@ struct Robot {
   std::vector<std::string> joints;               // names of the independent joints (coupling order)
   std::vector<MimicJoint> mimic;                 // document order
   std::vector<Visual> visuals;
+  std::vector<Collision> collisions;             // every <collision>, in link order then document order
   std::vector<Warning> load_warnings;            // structured, in the order they were found
   std::vector<std::string> warnings;             // the same, as sentences: load_warnings[i].detail
   std::vector<std::filesystem::path> meshes;     // distinct resolved mesh files
@@ -131,6 +147,8 @@ class UrdfError : public std::runtime_error {
 //    joints, a <mimic> naming a missing or fixed joint or closing a cycle, negative mass, a
 //    principal moment below -1e-9 of the largest (strict: not positive definite, or breaking
 //    the triangle inequality), mesh paths leaving the allowed roots, no moving joint;
+//  - <collision> elements -> Robot::collisions (a link without one touches nothing; the
+//    contact simulation's no_collision_geometry warning lists such links);
 //  - warnings (Robot::load_warnings, kinds kWarn* above).
 // Thread-safe: urdfdom itself runs under a mutex in the "C" numeric locale.
 Robot LoadUrdfFile(const std::filesystem::path& file, const LoadOptions& options = {});

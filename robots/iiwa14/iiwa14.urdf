@@ -18,6 +18,9 @@
       <geometry><mesh filename="meshes/link_0.stl"/></geometry>
       <material name="iiwa_grey"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link_0.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="iiwa_joint_1" type="revolute">
@@ -39,6 +42,9 @@
       <geometry><mesh filename="meshes/link_1.stl"/></geometry>
       <material name="iiwa_orange"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link_1.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="iiwa_joint_2" type="revolute">
@@ -60,6 +66,9 @@
       <geometry><mesh filename="meshes/link_2.stl"/></geometry>
       <material name="iiwa_grey"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link_2.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="iiwa_joint_3" type="revolute">
@@ -81,6 +90,9 @@
       <geometry><mesh filename="meshes/link_3.stl"/></geometry>
       <material name="iiwa_orange"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link_3.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="iiwa_joint_4" type="revolute">
@@ -102,6 +114,9 @@
       <geometry><mesh filename="meshes/link_4.stl"/></geometry>
       <material name="iiwa_grey"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link_4.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="iiwa_joint_5" type="revolute">
@@ -123,6 +138,9 @@
       <geometry><mesh filename="meshes/link_5.obj"/></geometry>
       <material name="iiwa_orange"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link_5.obj"/></geometry>
+    </collision>
   </link>
 
   <joint name="iiwa_joint_6" type="revolute">
@@ -144,6 +162,9 @@
       <geometry><mesh filename="meshes/link_6.obj"/></geometry>
       <material name="iiwa_grey"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link_6.obj"/></geometry>
+    </collision>
   </link>
 
   <joint name="iiwa_joint_7" type="revolute">
@@ -165,6 +186,9 @@
       <geometry><mesh filename="meshes/link_7.obj"/></geometry>
       <material name="iiwa_orange"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link_7.obj"/></geometry>
+    </collision>
   </link>
 
   <!-- the flange (media flange surface), 126 mm from axis 6 -->

@@ -16,6 +16,9 @@
       <geometry><mesh filename="meshes/base.obj"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/base.obj"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint1" type="continuous">
@@ -35,6 +38,9 @@
       <geometry><mesh filename="meshes/link1.obj"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link1.obj"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint2" type="continuous">
@@ -54,6 +60,9 @@
       <geometry><mesh filename="meshes/link2.obj"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link2.obj"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint3" type="continuous">
@@ -73,6 +82,9 @@
       <geometry><mesh filename="meshes/link3.obj"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link3.obj"/></geometry>
+    </collision>
   </link>
 
   <!-- the book's end-effector frame {4}: M34 from the centre of mass of link 3 -->

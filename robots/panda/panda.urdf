@@ -20,6 +20,9 @@
       <geometry><mesh filename="package://panda/meshes/link0.stl"/></geometry>
       <material name="panda_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/link0.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="panda_joint1" type="revolute">
@@ -40,6 +43,9 @@
       <geometry><mesh filename="package://panda/meshes/link1.stl"/></geometry>
       <material name="panda_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/link1.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="panda_joint2" type="revolute">
@@ -60,6 +66,9 @@
       <geometry><mesh filename="package://panda/meshes/link2.stl"/></geometry>
       <material name="panda_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/link2.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="panda_joint3" type="revolute">
@@ -80,6 +89,9 @@
       <geometry><mesh filename="package://panda/meshes/link3.stl"/></geometry>
       <material name="panda_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/link3.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="panda_joint4" type="revolute">
@@ -100,6 +112,9 @@
       <geometry><mesh filename="package://panda/meshes/link4.stl"/></geometry>
       <material name="panda_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/link4.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="panda_joint5" type="revolute">
@@ -120,6 +135,9 @@
       <geometry><mesh filename="package://panda/meshes/link5.stl"/></geometry>
       <material name="panda_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/link5.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="panda_joint6" type="revolute">
@@ -140,6 +158,9 @@
       <geometry><mesh filename="package://panda/meshes/link6.stl"/></geometry>
       <material name="panda_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/link6.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="panda_joint7" type="revolute">
@@ -160,6 +181,9 @@
       <geometry><mesh filename="package://panda/meshes/link7.stl"/></geometry>
       <material name="panda_dark"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/link7.stl"/></geometry>
+    </collision>
   </link>
 
   <!-- the flange, 0.107 m along link 7's z axis -->
@@ -185,6 +209,9 @@
       <geometry><mesh filename="package://panda/meshes/hand.dae"/></geometry>
       <material name="panda_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/hand.dae"/></geometry>
+    </collision>
   </link>
 
   <!-- tool centre point between the fingertips: the default tip frame {n+1} -->
@@ -213,6 +240,9 @@
       <geometry><mesh filename="package://panda/meshes/finger.dae"/></geometry>
       <material name="panda_dark"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://panda/meshes/finger.dae"/></geometry>
+    </collision>
   </link>
 
   <!-- independent (not mimic) -->
@@ -235,5 +265,9 @@
       <geometry><mesh filename="package://panda/meshes/finger.dae"/></geometry>
       <material name="panda_dark"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 3.141592653589793"/>
+      <geometry><mesh filename="package://panda/meshes/finger.dae"/></geometry>
+    </collision>
   </link>
 </robot>

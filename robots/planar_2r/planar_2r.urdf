@@ -12,6 +12,9 @@
       <geometry><mesh filename="meshes/base_link.stl"/></geometry>
       <material name="steel"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/base_link.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint1" type="revolute">
@@ -32,6 +35,9 @@
       <geometry><mesh filename="meshes/link1.stl"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="meshes/link1.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint2" type="revolute">
@@ -53,6 +59,10 @@
       <geometry><mesh filename="meshes/link2.stl"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <origin xyz="0 -0.08 0" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/link2.stl"/></geometry>
+    </collision>
   </link>
 
   <!-- the end-effector frame {3}: the tip of link 2 -->
@@ -67,5 +77,8 @@
       <geometry><sphere radius="0.015"/></geometry>
       <material name="tip_red"><color rgba="0.85 0.1 0.1 1"/></material>
     </visual>
+    <collision>
+      <geometry><sphere radius="0.015"/></geometry>
+    </collision>
   </link>
 </robot>

@@ -18,6 +18,9 @@
       <geometry><mesh filename="package://scara/meshes/base.dae"/></geometry>
       <material name="scara_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://scara/meshes/base.dae"/></geometry>
+    </collision>
   </link>
 
   <joint name="shoulder" type="revolute">
@@ -39,6 +42,9 @@
       <geometry><mesh filename="package://scara/meshes/link1.dae"/></geometry>
       <material name="scara_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://scara/meshes/link1.dae"/></geometry>
+    </collision>
   </link>
 
   <joint name="elbow" type="revolute">
@@ -60,6 +66,9 @@
       <geometry><mesh filename="package://scara/meshes/link2.dae"/></geometry>
       <material name="scara_white"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://scara/meshes/link2.dae"/></geometry>
+    </collision>
   </link>
 
   <!-- the quill: prismatic, positive q moves the tool down -->
@@ -82,6 +91,9 @@
       <geometry><mesh filename="package://scara/meshes/quill.dae"/></geometry>
       <material name="scara_steel"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://scara/meshes/quill.dae"/></geometry>
+    </collision>
   </link>
 
   <joint name="wrist" type="revolute">
@@ -103,6 +115,9 @@
       <geometry><mesh filename="package://scara/meshes/flange.dae"/></geometry>
       <material name="scara_steel"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://scara/meshes/flange.dae"/></geometry>
+    </collision>
   </link>
 
   <joint name="tool_joint" type="fixed">

@@ -19,6 +19,9 @@
       <geometry><mesh filename="package://ur5/meshes/base.stl"/></geometry>
       <material name="ur_dark"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://ur5/meshes/base.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="shoulder_pan_joint" type="revolute">
@@ -40,6 +43,9 @@
       <geometry><mesh filename="package://ur5/meshes/shoulder.stl"/></geometry>
       <material name="ur_blue"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://ur5/meshes/shoulder.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="shoulder_lift_joint" type="revolute">
@@ -61,6 +67,9 @@
       <geometry><mesh filename="package://ur5/meshes/upperarm.stl"/></geometry>
       <material name="ur_grey"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://ur5/meshes/upperarm.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="elbow_joint" type="revolute">
@@ -82,6 +91,9 @@
       <geometry><mesh filename="package://ur5/meshes/forearm.stl"/></geometry>
       <material name="ur_grey"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://ur5/meshes/forearm.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="wrist_1_joint" type="revolute">
@@ -103,6 +115,9 @@
       <geometry><mesh filename="package://ur5/meshes/wrist1.stl"/></geometry>
       <material name="ur_blue"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://ur5/meshes/wrist1.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="wrist_2_joint" type="revolute">
@@ -124,6 +139,9 @@
       <geometry><mesh filename="package://ur5/meshes/wrist2.stl"/></geometry>
       <material name="ur_blue"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://ur5/meshes/wrist2.stl"/></geometry>
+    </collision>
   </link>
 
   <joint name="wrist_3_joint" type="revolute">
@@ -145,6 +163,9 @@
       <geometry><mesh filename="package://ur5/meshes/wrist3.stl"/></geometry>
       <material name="ur_dark"/>
     </visual>
+    <collision>
+      <geometry><mesh filename="package://ur5/meshes/wrist3.stl"/></geometry>
+    </collision>
   </link>
 
   <!-- tool0: the tool flange frame (z out of the flange), as in ur_description -->
