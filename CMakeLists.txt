@@ -43,7 +43,7 @@ find_package(PkgConfig REQUIRED)
 
 # ---- the parts, bottom-up (arrows only point down, see docs/ARCHITECTURE.md) ----------
 # Each part owns its CMakeLists.txt; a part appears in the build once its folder has one.
-foreach(part core core/urdf meshconv render api server tools)
+foreach(part core core/urdf meshconv contact render api server tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -18,6 +18,7 @@ BUILD_PKGS=(
   libassimp-dev
   libseccomp-dev
   libarchive-dev
+  libfcl-dev libqhull-dev
   libpng-dev
   zlib1g-dev
   libgtest-dev libgmock-dev

@@ -8,7 +8,7 @@
 # inside Eigen's DenseStorage copy): silenced for the tests' TUs.
 add_compile_options($<$<CONFIG:Release,RelWithDebInfo>:-O1>
                     $<$<AND:$<CONFIG:Release,RelWithDebInfo>,$<CXX_COMPILER_ID:GNU>>:-Wno-maybe-uninitialized>)
-foreach(part core urdf meshconv render api server deploy browser)
+foreach(part core urdf meshconv contact render api server deploy browser)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()
