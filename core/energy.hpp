@@ -31,6 +31,7 @@ namespace chaindyn {
 struct EnergyBalance {
   double start = 0, end = 0;
   double work_applied = 0, work_tip = 0, loss_friction = 0, loss_impacts = 0;
+  double loss_contact = 0;  // the contact impulses' work (core/contact.hpp), 0 without contact
   double mismatch = 0, scale = 0;
   bool drift(double fraction = 0.01) const { return std::abs(mismatch) > fraction * scale; }
 };

@@ -1,6 +1,7 @@
 #include "core/simulate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -10,6 +11,7 @@
 #include "core/coupled_dynamics.hpp"
 #include "core/energy.hpp"
 #include "core/forward_dynamics.hpp"
+#include "core/forward_kinematics.hpp"
 #include "core/inverse_dynamics.hpp"
 #include "core/mass_matrix.hpp"
 
@@ -41,6 +43,7 @@ const char* SimulationStatusName(SimulationStatus status) {
     case SimulationStatus::kSingular: return "singular_mass_matrix";
     case SimulationStatus::kNonFiniteTorque: return "non_finite_torque";
     case SimulationStatus::kCancelled: return "cancelled";
+    case SimulationStatus::kContactFailed: return "contact_failed";
   }
   return "unknown";
 }
@@ -105,6 +108,9 @@ class Plant {
     Kinetic(q, qd);  // fills the body twists data.V (in {i})
     return tip.placement.AdInvT(loads_.f_tip).dot(data_.V[tip.body]);
   }
+  const Model& model() const { return model_; }
+  Data& data() { return data_; }
+  const Vector3d& gravity() const { return loads_.gravity; }
   const MatrixXd& MassMatrix(const VectorXd& q) {
     return cd_ ? CoupledMassMatrix(model_, *coupling_, *cd_, q) : chaindyn::MassMatrix(model_, data_, q);
   }
@@ -202,6 +208,15 @@ void CheckSimulationOptions(const SimulationOptions& opt) {
     throw InvalidArgument("restitution", "restitution must be in [0, 1]");
   if (opt.max_events < 0) throw InvalidArgument("max_events", "max_events must be >= 0");
   if (opt.progress_every < 1) throw InvalidArgument("progress_every", "progress_every must be >= 1");
+  if (opt.contact && opt.contact->detector) {
+    CheckContactSettings(*opt.contact);
+    if (opt.integrator != Integrator::kSemiImplicitEuler)
+      throw InvalidArgument("integrator", std::string("with contact the integrator must be \"semi_implicit_euler\" (got \"") +
+                                              IntegratorName(opt.integrator) +
+                                              "\"): the contact step is first order, its velocity jumps by the "
+                                              "impulses within the step, which Euler's q += qd dt + 1/2 qdd dt^2 and "
+                                              "RK4's stages cannot see");
+  }
 }
 
 // One run: the step loop, the records, the stops, the events and the energy account.
@@ -213,7 +228,8 @@ class Run {
       : joints_(std::move(joints)), opt_(opt), n_(static_cast<int>(joints_.size())),
         plant_(model, data, coupling, coupled, opt, tip), eval_(joints_, plant_, opt, torque),
         rk4_(n_), stops_(n_), q_(n_), qd_(n_), qdd_(n_), active_(3 * static_cast<std::size_t>(n_), 0),
-        now_(3 * static_cast<std::size_t>(n_), 0) {}
+        now_(3 * static_cast<std::size_t>(n_), 0),
+        contact_(opt.contact && opt.contact->detector ? opt.contact : nullptr) {}
 
   SimulationResult Execute(VecIn q0, VecIn qd0);
 
@@ -226,6 +242,9 @@ class Run {
   void NoteEvents(int step, LimitEventKind kind);
   void Stop(int k, SimulationStatus status, const std::string& why);
   void Finish();
+  bool SolveContacts(int k);
+  void NoteContactEvents(int step);
+  void Warn(const char* kind, int step, const std::string& detail);
 
   const std::vector<Joint> joints_;
   const SimulationOptions& opt_;
@@ -237,6 +256,9 @@ class Run {
   VectorXd q_, qd_, qdd_;
   std::vector<char> active_, now_;  // per kind and joint: the condition at the previous / this step
   SimulationResult res_;
+  const ContactSettings* contact_ = nullptr;  // null: no contact
+  ContactStep cstep_;
+  std::vector<std::array<int, 3>> pairs_now_, pairs_active_;  // (body, other_body, other), sorted
   int rec_ = 0;
   double E_k_ = 0, power_prev_[3] = {0, 0, 0}, K_max_ = 0, P_min_ = 0, P_max_ = 0;
 };
@@ -250,6 +272,10 @@ void Run::Allocate() {
   res_.qdd.resize(records, n_);
   res_.tau.resize(records, n_);
   res_.events.reserve(static_cast<std::size_t>(std::min(opt_.max_events, 4096)));
+  if (contact_) {
+    res_.contacts_active.reserve(records);
+    if (contact_->record_contacts) res_.contacts.reserve(records);
+  }
 }
 
 SimulationResult Run::Execute(VecIn q0, VecIn qd0) {
@@ -274,6 +300,10 @@ SimulationResult Run::Execute(VecIn q0, VecIn qd0) {
     for (int i = 0; i < n_; ++i)
       now_[2 * n_ + i] = HasVelocityLimit(joints_[i].limits) && std::abs(qd_[i]) > joints_[i].limits.velocity;
     NoteEvents(k, LimitEventKind::kVelocity);
+    if (contact_ && !SolveContacts(k)) {
+      if (k % opt_.record_every == 0) Record(t);
+      break;
+    }
     if (k % opt_.record_every == 0) Record(t);
     if (k == opt_.steps) {
       for (int i = 0; i < n_; ++i) now_[n_ + i] = eval_.effort_hit[i];
@@ -330,13 +360,24 @@ void Run::Record(double t) {
   res_.qdd.row(rec_) = qdd_.transpose();
   res_.tau.row(rec_) = eval_.tau.transpose();
   res_.energy.push_back(E_k_);  // E = K + P at (q_k, qd_k)
+  if (contact_) {
+    res_.contacts_active.push_back(static_cast<int>(cstep_.forces.size()));
+    if (contact_->record_contacts) res_.contacts.push_back(cstep_.forces);
+  }
   ++rec_;
 }
 
 // Step k: the integrator, the finiteness of the new state, then the stops (or, under ignore,
 // the report of joints past their limits).
 bool Run::Advance(int k, double t) {
-  if (!Step(opt_.integrator, q_, qd_, qdd_, t, opt_.dt, eval_, rk4_)) return false;
+  if (contact_) {
+    // the contact time step (contact.hpp): q <- q + dt v+, qd <- v+
+    qd_ = cstep_.v;
+    q_.noalias() += opt_.dt * qd_;
+    res_.energy_balance.loss_contact += cstep_.loss;
+  } else if (!Step(opt_.integrator, q_, qd_, qdd_, t, opt_.dt, eval_, rk4_)) {
+    return false;
+  }
   for (int i = 0; i < n_; ++i) now_[n_ + i] = eval_.effort_hit[i];
   NoteEvents(k, LimitEventKind::kEffort);
   if (!(q_.allFinite() && qd_.allFinite()))
@@ -432,9 +473,73 @@ void Run::Finish() {
   }
   // E_end - E_start = W_applied - W_tip - losses + mismatch
   EnergyBalance& b = res_.energy_balance;
-  b.mismatch = (b.end - b.start) - (b.work_applied - b.work_tip - b.loss_friction - b.loss_impacts);
+  b.mismatch =
+      (b.end - b.start) - (b.work_applied - b.work_tip - b.loss_friction - b.loss_impacts - b.loss_contact);
   b.scale = K_max_ + (P_max_ - P_min_) + std::abs(b.work_applied) + std::abs(b.work_tip) + b.loss_friction +
-            std::abs(b.loss_impacts);
+            std::abs(b.loss_impacts) + std::abs(b.loss_contact);
+}
+
+// The contact step at state k (core/contact.hpp): the poses and M at q_k, v_free = qd_k + dt qdd_k,
+// the impulses, the events, warnings and the blow-up check. cstep_.v is then v+.
+bool Run::SolveContacts(int k) {
+  const Model& model = plant_.model();
+  Data& data = plant_.data();
+  ForwardKinematics(model, data, q_);
+  const MatrixXd& M = plant_.MassMatrix(q_);
+  const VectorXd v_free = qd_ + opt_.dt * qdd_;
+  const bool ok = SolveContactStep(model, data, M, qd_, v_free, opt_.dt, plant_.gravity(), *contact_, cstep_);
+  NoteContactEvents(k);
+  char text[160];
+  if (!ok) {
+    Stop(k, SimulationStatus::kContactFailed,
+         "the contact solver failed (its impulses are not finite) at t = " + std::to_string(k * opt_.dt) + " s");
+    return false;
+  }
+  if (cstep_.max_depth > contact_->fail_penetration) {
+    std::snprintf(text, sizeof text, "a penetration of %.4g m (past %.4g m) at t = %.6g s: the contacts blew up",
+                  cstep_.max_depth, contact_->fail_penetration, k * opt_.dt);
+    Stop(k, SimulationStatus::kContactFailed, text);
+    return false;
+  }
+  if (cstep_.max_depth > contact_->warn_penetration) {
+    std::snprintf(text, sizeof text, "penetration %.4g m (deeper than %.4g m) first at t = %.6g s", cstep_.max_depth,
+                  contact_->warn_penetration, k * opt_.dt);
+    Warn("penetration", k, text);
+  }
+  if (!cstep_.converged) {
+    std::snprintf(text, sizeof text, "the contact solver did not converge in %d sweeps, first at t = %.6g s",
+                  contact_->max_iterations, k * opt_.dt);
+    Warn("contact_not_converged", k, text);
+  }
+  return true;
+}
+
+// contact_begin / contact_end: the pairs with an active contact now against those of the step before.
+void Run::NoteContactEvents(int step) {
+  pairs_now_.clear();
+  for (const ContactForce& f : cstep_.forces) pairs_now_.push_back({f.body, f.other_body, f.other});
+  std::sort(pairs_now_.begin(), pairs_now_.end());
+  pairs_now_.erase(std::unique(pairs_now_.begin(), pairs_now_.end()), pairs_now_.end());
+  auto emit = [&](const std::array<int, 3>& p, bool begin) {
+    if (static_cast<int>(res_.contact_events.size() + res_.events.size()) < opt_.max_events)
+      res_.contact_events.push_back({step, step * opt_.dt, begin, p[0], p[1], p[2]});
+    else
+      ++res_.events_dropped;
+  };
+  for (const auto& p : pairs_now_)
+    if (!std::binary_search(pairs_active_.begin(), pairs_active_.end(), p)) emit(p, true);
+  for (const auto& p : pairs_active_)
+    if (!std::binary_search(pairs_now_.begin(), pairs_now_.end(), p)) emit(p, false);
+  pairs_active_.swap(pairs_now_);
+}
+
+void Run::Warn(const char* kind, int step, const std::string& detail) {
+  for (SimulationWarning& w : res_.warnings)
+    if (w.kind == kind) {
+      ++w.count;
+      return;
+    }
+  res_.warnings.push_back({kind, step, 1, detail});
 }
 
 }  // namespace
@@ -455,6 +560,8 @@ SimulationResult Simulate(const Model& model, const JointCoupling& coupling, Cou
   if (coupling.full_dof() != model.dof() || data.n != coupling.dof() || data.full.n != model.dof())
     throw InvalidArgument("coupling", "the joint coupling, the model and the workspace do not belong together");
   if (coupling.identity()) return Simulate(model, data.full, q0, qd0, opt, torque);
+  if (opt.contact && opt.contact->detector)
+    throw InvalidArgument("contact", "contact simulation of robots with mimic joints is not offered");
   const int n = coupling.dof();
   CheckJointVector("q", q0, n);
   CheckJointVector("qd", qd0, n);

@@ -11,6 +11,12 @@
 //   (q, qd)     <- integrator step of length dt                     (core/integrators.hpp: Step)
 //   (q, qd)     <- hard stops at the position limits                 (joint_limits = enforce;
 //                                                                     core/joint_limits.hpp)
+// With contact (options.contact, core/contact.hpp) the integrator step is the contact time step:
+//   v_free = qd + dt qdd;  v+ = v_free + M^-1 J^T lambda (the contact impulses at q_k);
+//   q <- q + dt v+;  qd <- v+           (the smooth part by semi-implicit Euler, the only
+//                                        integrator offered with contact: Euler's q += qd dt +
+//                                        1/2 qdd dt^2 and RK4's stages would move through the
+//                                        contacts with velocities the impulses have not seen)
 // With mimic joints the same runs over the independent coordinates (the overload on a
 // JointCoupling below). Damping and Coulomb friction act only here, never in InverseDynamics.
 // Every run keeps an energy account (core/energy.hpp: EnergyBalance) and reports limit events.
@@ -22,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "core/contact.hpp"
 #include "core/coupled_dynamics.hpp"
 #include "core/data.hpp"
 #include "core/energy.hpp"
@@ -63,6 +70,28 @@ struct SimulationOptions {
   int max_events = 1000;       // events kept (>= 0); the rest are counted in events_dropped
   ProgressFunction progress;   // optional
   int progress_every = 1000;   // >= 1
+  // Contact (core/contact.hpp): null or a null detector = no contact. Needs
+  // integrator = semi_implicit_euler and a robot without mimic joints (InvalidArgument otherwise).
+  const ContactSettings* contact = nullptr;
+};
+
+// A contact pair starts or stops touching: the first state of a run of states at which the two
+// have an active contact (normal force > 0), and the first state after it.
+struct ContactEvent {
+  int step = 0;
+  double t = 0;
+  bool begin = true;  // contact_begin | contact_end
+  int body = 0, other_body = -1, other = kGround;  // as ContactPoint
+};
+
+// Something a run met that deserves a look, once per kind: `step` is the first, `count` the
+// number of steps it happened at. Kinds: "penetration" (deeper than the warning depth),
+// "contact_not_converged" (the solver's sweeps ran out).
+struct SimulationWarning {
+  std::string kind;
+  int step = 0;
+  int count = 0;
+  std::string detail;
 };
 
 enum class LimitEventKind { kPosition, kEffort, kVelocity };
@@ -87,8 +116,9 @@ enum class SimulationStatus {
   kSingular,          // M(q) is singular at a finite state (a moving subtree without mass)
   kNonFiniteTorque,   // the torque function returned a non-finite value
   kCancelled,         // the progress function returned false
+  kContactFailed,     // a penetration deeper than fail_penetration, or the contact solver failed
 };
-// "done" | "diverged" | "singular_mass_matrix" | "non_finite_torque" | "cancelled"
+// "done" | "diverged" | "singular_mass_matrix" | "non_finite_torque" | "cancelled" | "contact_failed"
 const char* SimulationStatusName(SimulationStatus status);
 
 struct SimulationResult {
@@ -111,6 +141,13 @@ struct SimulationResult {
   // joint_limits = ignore: the joints of q0 outside their position limits (enforce rejects them)
   std::vector<LimitViolation> initial_violations;
   EnergyBalance energy_balance;    // over the steps taken
+  // With contact: per record the number of active contacts (normal force > 0) of the step
+  // taken from it (the last record: those its state would have); record_contacts: each
+  // record's solved contacts; the begin/end events of each pair; the warnings.
+  std::vector<int> contacts_active;
+  std::vector<std::vector<ContactForce>> contacts;
+  std::vector<ContactEvent> contact_events;  // at most max_events (the rest in events_dropped)
+  std::vector<SimulationWarning> warnings;
 };
 
 // Simulates `options.steps` steps from (q0, qd0). An empty `torque` means tau = 0.
