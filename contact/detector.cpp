@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/forward_kinematics.hpp"
+
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/cylinder.h>
@@ -136,6 +138,30 @@ Detector::Detector(const Model& model, std::vector<Shape> shapes, World world)
 }
 
 Detector::~Detector() = default;
+
+std::vector<std::pair<int, int>> Detector::ExcludePairsTouchingAt(const Model& model, VecIn q) {
+  Data data(model);
+  ForwardKinematics(model, data, q);
+  std::vector<SE3> T(shapes_.size());
+  for (std::size_t i = 0; i < shapes_.size(); ++i)
+    T[i] = shapes_[i].body >= 0 ? data.oMi[shapes_[i].body] * shapes_[i].placement : shapes_[i].placement;
+  std::vector<std::pair<int, int>> bodies;
+  std::vector<ContactPoint> c;
+  for (const auto& [i, j] : self_pairs_) {
+    c.clear();
+    ShapePairContacts(shapes_[i], T[i], shapes_[j], T[j], c);
+    if (!c.empty()) bodies.emplace_back(std::min(shapes_[i].body, shapes_[j].body), std::max(shapes_[i].body, shapes_[j].body));
+  }
+  std::sort(bodies.begin(), bodies.end());
+  bodies.erase(std::unique(bodies.begin(), bodies.end()), bodies.end());
+  std::vector<std::pair<int, int>> kept;
+  for (const auto& [i, j] : self_pairs_) {
+    const std::pair<int, int> b(std::min(shapes_[i].body, shapes_[j].body), std::max(shapes_[i].body, shapes_[j].body));
+    if (!std::binary_search(bodies.begin(), bodies.end(), b)) kept.emplace_back(i, j);
+  }
+  self_pairs_.swap(kept);
+  return bodies;
+}
 
 void Detector::Detect(const Model&, const Data& data, double margin, std::vector<ContactPoint>& contacts) {
   const int m = static_cast<int>(shapes_.size());

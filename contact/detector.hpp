@@ -13,6 +13,7 @@
 
 #include "contact/geometry.hpp"
 #include "core/contact.hpp"
+#include "core/data.hpp"
 
 namespace chaindyn::contact {
 
@@ -32,6 +33,12 @@ class Detector : public CollisionDetector {
   ~Detector() override;
 
   void Detect(const Model& model, const Data& data, double margin, std::vector<ContactPoint>& contacts) override;
+
+  // Leaves out of self collision the pairs of bodies whose shapes interpenetrate at the
+  // configuration q (the reference pose, e.g. q = 0 within the limits), like the pairs an SRDF
+  // disables as in collision by default: a pair that overlaps where the robot was designed to
+  // stand is its geometry's approximation, not a contact. Returns the body pairs left out.
+  std::vector<std::pair<int, int>> ExcludePairsTouchingAt(const Model& model, VecIn q);
 
   const std::vector<Shape>& shapes() const { return shapes_; }
   // The robot shape pairs tested for self collision (indices into shapes()).
