@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 
 namespace chaindyn {
 
@@ -19,6 +21,9 @@ void CheckContactSettings(const ContactSettings& s) {
 }
 
 namespace {
+
+// A contact point closer than this (m) touches (ContactStep::forces).
+constexpr double kTouching = 1e-5;
 
 // Two unit tangents completing the normal n to a right-handed frame (n, t1, t2).
 void Tangents(const Vector3d& n, Vector3d& t1, Vector3d& t2) {
@@ -37,6 +42,45 @@ void AddPointJacobian(const Model& model, const Data& data, int b, const Vector3
     const Vector3d vp = S.head<3>().cross(p) + S.tail<3>();
     J.col(j) += s * (E * vp);
   }
+}
+
+// argmin over |x| <= cap of 1/2 x^T A x + b^T x (A: 2 x 2 symmetric positive semi-definite):
+// the unconstrained minimiser if it lies inside; else x(nu) = -(A + nu I)^-1 b on the circle,
+// |x(nu)| = cap solved for nu >= 0 by Newton on 1/|x(nu)| - 1/cap (nearly linear in nu).
+// This is the maximal-dissipation friction of the block: it opposes the slip in W's metric,
+// which a Euclidean projection of the unconstrained minimiser does not.
+Eigen::Vector2d DiscMinimiser(const Eigen::Matrix2d& A, const Eigen::Vector2d& b, double cap) {
+  if (!(cap > 0)) return Eigen::Vector2d::Zero();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(A);
+  const Eigen::Vector2d a = es.eigenvalues().cwiseMax(0.0), bp = es.eigenvectors().transpose() * b;
+  auto x_of = [&](double nu) {
+    Eigen::Vector2d x;
+    for (int i = 0; i < 2; ++i) x[i] = (a[i] + nu) > 0 ? -bp[i] / (a[i] + nu) : 0.0;
+    return x;
+  };
+  if (a.minCoeff() > 1e-14 * std::max(a.maxCoeff(), 1e-300)) {
+    const Eigen::Vector2d x0 = x_of(0);
+    if (x0.norm() <= cap) return es.eigenvectors() * x0;
+  }
+  // |x(nu)| decreases from |x(0+)| (possibly infinite) to 0: Newton on g(nu) = 1/|x| - 1/cap
+  double nu = std::max(0.0, bp.norm() / cap - a.minCoeff());  // |x(nu)| <= cap here
+  for (int it = 0; it < 50; ++it) {
+    const Eigen::Vector2d x = x_of(nu);
+    const double n = x.norm();
+    if (!(n > 0)) break;
+    // d|x|/dnu = -sum x_i^2 / (a_i + nu) / |x|
+    double dn = 0;
+    for (int i = 0; i < 2; ++i) dn -= x[i] * x[i] / (a[i] + nu);
+    dn /= n;
+    const double g = 1 / n - 1 / cap, dg = -dn / (n * n);
+    const double step = g / dg;
+    nu = std::max(0.0, nu - step);
+    if (std::abs(step) <= 1e-14 * (1 + nu)) break;
+  }
+  Eigen::Vector2d x = x_of(nu);
+  const double n = x.norm();
+  if (n > cap) x *= cap / n;
+  return es.eigenvectors() * x;
 }
 
 // Projected Gauss-Seidel on  lambda in the cones,  u = u_free + W lambda,  u_n >= target.
@@ -62,22 +106,16 @@ int Pgs(const MatrixXd& W, const VectorXd& u_free, const VectorXd& target, doubl
         lambda[r] = ln;
       }
       change = std::max(change, std::abs(d));
-      // friction: the 2 x 2 block's unconstrained minimiser, projected onto |lambda_t| <= mu lambda_n
-      const Eigen::Matrix2d Wtt = W.block<2, 2>(r + 1, r + 1);
-      Eigen::Vector2d lt = lambda.segment<2>(r + 1);
-      const double det = Wtt.determinant();
-      if (det > 1e-18 * Wtt.squaredNorm())
-        lt -= Wtt.inverse() * u.segment<2>(r + 1);
-      else if (Wtt.trace() > 0)
-        lt -= u.segment<2>(r + 1) / Wtt.trace();
-      const double cap = mu * ln, norm = lt.norm();
-      if (norm > cap) lt *= norm > 0 ? cap / norm : 0.0;
-      const Eigen::Vector2d dt = lt - lambda.segment<2>(r + 1);
-      if (dt.squaredNorm() > 0) {
-        u.noalias() += W.middleCols<2>(r + 1) * dt;
+      // friction: the 2 x 2 block's minimiser over the disc |lambda_t| <= mu lambda_n
+      const Eigen::Vector2d lt = DiscMinimiser(W.block<2, 2>(r + 1, r + 1),
+                                               u.segment<2>(r + 1) - W.block<2, 2>(r + 1, r + 1) * lambda.segment<2>(r + 1),
+                                               mu * ln);
+      const Eigen::Vector2d dl = lt - lambda.segment<2>(r + 1);
+      if (dl.squaredNorm() > 0) {
+        u.noalias() += W.middleCols<2>(r + 1) * dl;
         lambda.segment<2>(r + 1) = lt;
       }
-      change = std::max(change, dt.cwiseAbs().maxCoeff());
+      change = std::max(change, dl.cwiseAbs().maxCoeff());
       size = std::max(size, std::max(ln, lt.norm()));
     }
     if (change <= s.tolerance * size || size == 0) {
@@ -134,15 +172,16 @@ bool SolveContactStep(const Model& model, Data& data, const MatrixXd& Mq, VecIn 
 
   // the normal targets (contact.hpp): speculative gap, impact restitution, bounded bias
   const double settle = 2 * dt * gravity.norm();
+  const VectorXd u_k = step.J * qd_k;
   VectorXd target_full(m), target_plain(m);
   for (int c = 0; c < m; ++c) {
     const ContactPoint& cp = step.points[c];
-    const double un = step.u_free[3 * c];
-    const double approach = -un;
-    double plain = cp.depth <= 0 ? cp.depth / dt : 0.0;  // -gap / dt  (<= 0)
+    const double approach = -step.u_free[3 * c];
+    const double plain = cp.depth <= 0 ? cp.depth / dt : 0.0;  // -gap / dt  (<= 0)
     double full = plain;
-    const bool closes = cp.depth + dt * approach > 0;      // penetrated, or the gap closes this step
-    if (closes && approach > settle) full = std::max(full, s.restitution * approach);
+    const bool closes = cp.depth + dt * approach > 0;            // penetrated, or the gap closes this step
+    if (closes && approach > settle && s.restitution > 0)
+      full = std::max(full, s.restitution * std::max(0.0, -u_k[3 * c] - dt * gravity.norm()));
     if (cp.depth > s.slop)
       full = std::max(full, std::min(s.baumgarte * (cp.depth - s.slop) / dt, std::max(0.0, approach)));
     target_plain[c] = plain;
@@ -168,7 +207,9 @@ bool SolveContactStep(const Model& model, Data& data, const MatrixXd& Mq, VecIn 
   step.loss = -0.5 * step.lambda.dot(step.J * (qd_k + step.v));
   for (int c = 0; c < m; ++c) {
     const double ln = step.lambda[3 * c];
-    if (!(ln > 0)) continue;
+    // active: it carries load, or it touches (a resting point whose share the solver gave to
+    // its neighbours: rigid contact leaves the split of a load between coplanar points open)
+    if (!(ln > 0) && !(step.points[c].depth > -kTouching)) continue;
     const ContactPoint& cp = step.points[c];
     ContactForce f;
     f.body = cp.body;

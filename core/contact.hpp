@@ -18,7 +18,10 @@
 //   - gap g = -depth > 0 (a speculative contact within `margin`): -g / dt (the body may close
 //     the gap in this step, not more: no penetration from an impact);
 //   - an impact (the step would close the gap, and the approach speed -u_n_free is above
-//     2 dt |gravity|): max(that, -restitution u_n_free), the restitution's normal velocity ratio;
+//     2 dt |gravity|, restitution e > 0): max(that, e (-u_n_k - dt |g|)), the restitution's normal
+//     velocity ratio on the approach speed at the start of the step; the dt |g| keeps a bounce
+//     at e = 1 from gaining the energy gravity adds in the step (semi-implicit Euler moves the
+//     body up with the new velocity);
 //   - penetration d = depth > slop: a Baumgarte bias min(beta (d - slop) / dt, -u_n_free):
 //     a body pushed out moves at most as fast as it came in.
 // Energy: the impulses may not add kinetic energy, K(v+) <= K(v_free) (K = 1/2 v^T M v at q_k).
@@ -84,7 +87,7 @@ struct ContactForce {
 // The workspace and the result of one contact step.
 struct ContactStep {
   std::vector<ContactPoint> points;  // from the detector
-  std::vector<ContactForce> forces;  // the active ones (normal force > 0), after Solve
+  std::vector<ContactForce> forces;  // the active ones (normal force > 0, or a gap below 0.01 mm)
   MatrixXd J, MiJT, W;               // (3m x n), (n x 3m), (3m x 3m)
   VectorXd lambda, u_free, target, v;
   int iterations = 0;

@@ -76,7 +76,7 @@ struct SimulationOptions {
 };
 
 // A contact pair starts or stops touching: the first state of a run of states at which the two
-// have an active contact (normal force > 0), and the first state after it.
+// have an active contact (ContactStep::forces: a normal force > 0, or touching), and the first state after it.
 struct ContactEvent {
   int step = 0;
   double t = 0;
@@ -141,7 +141,7 @@ struct SimulationResult {
   // joint_limits = ignore: the joints of q0 outside their position limits (enforce rejects them)
   std::vector<LimitViolation> initial_violations;
   EnergyBalance energy_balance;    // over the steps taken
-  // With contact: per record the number of active contacts (normal force > 0) of the step
+  // With contact: per record the number of active contacts (a normal force > 0, or touching) of the step
   // taken from it (the last record: those its state would have); record_contacts: each
   // record's solved contacts; the begin/end events of each pair; the warnings.
   std::vector<int> contacts_active;
