@@ -110,3 +110,30 @@ TEST(ConvexHull, OfACubeCloudIsItsCornersAndTwelveTriangles) {
 
 }  // namespace
 }  // namespace chaindyn::contact
+
+#include "core/urdf/robot.hpp"
+
+namespace chaindyn::contact {
+namespace {
+
+TEST(ShapesOf, MergedLinksKeepTheirPlacementAndBareLinksAreListed) {
+  const char* xml = R"(<robot name="s"><link name="base"/>
+    <joint name="j" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+      <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    <link name="a"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>
+      <collision><geometry><box size="0.1 0.2 0.3"/></geometry></collision></link>
+    <joint name="f" type="fixed"><parent link="a"/><child link="tool"/><origin xyz="0 0 0.5" rpy="1.5707963267948966 0 0"/></joint>
+    <link name="tool"><collision><origin xyz="0 0.1 0"/><geometry><sphere radius="0.05"/></geometry></collision></link>
+  </robot>)";
+  const urdf::Robot robot = urdf::LoadUrdfString(xml, "");
+  const RobotShapes s = ShapesOf(robot);
+  ASSERT_EQ(s.shapes.size(), 2u);
+  EXPECT_EQ(s.shapes[1].body, 0);
+  // the tool's y is a's z after the roll of 90 degrees: the sphere's centre at (0, 0, 0.6) in {a}
+  EXPECT_LT((s.shapes[1].placement.p - Vector3d(0, 0, 0.6)).norm(), 1e-12);
+  ASSERT_EQ(s.bare_links.size(), 1u);
+  EXPECT_EQ(s.bare_links[0], "base");
+}
+
+}  // namespace
+}  // namespace chaindyn::contact

@@ -344,3 +344,59 @@ TEST(ContactSimulate, PandaFallsOntoTheFloorWithoutPassingThroughItOrItself) {
 
 }  // namespace
 }  // namespace chaindyn::test
+
+namespace chaindyn::test {
+namespace {
+
+// A sphere dropped on a fixed box obstacle (FCL's sphere-box contact) rests on its top face; the
+// ground is not reached.
+TEST(ContactSimulate, BallRestsOnABoxObstacle) {
+  Scene s{TranslatingBody(1.0, 0.004), nullptr, {}, {}};
+  Shape ball;
+  ball.type = ShapeType::kSphere;
+  ball.size = Vector3d(0.1, 0, 0);
+  ball.body = 2;
+  contact::World world;
+  Shape box;
+  box.type = ShapeType::kBox;
+  box.size = Vector3d(0.4, 0.4, 0.2);
+  box.body = -1;
+  box.placement = SE3(Matrix3d::Identity(), Vector3d(0.05, 0, 0.3));  // top face at z = 0.4
+  world.obstacles.push_back(box);
+  s.detector = std::make_unique<contact::Detector>(s.model, std::vector<Shape>{ball}, world);
+  s.settings.detector = s.detector.get();
+  s.settings.record_contacts = true;
+  s.opt.integrator = Integrator::kSemiImplicitEuler;
+  s.opt.contact = &s.settings;
+  s.opt.steps = 2000;
+  const SimulationResult r = Sim(s, {0, 0, 0.8}, Vector3d::Zero());
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NEAR(r.q(r.q.rows() - 1, 2), 0.5, 0.002);  // centre one radius above the top face
+  EXPECT_LT(std::abs(r.q(r.q.rows() - 1, 0)), 1e-3);
+  ASSERT_FALSE(r.contacts.back().empty());
+  const ContactForce& f = r.contacts.back()[0];
+  EXPECT_EQ(f.other_body, -1);
+  EXPECT_EQ(f.other, 0);  // obstacle 0
+  EXPECT_NEAR(f.normal_force, kG, 0.01 * kG);
+  EXPECT_LT((f.normal - Vector3d::UnitZ()).norm(), 1e-6);
+}
+
+// A bouncing ball (e = 0.5): contact_begin at each impact, contact_end when it leaves.
+TEST(ContactSimulate, BouncesGiveBeginAndEndEvents) {
+  Scene s = Ball(0.5);
+  s.opt.steps = 1200;
+  const SimulationResult r = Sim(s, {0, 0, 1.1}, Vector3d::Zero());
+  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_GE(r.contact_events.size(), 4u);
+  for (std::size_t i = 0; i < r.contact_events.size(); ++i) {
+    EXPECT_EQ(r.contact_events[i].begin, i % 2 == 0);
+    EXPECT_EQ(r.contact_events[i].body, 2);
+  }
+  // the first impact at t = sqrt(2 h / g) (the drop of 1 m), to a step
+  EXPECT_NEAR(r.contact_events[0].t, std::sqrt(2 / kG), 2e-3);
+  // the second after the flight up and down to 0.25 m: 2 sqrt(2 * 0.25 / g)
+  EXPECT_NEAR(r.contact_events[2].t - r.contact_events[1].t, 2 * std::sqrt(0.5 / kG), 0.02);
+}
+
+}  // namespace
+}  // namespace chaindyn::test
