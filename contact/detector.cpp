@@ -1,16 +1,16 @@
 #include "contact/detector.hpp"
 
-#include <algorithm>
-#include <cmath>
-
-#include "core/forward_kinematics.hpp"
-
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/forward_kinematics.hpp"
 
 namespace chaindyn::contact {
 
@@ -150,7 +150,8 @@ std::vector<std::pair<int, int>> Detector::ExcludePairsTouchingAt(const Model& m
   for (const auto& [i, j] : self_pairs_) {
     c.clear();
     ShapePairContacts(shapes_[i], T[i], shapes_[j], T[j], c);
-    if (!c.empty()) bodies.emplace_back(std::min(shapes_[i].body, shapes_[j].body), std::max(shapes_[i].body, shapes_[j].body));
+    if (!c.empty())
+      bodies.emplace_back(std::min(shapes_[i].body, shapes_[j].body), std::max(shapes_[i].body, shapes_[j].body));
   }
   std::sort(bodies.begin(), bodies.end());
   bodies.erase(std::unique(bodies.begin(), bodies.end()), bodies.end());
@@ -187,10 +188,8 @@ void Detector::Detect(const Model&, const Data& data, double margin, std::vector
   for (const auto& [i, j] : self_pairs_) {
     if ((pose_[i].p - pose_[j].p).norm() > radius[i] + radius[j]) continue;
     // `body` is a moving one; a base shape is the other side
-    if (shapes_[i].body >= 0)
-      Collide(*fcl_->robot[i], *fcl_->robot[j], shapes_[i].body, shapes_[j].body, -1, contacts);
-    else
-      Collide(*fcl_->robot[j], *fcl_->robot[i], shapes_[j].body, shapes_[i].body, -1, contacts);
+    if (shapes_[i].body >= 0) Collide(*fcl_->robot[i], *fcl_->robot[j], shapes_[i].body, shapes_[j].body, -1, contacts);
+    else Collide(*fcl_->robot[j], *fcl_->robot[i], shapes_[j].body, shapes_[i].body, -1, contacts);
   }
 }
 

@@ -19,9 +19,9 @@ namespace chaindyn::contact {
 
 struct World {
   bool ground = true;
-  double ground_height = 0;         // the plane z = ground_height in {s}, normal +z
-  bool self = false;                // collisions between the robot's own links
-  std::vector<Shape> obstacles;     // fixed, placement = T_{s,c}, body = -1
+  double ground_height = 0;      // the plane z = ground_height in {s}, normal +z
+  bool self = false;             // collisions between the robot's own links
+  std::vector<Shape> obstacles;  // fixed, placement = T_{s,c}, body = -1
 };
 
 class Detector : public CollisionDetector {

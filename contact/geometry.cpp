@@ -48,7 +48,8 @@ Hull ConvexHull(const std::vector<Vector3d>& points) {
   qh_zero(qh, quiet);
   // Qt: triangulated facets; the hull's vertices are input points (no joggle moves them)
   char options[] = "qhull Qt";
-  const int exitcode = qh_new_qhull(qh, 3, static_cast<int>(points.size()), coords.data(), False, options, nullptr, quiet);
+  const int exitcode =
+      qh_new_qhull(qh, 3, static_cast<int>(points.size()), coords.data(), False, options, nullptr, quiet);
   Hull hull;
   if (exitcode == 0) {
     std::map<int, int> index;  // input point -> hull vertex

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "core/types.hpp"
 #include "core/se3.hpp"
+#include "core/types.hpp"
 
 namespace chaindyn::urdf {
 struct Robot;

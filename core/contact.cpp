@@ -1,10 +1,8 @@
 #include "core/contact.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
-
 
 namespace chaindyn {
 
@@ -107,9 +105,9 @@ int Pgs(const MatrixXd& W, const VectorXd& u_free, const VectorXd& target, doubl
       }
       change = std::max(change, std::abs(d));
       // friction: the 2 x 2 block's minimiser over the disc |lambda_t| <= mu lambda_n
-      const Eigen::Vector2d lt = DiscMinimiser(W.block<2, 2>(r + 1, r + 1),
-                                               u.segment<2>(r + 1) - W.block<2, 2>(r + 1, r + 1) * lambda.segment<2>(r + 1),
-                                               mu * ln);
+      const Eigen::Vector2d lt =
+          DiscMinimiser(W.block<2, 2>(r + 1, r + 1),
+                        u.segment<2>(r + 1) - W.block<2, 2>(r + 1, r + 1) * lambda.segment<2>(r + 1), mu * ln);
       const Eigen::Vector2d dl = lt - lambda.segment<2>(r + 1);
       if (dl.squaredNorm() > 0) {
         u.noalias() += W.middleCols<2>(r + 1) * dl;
@@ -179,7 +177,7 @@ bool SolveContactStep(const Model& model, Data& data, const MatrixXd& Mq, VecIn 
     const double approach = -step.u_free[3 * c];
     const double plain = cp.depth <= 0 ? cp.depth / dt : 0.0;  // -gap / dt  (<= 0)
     double full = plain;
-    const bool closes = cp.depth + dt * approach > 0;            // penetrated, or the gap closes this step
+    const bool closes = cp.depth + dt * approach > 0;  // penetrated, or the gap closes this step
     if (closes && approach > settle && s.restitution > 0)
       full = std::max(full, s.restitution * std::max(0.0, -u_k[3 * c] - dt * gravity.norm()));
     if (cp.depth > s.slop)
@@ -220,7 +218,8 @@ bool SolveContactStep(const Model& model, Data& data, const MatrixXd& Mq, VecIn 
     f.depth = cp.depth;
     f.normal_force = ln / dt;
     f.friction_force = (frames[c].row(1).transpose() * step.lambda[3 * c + 1] +
-                        frames[c].row(2).transpose() * step.lambda[3 * c + 2]) / dt;
+                        frames[c].row(2).transpose() * step.lambda[3 * c + 2]) /
+                       dt;
     step.forces.push_back(f);
   }
   return true;

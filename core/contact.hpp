@@ -46,9 +46,9 @@ struct ContactPoint {
   int body = 0;
   int other_body = -1;
   int other = kGround;
-  Vector3d point = Vector3d::Zero();   // in {s}
-  Vector3d normal = Vector3d::UnitZ(); // unit, in {s}: the direction `body` is pushed
-  double depth = 0;                    // penetration (m, > 0), or minus the gap (< 0, speculative)
+  Vector3d point = Vector3d::Zero();    // in {s}
+  Vector3d normal = Vector3d::UnitZ();  // unit, in {s}: the direction `body` is pushed
+  double depth = 0;                     // penetration (m, > 0), or minus the gap (< 0, speculative)
 };
 
 // The narrow phase: where the robot touches itself and its world at a configuration.
@@ -92,8 +92,8 @@ struct ContactStep {
   VectorXd lambda, u_free, target, v;
   int iterations = 0;
   bool converged = true;
-  double max_depth = 0;              // deepest penetration this step (m)
-  double loss = 0;                   // -lambda . J (qd_k + v+) / 2: the impulses' work (J), >= 0 in practice
+  double max_depth = 0;  // deepest penetration this step (m)
+  double loss = 0;       // -lambda . J (qd_k + v+) / 2: the impulses' work (J), >= 0 in practice
 };
 
 // One contact step at q_k (oMi in data, M(q_k) in Mq): detects, builds J, W, solves for lambda and

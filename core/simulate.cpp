@@ -211,11 +211,12 @@ void CheckSimulationOptions(const SimulationOptions& opt) {
   if (opt.contact && opt.contact->detector) {
     CheckContactSettings(*opt.contact);
     if (opt.integrator != Integrator::kSemiImplicitEuler)
-      throw InvalidArgument("integrator", std::string("with contact the integrator must be \"semi_implicit_euler\" (got \"") +
-                                              IntegratorName(opt.integrator) +
-                                              "\"): the contact step is first order, its velocity jumps by the "
-                                              "impulses within the step, which Euler's q += qd dt + 1/2 qdd dt^2 and "
-                                              "RK4's stages cannot see");
+      throw InvalidArgument("integrator",
+                            std::string("with contact the integrator must be \"semi_implicit_euler\" (got \"") +
+                                IntegratorName(opt.integrator) +
+                                "\"): the contact step is first order, its velocity jumps by the "
+                                "impulses within the step, which Euler's q += qd dt + 1/2 qdd dt^2 and "
+                                "RK4's stages cannot see");
   }
 }
 
@@ -225,9 +226,17 @@ class Run {
   // joints: the run's coordinates (the model's joints, or CoordinateJoints of a coupling).
   Run(const Model& model, Data& data, const JointCoupling* coupling, CoupledData* coupled, std::vector<Joint> joints,
       const SimulationOptions& opt, const TorqueFunction& torque, int tip)
-      : joints_(std::move(joints)), opt_(opt), n_(static_cast<int>(joints_.size())),
-        plant_(model, data, coupling, coupled, opt, tip), eval_(joints_, plant_, opt, torque),
-        rk4_(n_), stops_(n_), q_(n_), qd_(n_), qdd_(n_), active_(3 * static_cast<std::size_t>(n_), 0),
+      : joints_(std::move(joints)),
+        opt_(opt),
+        n_(static_cast<int>(joints_.size())),
+        plant_(model, data, coupling, coupled, opt, tip),
+        eval_(joints_, plant_, opt, torque),
+        rk4_(n_),
+        stops_(n_),
+        q_(n_),
+        qd_(n_),
+        qdd_(n_),
+        active_(3 * static_cast<std::size_t>(n_), 0),
         now_(3 * static_cast<std::size_t>(n_), 0),
         contact_(opt.contact && opt.contact->detector ? opt.contact : nullptr) {}
 
@@ -473,8 +482,7 @@ void Run::Finish() {
   }
   // E_end - E_start = W_applied - W_tip - losses + mismatch
   EnergyBalance& b = res_.energy_balance;
-  b.mismatch =
-      (b.end - b.start) - (b.work_applied - b.work_tip - b.loss_friction - b.loss_impacts - b.loss_contact);
+  b.mismatch = (b.end - b.start) - (b.work_applied - b.work_tip - b.loss_friction - b.loss_impacts - b.loss_contact);
   b.scale = K_max_ + (P_max_ - P_min_) + std::abs(b.work_applied) + std::abs(b.work_tip) + b.loss_friction +
             std::abs(b.loss_impacts) + std::abs(b.loss_contact);
 }
@@ -523,8 +531,7 @@ void Run::NoteContactEvents(int step) {
   auto emit = [&](const std::array<int, 3>& p, bool begin) {
     if (static_cast<int>(res_.contact_events.size() + res_.events.size()) < opt_.max_events)
       res_.contact_events.push_back({step, step * opt_.dt, begin, p[0], p[1], p[2]});
-    else
-      ++res_.events_dropped;
+    else ++res_.events_dropped;
   };
   for (const auto& p : pairs_now_)
     if (!std::binary_search(pairs_active_.begin(), pairs_active_.end(), p)) emit(p, true);

@@ -80,7 +80,7 @@ struct SimulationOptions {
 struct ContactEvent {
   int step = 0;
   double t = 0;
-  bool begin = true;  // contact_begin | contact_end
+  bool begin = true;                               // contact_begin | contact_end
   int body = 0, other_body = -1, other = kGround;  // as ContactPoint
 };
 
@@ -111,12 +111,12 @@ struct LimitEvent {
 };
 
 enum class SimulationStatus {
-  kDone,              // every step taken
-  kDiverged,          // the state, qdd or E became non-finite (or the dynamics failed at an extreme state)
-  kSingular,          // M(q) is singular at a finite state (a moving subtree without mass)
-  kNonFiniteTorque,   // the torque function returned a non-finite value
-  kCancelled,         // the progress function returned false
-  kContactFailed,     // a penetration deeper than fail_penetration, or the contact solver failed
+  kDone,             // every step taken
+  kDiverged,         // the state, qdd or E became non-finite (or the dynamics failed at an extreme state)
+  kSingular,         // M(q) is singular at a finite state (a moving subtree without mass)
+  kNonFiniteTorque,  // the torque function returned a non-finite value
+  kCancelled,        // the progress function returned false
+  kContactFailed,    // a penetration deeper than fail_penetration, or the contact solver failed
 };
 // "done" | "diverged" | "singular_mass_matrix" | "non_finite_torque" | "cancelled" | "contact_failed"
 const char* SimulationStatusName(SimulationStatus status);

@@ -461,8 +461,9 @@ void AddCollisions(const Parsed& p, const Tree& tree, const fs::path& base_dir, 
         } else if (options.require_meshes) {
           throw UrdfError("link '" + name + "'", "collision mesh '" + col.mesh_uri + "' not found");
         } else {
-          warnings.push_back({name, kWarnMeshMissing,
-                              "link '" + name + "': collision mesh '" + col.mesh_uri + "' not found; it touches nothing"});
+          warnings.push_back(
+              {name, kWarnMeshMissing,
+               "link '" + name + "': collision mesh '" + col.mesh_uri + "' not found; it touches nothing"});
           continue;
         }
       }

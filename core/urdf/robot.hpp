@@ -43,9 +43,9 @@ struct Visual {
 // T_{body,frame} T_{frame,collision}). A mesh collides as its convex hull (contact/geometry.hpp
 // reads the hull's vertices through the confined mesh converter).
 struct Collision {
-  std::string link;                 // URDF link name
-  int frame = 0;                    // index into model.frames
-  SE3 origin;                       // T_{frame,collision}: the <collision><origin>
+  std::string link;  // URDF link name
+  int frame = 0;     // index into model.frames
+  SE3 origin;        // T_{frame,collision}: the <collision><origin>
   GeometryType type = GeometryType::kBox;
   std::string mesh_uri;             // as written in the URDF (kMesh)
   std::filesystem::path mesh_path;  // resolved file inside an allowed root (kMesh; empty: not found)

@@ -1,10 +1,11 @@
 // The narrow phase (contact/detector.cpp) and the shapes (contact/geometry.cpp): contacts of
 // primitives with the plane and with each other against their closed forms.
+#include "contact/detector.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "contact/detector.hpp"
 #include "contact/geometry.hpp"
 #include "core/rigid_body_motions.hpp"
 
@@ -58,8 +59,8 @@ TEST(PlaneContacts, SphereBoxCylinderAgainstClosedForms) {
 TEST(ShapePairContacts, SpheresAndBoxesPushApartAlongTheCentreLine) {
   std::vector<ContactPoint> c;
   // sphere a above sphere b, overlapping by 0.01: a is pushed up (+z)
-  ShapePairContacts(Make(ShapeType::kSphere, {0.1, 0, 0}, 1), At({0, 0, 0.19}), Make(ShapeType::kSphere, {0.1, 0, 0}, 0),
-                    At({0, 0, 0}), c);
+  ShapePairContacts(Make(ShapeType::kSphere, {0.1, 0, 0}, 1), At({0, 0, 0.19}),
+                    Make(ShapeType::kSphere, {0.1, 0, 0}, 0), At({0, 0, 0}), c);
   ASSERT_EQ(c.size(), 1u);
   EXPECT_NEAR(c[0].depth, 0.01, 1e-9);
   EXPECT_LT((c[0].normal - Vector3d::UnitZ()).norm(), 1e-9);
@@ -67,15 +68,15 @@ TEST(ShapePairContacts, SpheresAndBoxesPushApartAlongTheCentreLine) {
   EXPECT_EQ(c[0].other_body, 0);
   // a sphere resting 2 mm into a box's top face: pushed up, depth 2 mm
   c.clear();
-  ShapePairContacts(Make(ShapeType::kSphere, {0.05, 0, 0}, 0), At({0.1, 0, 0.248}), Make(ShapeType::kBox, {1, 1, 0.4}, -1),
-                    At({0, 0, 0}), c);
+  ShapePairContacts(Make(ShapeType::kSphere, {0.05, 0, 0}, 0), At({0.1, 0, 0.248}),
+                    Make(ShapeType::kBox, {1, 1, 0.4}, -1), At({0, 0, 0}), c);
   ASSERT_GE(c.size(), 1u);
   EXPECT_NEAR(c[0].depth, 0.002, 1e-6);
   EXPECT_LT((c[0].normal - Vector3d::UnitZ()).norm(), 1e-6);
   // apart: nothing
   c.clear();
-  ShapePairContacts(Make(ShapeType::kSphere, {0.1, 0, 0}, 1), At({0, 0, 0.21}), Make(ShapeType::kSphere, {0.1, 0, 0}, 0),
-                    At({0, 0, 0}), c);
+  ShapePairContacts(Make(ShapeType::kSphere, {0.1, 0, 0}, 1), At({0, 0, 0.21}),
+                    Make(ShapeType::kSphere, {0.1, 0, 0}, 0), At({0, 0, 0}), c);
   EXPECT_TRUE(c.empty());
 }
 

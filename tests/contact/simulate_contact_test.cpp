@@ -228,9 +228,7 @@ TEST(ContactSimulate, OffersOnlySemiImplicitEuler) {
     try {
       Sim(s, {0, 0, 0.5}, Vector3d::Zero());
       ADD_FAILURE() << "accepted " << IntegratorName(i);
-    } catch (const InvalidArgument& e) {
-      EXPECT_EQ(e.argument(), "integrator");
-    }
+    } catch (const InvalidArgument& e) { EXPECT_EQ(e.argument(), "integrator"); }
   }
   s.opt.integrator = Integrator::kSemiImplicitEuler;
   s.settings.restitution = 1.5;
@@ -327,14 +325,12 @@ TEST(ContactSimulate, PandaFallsOntoTheFloorWithoutPassingThroughItOrItself) {
       if (k == 0) start_depth.push_back(d);
       const bool tested = std::find(detector.self_pairs().begin(), detector.self_pairs().end(), all.self_pairs()[p]) !=
                           detector.self_pairs().end();
-      if (tested)
-        deepest = std::max(deepest, d);
-      else
-        deepest_excluded = std::max(deepest_excluded, d - start_depth[p]);
+      if (tested) deepest = std::max(deepest, d);
+      else deepest_excluded = std::max(deepest_excluded, d - start_depth[p]);
     }
     touching = std::max(touching, r.contacts_active[k]);
   }
-  EXPECT_GT(touching, 0);   // it does reach the floor or itself
+  EXPECT_GT(touching, 0);  // it does reach the floor or itself
   EXPECT_GT(lowest, -5e-3);
   EXPECT_LT(lowest, 5e-3);  // ... and lies on it
   EXPECT_LT(deepest, 5e-3);

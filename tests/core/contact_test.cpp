@@ -2,13 +2,14 @@
 // given by a fake detector: the Jacobian rows against finite differences of the contact point's
 // motion, the complementarity and cone conditions of the solution, and that the impulses never
 // add kinetic energy, whatever the restitution and bias.
+#include "core/contact.hpp"
+
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "core/forward_kinematics.hpp"
 #include "core/mass_matrix.hpp"
-#include "core/contact.hpp"
 #include "tests/core/test_robots.hpp"
 
 namespace chaindyn::test {
@@ -102,10 +103,8 @@ TEST(ContactStep, SolutionIsInTheConesAndComplementary) {
     EXPECT_GT(ln, 0);
     EXPECT_NEAR(u[0], 0, 1e-9);  // an inelastic contact: no normal velocity left
     // sliding (the cone's edge) with friction opposing the slip, or sticking
-    if (lt.norm() < s.friction * ln * (1 - 1e-6))
-      EXPECT_LT(u.tail<2>().norm(), 1e-8);
-    else
-      EXPECT_LT(lt.normalized().dot(u.tail<2>().normalized()), -1 + 1e-6);
+    if (lt.norm() < s.friction * ln * (1 - 1e-6)) EXPECT_LT(u.tail<2>().norm(), 1e-8);
+    else EXPECT_LT(lt.normalized().dot(u.tail<2>().normalized()), -1 + 1e-6);
   } else {
     EXPECT_EQ(ln, 0);
   }

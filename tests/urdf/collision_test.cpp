@@ -74,7 +74,9 @@ TEST(UrdfCollision, BundledRobotsCoverEveryMovingBody) {
     std::set<int> bodies;
     for (const auto& c : r.collisions) {
       bodies.insert(r.model.frames[c.frame].body);
-      if (c.type == GeometryType::kMesh) EXPECT_TRUE(std::filesystem::exists(c.mesh_path)) << name << " " << c.mesh_uri;
+      if (c.type == GeometryType::kMesh) {
+        EXPECT_TRUE(std::filesystem::exists(c.mesh_path)) << name << " " << c.mesh_uri;
+      }
     }
     for (int i = 0; i < r.model.dof(); ++i)
       EXPECT_TRUE(bodies.count(i)) << name << ": body " << r.model.body_names[i] << " has no collision shape";
