@@ -101,6 +101,7 @@ TEST(ContactSimulate, CubeDroppedRestsAtHalfItsEdgeAndStaysStill) {
   // own error aside)
   EXPECT_NEAR(r.energy.front() - r.energy.back(), kG * 0.4, 1e-2);
   EXPECT_NEAR(r.energy_balance.loss_contact, kG * 0.4, 0.03);
+  EXPECT_FALSE(r.energy_balance.drift()) << r.energy_balance.mismatch << " of " << r.energy_balance.scale;
   // one begin event, no end
   ASSERT_EQ(r.contact_events.size(), 1u);
   EXPECT_TRUE(r.contact_events[0].begin);
@@ -124,8 +125,10 @@ TEST(ContactSimulate, SlidingCubeStopsAfterVSquaredOverTwoMuG) {
   EXPECT_NEAR(r.t[stop], T, 0.02 * T);
   EXPECT_NEAR(r.q(r.q.rows() - 1, 0), d, 0.02 * d);
   EXPECT_NEAR(r.q(r.q.rows() - 1, 2), 0.1, 0.002);
-  // the friction force while sliding: mu m g against the motion
-  ASSERT_TRUE(r.contacts.empty());
+  // the kinetic energy went into friction: loss_contact = 1/2 m v^2
+  EXPECT_NEAR(r.energy_balance.loss_contact, 2.0, 0.02 * 2.0);
+  EXPECT_FALSE(r.energy_balance.drift()) << r.energy_balance.mismatch << " of " << r.energy_balance.scale;
+  ASSERT_TRUE(r.contacts.empty());  // not asked for
 }
 
 TEST(ContactSimulate, FrictionForcesAreRecordedWhileSliding) {
