@@ -132,6 +132,15 @@ std::shared_ptr<const Hull> CachedMeshHull(const fs::path& path, const Vector3d&
 
 }  // namespace
 
+std::string NoCollisionGeometryDetail(const RobotShapes& shapes) {
+  const auto& bare = shapes.bare_links;
+  if (bare.empty()) return "";
+  std::string list;
+  for (std::size_t i = 0; i < bare.size() && i < 32; ++i) list += (i ? ", '" : "'") + bare[i] + "'";
+  if (bare.size() > 32) list += ", ... (" + std::to_string(bare.size()) + " links)";
+  return "links without <collision> touch nothing: " + list;
+}
+
 RobotShapes ShapesOf(const urdf::Robot& robot) {
   RobotShapes out;
   const Model& model = robot.model;

@@ -55,6 +55,12 @@ struct RobotShapes {
   std::vector<std::string> warnings;    // meshes whose hull could not be made (those touch nothing)
 };
 
+// The stable kind and the sentence of the warning a contact simulation gives when some links
+// have no collision shape (they touch nothing): kind "no_collision_geometry", one per robot,
+// naming the links (the first 32, then how many). Empty detail: every link has a shape.
+inline constexpr const char* kWarnNoCollisionGeometry = "no_collision_geometry";
+std::string NoCollisionGeometryDetail(const RobotShapes& shapes);
+
 // Every <collision> of the robot as a Shape on its body (a link merged through fixed joints:
 // T_{body,c} = T_{body,link} T_{link,collision}). Mesh hulls are cached per (file, scale) in the
 // process.

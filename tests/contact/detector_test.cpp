@@ -134,6 +134,10 @@ TEST(ShapesOf, MergedLinksKeepTheirPlacementAndBareLinksAreListed) {
   EXPECT_LT((s.shapes[1].placement.p - Vector3d(0, 0, 0.6)).norm(), 1e-12);
   ASSERT_EQ(s.bare_links.size(), 1u);
   EXPECT_EQ(s.bare_links[0], "base");
+  EXPECT_EQ(NoCollisionGeometryDetail(s), "links without <collision> touch nothing: 'base'");
+  RobotShapes all = s;
+  all.bare_links.clear();
+  EXPECT_EQ(NoCollisionGeometryDetail(all), "");
 }
 
 }  // namespace
