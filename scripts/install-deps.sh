@@ -7,7 +7,9 @@
 #   scripts/install-deps.sh --runtime RUNTIME_PKGS: what the server binary needs at run time
 set -euo pipefail
 
-# Compiling the library, server and tests, and everything ctest runs.
+# Compiling the library, server and tests, and everything ctest runs (every tool a ctest test
+# runs is here or in Debian's essential set: sh, coreutils, glibc's localedef).
+# libexpat1-dev: the XML parser the plot.svg tests check well-formedness with.
 # locales: the de_DE source the locale test compiles with localedef.
 BUILD_PKGS=(
   build-essential cmake pkg-config git ca-certificates
@@ -21,6 +23,7 @@ BUILD_PKGS=(
   libpng-dev
   zlib1g-dev
   libgtest-dev libgmock-dev
+  libexpat1-dev
   locales
 )
 # Benchmarks (Google Benchmark, DART), the viewer-page test (chromium, python3), fuzzing (clang),

@@ -1,12 +1,12 @@
-// plot.svg stays well-formed XML whatever the joint names hold: a real XML parser (Python's
-// expat, as a browser's) reads the plot of a robot whose joint names carry control characters
-// ("&#1;"), bytes that are not UTF-8 and markup characters.
+// plot.svg stays well-formed XML whatever the joint names hold: a real XML parser (expat, the
+// parser of Python's xml.etree and of Firefox) reads the plot of a robot whose joint names carry
+// control characters ("&#1;"), bytes that are not UTF-8 and markup characters.
 #include "api/plot_svg.hpp"
 
+#include <expat.h>
 #include <gtest/gtest.h>
 
-#include <cstdio>
-#include <fstream>
+#include <memory>
 #include <string>
 
 #include "test_server.hpp"
@@ -14,21 +14,39 @@
 namespace chaindyn::api::test {
 namespace {
 
-// True if python3's xml.etree (expat) parses `xml`; its complaint in `error` otherwise.
+// True if expat parses `xml` as one well-formed document (XML 1.0: characters, UTF-8, markup,
+// one root element, every tag closed); its complaint with line and column in `error` otherwise.
 bool ParsesAsXml(const std::string& xml, std::string& error) {
-  const auto dir = TempDir("svg");
-  const auto file = dir / "plot.svg";
-  std::ofstream(file, std::ios::binary) << xml;
-  const std::string cmd = "python3 -c \"import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])\" '" +
-                          file.string() + "' 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) {
-    error = "cannot run python3";
+  const std::unique_ptr<XML_ParserStruct, void (*)(XML_Parser)> parser(XML_ParserCreate(nullptr), XML_ParserFree);
+  if (!parser) {
+    error = "XML_ParserCreate failed";
     return false;
   }
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p)) error += buf;
-  return ::pclose(p) == 0;
+  if (XML_Parse(parser.get(), xml.data(), static_cast<int>(xml.size()), /*isFinal=*/1) == XML_STATUS_OK) return true;
+  error = std::string(XML_ErrorString(XML_GetErrorCode(parser.get()))) + " at line " +
+          std::to_string(XML_GetCurrentLineNumber(parser.get())) + ", column " +
+          std::to_string(XML_GetCurrentColumnNumber(parser.get()));
+  return false;
+}
+
+// The checker rejects what the tests below must never see, so their passes mean something.
+TEST(PlotSvg, TheXmlCheckerRejectsWhatXmlCannotHold) {
+  std::string error;
+  EXPECT_TRUE(ParsesAsXml("<svg a=\"&lt;&#9;\xc3\xa9\">t&amp;\xf0\x9f\xa4\x96</svg>", error)) << error;
+  for (const std::string bad : {
+           std::string("<svg>&#1;</svg>"),          // a control character by reference
+           std::string("<svg>\x01</svg>"),          // ... and as a raw byte
+           std::string("<svg>&#xFFFE;</svg>"),      // a non-character
+           std::string("<svg>\xff</svg>"),          // not UTF-8
+           std::string("<svg>\xed\xa0\x80</svg>"),  // a UTF-16 surrogate in UTF-8
+           std::string("<svg>a < b</svg>"),         // an unescaped '<'
+           std::string("<svg a=\"x\"y\"/>"),        // an unescaped quote in an attribute
+           std::string("<svg><g></svg>"),           // an unclosed element
+       }) {
+    error.clear();
+    EXPECT_FALSE(ParsesAsXml(bad, error)) << bad;
+    EXPECT_FALSE(error.empty()) << bad;
+  }
 }
 
 // A 2-joint arm whose joints are named `a` and `b` (as written in the XML).

@@ -1,12 +1,16 @@
 // Numbers parse the same whatever the process locale. Under de_DE (decimal comma) strtod and
 // std::stod read "1.57" as 1; the loader must still read 1.57. The test runs under
-// de_DE.UTF-8: the system's if installed, else one compiled with localedef into a temporary
-// LOCPATH (glibc's de_DE source comes with Debian's `locales` package). It sets both the C
-// locale (setlocale: strtod, scanf) and the global C++ locale (default-constructed streams).
+// de_DE.UTF-8: the system's if installed, else one compiled into a temporary LOCPATH by
+// localedef (glibc's libc-bin, found by CMake: CHAINDYN_LOCALEDEF) from glibc's de_DE source
+// (Debian's `locales` package, which scripts/install-deps.sh --build installs). Without either
+// it skips, naming what is missing. It sets both the C locale (setlocale: strtod, scanf) and the
+// global C++ locale (default-constructed streams).
 #include <gtest/gtest.h>
 
 #include <clocale>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <locale>
 #include <unistd.h>
 
@@ -29,27 +33,51 @@ const char* kUrdf = R"(<robot name="loc">
   </joint>
 </robot>)";
 
-// Switches the process to de_DE.UTF-8; false if no such locale can be had.
-bool UseGermanLocale(fs::path& generated) {
+// Where glibc's locale sources are (Debian: /usr/share/i18n/locales, from `locales`).
+const fs::path kLocaleSources = "/usr/share/i18n/locales";
+
+// Switches the process to de_DE.UTF-8. Empty on success; otherwise why no such locale can be
+// had: `skip` says whether that is a missing optional tool (skip) or a failure of one present.
+std::string UseGermanLocale(fs::path& generated, bool& skip) {
+  skip = true;
   for (const char* name : {"de_DE.UTF-8", "de_DE.utf8"})
     if (std::setlocale(LC_ALL, name)) {
       std::locale::global(std::locale(name));
-      return true;
+      return "";
     }
+  const std::string localedef = CHAINDYN_LOCALEDEF;
+  if (localedef.empty()) return "no de_DE locale installed and CMake found no localedef (glibc's libc-bin)";
+  if (!fs::exists(kLocaleSources / "de_DE"))
+    return "no de_DE locale installed and no " + (kLocaleSources / "de_DE").string() +
+           " for localedef (Debian's locales package: scripts/install-deps.sh --build)";
+  skip = false;
   generated = fs::temp_directory_path() / ("chaindyn_locale_" + std::to_string(::getpid()));
   fs::create_directories(generated);
-  const std::string cmd = "localedef -i de_DE -f UTF-8 '" + (generated / "de_DE.UTF-8").string() + "' >/dev/null 2>&1";
-  if (std::system(cmd.c_str()) == -1 || !fs::exists(generated / "de_DE.UTF-8" / "LC_NUMERIC")) return false;
+  const fs::path log = generated / "localedef.log";
+  // localedef exits 1 for warnings it still writes the locale with: the files decide.
+  const std::string cmd = "'" + localedef + "' -i de_DE -f UTF-8 '" + (generated / "de_DE.UTF-8").string() +
+                          "' >'" + log.string() + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  if (!fs::exists(generated / "de_DE.UTF-8" / "LC_NUMERIC")) {
+    std::ifstream in(log);
+    const std::string out((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return localedef + " -i de_DE -f UTF-8 wrote no locale (status " + std::to_string(status) + "): " + out;
+  }
   ::setenv("LOCPATH", generated.c_str(), 1);
-  if (!std::setlocale(LC_ALL, "de_DE.UTF-8")) return false;
+  if (!std::setlocale(LC_ALL, "de_DE.UTF-8")) return "setlocale rejects the de_DE.UTF-8 that localedef wrote";
   std::locale::global(std::locale("de_DE.UTF-8"));
-  return true;
+  return "";
 }
 
 TEST(UrdfLocale, NumbersParseTheSameUnderAGermanLocale) {
   const urdf::Robot ref = urdf::LoadUrdfString(kUrdf, "");
   fs::path generated;
-  if (!UseGermanLocale(generated)) GTEST_SKIP() << "no de_DE locale and localedef could not build one";
+  bool skip = false;
+  if (const std::string why = UseGermanLocale(generated, skip); !why.empty()) {
+    if (!generated.empty()) fs::remove_all(generated);
+    if (skip) GTEST_SKIP() << why;
+    FAIL() << why;
+  }
   // The locale really is in effect: the C library now stops at the '.'.
   EXPECT_EQ(std::strtod("1.57", nullptr), 1.0);
   EXPECT_EQ(std::stod("1.57"), 1.0);
