@@ -1,5 +1,5 @@
-# chaindyn — multi-stage image on debian:bookworm-slim (BuildKit: Docker >= 23, or
-# DOCKER_BUILDKIT=1 with Debian's docker.io 20.10).
+# chaindyn — multi-stage image on debian:bookworm-slim (BuildKit: DOCKER_BUILDKIT=1 with
+# Debian's docker.io 20.10, or a Docker >= 23 CLI with its buildx plugin: docs/deploy.md).
 #   DOCKER_BUILDKIT=1 docker build -t chaindyn .
 #   docker run --rm -p 8080:8080 -v chaindyn-data:/var/lib/chaindyn/data chaindyn
 #   docker run --rm -e CHAINDYN_PORT=9000 -e CHAINDYN_THREADS=16 -p 9000:9000 chaindyn
@@ -10,8 +10,9 @@
 
 # Where the binaries come from: `build` (the stage below: compile and test inside the image,
 # the default) or `prebuilt` (a context with prebuilt/chaindyn-server, prebuilt/chaindyn-meshconv and prebuilt/chaindyn-renderer,
-# compiled on a bookworm host with -DCHAINDYN_NATIVE=OFF: tests/deploy/image.sh uses it in CI, where
-# the same binaries have just passed the test suite). BuildKit builds only the stage asked for.
+# compiled on a bookworm host with -DCHAINDYN_NATIVE=OFF: CHAINDYN_IMAGE_BINARIES=DIR
+# tests/deploy/image.sh, by hand). BuildKit builds only the stage asked for. CI builds the
+# default, as the README does.
 ARG CHAINDYN_BINARIES=build
 
 # ---- build: compile and run the unit tests (no benchmarks, DART, chromium, clang) ----------
@@ -24,7 +25,7 @@ RUN scripts/install-deps.sh --build \
 COPY . .
 # The ccache directory is a BuildKit cache mount: it outlives the build, so a rebuild after a
 # source change recompiles only what changed. CHAINDYN_NATIVE=OFF: portable x86-64-v2 code.
-# --build-arg CHAINDYN_TESTS=0 skips ctest (for a CI that has just run the same suite).
+# --build-arg CHAINDYN_TESTS=0 skips ctest.
 ARG CHAINDYN_TESTS=1
 RUN --mount=type=cache,id=chaindyn-ccache,target=/root/.cache/ccache \
     export CCACHE_DIR=/root/.cache/ccache CCACHE_MAXSIZE=2G \

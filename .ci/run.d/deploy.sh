@@ -1,12 +1,8 @@
 #!/usr/bin/env bash
-# CI: the deployment proofs of issue 6 against the README build (build/).
-#  - two replicas on one data dir behind a real nginx, kill -9 under load;
-#  - the Dockerfile's runtime package list in a debootstrapped minimal bookworm (chroot).
+# CI: the deployment proof against the README build (build/): two replicas on one data dir
+# behind a real nginx, kill -9 under load. The Dockerfile's runtime package list is proven by
+# the image itself (.ci/run.d/image.sh: built and run on a minimal bookworm base), or, where no
+# Docker engine runs, by tests/deploy/runtime-chroot.sh in a chroot (image.sh's fallback).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 tests/deploy/multi_replica.sh build
-if [[ $(id -u) -eq 0 ]]; then
-  tests/deploy/runtime-chroot.sh build
-else
-  echo "deploy: not root, skipping the chroot runtime check (run: sudo tests/deploy/runtime-chroot.sh)"
-fi

@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
-# The container image, built and run as users do (issue 17):
+# The container image, built and run as users do:
 #  1. a Docker engine: installs docker.io if missing, starts dockerd (niced) if none answers;
 #  2. the base: debian:bookworm-slim from the registry, or, when the registry cannot be
 #     reached, a debootstrapped minimal bookworm imported under that name (the root is cached
 #     in $CHAINDYN_CHROOT_CACHE, shared with tests/deploy/runtime-chroot.sh);
-#  3. builds the Dockerfile with BuildKit (the build stage runs the unit tests), or, with
+#  3. builds the image with the README's build line (its `docker build` arguments, read from the
+#     README's Deploy section, plus --progress=plain for the log and a second tag): the whole
+#     Dockerfile, the build stage's compile and ctest included; with CHAINDYN_IMAGE_CLEAN=1 on a
+#     clean builder (`docker builder prune -af`: no layer and no ccache mount left from an
+#     earlier build, then --no-cache), as a new user's first build. Or, with
 #     CHAINDYN_IMAGE_BINARIES=DIR, only the runtime stage around DIR's already tested binaries;
 #  4. runs the image configured only by environment on a non-default port with a named volume,
 #     and checks: the health check turns healthy, /healthz, a simulation and a frame (PNG), a
@@ -15,7 +19,9 @@
 #   sudo tests/deploy/image.sh
 # Env: CHAINDYN_IMAGE (tag, default chaindyn:ci), CHAINDYN_IMAGE_LOGS (default /tmp/chaindyn-image),
 #      CHAINDYN_KEEP_DOCKERD=1 (leave a dockerd this script started running),
-#      CHAINDYN_IMAGE_TESTS=0 (skip the build stage's ctest: for a CI that has just run it),
+#      CHAINDYN_IMAGE_CLEAN=1 (a clean builder: what CI runs),
+#      CHAINDYN_IMAGE_TESTS=0 (skip the build stage's ctest),
+#      CHAINDYN_IMAGE_BUILD=0 (no build: run the checks on the existing image CHAINDYN_IMAGE),
 #      CHAINDYN_IMAGE_BINARIES=build (a portable, -DCHAINDYN_NATIVE=OFF, build folder of this tree
 #      made on a bookworm host: its server and mesh converter go into the image; no compile).
 set -euo pipefail
@@ -117,28 +123,50 @@ fi
 say "base $BASE: $(( $($DOCKER image inspect -f '{{.Size}}' "$BASE") / 1000000 )) MB"
 
 # ---- 3. build -------------------------------------------------------------------------------
-say "building $IMAGE (log $LOGS/build.log)"
+# The README's build line, e.g. `DOCKER_BUILDKIT=1 docker build -t chaindyn .`: its arguments
+# between `docker build` and the context `.` are the ones used here.
+readme_build=$(awk '/^## Deploy/{d=1} d && /docker build /{sub(/[[:space:]]+#.*/, ""); print; exit}' README.md)
+[[ $readme_build =~ ^DOCKER_BUILDKIT=1\ docker\ build\ (.*)\ \.$ ]] \
+  || fail "README's Deploy section has no 'DOCKER_BUILDKIT=1 docker build ... .' line (found: '$readme_build')"
+read -r -a readme_args <<< "${BASH_REMATCH[1]}"
 b0=$(date +%s)
-binaries=build
-if [[ -n ${CHAINDYN_IMAGE_BINARIES:-} ]]; then
-  bin=$CHAINDYN_IMAGE_BINARIES
-  for f in server/chaindyn-server meshconv/chaindyn-meshconv render/chaindyn-renderer; do [[ -x $bin/$f ]] || fail "CHAINDYN_IMAGE_BINARIES: no $bin/$f"; done
-  grep -q '^CHAINDYN_NATIVE:BOOL=OFF' "$bin/CMakeCache.txt" || fail "CHAINDYN_IMAGE_BINARIES: $bin is not a portable build (CHAINDYN_NATIVE=OFF)"
-  # The context: the tree's tracked files (what .dockerignore lets through) plus prebuilt/.
-  context=$(mktemp -d /var/tmp/chaindyn-context.XXXXXX)
-  if git rev-parse --git-dir > /dev/null 2>&1; then git ls-files -z | tar --null -T - -c | tar -x -C "$context"
-  else tar --exclude='./build*' --exclude=./.git --exclude=./data -c . | tar -x -C "$context"; fi
-  mkdir -p "$context/prebuilt"
-  cp "$bin/server/chaindyn-server" "$bin/meshconv/chaindyn-meshconv" "$bin/render/chaindyn-renderer" "$context/prebuilt/"
-  binaries=prebuilt
-  say "binaries from $bin (the runtime stage only)"
+if [[ ${CHAINDYN_IMAGE_BUILD:-1} == 0 ]]; then
+  $DOCKER image inspect "$IMAGE" > /dev/null 2>&1 || fail "CHAINDYN_IMAGE_BUILD=0: no image $IMAGE"
+  say "not building (CHAINDYN_IMAGE_BUILD=0): the checks run on $IMAGE"
+else
+  binaries=build build_args=("${readme_args[@]}")
+  if [[ -n ${CHAINDYN_IMAGE_BINARIES:-} ]]; then
+    bin=$CHAINDYN_IMAGE_BINARIES
+    for f in server/chaindyn-server meshconv/chaindyn-meshconv render/chaindyn-renderer; do [[ -x $bin/$f ]] || fail "CHAINDYN_IMAGE_BINARIES: no $bin/$f"; done
+    grep -q '^CHAINDYN_NATIVE:BOOL=OFF' "$bin/CMakeCache.txt" || fail "CHAINDYN_IMAGE_BINARIES: $bin is not a portable build (CHAINDYN_NATIVE=OFF)"
+    # The context: the tree's tracked files (what .dockerignore lets through) plus prebuilt/.
+    context=$(mktemp -d /var/tmp/chaindyn-context.XXXXXX)
+    if git rev-parse --git-dir > /dev/null 2>&1; then git ls-files -z | tar --null -T - -c | tar -x -C "$context"
+    else tar --exclude='./build*' --exclude=./.git --exclude=./data -c . | tar -x -C "$context"; fi
+    mkdir -p "$context/prebuilt"
+    cp "$bin/server/chaindyn-server" "$bin/meshconv/chaindyn-meshconv" "$bin/render/chaindyn-renderer" "$context/prebuilt/"
+    binaries=prebuilt build_args=()
+    say "binaries from $bin (the runtime stage only)"
+  fi
+  if [[ ${CHAINDYN_IMAGE_CLEAN:-0} == 1 ]]; then
+    # Every build cache record goes, the ccache mount's included (--no-cache alone keeps it).
+    say "clean builder: $($DOCKER builder prune -af 2>&1 | tail -1)"
+    build_args+=(--no-cache)
+  fi
+  [[ ${CHAINDYN_IMAGE_TESTS:-1} == 0 ]] && build_args+=(--build-arg CHAINDYN_TESTS=0)
+  say "building $IMAGE: DOCKER_BUILDKIT=1 docker build --progress=plain ${build_args[*]} -t $IMAGE $context (log $LOGS/build.log)"
+  DOCKER_BUILDKIT=1 $DOCKER build --progress=plain "${build_args[@]}" --build-arg CHAINDYN_BINARIES=$binaries \
+    -t "$IMAGE" "$context" > "$LOGS/build.log" 2>&1 \
+    || { tail -60 "$LOGS/build.log"; fail "docker build failed after $(( $(date +%s) - b0 ))s ($LOGS/build.log)"; }
+  [[ $context == . ]] || rm -rf "$context"
+  tests=$(grep -oE '[0-9]+% tests passed, [0-9]+ tests failed out of [0-9]+' "$LOGS/build.log" | tail -1 || true)
+  # BuildKit's per-step times: the build stage's package install and its compile + ctest.
+  grep -E '^#[0-9]+ DONE [0-9.]+s$' "$LOGS/build.log" > /dev/null && \
+    awk '/^#[0-9]+ \[/{n=$1; sub(/^#[0-9]+ /, ""); step[n]=$0} /^#[0-9]+ DONE [0-9.]+s$/ && ($1 in step) && $3+0 >= 20 {print "    " $3 "  " substr(step[$1], 1, 100)}' "$LOGS/build.log" | sort -u
+  say "built in $(( $(date +%s) - b0 ))s; build-stage ctest: ${tests:-not run (cached layer or CHAINDYN_IMAGE_TESTS=0)}"
+  [[ -n $tests || ${CHAINDYN_IMAGE_TESTS:-1} == 0 || ${CHAINDYN_IMAGE_CLEAN:-0} == 0 || $binaries == prebuilt ]] \
+    || fail "a clean build ran no build-stage ctest"
 fi
-$DOCKER build --progress=plain --build-arg CHAINDYN_TESTS="${CHAINDYN_IMAGE_TESTS:-1}" \
-  --build-arg CHAINDYN_BINARIES=$binaries -t "$IMAGE" "$context" > "$LOGS/build.log" 2>&1 \
-  || { tail -40 "$LOGS/build.log"; fail "docker build failed ($LOGS/build.log)"; }
-[[ $context == . ]] || rm -rf "$context"
-tests=$(grep -oE '[0-9]+% tests passed, [0-9]+ tests failed out of [0-9]+' "$LOGS/build.log" | tail -1 || true)
-say "built in $(( $(date +%s) - b0 ))s; build-stage ctest: ${tests:-not run (cached layer or CHAINDYN_IMAGE_TESTS=0)}"
 size=$($DOCKER image inspect -f '{{.Size}}' "$IMAGE")
 say "image $IMAGE: $(( size / 1000000 )) MB"
 $DOCKER history --format '{{.Size}}\t{{.CreatedBy}}' "$IMAGE" | cut -c1-120 | head -12
