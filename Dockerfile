@@ -74,7 +74,10 @@ ENV CHAINDYN_HOST=0.0.0.0 \
 EXPOSE 8080
 VOLUME ["/var/lib/chaindyn/data"]
 # GET /healthz on $CHAINDYN_PORT (bash's /dev/tcp: no curl and its libraries in the image).
-HEALTHCHECK --interval=10s --timeout=3s --start-period=10s --retries=3 \
+# The start period covers the start-up's mesh conversions: three replicas starting at once on a
+# loaded 2-core machine listened after ~40 s (failures inside it do not count; the first success
+# ends it).
+HEALTHCHECK --interval=10s --timeout=3s --start-period=60s --retries=3 \
   CMD ["/usr/local/bin/chaindyn-healthcheck"]
 # tini is PID 1: it forwards docker stop's SIGTERM to the server and reaps any child process.
 # No CMD: flags given to `docker run IMAGE --flag value` are appended and win over ENV.
