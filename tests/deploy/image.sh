@@ -150,7 +150,8 @@ else
   fi
   if [[ ${CHAINDYN_IMAGE_CLEAN:-0} == 1 ]]; then
     # Every build cache record goes, the ccache mount's included (--no-cache alone keeps it).
-    say "clean builder: $($DOCKER builder prune -af 2>&1 | tail -1)"
+    pruned=$($DOCKER builder prune -af 2>&1) || fail "docker builder prune -af: $pruned"
+    say "clean builder: $(tail -1 <<< "$pruned")"
     build_args+=(--no-cache)
   fi
   [[ ${CHAINDYN_IMAGE_TESTS:-1} == 0 ]] && build_args+=(--build-arg CHAINDYN_TESTS=0)
