@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 #include "core/coupled_dynamics.hpp"
 #include "core/inverse_dynamics.hpp"
 
@@ -125,6 +126,8 @@ class ControllerModel {
   }
   int dof() const { return coupling_ ? coupling_->dof() : model_.dof(); }
   const std::vector<Joint>& joints() const { return joints_; }
+  // The gravity the controller's model sees (a floating plant: g in the root frame, R_sb^T g).
+  void SetGravity(const Vector3d& g) { loads_.gravity = g; }
 
   // tau = M~(q) a + h~(q, qd),  a = qdd_d + Kp e + Ki (eint + e) + Kd edot
   const VectorXd& ComputedTorque(VecIn q, VecIn qd, VecIn eint, VecIn q_d, VecIn qd_d, VecIn qdd_d, double Kp,
@@ -168,12 +171,23 @@ class ControllerModel {
 ControlResult SimulateControlOn(const Model& model, const JointCoupling* coupling, Data& data, CoupledData* coupled,
                                 VecIn q0, VecIn qd0, const ReferenceFunction& reference, const ControlOptions& options) {
   const int n = coupling ? coupling->dof() : model.dof();
-  CheckJointVector("q", q0, n);
-  CheckJointVector("qd", qd0, n);
+  // A floating plant (core/floating_base.hpp): the controller acts on the joints with the fixed
+  // variant of its model, the root held where it is and gravity seen in the root frame
+  // (R_sb^T g): the joint rows of the floating robot's terms with the root at rest.
+  const bool floating = model.floating && !coupling;
+  if (floating) {
+    CheckConfiguration(model, q0, "q");
+    CheckVelocity(model, qd0, "qd");
+  } else {
+    CheckJointVector("q", q0, n);
+    CheckJointVector("qd", qd0, n);
+  }
   if (!reference) throw InvalidArgument("reference", "reference is empty");
   CheckGains(options.Kp, options.Ki, options.Kd);
   // The controller's model: its own (and its coupling), or the plant's.
-  const Model& cmodel = options.controller_model ? *options.controller_model : model;
+  const Model& cmodel_given = options.controller_model ? *options.controller_model : model;
+  const Model cmodel_fixed = cmodel_given.floating ? WithBase(cmodel_given, false) : Model();
+  const Model& cmodel = cmodel_given.floating ? cmodel_fixed : cmodel_given;
   const JointCoupling* ccoupling = options.controller_model ? options.controller_coupling : coupling;
   const int cdof = ccoupling ? ccoupling->dof() : cmodel.dof();
   if (ccoupling && ccoupling->full_dof() != cmodel.dof())
@@ -192,7 +206,8 @@ ControlResult SimulateControlOn(const Model& model, const JointCoupling* couplin
   double t_prev = 0;
   bool started = false;
 
-  const TorqueFunction torque = [&](double t, const VectorXd& q, const VectorXd& qd, VectorXd& tau) {
+  VectorXd qj(n), qdj(n);  // a floating plant's joint part
+  const TorqueFunction joint_torque = [&](double t, const VectorXd& q, const VectorXd& qd, VectorXd& tau) {
     // eint(t) = integral_0^t e dt: left Riemann sum over the request times (non-decreasing)
     if (started && t > t_prev) eint += (t - t_prev) * e_prev;
     reference(t, q_d, qd_d, qdd_d);
@@ -215,6 +230,13 @@ ControlResult SimulateControlOn(const Model& model, const JointCoupling* couplin
       started = true;
     }
   };
+  const TorqueFunction floating_torque = [&](double t, const VectorXd& q, const VectorXd& qd, VectorXd& tau) {
+    qj = q.tail(n);
+    qdj = qd.tail(n);
+    controller.SetGravity(BasePose(q).R.transpose() * gtilde);
+    joint_torque(t, qj, qdj, tau);  // n entries: the root wrench is zero
+  };
+  const TorqueFunction& torque = floating ? floating_torque : joint_torque;
 
   ControlResult result;
   result.simulation = coupling ? Simulate(model, *coupling, *coupled, q0, qd0, options.simulation, torque)
@@ -230,7 +252,7 @@ ControlResult SimulateControlOn(const Model& model, const JointCoupling* couplin
     reference(sim.t[k], q_d, qd_d, qdd_d);
     result.q_ref.row(k) = q_d.transpose();
     result.qd_ref.row(k) = qd_d.transpose();
-    result.error.row(k) = q_d.transpose() - sim.q.row(k);
+    result.error.row(k) = q_d.transpose() - sim.q.row(k).tail(n);
   }
   result.max_error = records > 0 ? result.error.cwiseAbs().maxCoeff() : 0.0;
   result.eint = eint;

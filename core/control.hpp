@@ -92,6 +92,13 @@ struct ControlResult {
 // (allocated once here); `data` serves the simulation.
 // Throws InvalidArgument naming "q", "qd", "reference", "controller_model", "gravity", the gains,
 // or Simulate's options.
+// Floating robots (core/floating_base.hpp): q0 has nq entries and qd0 nv; the reference and the
+// controller are over the n joints (a caller with an nq goal passes its joints, the root part is
+// ignored); the controller's model is the fixed variant of the robot (WithBase(model, false))
+// with the root held where it is and gravity seen in the root frame, R_sb^T g: its gravity
+// compensation is the joint rows of g(q) with the root at rest (an approximation: the free root
+// is not compensated). The torques are the joints' (the root wrench is zero); q_ref, qd_ref and
+// error stay n wide (error = q_ref - the joint part of the q records).
 ControlResult SimulateControl(const Model& model, Data& data, VecIn q0, VecIn qd0, const ReferenceFunction& reference,
                               const ControlOptions& options);
 // The same, tracking a quintic rest-to-rest joint trajectory (held at q_end after Tf).

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 #include "core/coupled_dynamics.hpp"
 #include "core/forward_kinematics.hpp"
 #include "core/rigid_body_motions.hpp"
@@ -138,7 +139,11 @@ IKResult Solve(IkChain& chain, int frame, const Matrix4d& T_target, VecIn q0, co
   Data& data = chain.data;
   const int n = chain.dof();
   CheckFrameIndex("frame", model, frame);
-  CheckJointVector("q0", q0, n);
+  const bool floating = model.floating && !chain.coupling;
+  if (options.move_base && !floating)
+    throw InvalidArgument("move_base", "move_base moves the root of a floating robot; this robot is fixed");
+  if (floating) CheckConfiguration(model, q0, "q0");
+  else CheckJointVector("q0", q0, n);
   CheckTarget("T_target", T_target);
   CheckTolerances(options.eomg, options.ev, options.max_iterations);
   if (!(options.damping >= 0) || !std::isfinite(options.damping))
@@ -146,10 +151,12 @@ IKResult Solve(IkChain& chain, int frame, const Matrix4d& T_target, VecIn q0, co
 
   IKResult result;
   result.q = q0;
+  if (floating) NormaliseBaseQuaternion(model, result.q);
+  const int o = floating ? kBaseNq : 0;  // the joints' offset in q
   const auto clamp = [&](VectorXd& q) {
     if (!options.clamp_to_limits) return;
     for (int i = 0; i < n; ++i)
-      q[i] = std::clamp(q[i], chain.joints[i].limits.lower, chain.joints[i].limits.upper);
+      q[o + i] = std::clamp(q[o + i], chain.joints[i].limits.lower, chain.joints[i].limits.upper);
   };
   clamp(result.q);
   const SE3 Td(T_target);
@@ -159,13 +166,15 @@ IKResult Solve(IkChain& chain, int frame, const Matrix4d& T_target, VecIn q0, co
   const auto error = [&]() -> Vector6d {
     chain.Kinematics(result.q);
     const Frame& f = model.frames[frame];
-    const SE3 oMf = f.body < 0 ? f.placement : data.oMi[f.body] * f.placement;
+    const SE3 oMf = f.body >= 0 ? data.oMi[f.body] * f.placement : (floating ? data.oMb * f.placement : f.placement);
     const Vector6d Vb = se3ToVec(MatrixLog6((oMf.inverse() * Td).matrix()));
     return options.kind == JacobianKind::kBody ? Vb : oMf.Ad(Vb);
   };
 
-  Eigen::JacobiSVD<MatrixXd> svd(6, n, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  VectorXd dq(n);
+  // floating: the joint columns of J (the root held), or all nv with move_base
+  const int cols = floating && options.move_base ? model.nv() : n;
+  Eigen::JacobiSVD<MatrixXd> svd(6, cols, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  VectorXd dq(cols);
   Vector6d V = error();
   const auto converged = [&] {
     result.error_omega = V.head<3>().norm();
@@ -175,9 +184,13 @@ IKResult Solve(IkChain& chain, int frame, const Matrix4d& T_target, VecIn q0, co
   result.success = converged();
   while (!result.success && result.iterations < options.max_iterations) {
     // q <- q + J^+ V  (or the damped step J^T (J J^T + lambda^2 I)^-1 V), J at the current q
-    svd.compute(chain.Jacobian(frame, options.kind));
+    const Matrix6Xd& J = chain.Jacobian(frame, options.kind);
+    if (floating) svd.compute(J.rightCols(cols));
+    else svd.compute(J);
     SvdStep(svd, V, options.damping, dq);
-    result.q += dq;
+    if (!floating) result.q += dq;
+    else if (options.move_base) IntegrateConfiguration(model, result.q, dq, result.q);  // q <- q (+) dq
+    else result.q.tail(n) += dq;
     clamp(result.q);
     ++result.iterations;
     if (!result.q.allFinite()) break;  // cannot happen with a finite step; never loop on NaN

@@ -466,6 +466,9 @@ class FloatingEvaluator : public StateDerivative {
 
   bool Acceleration(double t, const VectorXd& q, const VectorXd& qd, VectorXd& qdd) override {
     const int n = model_.dof(), nv = model_.nv();
+    // a diverged stage state ends the run here, before the torque function sees it
+    if (!q.allFinite() || !qd.allFinite() || !(q.segment<4>(3).norm() > 0))
+      return Fail(SimulationStatus::kDiverged, "the state is not finite at t = " + std::to_string(t) + " s");
     fn_tau.resize(nv);
     fn_tau.setZero();
     if (torque_) torque_(t, q, qd, fn_tau);
@@ -489,8 +492,6 @@ class FloatingEvaluator : public StateDerivative {
         const double s = qd[i] > 0 ? 1.0 : (qd[i] < 0 ? -1.0 : 0.0);
         tau_applied[i] -= coords_[i].damping * qd[i] + coords_[i].friction * s;
       }
-    if (!q.allFinite() || !qd.allFinite() || !(q.segment<4>(3).norm() > 0))
-      return Fail(SimulationStatus::kDiverged, "the state is not finite at t = " + std::to_string(t) + " s");
     try {
       qdd = opt_.dynamics == DynamicsMethod::kAba ? ForwardDynamics(model_, data_, q, qd, tau_applied, opt_.loads)
                                                   : ForwardDynamicsNaive(model_, data_, q, qd, tau_applied, opt_.loads);

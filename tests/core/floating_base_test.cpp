@@ -9,6 +9,7 @@
 #include "core/forward_dynamics.hpp"
 #include "core/forward_kinematics.hpp"
 #include "core/inverse_dynamics.hpp"
+#include "core/inverse_kinematics.hpp"
 #include "core/jacobian.hpp"
 #include "core/mass_matrix.hpp"
 #include "core/rigid_body_motions.hpp"
@@ -295,6 +296,45 @@ TEST(FloatingBase, IntegrateAndDifferenceAreInverse) {
   EXPECT_NEAR(detail::ExpTwist(xi).R(1, 0), 1e-9, 1e-24);
   xi << 0.3, -0.2, 0.5, 0.1, 0.2, -0.4;
   EXPECT_LT(Rel(detail::ExpTwist(xi).matrix(), MatrixExp6(VecTose3(xi))), 1e-15);
+}
+
+// IK keeps the root where q0 puts it, or moves it with move_base.
+TEST(FloatingBase, InverseKinematicsHoldsOrMovesTheRoot) {
+  std::mt19937 rng(14);
+  const Model model = test::Quadruped();
+  Data data(model);
+  const VectorXd q0 = test::RandomConfiguration(model, rng);
+  VectorXd goal = q0;
+  goal.tail(12) += 0.2 * test::RandomVector(12, rng);
+  const int foot = model.FindFrame("foot0");
+  const Matrix4d T = FramePose(model, data, goal, foot);
+  IKOptions opt;
+  opt.damping = 1e-6;
+  const IKResult held = InverseKinematics(model, data, foot, T, q0, opt);
+  ASSERT_TRUE(held.success);
+  EXPECT_EQ(held.q.size(), 19);
+  EXPECT_LT((held.q.head<7>() - q0.head<7>()).norm(), 1e-15);
+  EXPECT_LT((FramePose(model, data, held.q, foot) - T).norm(), 1e-5);
+  // a frame on the root link reaches a pose only if the root moves
+  const int imu = model.FindFrame("imu");
+  VectorXd moved = q0;
+  IntegrateConfiguration(model, q0, 0.3 * test::RandomVector(18, rng), moved);
+  const Matrix4d Ti = FramePose(model, data, moved, imu);
+  EXPECT_FALSE(InverseKinematics(model, data, imu, Ti, q0, opt).success);
+  opt.move_base = true;
+  const IKResult free = InverseKinematics(model, data, imu, Ti, q0, opt);
+  ASSERT_TRUE(free.success);
+  EXPECT_NEAR(free.q.segment<4>(3).norm(), 1, 1e-12);
+  EXPECT_LT((FramePose(model, data, free.q, imu) - Ti).norm(), 1e-5);
+  // move_base on a fixed robot names the option
+  const Model fixed = WithBase(model, false);
+  Data dx(fixed);
+  try {
+    InverseKinematics(fixed, dx, foot, T, q0.tail(12), opt);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.argument(), "move_base");
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include "core/centroidal.hpp"
 #include "core/energy.hpp"
+#include "core/control.hpp"
 #include "core/simulate.hpp"
 #include "floating_models.hpp"
 
@@ -110,6 +111,44 @@ TEST(FloatingSimulate, RootWrenchAndSizes) {
   const auto bad = [](double, const VectorXd&, const VectorXd&, VectorXd& tau) { tau = VectorXd::Zero(5); };
   EXPECT_THROW(Simulate(model, data, q0, qd0, opt, bad), InvalidArgument);
   EXPECT_THROW(Simulate(model, data, VectorXd::Zero(12), qd0, opt, nullptr), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace chaindyn
+
+namespace chaindyn {
+namespace {
+
+// A PD with gravity compensation on a floating robot in zero gravity holds the joints at the
+// goal and leaves the momentum alone (internal torques only).
+TEST(FloatingSimulate, ControllersActOnTheJoints) {
+  const Model model = test::Quadruped();
+  Data data(model);
+  std::mt19937 rng(5);
+  const VectorXd q0 = test::RandomConfiguration(model, rng);
+  VectorXd qd0 = VectorXd::Zero(18);
+  qd0.segment<3>(3) = test::RandomVector(3, rng, 0.5);  // the root drifts without turning: no centrifugal load
+  const VectorXd goal = q0.tail(12) + 0.1 * test::RandomVector(12, rng);
+  ControlOptions opt;
+  opt.controller = ControllerKind::kPD;
+  opt.Kp = 1;
+  opt.Kd = 0.05;
+  opt.gravity_compensation = true;
+  opt.simulation.loads.gravity.setZero();
+  opt.simulation.steps = 3000;
+  opt.simulation.integrator = Integrator::kRK4;
+  opt.simulation.record_every = 100;
+  const ReferenceFunction hold = [&](double, Eigen::Ref<VectorXd> q, Eigen::Ref<VectorXd> qd, Eigen::Ref<VectorXd> qdd) {
+    q = goal;
+    qd.setZero();
+    qdd.setZero();
+  };
+  const ControlResult r = SimulateControl(model, data, q0, qd0, hold, opt);
+  ASSERT_TRUE(r.simulation.ok) << r.simulation.message;
+  ASSERT_EQ(r.error.cols(), 12);
+  EXPECT_LT(r.error.bottomRows(1).cwiseAbs().maxCoeff(), 1e-3);
+  const Vector6d h0 = r.simulation.momentum.row(0).transpose();
+  EXPECT_LT((r.simulation.momentum.bottomRows(1).transpose() - h0).norm(), 1e-7 * (1 + h0.norm()));
 }
 
 }  // namespace
