@@ -1,6 +1,7 @@
 #include "render/scene.hpp"
 
 #include "core/checks.hpp"
+#include "core/floating_base.hpp"
 #include "core/forward_kinematics.hpp"
 
 namespace chaindyn::render {
@@ -34,7 +35,15 @@ Scene BuildScene(const urdf::Robot& robot, VecIn q, const std::vector<AlignedBox
 
 Scene BuildScene(const urdf::Robot& robot, Data& data, VecIn q, const std::vector<AlignedBox3d>* mesh_bounds) {
   const Model& model = robot.model;
-  CheckJointVector("q", q, model.dof());
+  // A floating robot is drawn at its root pose: q of nq entries (core/floating_base.hpp), or the
+  // n joints with the root at the identity.
+  if (model.floating && q.size() == model.dof()) {
+    VectorXd full = NeutralConfiguration(model);
+    full.tail(model.dof()) = q;
+    return BuildScene(robot, data, full, mesh_bounds);
+  }
+  if (model.floating) CheckConfiguration(model, q, "q");
+  else CheckJointVector("q", q, model.dof());
   if (mesh_bounds && mesh_bounds->size() != robot.visuals.size())
     throw InvalidArgument("mesh_bounds", "mesh_bounds has " + std::to_string(mesh_bounds->size()) +
                                              " boxes, the robot has " + std::to_string(robot.visuals.size()) +
@@ -83,9 +92,9 @@ Scene BuildScene(const urdf::Robot& robot, Data& data, VecIn q, const std::vecto
     scene.drawables.push_back(std::move(d));
   }
   // The skeleton belongs to the robot too: base origin and every body origin.
-  scene.base = SE3::Identity();
+  scene.base = model.floating ? data.oMb : SE3::Identity();
   scene.tip = model.tip_frame >= 0 ? data.oMf[model.tip_frame] : SE3::Identity();
-  scene.hull.push_back(Vector3d::Zero());
+  scene.hull.push_back(scene.base.p);
   for (int i = 0; i < model.dof(); ++i) scene.hull.push_back(data.oMi[i].p);
   scene.hull.push_back(scene.tip.p);
   for (size_t k = scene.hull.size() - model.dof() - 2; k < scene.hull.size(); ++k) scene.bounds.extend(scene.hull[k]);

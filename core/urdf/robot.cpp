@@ -145,14 +145,68 @@ auto Named(const std::string& owner, F&& f) {
 struct Parsed {
   detail::XmlSummary doc;
   std::string root;                     // root link
+  std::string dropped;                  // the world link dropped (DropWorldLink), or empty
+  bool floating_joint = false;          // it came from a `floating` joint
+  bool world_root_fixed = false;        // the root is a `world` link fixed to the robot
   ::urdf::ModelInterfaceSharedPtr urdf;
   // Children of each link in URDF document order (urdfdom orders them by name).
   std::map<std::string, std::vector<const detail::XmlJoint*>> children;
 };
 
+// The world link below which the free root goes: the parent of the one `floating` joint (a link
+// no joint reaches, with no other joint), or, when `floating_wanted`, a root link named "world"
+// whose only joint is fixed. Removes that link and joint from the summary; returns its name
+// (empty: none) and sets floating_joint when it came from a `floating` joint.
+std::string DropWorldLink(detail::XmlSummary& doc, bool floating_wanted, bool& floating_joint,
+                          bool& world_root_fixed) {
+  floating_joint = false;
+  world_root_fixed = false;
+  int fj = -1;
+  for (size_t k = 0; k < doc.joints.size(); ++k)
+    if (doc.joints[k].type == "floating") {
+      if (fj >= 0) return "";  // two: CheckTree refuses them
+      fj = static_cast<int>(k);
+    }
+  const auto is_child = [&](const std::string& link) {
+    for (const auto& j : doc.joints)
+      if (j.child == link) return true;
+    return false;
+  };
+  const auto joints_of = [&](const std::string& link) {
+    int count = 0;
+    for (const auto& j : doc.joints) count += (j.parent == link) + (j.child == link);
+    return count;
+  };
+  int drop = -1;
+  if (fj >= 0) {
+    const std::string& world = doc.joints[fj].parent;
+    if (is_child(world) || joints_of(world) != 1) return "";  // not from a root world link: refused
+    drop = fj;
+    floating_joint = true;
+  } else {
+    for (size_t k = 0; k < doc.joints.size(); ++k) {
+      const auto& j = doc.joints[k];
+      if (j.parent == "world" && j.type == "fixed" && !is_child("world") && joints_of("world") == 1) {
+        world_root_fixed = true;
+        if (floating_wanted) drop = static_cast<int>(k);
+      }
+    }
+  }
+  if (drop < 0) return "";
+  const std::string world = doc.joints[drop].parent;
+  doc.joints.erase(doc.joints.begin() + drop);
+  for (auto it = doc.links.begin(); it != doc.links.end(); ++it)
+    if (*it == world) {
+      doc.links.erase(it);
+      break;
+    }
+  return world;
+}
+
 void Parse(const std::string& xml, const LoadOptions& options, Parsed& out) {
   detail::CheckXmlText(xml, options);
   out.doc = detail::ScanUrdfDocument(xml);
+  out.dropped = DropWorldLink(out.doc, options.base == BaseMode::kFloating, out.floating_joint, out.world_root_fixed);
   out.root = detail::CheckTree(out.doc, options);
   out.urdf = ParseWithUrdfdom(xml);
   for (const auto& j : out.doc.joints) out.children[j.parent].push_back(&j);
@@ -283,7 +337,8 @@ Tree BuildTree(const Parsed& p, const LoadOptions& options, ModelBuilder& builde
     for (auto r = ch->second.rbegin(); r != ch->second.rend(); ++r)
       stack.push_back({(*r)->child, *r, body, X, it.depth + 1, moving, world});
   }
-  if (builder.dof() == 0) throw UrdfError("", "the robot has no moving joints (nothing to compute)");
+  if (builder.dof() == 0 && !builder.model().floating && !options.allow_no_moving_joints)
+    throw UrdfError("", "the robot has no moving joints (nothing to compute)");
   return tree;
 }
 
@@ -307,6 +362,7 @@ void ChooseTip(const Tree& tree, const LoadOptions& options, ModelBuilder& build
     if (p.depth > best_depth || (p.depth == best_depth && p.moving < best_moving))
       best = name, best_depth = p.depth, best_moving = p.moving;
   }
+  if (best.empty()) return;  // no moving joint: ModelBuilder::Build's default (the root's last frame)
   builder.SetTipFrame(best);
 }
 
@@ -411,8 +467,8 @@ void AddVisuals(const Parsed& p, const Tree& tree, const fs::path& base_dir, con
 // ---- stage: massless links and a singular mass matrix ------------------------------------------
 // M(q) on the independent coordinates (G^T M_full G); "singular" when its smallest eigenvalue
 // is below 1e-12 of the largest (used only for the load-time check).
-bool MassMatrixSingularAt(const Robot& robot, CoupledData& data, const VectorXd& q) {
-  const MatrixXd& M = CoupledMassMatrix(robot.model, robot.coupling, data, q);
+bool MassMatrixSingularAt(const Model& model, const JointCoupling& coupling, CoupledData& data, const VectorXd& q) {
+  const MatrixXd& M = CoupledMassMatrix(model, coupling, data, q);
   const Eigen::SelfAdjointEigenSolver<MatrixXd> es(M, Eigen::EigenvaluesOnly);
   const double lmax = es.eigenvalues().cwiseAbs().maxCoeff();
   return !(es.eigenvalues().minCoeff() > 1e-12 * std::max(lmax, 1e-300));
@@ -446,8 +502,11 @@ void MassWarnings(const Parsed& p, const Tree& tree, Robot& robot, std::vector<W
     }
   // Otherwise M can still be singular at every q (e.g. a point mass on its own joint axis):
   // check two random states within the limits.
-  if (robot.mass_matrix_singular || n > 64) return;
-  CoupledData data(model, G);
+  if (robot.mass_matrix_singular || n > 64 || n == 0) return;
+  // the joints' block (a floating robot's root adds its own positive-definite 6 x 6 when it has mass)
+  const Model fixed = model.floating ? WithBase(model, false) : Model();
+  const Model& joints = model.floating ? fixed : model;
+  CoupledData data(joints, G);
   std::mt19937 rng(12345);
   bool singular = true;
   for (int trial = 0; trial < 2 && singular; ++trial) {
@@ -457,7 +516,7 @@ void MassWarnings(const Parsed& p, const Tree& tree, Robot& robot, std::vector<W
       const double lo = std::isfinite(L.lower) ? L.lower : -3.0, hi = std::isfinite(L.upper) ? L.upper : 3.0;
       q[a] = std::uniform_real_distribution<double>(lo, hi)(rng);
     }
-    singular = MassMatrixSingularAt(robot, data, q);
+    singular = MassMatrixSingularAt(joints, G, data, q);
   }
   if (singular) {
     warnings.push_back({"", kWarnSingularMassMatrix,
@@ -477,6 +536,31 @@ Robot LoadUrdfString(const std::string& xml, const fs::path& base_dir, const Loa
   robot.source_dir = base_dir;
   std::vector<Warning>& warnings = robot.load_warnings;
   ModelBuilder builder(parsed.urdf->getName().empty() ? "robot" : parsed.urdf->getName(), parsed.root);
+  const bool floating = options.base == BaseMode::kFloating ||
+                        (options.base == BaseMode::kAsUrdf && parsed.floating_joint);
+  builder.SetFloating(floating);
+  robot.floating_in_urdf = parsed.floating_joint;
+  robot.dropped_world_link = parsed.dropped;
+  robot.world_root_fixed = parsed.world_root_fixed;
+  // The root link's own inertia (the links fixed to it add theirs in BuildTree). A fixed robot's
+  // root link never moves: its inertia counts only for the mass and CoM, so it is read leniently
+  // (no warnings, an unusable one is zero), as before it was not read at all.
+  const ::urdf::LinkConstSharedPtr root_link = parsed.urdf->getLink(parsed.root);
+  if (root_link && root_link->inertial) {
+    if (floating) {
+      Named("link '" + parsed.root + "'", [&] {
+        builder.SetBaseInertia(ToInertia(*root_link->inertial, parsed.root, options.strict, warnings));
+        return 0;
+      });
+    } else {
+      try {
+        std::vector<Warning> ignored;
+        builder.SetBaseInertia(ToInertia(*root_link->inertial, parsed.root, false, ignored));
+      } catch (const std::exception&) {
+        builder.SetBaseInertia(SpatialInertia());
+      }
+    }
+  }
   const Tree tree = BuildTree(parsed, options, builder, warnings);
   ChooseTip(tree, options, builder);
   robot.model = builder.Build();
@@ -486,6 +570,8 @@ Robot LoadUrdfString(const std::string& xml, const fs::path& base_dir, const Loa
   for (const Warning& w : warnings) robot.warnings.push_back(w.detail);
   return robot;
 }
+
+bool FloatingVariantDropsWorldLink(const Robot& robot) { return robot.world_root_fixed; }
 
 Robot LoadUrdfFile(const fs::path& file, const LoadOptions& options) {
   const std::string xml = ReadFile(file, options.max_bytes);

@@ -80,7 +80,20 @@ struct Robot {
   std::string urdf;                              // the URDF text it was loaded from
   std::filesystem::path source_dir;              // folder of the URDF (relative mesh paths)
   bool mass_matrix_singular = false;             // a massless independent coordinate: FD/simulation refuse
+  // The URDF has a `floating` joint from a world link to its root (model.floating is then true
+  // unless LoadOptions::base said fixed).
+  bool floating_in_urdf = false;
+  // The URDF link dropped below which the free root goes ("world": the floating joint's parent,
+  // or a `world` root link fixed to the robot when loaded floating); empty if none.
+  std::string dropped_world_link;
+  // The URDF's root is a link named `world` fixed to the robot by its only joint (dropped when
+  // loaded floating): FloatingVariantDropsWorldLink.
+  bool world_root_fixed = false;
 };
+
+// How the loader bolts the root link: as the URDF says (floating iff it has a `floating` joint
+// from a world link), or forced.
+enum class BaseMode { kAsUrdf, kFixed, kFloating };
 
 struct LoadOptions {
   // Roots that package://NAME/... resolves against (like ROS_PACKAGE_PATH): the package NAME is
@@ -101,7 +114,18 @@ struct LoadOptions {
   // (instead of the warnings), as loaders of physics engines do.
   bool strict = false;
   std::optional<std::string> tip_frame;  // override the default tip frame
+  // Fixed or floating root (docs/floating-base.md). The loaded Model's other variant is
+  // WithBase(model, !floating), except for a URDF whose root is a `world` link fixed to the
+  // robot: its floating variant drops that link (load it again with base = kFloating).
+  BaseMode base = BaseMode::kAsUrdf;
+  // A fixed robot without a moving joint (dof 0) loads only when true; a floating one always
+  // does (a drone body). Callers that accept dof 0 must guard the routes that need joints.
+  bool allow_no_moving_joints = false;
 };
+
+// True when the floating variant of this URDF's robot differs from WithBase(fixed, true): its
+// root is a link named `world` fixed to the robot (the loader drops it when floating).
+bool FloatingVariantDropsWorldLink(const Robot& robot);
 
 // Thrown for any URDF the loader rejects. `element()` names the link or joint at fault when
 // there is one ("link 'forearm'", "joint 'elbow'"), else is empty.
@@ -127,10 +151,17 @@ class UrdfError : public std::runtime_error {
 //  - default tip frame: the deepest link of the longest chain (every joint counted), ties to
 //    the one reached through fewer moving joints, then the first in joint order;
 //  - rejected with UrdfError: size/depth over the limits, DOCTYPE/ENTITY, malformed XML,
-//    non-finite or unparsable numbers, cycles, several roots, missing links, floating/planar
-//    joints, a <mimic> naming a missing or fixed joint or closing a cycle, negative mass, a
+//    non-finite or unparsable numbers, cycles, several roots, missing links, planar joints,
+//    floating joints except one from a world root link (with no other joint) to the robot's
+//    root, a <mimic> naming a missing or fixed joint or closing a cycle, negative mass, a
 //    principal moment below -1e-9 of the largest (strict: not positive definite, or breaking
-//    the triangle inequality), mesh paths leaving the allowed roots, no moving joint;
+//    the triangle inequality), mesh paths leaving the allowed roots, no moving joint on a fixed
+//    robot (unless allow_no_moving_joints);
+//  - the root link {b}: its <inertial> (and every link fixed to it) -> model.base_inertia, for
+//    fixed robots too (centroidal mass and CoM); a `floating` joint world -> root marks the
+//    model floating and drops the world link (T_sb is then q's, the joint's <origin> is not
+//    used); loaded floating (base = kFloating), a root link named `world` fixed to the robot by
+//    its only joint is dropped too, as ROS tools do; base = kFixed bolts the root at the identity;
 //  - warnings (Robot::load_warnings, kinds kWarn* above).
 // Thread-safe: urdfdom itself runs under a mutex in the "C" numeric locale.
 Robot LoadUrdfFile(const std::filesystem::path& file, const LoadOptions& options = {});

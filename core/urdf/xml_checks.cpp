@@ -248,8 +248,10 @@ std::string CheckTree(const XmlSummary& doc, const LoadOptions& options) {
     const XmlJoint& j = doc.joints[k];
     const std::string owner = "joint '" + j.name + "'";
     if (!joint_names.insert(j.name).second) throw UrdfError(owner, "is defined twice");
-    if (j.type == "floating" || j.type == "planar")
-      throw UrdfError(owner, "type '" + j.type + "' is not supported (fixed-base robots only)");
+    if (j.type == "floating")
+      throw UrdfError(owner, "type 'floating' is supported only from a world link (the root, with no other "
+                             "joint) to the robot's root link");
+    if (j.type == "planar") throw UrdfError(owner, "type 'planar' is not supported");
     if (j.type != "revolute" && j.type != "continuous" && j.type != "prismatic" && j.type != "fixed")
       throw UrdfError(owner, "unknown joint type '" + j.type +
                                  "' (supported: revolute, continuous, prismatic, fixed)");

@@ -153,8 +153,12 @@ TEST(BadUrdf, EmptyRobotAndNoMovingJoints) {
 }
 
 TEST(BadUrdf, UnsupportedJoints) {
-  ExpectError(Arm(kInertial, "", "floating"), "joint 'j'", "type 'floating' is not supported (fixed-base robots only)");
-  ExpectError(Arm(kInertial, "", "planar"), "joint 'j'", "type 'planar' is not supported (fixed-base robots only)");
+  // a floating joint is accepted only from a world root link with no other joint (tests/urdf/floating_test.cpp)
+  ExpectError(Arm(kInertial, kLimit, "revolute",
+                  "<link name=\"b\">" + kInertial + "</link><joint name=\"f\" type=\"floating\"><parent link=\"a\"/>"
+                  "<child link=\"b\"/></joint>"),
+              "joint 'f'", "type 'floating' is supported only from a world link");
+  ExpectError(Arm(kInertial, "", "planar"), "joint 'j'", "type 'planar' is not supported");
   ExpectError(Arm(kInertial, "", "ball"), "joint 'j'", "unknown joint type 'ball'");
   ExpectError(Arm(kInertial, kLimit + "<mimic joint=\"other\" multiplier=\"1\"/>"), "joint 'j'",
               "<mimic joint=\"other\"> names a joint that does not exist");
