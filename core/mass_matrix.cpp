@@ -12,6 +12,14 @@ namespace chaindyn {
 
 namespace {
 
+// The forward pass below has two callers (the fixed and the floating CRBA); forced inline so the
+// fixed CRBA's code is what it was with one caller (measured: ~25% slower when not inlined).
+#if defined(__GNUC__) || defined(__clang__)
+#define CHAINDYN_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define CHAINDYN_ALWAYS_INLINE inline
+#endif
+
 // The forward pass for a rotation about +-e_a (JointMotionKind kRotationX/Y/Z), in scalar code
 // on local copies of the fixed-size storage (column-major: R(r, c) = R[r + 3 c]): Eigen's packed
 // 3-vectors cost more shuffles than arithmetic here, and the copies let the compiler keep the
@@ -22,7 +30,7 @@ namespace {
 //   S_i     = (w, p_{0,i} x w),  w = sign scale R_{0,i} e_a
 // kRoot: the parent is the base (T_{0,lambda(i)} = 1), so P = M.R and p_{0,i} = M.p.
 template <int a, bool kRoot>
-void AxisBodyInBase(const SE3& oMp, const SE3& M, const Joint& j, double sin_theta, double c, SE3& oMi,
+CHAINDYN_ALWAYS_INLINE void AxisBodyInBase(const SE3& oMp, const SE3& M, const Joint& j, double sin_theta, double c, SE3& oMi,
                     Vector6d& S) {
   constexpr int b = (a + 1) % 3, d = (a + 2) % 3;
   const double s = j.sign * sin_theta;
@@ -63,7 +71,7 @@ void AxisBodyInBase(const SE3& oMp, const SE3& M, const Joint& j, double sin_the
 // G_i^0: the rigid-body inertia (m, h, I_o) of {i} expressed in {0}, X = T_{0,i} = (R, p), as
 // core/world_frame.hpp's TransformInertia, in scalar code on local copies:
 //   y = R h,  h' = y + m p,  I_o' = R I_o R^T - (p h'^T + y p^T) + (p.h' + y.p) 1
-void InertiaInBase(const SE3& X, const BodyInertia& Y, BodyInertia& out) {
+CHAINDYN_ALWAYS_INLINE void InertiaInBase(const SE3& X, const BodyInertia& Y, BodyInertia& out) {
   double R[9], I[9], p[3], h[3];
   for (int k = 0; k < 9; ++k) R[k] = X.R.data()[k], I[k] = Y.Io.data()[k];
   for (int k = 0; k < 3; ++k) p[k] = X.p[k], h[k] = Y.h[k];
@@ -90,7 +98,7 @@ void InertiaInBase(const SE3& X, const BodyInertia& Y, BodyInertia& out) {
 
 // Forward pass for body i: data.oMi[i] = T_{0,i}, data.S0[i] = S_i, data.Yc[i] = G_i^0;
 // sin_theta, cos_theta of theta_i = scale q_i (used by the coordinate-axis rotations only).
-void BodyInBase(const Model& model, Data& data, int i, double qi, double sin_theta, double cos_theta) {
+CHAINDYN_ALWAYS_INLINE void BodyInBase(const Model& model, Data& data, int i, double qi, double sin_theta, double cos_theta) {
   static const SE3 kIdentity;
   const Joint& joint = model.joints[i];
   const int p = model.parent[i];
@@ -119,8 +127,9 @@ void BodyInBase(const Model& model, Data& data, int i, double qi, double sin_the
 }
 
 
-// The CRBA on the joints (kFloating: M is nv x nv with the joints at offset 6, and the root's
-// rows get F_i = Yc_i S_i: the root is a 6-dof joint with motion subspace I_6).
+// The CRBA on the joints of a floating model (kFloating: M is nv x nv with the joints at offset
+// 6, and the root's rows get F_i = Yc_i S_i: the root is a 6-dof joint with motion subspace I_6);
+// detail::Crba is the fixed one, written out.
 template <bool kFloating>
 void CrbaImpl(const Model& model, Data& data, VecIn q) {
   const int n = model.dof();
@@ -196,7 +205,60 @@ void CrbaImpl(const Model& model, Data& data, VecIn q) {
 
 namespace detail {
 
-void Crba(const Model& model, Data& data, VecIn q) { CrbaImpl<false>(model, data, q); }
+// The fixed CRBA keeps its own code: the fixed path does no new work.
+void Crba(const Model& model, Data& data, VecIn q) {
+  const int n = model.dof();
+
+  // ---- forward pass, base to tip: T_{0,i} = T_{0,lambda(i)} M_{lambda(i),i} exp([A_i] q_i),
+  //      S_i = [Ad_{T_{0,i}}] A_i, Yc_i = G_i^{0} (completed by the backward pass) -------------
+  //      (sin and cos of eight joint angles at a time, core/sin_cos.hpp)
+  for (int i0 = 0; i0 < n; i0 += 8) {
+    double theta[8] = {}, s[8], c[8];
+    const int end = i0 + 8 < n ? i0 + 8 : n;
+    for (int i = i0; i < end; ++i) theta[i - i0] = model.joints[i].scale * q[i];
+    SinCos8(theta, s, c);
+    for (int i = i0; i < end; ++i) BodyInBase(model, data, i, q[i], s[i - i0], c[i - i0]);
+  }
+
+  // ---- backward pass, tip to base: when body i is reached its children have added theirs, so
+  //      Yc_i is complete;  F_i = Yc_i S_i = (I_o w + h x v, m v - h x w) for S_i = (w, v);
+  //      M_ji = M_ij = S_j^T F_i for j = i and its ancestors;
+  //      Yc_lambda(i) += Yc_i (all in {0}: a plain sum of the ten parameters) ----------------
+  double* M = data.Mq.data();
+  // Bodies that are neither ancestors nor descendants couple through nothing; in a serial chain
+  // every pair is one or the other, and every entry is written below.
+  bool chain = true;
+  for (int i = 0; i < n && chain; ++i) chain = model.parent[i] == i - 1;
+  if (!chain) data.Mq.setZero();
+  for (int i = n - 1; i >= 0; --i) {
+    const BodyInertia& Yi = data.Yc[i];
+    const double* S = data.S0[i].data();
+    const double* I = Yi.Io.data();
+    const double* h = Yi.h.data();
+    const double m = Yi.m;
+    double F[6];
+    F[0] = I[0] * S[0] + I[3] * S[1] + I[6] * S[2] + (h[1] * S[5] - h[2] * S[4]);
+    F[1] = I[1] * S[0] + I[4] * S[1] + I[7] * S[2] + (h[2] * S[3] - h[0] * S[5]);
+    F[2] = I[2] * S[0] + I[5] * S[1] + I[8] * S[2] + (h[0] * S[4] - h[1] * S[3]);
+    F[3] = m * S[3] - (h[1] * S[2] - h[2] * S[1]);
+    F[4] = m * S[4] - (h[2] * S[0] - h[0] * S[2]);
+    F[5] = m * S[5] - (h[0] * S[1] - h[1] * S[0]);
+    M[i + n * i] = S[0] * F[0] + S[1] * F[1] + S[2] * F[2] + S[3] * F[3] + S[4] * F[4] + S[5] * F[5];
+    const int p = model.parent[i];
+    for (int j = p; j >= 0; j = model.parent[j]) {
+      const double* Sj = data.S0[j].data();
+      M[i + n * j] = M[j + n * i] =
+          Sj[0] * F[0] + Sj[1] * F[1] + Sj[2] * F[2] + Sj[3] * F[3] + Sj[4] * F[4] + Sj[5] * F[5];
+    }
+    if (p < 0) continue;
+    BodyInertia& Yp = data.Yc[p];
+    Yp.m += m;
+    double* hp = Yp.h.data();
+    double* Ip = Yp.Io.data();
+    for (int k = 0; k < 3; ++k) hp[k] += h[k];
+    for (int k = 0; k < 9; ++k) Ip[k] += I[k];
+  }
+}
 
 void CrbaFloating(const Model& model, Data& data, VecIn qj) { CrbaImpl<true>(model, data, qj); }
 
