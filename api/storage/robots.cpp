@@ -188,6 +188,9 @@ urdf::LoadOptions RobotRegistry::load_options() const {
   lo.package_paths = options_.package_paths;
   if (!options_.robots_dir.empty()) lo.package_paths.push_back(options_.robots_dir);
   lo.max_bytes = options_.limits.max_urdf_bytes;
+  // The routes take fixed-base coordinates (q of the joints alone): a robot whose URDF floats
+  // it is served bolted to the world at the identity, and says so (Make).
+  lo.base = urdf::BaseMode::kFixed;
   return lo;
 }
 
@@ -208,6 +211,11 @@ urdf::LoadOptions RobotRegistry::UploadLoadOptions(const fs::path& dir, bool str
 }
 
 RobotPtr RobotRegistry::Make(const std::string& name, RobotSource source, urdf::Robot&& robot, const fs::path& file) {
+  if (robot.floating_in_urdf && !robot.model.floating)
+    AddWarnings(robot, {{robot.model.base_name, "served_fixed_base",
+                         "the URDF's floating joint from '" + robot.dropped_world_link +
+                             "' makes this a floating robot; the routes serve it with its root link bolted to the "
+                             "world at the identity (q, qd and tau over the joints alone)"}});
   auto e = std::make_shared<RobotEntry>();
   e->name = name;
   e->source = source;
