@@ -145,6 +145,71 @@ TEST(CartesianTrajectory, BookExample) {
   EXPECT_LT((traj[3] - BookXend()).cwiseAbs().maxCoeff(), 1e-14);
 }
 
+// The book's examples at every sample against closed forms derived by hand, to 1e-12.
+// R_end = [0 0 1; 1 0 0; 0 1 0] is the rotation by 2 pi / 3 about w = (1, 1, 1) / sqrt(3), and
+// R_start = I, so both paths turn by phi(s) = 2 pi s / 3 about w (Rodrigues, book 3.51):
+//   R(s) = I + sin(phi) [w] + (1 - cos(phi)) [w]^2.
+// Cartesian (9.6-9.7): p(s) = p_start + s (p_end - p_start).
+// Screw (9.5): a screw motion about the axis through a point q0 along w with pitch h (book
+// 3.3.2.2): p(s) = p_start + (I - R(s)) q0 + h phi(s) w, where h (2 pi / 3) = w . dp takes the
+// component of dp = p_end - p_start along w, and q0 (perpendicular to w) solves
+// (I - R_end) q0 = dp - (w . dp) w.
+Matrix3d BookRotation(double s) {
+  const Vector3d w = Vector3d::Ones().normalized();
+  Matrix3d W;
+  W << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  const double phi = 2 * M_PI / 3 * s;
+  return Matrix3d::Identity() + std::sin(phi) * W + (1 - std::cos(phi)) * W * W;
+}
+
+TEST(ScrewTrajectory, BookExampleClosedFormAtEverySample) {
+  const Vector3d w = Vector3d::Ones().normalized();
+  const Vector3d ps(1, 0, 1), pe(0.1, 0, 4.1), dp = pe - ps;
+  ASSERT_LT((BookRotation(1) - BookXend().topLeftCorner<3, 3>()).norm(), 1e-15);
+  const double along = w.dot(dp);  // h phi(1)
+  const Matrix3d A = Matrix3d::Identity() - BookRotation(1);
+  const Vector3d rhs = dp - along * w;
+  // q0 = the least-norm solution (the perpendicular foot): A is singular along w only
+  const Vector3d q0 = A.completeOrthogonalDecomposition().solve(rhs);
+  ASSERT_LT((A * q0 - rhs).norm(), 1e-14);
+  for (int method : {3, 5}) {
+    for (int N : {4, 11}) {
+      const double Tf = 5;
+      const std::vector<Matrix4d> traj = ScrewTrajectory(BookXstart(), BookXend(), Tf, N, method);
+      ASSERT_EQ(traj.size(), static_cast<size_t>(N));
+      for (int i = 0; i < N; ++i) {
+        const double tau = static_cast<double>(i) / (N - 1);
+        const double s = method == 3 ? 3 * tau * tau - 2 * tau * tau * tau
+                                     : 10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5);
+        Matrix4d X = Matrix4d::Identity();
+        X.topLeftCorner<3, 3>() = BookRotation(s);
+        X.topRightCorner<3, 1>() = ps + (Matrix3d::Identity() - BookRotation(s)) * q0 + s * along * w;
+        EXPECT_LT((traj[i] - X).cwiseAbs().maxCoeff(), 1e-12) << "method " << method << " N " << N << " i " << i;
+      }
+    }
+  }
+}
+
+TEST(CartesianTrajectory, BookExampleClosedFormAtEverySample) {
+  const Vector3d ps(1, 0, 1), pe(0.1, 0, 4.1);
+  for (int method : {3, 5}) {
+    for (int N : {4, 11}) {
+      const double Tf = 5;
+      const std::vector<Matrix4d> traj = CartesianTrajectory(BookXstart(), BookXend(), Tf, N, method);
+      ASSERT_EQ(traj.size(), static_cast<size_t>(N));
+      for (int i = 0; i < N; ++i) {
+        const double tau = static_cast<double>(i) / (N - 1);
+        const double s = method == 3 ? 3 * tau * tau - 2 * tau * tau * tau
+                                     : 10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5);
+        Matrix4d X = Matrix4d::Identity();
+        X.topLeftCorner<3, 3>() = BookRotation(s);
+        X.topRightCorner<3, 1>() = ps + s * (pe - ps);
+        EXPECT_LT((traj[i] - X).cwiseAbs().maxCoeff(), 1e-12) << "method " << method << " N " << N << " i " << i;
+      }
+    }
+  }
+}
+
 // Properties with independent truths: the screw path has X_start^-1 X_i = exp(s_i [S theta]) with a
 // fixed screw (so log(X_start^-1 X_i) is s_i times the full log); the Cartesian path moves the origin
 // on the straight line and turns about the fixed axis of R_start^T R_end.
