@@ -42,6 +42,7 @@
 #include "core/forward_dynamics.hpp"
 #include "core/integrators.hpp"
 #include "core/simulate.hpp"
+#include "core/time_optimal.hpp"
 #if CHAINDYN_BENCH_HAVE_DART
 #include "bench/dart_peer.hpp"
 #endif
@@ -480,6 +481,32 @@ void RegisterChaindyn(BenchRobot& r) {
       SimulateRk4(R->model, d, q, qd, zero);
       benchmark::DoNotOptimize(q.data());
     });
+  });
+  // The time-optimal time scaling (core/time_optimal.hpp) of a natural cubic spline through five
+  // of the random states, on a 1000-point grid: three batched inverse dynamics over the grid plus
+  // the backward and forward passes. Torque limits: the model's efforts where finite, else 100.
+  Register("TimeOptimal1000" + s, [R](benchmark::State& st) {
+    const int n = R->model.dof();
+    MatrixXd waypoints(5, n);
+    for (int k = 0; k < 5; ++k) waypoints.row(k) = R->q[k].transpose();
+    const CubicSplinePath path(waypoints);
+    TimeOptimalOptions o;
+    o.tau_max.resize(n);
+    for (int j = 0; j < n; ++j) {
+      const double e = R->model.joints[j].limits.effort;
+      o.tau_max[j] = std::isfinite(e) ? e : 100.0;
+    }
+    o.gravity = R->model.gravity;
+    o.grid = 1000;
+    o.joint_limits = false;
+    try {
+      Loop(st, [&](int) {
+        const TimeOptimalResult res = TimeOptimalScaling(R->model, path, o);
+        benchmark::DoNotOptimize(res.tau.data());
+      });
+    } catch (const std::exception& e) {
+      st.SkipWithError(e.what());
+    }
   });
   // chaindyn::Simulate as the API calls it (1001 dynamics evaluations, energy at both ends);
   // its allocations are the SimulationResult's storage, once per call, none per step.
