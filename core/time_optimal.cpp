@@ -32,8 +32,8 @@ struct Interval {
 // u >= p + q x (lower), plus bounds on x alone.
 struct StageBounds {
   std::vector<double> up_p, up_q, lo_p, lo_q;  // affine bounds on u
-  std::vector<int> up_label;                    // joint * 2 + (0: tau_max, 1: tau_min) of an upper bound
-  Interval x;                                   // bounds on x alone (velocity limit, joints with m_j = 0)
+  std::vector<int> up_label;                   // joint * 2 + (0: tau_max, 1: tau_min) of an upper bound
+  Interval x;                                  // bounds on x alone (velocity limit, joints with m_j = 0)
 };
 
 // The constant part of stage i (torque limits and the velocity limit), built once per stage.
@@ -100,7 +100,7 @@ Interval Controllable(const StageBounds& b, double nlo, double nhi, double two_d
     pair(b.up_p[k], b.up_q[k], nlo * inv, -inv);  // joint upper bound against reaching nlo
   }
   for (size_t l = 0; l < nl; ++l) pair(nhi * inv, -inv, b.lo_p[l], b.lo_q[l]);  // reaching at most nhi
-  pair(nhi * inv, -inv, nlo * inv, -inv);  // nhi >= nlo
+  pair(nhi * inv, -inv, nlo * inv, -inv);                                       // nhi >= nlo
   // rounding: an interval empty by a relative 1e-9 is the single point
   if (x.Empty() && x.lo - x.hi <= 1e-9 * std::max(1.0, std::abs(x.hi))) x.lo = x.hi;
   return x;
@@ -153,8 +153,8 @@ const char* TimeOptimalMethod() { return "reachability analysis (TOPP-RA)"; }
 
 StraightJointPath::StraightJointPath(VecIn start, VecIn end) : start_(start), end_(end) {
   if (start.size() != end.size())
-    throw InvalidArgument("end", "end has " + std::to_string(end.size()) + " entries, start has " +
-                                     std::to_string(start.size()));
+    throw InvalidArgument(
+        "end", "end has " + std::to_string(end.size()) + " entries, start has " + std::to_string(start.size()));
   if (!start.allFinite()) throw InvalidArgument("start", "start is not finite");
   if (!end.allFinite()) throw InvalidArgument("end", "end is not finite");
 }
@@ -178,8 +178,9 @@ CubicSplinePath::CubicSplinePath(MatIn waypoints, VecIn knots) : knots_(knots), 
   for (Eigen::Index k = 0; k < K; ++k)
     if (!waypoints.row(k).allFinite())
       throw InvalidArgument("waypoints", "waypoint " + std::to_string(k) + " is not finite");
-  if (knots.size() != K) throw InvalidArgument("knots", "knots has " + std::to_string(knots.size()) +
-                                                            " entries, there are " + std::to_string(K) + " waypoints");
+  if (knots.size() != K)
+    throw InvalidArgument("knots", "knots has " + std::to_string(knots.size()) + " entries, there are " +
+                                       std::to_string(K) + " waypoints");
   if (!(knots[0] == 0) || !(knots[K - 1] == 1)) throw InvalidArgument("knots", "knots must run from 0 to 1");
   for (Eigen::Index k = 1; k < K; ++k)
     if (!(knots[k] > knots[k - 1])) throw InvalidArgument("knots", "knots must be strictly increasing");
@@ -235,8 +236,8 @@ void CubicSplinePath::Evaluate(double s, Eigen::Ref<VectorXd> q, Eigen::Ref<Vect
 TimeOptimalResult TimeOptimalScaling(const Model& model, const JointPath& path, const TimeOptimalOptions& options) {
   const int n = model.dof();
   if (path.dof() != n)
-    throw InvalidArgument("path", "the path has " + std::to_string(path.dof()) + " joints, the robot has " +
-                                      std::to_string(n));
+    throw InvalidArgument("path",
+                          "the path has " + std::to_string(path.dof()) + " joints, the robot has " + std::to_string(n));
   if (options.grid < 3 || options.grid > 1000000)
     throw InvalidArgument("grid", "grid must be between 3 and 1000000, got " + std::to_string(options.grid));
   if (!options.gravity.allFinite()) throw InvalidArgument("gravity", "gravity is not finite");
@@ -309,9 +310,9 @@ TimeOptimalResult TimeOptimalScaling(const Model& model, const JointPath& path, 
     }
     const int j = MostLoaded(g.col(stage).data(), tau_min, tau_max);
     return PathInfeasible(r.s[stage], j, false,
-                          "no time scaling keeps the torques inside their limits: " + why + " at s = " +
-                              Num(r.s[stage]) + " (the joint most loaded by gravity there: '" + model.joints[j].name +
-                              "', index " + std::to_string(j) + ")");
+                          "no time scaling keeps the torques inside their limits: " + why +
+                              " at s = " + Num(r.s[stage]) + " (the joint most loaded by gravity there: '" +
+                              model.joints[j].name + "', index " + std::to_string(j) + ")");
   };
 
   // Stage i's bounds. The last stage's u is also the acceleration of the last sample (x_N = 0):
@@ -369,8 +370,9 @@ TimeOptimalResult TimeOptimalScaling(const Model& model, const JointPath& path, 
   for (int i = 0; i < N; ++i) {
     const double v = r.sdot[i] + r.sdot[i + 1];
     if (!(v > 0))
-      throw infeasible(i, "the speed along the path must be zero on a whole grid interval (the path cannot be "
-                          "traversed)");
+      throw infeasible(i,
+                       "the speed along the path must be zero on a whole grid interval (the path cannot be "
+                       "traversed)");
     r.t[i + 1] = r.t[i] + two_delta / v;
   }
   r.duration = r.t[N];

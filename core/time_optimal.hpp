@@ -88,18 +88,18 @@ class CubicSplinePath : public JointPath {
 };
 
 struct TimeOptimalOptions {
-  VectorXd tau_max;       // (n x 1), each > 0 or +inf
-  VectorXd tau_min;       // (n x 1), each < 0 or -inf; empty = -tau_max
-  VectorXd qd_max;        // (n x 1), each > 0 or +inf; empty = no velocity limit
+  VectorXd tau_max;  // (n x 1), each > 0 or +inf
+  VectorXd tau_min;  // (n x 1), each < 0 or -inf; empty = -tau_max
+  VectorXd qd_max;   // (n x 1), each > 0 or +inf; empty = no velocity limit
   Vector3d gravity{0, 0, -9.81};
-  int grid = 1000;        // grid points s_0 .. s_{grid-1}, >= 3
+  int grid = 1000;           // grid points s_0 .. s_{grid-1}, >= 3
   bool joint_limits = true;  // refuse a path that leaves the model's joint position limits
 };
 
 struct TimeOptimalResult {
-  double duration = 0;                // t at the end (s)
-  VectorXd t, s, sdot, sddot;         // (grid x 1): sample i at the grid point s_i
-  MatrixXd q, qd, qdd, tau;           // (grid x n): row i = sample i
+  double duration = 0;         // t at the end (s)
+  VectorXd t, s, sdot, sddot;  // (grid x 1): sample i at the grid point s_i
+  MatrixXd q, qd, qdd, tau;    // (grid x n): row i = sample i
   // s at which the bound that limits the acceleration changes (a torque bound of another joint
   // or side, the velocity limit, or the boundary of the controllable sets: the switch from
   // maximal acceleration to maximal deceleration of the book's bang-bang solution).

@@ -18,9 +18,7 @@ namespace {
 std::string ArgumentOf(const std::function<void()>& f) {
   try {
     f();
-  } catch (const InvalidArgument& e) {
-    return e.argument();
-  }
+  } catch (const InvalidArgument& e) { return e.argument(); }
   return "no throw";
 }
 
@@ -280,8 +278,8 @@ void CheckRobot(const Model& model, unsigned seed) {
   int saturated = 0;
   const int G = static_cast<int>(r.t.size());
   for (int i = 0; i < G; ++i) {
-    const VectorXd tau = InverseDynamics(model, data, r.q.row(i).transpose(), r.qd.row(i).transpose(),
-                                         r.qdd.row(i).transpose(), loads);
+    const VectorXd tau =
+        InverseDynamics(model, data, r.q.row(i).transpose(), r.qd.row(i).transpose(), r.qdd.row(i).transpose(), loads);
     double worst = 0;
     for (int j = 0; j < model.dof(); ++j) {
       EXPECT_LE(std::abs(tau[j]), o.tau_max[j] * 1.005) << "sample " << i << " joint " << j;
