@@ -25,8 +25,9 @@ void CheckMethod(int method) {
 void CheckRigid(const char* argument, const Matrix4d& X) {
   if (!X.allFinite()) throw InvalidArgument(argument, std::string(argument) + " is not finite");
   if (!(DistanceToSE3(X) < 1e-6))
-    throw InvalidArgument(argument, std::string(argument) + " is not a rigid transform (rotation not orthonormal "
-                                                            "or bottom row not [0 0 0 1])");
+    throw InvalidArgument(argument, std::string(argument) +
+                                        " is not a rigid transform (rotation not orthonormal "
+                                        "or bottom row not [0 0 0 1])");
 }
 void CheckEndpoints(VecIn a, VecIn b, const char* name_a, const char* name_b) {
   if (a.size() != b.size())
@@ -114,8 +115,7 @@ std::vector<Matrix4d> ScrewTrajectory(const Matrix4d& Xstart, const Matrix4d& Xe
   return traj;
 }
 
-std::vector<Matrix4d> CartesianTrajectory(const Matrix4d& Xstart, const Matrix4d& Xend, double Tf, int N,
-                                          int method) {
+std::vector<Matrix4d> CartesianTrajectory(const Matrix4d& Xstart, const Matrix4d& Xend, double Tf, int N, int method) {
   CheckRigid("Xstart", Xstart);
   CheckRigid("Xend", Xend);
   CheckTf(Tf);
@@ -131,6 +131,24 @@ std::vector<Matrix4d> CartesianTrajectory(const Matrix4d& Xstart, const Matrix4d
     traj[i] = RpToTrans(Rs * MatrixExp3(logR * s), ps + s * (pe - ps));
   }
   return traj;
+}
+
+Matrix4d ScrewPath(const Matrix4d& Xstart, const Matrix4d& Xend, double s) {
+  CheckRigid("Xstart", Xstart);
+  CheckRigid("Xend", Xend);
+  if (!std::isfinite(s)) throw InvalidArgument("s", "s is not finite");
+  // X(s) = X_start exp(log(X_start^-1 X_end) s)
+  return Xstart * MatrixExp6(MatrixLog6(TransInv(Xstart) * Xend) * s);
+}
+
+Matrix4d CartesianPath(const Matrix4d& Xstart, const Matrix4d& Xend, double s) {
+  CheckRigid("Xstart", Xstart);
+  CheckRigid("Xend", Xend);
+  if (!std::isfinite(s)) throw InvalidArgument("s", "s is not finite");
+  const Matrix3d Rs = Xstart.topLeftCorner<3, 3>(), Re = Xend.topLeftCorner<3, 3>();
+  const Vector3d ps = Xstart.topRightCorner<3, 1>(), pe = Xend.topRightCorner<3, 1>();
+  // R(s) = R_start exp(log(R_start^T R_end) s);  p(s) = p_start + s (p_end - p_start)
+  return RpToTrans(Rs * MatrixExp3(MatrixLog3(Rs.transpose() * Re) * s), ps + s * (pe - ps));
 }
 
 QuinticJointTrajectory::QuinticJointTrajectory(VecIn qs, VecIn qe, double T) : q_start(qs), q_end(qe), Tf(T) {

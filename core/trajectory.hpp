@@ -41,8 +41,15 @@ MatrixXd JointTrajectory(VecIn thetastart, VecIn thetaend, double Tf, int N, int
 // Throws InvalidArgument naming "Xstart", "Xend" (rigid transforms within 1e-6), "Tf", "N", "method".
 std::vector<Matrix4d> ScrewTrajectory(const Matrix4d& Xstart, const Matrix4d& Xend, double Tf, int N, int method);
 // Book CartesianTrajectory: N poses, straight-line origin and geodesic rotation.
-std::vector<Matrix4d> CartesianTrajectory(const Matrix4d& Xstart, const Matrix4d& Xend, double Tf, int N,
-                                          int method);
+std::vector<Matrix4d> CartesianTrajectory(const Matrix4d& Xstart, const Matrix4d& Xend, double Tf, int N, int method);
+
+// The book's task-space paths at one s in [0, 1] (not clamped), as ScrewTrajectory and
+// CartesianTrajectory sample them: ScrewPath = X_start exp(log(X_start^-1 X_end) s) (9.5);
+// CartesianPath = the straight-line origin and R_start exp(log(R_start^T R_end) s) (9.6-9.7).
+// For samples at times other than t_i = i Tf / (N - 1): s from TimeScaling at any t.
+// Throws InvalidArgument naming "Xstart", "Xend" or "s" (not finite).
+Matrix4d ScrewPath(const Matrix4d& Xstart, const Matrix4d& Xend, double s);
+Matrix4d CartesianPath(const Matrix4d& Xstart, const Matrix4d& Xend, double s);
 
 // The rest-to-rest quintic joint trajectory as a function of time, for controllers:
 //   q(t) = q_start + s(t) (q_end - q_start),  qd = sdot (q_end - q_start),  qdd = sddot (q_end - q_start)

@@ -13,9 +13,7 @@ namespace {
 std::string ArgumentOf(const std::function<void()>& f) {
   try {
     f();
-  } catch (const InvalidArgument& e) {
-    return e.argument();
-  }
+  } catch (const InvalidArgument& e) { return e.argument(); }
   return "no throw";
 }
 
@@ -81,7 +79,7 @@ TEST(JointTrajectory, BookExample) {
   start << 1, 0, 0, 1, 1, 0.2, 0, 1;
   end << 1.2, 0.5, 0.6, 1.1, 2, 2, 0.9, 1;
   MatrixXd expected(6, 8);
-  expected << 1, 0, 0, 1, 1, 0.2, 0, 1,                        //
+  expected << 1, 0, 0, 1, 1, 0.2, 0, 1,                         //
       1.0208, 0.052, 0.0624, 1.0104, 1.104, 0.3872, 0.0936, 1,  //
       1.0704, 0.176, 0.2112, 1.0352, 1.352, 0.8336, 0.3168, 1,  //
       1.1296, 0.324, 0.3888, 1.0648, 1.648, 1.3664, 0.5832, 1,  //
@@ -208,6 +206,23 @@ TEST(CartesianTrajectory, BookExampleClosedFormAtEverySample) {
       }
     }
   }
+}
+
+// The one-s paths are the trajectories' samples.
+TEST(ScrewPath, SamplesOfTheTrajectories) {
+  for (int method : {3, 5}) {
+    const std::vector<Matrix4d> screw = ScrewTrajectory(BookXstart(), BookXend(), 5, 7, method);
+    const std::vector<Matrix4d> cart = CartesianTrajectory(BookXstart(), BookXend(), 5, 7, method);
+    for (int i = 0; i < 7; ++i) {
+      const double s = TimeScaling(method, 5, 5.0 * i / 6).s;
+      EXPECT_LT((ScrewPath(BookXstart(), BookXend(), s) - screw[i]).cwiseAbs().maxCoeff(), 1e-15);
+      EXPECT_LT((CartesianPath(BookXstart(), BookXend(), s) - cart[i]).cwiseAbs().maxCoeff(), 1e-15);
+    }
+  }
+  EXPECT_EQ(ArgumentOf([] { ScrewPath(BookXstart(), BookXend(), NAN); }), "s");
+  Matrix4d bad = BookXend();
+  bad(3, 3) = 2;
+  EXPECT_EQ(ArgumentOf([&] { CartesianPath(BookXstart(), bad, 0.5); }), "Xend");
 }
 
 // Properties with independent truths: the screw path has X_start^-1 X_i = exp(s_i [S theta]) with a
