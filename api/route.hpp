@@ -2,7 +2,7 @@
 // know about one endpoint, and the Call a handler answers.
 //
 // Every route is one Route value in its family's file under api/endpoints/ (meta, robots,
-// dynamics, simulations, render). Routes() joins the families in a fixed order; the
+// dynamics, trajectory, simulations, render). Routes() joins the families in a fixed order; the
 // dispatcher matches against it, OpenApiJson() documents it and GET / lists it, so a route
 // cannot be served without its summary, schema and example.
 #pragma once

@@ -6,7 +6,7 @@ namespace chaindyn::api {
 
 const std::vector<EndpointFamily>& Families() {
   static const std::vector<EndpointFamily> families = {endpoints::kMeta, endpoints::kRobots, endpoints::kDynamics,
-                                                       endpoints::kSimulations, endpoints::kRender};
+                                                       endpoints::kTrajectory, endpoints::kSimulations, endpoints::kRender};
   return families;
 }
 

@@ -8,6 +8,7 @@ namespace chaindyn::api::endpoints {
 extern const EndpointFamily kMeta;         // meta.cpp: GET /, /healthz, /metrics, /openapi.json
 extern const EndpointFamily kRobots;       // robots.cpp: /robots...
 extern const EndpointFamily kDynamics;     // dynamics.cpp: the query endpoints
+extern const EndpointFamily kTrajectory;   // trajectory.cpp: POST /trajectory, /time-optimal
 extern const EndpointFamily kSimulations;  // simulations.cpp: POST /simulate, /simulations/...
 extern const EndpointFamily kRender;       // render.cpp: POST /render
 
