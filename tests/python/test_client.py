@@ -131,6 +131,25 @@ def test_inverse_kinematics_reaches_fk_targets(client):
     assert not miss.success and "out of reach" in miss.reason
 
 
+def test_trajectory_and_time_optimal(client):
+    # the book's CubicTimeScaling(2, 0.6) = 0.216 and its joint path
+    r = client.trajectory("joint", [0, 1], [1, 3], 2, scaling="cubic", dt=0.6)
+    assert r["t"][-1] == 2 and abs(r["s"][1] - 0.216) < 1e-15
+    np.testing.assert_allclose(r["q"][1], [0.216, 1.432], atol=1e-15)
+    # the minimum-time scaling of a UR5 spline: the torques of its samples, recomputed, stay inside
+    # the URDF effort limits (150 / 28 N m), and some joint is at its limit
+    wp = [[0, -1, 1, 0, 0.5, 0], [0.8, -1.4, 1.6, 0.4, 0.2, 0.3], [1.2, -1.1, 0.9, 0.6, 0.8, 0]]
+    a = client.time_optimal("ur5", waypoints=wp, grid=200)
+    assert a["duration"] > 0 and a["t"][-1] == a["duration"] and a["tau"].shape == (200, 6)
+    tau = client.inverse_dynamics("ur5", a["q"], a["qd"], a["qdd"])
+    limit = np.array([150, 150, 150, 28, 28, 28])
+    assert (np.abs(tau) <= limit * 1.005).all()
+    assert (np.abs(tau) / limit).max(axis=1).mean() > 0.95
+    with pytest.raises(chaindyn.ProblemError) as e:
+        client.time_optimal("ur5", waypoints=wp, grid=2)
+    assert e.value.status == 400
+
+
 def png_size(png):
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     return struct.unpack(">II", png[16:24])

@@ -199,6 +199,45 @@ class Client:
                         np.asarray([a["error_v"] for a in ans], dtype=float),
                         ans[0].get("frame") if ans else frame, [a.get("reason", "") for a in ans])
 
+    # ---- trajectories (book chapter 9) ----------------------------------------------------
+    def trajectory(self, kind, start, end, duration, scaling="quintic", samples=None, dt=None, robot=None,
+                   inverse_kinematics=None, frame=None, q0=None):
+        """POST /trajectory: the book's time scalings and joint, screw or Cartesian trajectories.
+
+        kind: "joint" (start, end joint vectors) or "screw" / "cartesian" (start, end 4 x 4 poses
+        in {s}); scaling: "cubic" or "quintic"; exactly one of samples (t_i = i Tf / (samples - 1))
+        or dt (t_k = k dt, the last sample at t = duration). Returns a dict of numpy arrays:
+        t, s, sdot, sddot and q, qd, qdd (joint) or poses (K, 4, 4); with a robot and
+        inverse_kinematics=True also q (K, n) and success (K,).
+        """
+        doc = _drop_none({"robot": None if robot is None else _robot(robot), "kind": kind,
+                          "start": np.asarray(start, dtype=float).tolist(),
+                          "end": np.asarray(end, dtype=float).tolist(), "duration": duration,
+                          "scaling": scaling, "samples": samples, "dt": dt,
+                          "inverse_kinematics": inverse_kinematics, "frame": frame, "q0": _list(q0)})
+        ans = self._doc("POST", "/trajectory", doc)
+        return {k: np.asarray(v, dtype=bool if k == "success" else float) for k, v in ans.items()}
+
+    def time_optimal(self, robot, waypoints=None, trajectory=None, tau_max=None, qd_max=None, gravity=None,
+                     grid=None):
+        """POST /time-optimal: the minimum-time rest-to-rest time scaling of a path under torque limits.
+
+        The path: waypoints (K, n), joined by a natural cubic spline in s, or trajectory (a
+        /trajectory request as a dict: its path). tau_max: default the URDF effort limits.
+        Returns a dict: duration, method, switches (list of s) and numpy arrays t, s, sdot, sddot
+        (grid,) and q, qd, qdd, tau (grid, n).
+        """
+        if (waypoints is None) == (trajectory is None):
+            raise ValueError("give exactly one of waypoints or trajectory")
+        path = ({"q": np.asarray(waypoints, dtype=float).tolist()} if waypoints is not None
+                else {"trajectory": trajectory})
+        doc = _drop_none({"robot": _robot(robot), "path": path, "tau_max": _list(tau_max), "qd_max": _list(qd_max),
+                          "gravity": _list(gravity), "grid": grid})
+        ans = self._doc("POST", "/time-optimal", doc)
+        out = {k: (v if k in ("duration", "method", "switches") else np.asarray(v, dtype=float)) for k, v in ans.items()}
+        out["switches"] = list(ans["switches"])
+        return out
+
     # ---- pictures -------------------------------------------------------------------------
     def render(self, robot, q, width=None, height=None, camera=None, grid=None, triads=None, **fields):
         """A PNG of the robot at q (bytes). camera: {"position", "target", "up", "fov_deg"}."""
@@ -355,6 +394,8 @@ ROUTES = {
     "POST /forward-kinematics": "forward_kinematics",
     "POST /jacobian": "jacobian",
     "POST /inverse-kinematics": "inverse_kinematics",
+    "POST /trajectory": "trajectory",
+    "POST /time-optimal": "time_optimal",
     "POST /simulate": "simulate",
     "GET /simulations": "simulations",
     "GET /simulations/{id}": "simulation",
