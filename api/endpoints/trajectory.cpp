@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "api/endpoints/families.hpp"
-#include "api/openapi.hpp"
-#include "api/query.hpp"
+#include "api/endpoints/openapi.hpp"
+#include "api/wire/query.hpp"
 #include "core/coupled_dynamics.hpp"
 #include "core/inverse_kinematics.hpp"
 #include "core/time_optimal.hpp"
