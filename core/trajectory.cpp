@@ -170,4 +170,61 @@ void QuinticJointTrajectory::Evaluate(double t, Eigen::Ref<VectorXd> q, Eigen::R
   }
 }
 
+namespace {
+
+void CheckSamples(VecIn t, MatIn q) {
+  if (t.size() < 2) throw InvalidArgument("t", "a sampled trajectory needs at least 2 samples");
+  if (!t.allFinite()) throw InvalidArgument("t", "t is not finite");
+  for (Eigen::Index k = 1; k < t.size(); ++k)
+    if (!(t[k] > t[k - 1]))
+      throw InvalidArgument("t", "t must be strictly increasing (sample " + std::to_string(k) + ")");
+  if (q.rows() != t.size())
+    throw InvalidArgument("q", "q has " + std::to_string(q.rows()) + " rows, t has " + std::to_string(t.size()));
+  if (q.cols() < 1 || !q.allFinite()) throw InvalidArgument("q", "q must have finite entries and at least one column");
+}
+
+}  // namespace
+
+SampledJointTrajectory::SampledJointTrajectory(VecIn times, MatIn qs, MatIn qds) : t(times), q(qs), qd(qds) {
+  CheckSamples(times, qs);
+  if (qds.rows() != qs.rows() || qds.cols() != qs.cols())
+    throw InvalidArgument(
+        "qd", "qd must have the shape of q (" + std::to_string(qs.rows()) + " x " + std::to_string(qs.cols()) + ")");
+  if (!qds.allFinite()) throw InvalidArgument("qd", "qd is not finite");
+}
+
+SampledJointTrajectory::SampledJointTrajectory(VecIn times, MatIn qs) : t(times), q(qs) {
+  CheckSamples(times, qs);
+  const Eigen::Index K = qs.rows();
+  qd.resize(K, qs.cols());
+  // qd_k = (q_{k+1} - q_{k-1}) / (t_{k+1} - t_{k-1}); one-sided at the ends
+  qd.row(0) = (qs.row(1) - qs.row(0)) / (times[1] - times[0]);
+  qd.row(K - 1) = (qs.row(K - 1) - qs.row(K - 2)) / (times[K - 1] - times[K - 2]);
+  for (Eigen::Index k = 1; k + 1 < K; ++k) qd.row(k) = (qs.row(k + 1) - qs.row(k - 1)) / (times[k + 1] - times[k - 1]);
+}
+
+void SampledJointTrajectory::Evaluate(double time, Eigen::Ref<VectorXd> qo, Eigen::Ref<VectorXd> qdo,
+                                      Eigen::Ref<VectorXd> qddo) const {
+  eigen_assert(qo.size() == dof() && qdo.size() == dof() && qddo.size() == dof());
+  const Eigen::Index K = t.size();
+  if (!(time > t[0]) || time >= t[K - 1]) {  // held at the ends (a NaN time: the start)
+    qo = (time >= t[K - 1] ? q.row(K - 1) : q.row(0)).transpose();
+    qdo.setZero();
+    qddo.setZero();
+    return;
+  }
+  const Eigen::Index k = std::upper_bound(t.data(), t.data() + K, time) - t.data() - 1;
+  const double h = t[k + 1] - t[k], u = (time - t[k]) / h, u2 = u * u, u3 = u2 * u;
+  // Hermite basis and its derivatives in u
+  const double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = 3 * u2 - 2 * u3, h11 = u3 - u2;
+  const double d00 = 6 * u2 - 6 * u, d10 = 3 * u2 - 4 * u + 1, d01 = 6 * u - 6 * u2, d11 = 3 * u2 - 2 * u;
+  const double e00 = 12 * u - 6, e10 = 6 * u - 4, e01 = 6 - 12 * u, e11 = 6 * u - 2;
+  for (int j = 0; j < dof(); ++j) {
+    const double q0 = q(k, j), q1 = q(k + 1, j), v0 = h * qd(k, j), v1 = h * qd(k + 1, j);
+    qo[j] = h00 * q0 + h10 * v0 + h01 * q1 + h11 * v1;
+    qdo[j] = (d00 * q0 + d10 * v0 + d01 * q1 + d11 * v1) / h;
+    qddo[j] = (e00 * q0 + e10 * v0 + e01 * q1 + e11 * v1) / (h * h);
+  }
+}
+
 }  // namespace chaindyn

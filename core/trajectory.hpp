@@ -67,4 +67,27 @@ struct QuinticJointTrajectory {
   double Tf;                // duration (s)
 };
 
+// A joint trajectory given by samples (t_k, q_k, qd_k), k = 0..K-1 (t strictly increasing, K >= 2):
+// for controllers that track a planned motion (a /trajectory or /time-optimal answer). Between two
+// samples, with h = t_{k+1} - t_k and tau = (t - t_k) / h, the cubic Hermite interpolant
+//   q(t) = h00 q_k + h10 h qd_k + h01 q_{k+1} + h11 h qd_{k+1}
+//   h00 = 2 tau^3 - 3 tau^2 + 1, h10 = tau^3 - 2 tau^2 + tau, h01 = 3 tau^2 - 2 tau^3, h11 = tau^3 - tau^2
+// (C1: it takes the sampled q and qd at every sample); qd and qdd are its derivatives, so the
+// three are consistent (qdd is exact for a cubic motion, O(h) from a bang-bang plan's). Before t_0
+// it holds q_0, after t_{K-1} q_{K-1}, with qd = qdd = 0.
+struct SampledJointTrajectory {
+  // q, qd: (K x n), row k at t_k. Throws InvalidArgument naming "t" (fewer than 2, not finite,
+  // not strictly increasing), "q" or "qd" (rows or columns that do not match, not finite).
+  SampledJointTrajectory(VecIn t, MatIn q, MatIn qd);
+  // The same with qd_k estimated from q: central differences inside, one-sided at both ends.
+  SampledJointTrajectory(VecIn t, MatIn q);
+
+  int dof() const { return static_cast<int>(q.cols()); }
+  // q, qd, qdd must have dof() entries.
+  void Evaluate(double t, Eigen::Ref<VectorXd> q, Eigen::Ref<VectorXd> qd, Eigen::Ref<VectorXd> qdd) const;
+
+  VectorXd t;
+  MatrixXd q, qd;
+};
+
 }  // namespace chaindyn

@@ -283,6 +283,43 @@ TEST(QuinticJointTrajectory, MatchesJointTrajectoryAndDerivatives) {
   }
 }
 
+// Cubic Hermite interpolation reproduces a cubic motion exactly (q, qd, qdd), whatever the sample
+// times; it holds the ends outside them.
+TEST(SampledJointTrajectory, ReproducesACubicMotion) {
+  auto cubic = [](double t, int j) { return 0.3 * j - 1.1 * t + 0.7 * t * t - (0.2 + j) * t * t * t; };
+  auto dcubic = [](double t, int j) { return -1.1 + 1.4 * t - 3 * (0.2 + j) * t * t; };
+  auto ddcubic = [](double t, int j) { return 1.4 - 6 * (0.2 + j) * t; };
+  const Eigen::Vector4d t(0, 0.3, 0.35, 1.2);
+  MatrixXd q(4, 2), qd(4, 2);
+  for (int k = 0; k < 4; ++k)
+    for (int j = 0; j < 2; ++j) {
+      q(k, j) = cubic(t[k], j);
+      qd(k, j) = dcubic(t[k], j);
+    }
+  const SampledJointTrajectory traj(t, q, qd);
+  VectorXd a(2), b(2), c(2);
+  for (double s = 0.01; s < 1.2; s += 0.037) {
+    traj.Evaluate(s, a, b, c);
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_NEAR(a[j], cubic(s, j), 1e-14);
+      EXPECT_NEAR(b[j], dcubic(s, j), 1e-13);
+      EXPECT_NEAR(c[j], ddcubic(s, j), 1e-11);
+    }
+  }
+  traj.Evaluate(-1, a, b, c);
+  EXPECT_EQ((a - q.row(0).transpose()).norm() + b.norm() + c.norm(), 0.0);
+  traj.Evaluate(5, a, b, c);
+  EXPECT_EQ((a - q.row(3).transpose()).norm() + b.norm() + c.norm(), 0.0);
+  // velocities estimated from q alone: exact for a straight line
+  MatrixXd line(4, 1);
+  for (int k = 0; k < 4; ++k) line(k, 0) = 2 - 3 * t[k];
+  const SampledJointTrajectory est(t, line);
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(est.qd(k, 0), -3, 1e-13);
+  EXPECT_EQ(ArgumentOf([&] { SampledJointTrajectory(Eigen::Vector4d(0, 1, 1, 2), q, qd); }), "t");
+  EXPECT_EQ(ArgumentOf([&] { SampledJointTrajectory(t, q, qd.leftCols(1)); }), "qd");
+  EXPECT_EQ(ArgumentOf([&] { SampledJointTrajectory(t, q.topRows(3)); }), "q");
+}
+
 TEST(Trajectory, BadArguments) {
   const Eigen::Vector2d a(0, 0), b(1, 1);
   EXPECT_EQ(ArgumentOf([] { CubicTimeScaling(0, 0.5); }), "Tf");
