@@ -67,6 +67,7 @@ struct TorqueSource {
   bool controller = false;
   ControlOptions control;
   std::optional<QuinticJointTrajectory> reference;  // the controller's goal trajectory from q0
+  std::optional<SampledJointTrajectory> sampled;    // or a planned motion ("reference")
   RobotPtr model_robot;  // "model": the controller's own robot (kept alive for control.controller_model)
 };
 
@@ -88,6 +89,28 @@ void ReadControllerModel(Call& call, const Value& mv, int n, TorqueSource& src) 
   m.Finish();
 }
 
+// "reference": the samples t, q and qd (estimated from q when absent) of a /trajectory or
+// /time-optimal answer, joined by cubic Hermite interpolation (core/trajectory.hpp). The answer's
+// other members are accepted and not used.
+SampledJointTrajectory ReadReference(const Value& v, int n) {
+  const std::string at = "/torques/controller/reference";
+  ObjectReader r(v, at);
+  const Value& times = r.Require("t");
+  if (!times.is_array() || times.size < 2) throw Invalid(at + "/t", "t must be an array of at least 2 times (s)");
+  VectorXd t(times.size);
+  for (std::uint32_t k = 0; k < times.size; ++k) {
+    t[k] = ReadNumber(times[k], at + "/t/" + std::to_string(k));
+    if (k && !(t[k] > t[k - 1])) throw Invalid(at + "/t/" + std::to_string(k), "times must be strictly increasing");
+  }
+  MatrixXd q, qd;
+  ReadMatrix(r.Require("q"), at + "/q", static_cast<int>(times.size), n, q);
+  if (const Value* d = r.Get("qd")) ReadMatrix(*d, at + "/qd", static_cast<int>(times.size), n, qd);
+  for (const char* other : {"duration", "method", "s", "sdot", "sddot", "qdd", "tau", "switches", "poses", "success"})
+    r.Get(other);
+  r.Finish();
+  return qd.size() ? SampledJointTrajectory(t, q, qd) : SampledJointTrajectory(t, q);
+}
+
 void ReadTorqueController(Call& call, const Value& cv, const VectorXd& q0, TorqueSource& src) {
   src.controller = true;
   ControlOptions& copt = src.control;
@@ -96,9 +119,13 @@ void ReadTorqueController(Call& call, const Value& cv, const VectorXd& q0, Torqu
   if (kind != "computed_torque" && kind != "pd" && kind != "pid")
     throw Invalid("/torques/controller/kind", "kind must be \"computed_torque\", \"pd\" or \"pid\"");
   copt.controller = ParseControllerKind(kind);
+  // "reference": a /trajectory or /time-optimal answer to track, instead of the quintic to "goal"
+  const Value* ref = c.Get("reference");
+  if (ref && (c.Has("goal") || c.Has("duration")))
+    throw Invalid("/torques/controller/reference", "give either \"reference\" or \"goal\" (and \"duration\")");
   VectorXd goal;
-  ReadVector(c.Require("goal"), "/torques/controller/goal", "goal", static_cast<int>(q0.size()), goal);
-  const double Tf = c.Number("duration", 1.0);
+  if (!ref) ReadVector(c.Require("goal"), "/torques/controller/goal", "goal", static_cast<int>(q0.size()), goal);
+  const double Tf = ref ? 1.0 : c.Number("duration", 1.0);
   if (!(Tf > 0)) throw Invalid("/torques/controller/duration", "duration must be > 0 (s)");
   copt.Kp = c.Number("kp", copt.Kp);
   copt.Ki = c.Number("ki", 0.0);
@@ -108,7 +135,8 @@ void ReadTorqueController(Call& call, const Value& cv, const VectorXd& q0, Torqu
   copt.gravity_compensation = c.Bool("gravity_compensation", true);
   if (const Value* mv = c.Get("model")) ReadControllerModel(call, *mv, static_cast<int>(q0.size()), src);
   c.Finish();
-  src.reference.emplace(q0, goal, Tf);
+  if (ref) src.sampled.emplace(ReadReference(*ref, static_cast<int>(q0.size())));
+  else src.reference.emplace(q0, goal, Tf);
 }
 
 TorqueSource ReadTorques(Call& call, const Value* tv, const VectorXd& q0) {
@@ -160,10 +188,16 @@ RunResult RunWithTorques(TorqueSource& src, const RobotEntry& robot, const Vecto
   RunResult r;
   if (src.controller) {
     src.control.simulation = opt;
-    ControlResult cr = coupling.identity()
-                           ? SimulateControl(model, ThreadData(robot), q0, qd0, *src.reference, src.control)
-                           : SimulateControl(model, coupling, ThreadCoupledData(robot), q0, qd0, *src.reference,
-                                             src.control);
+    const SampledJointTrajectory* sampled = src.sampled ? &*src.sampled : nullptr;
+    const ReferenceFunction planned = [sampled](double t, Eigen::Ref<VectorXd> q, Eigen::Ref<VectorXd> qd,
+                                                Eigen::Ref<VectorXd> qdd) { sampled->Evaluate(t, q, qd, qdd); };
+    ControlResult cr =
+        sampled ? (coupling.identity()
+                       ? SimulateControl(model, ThreadData(robot), q0, qd0, planned, src.control)
+                       : SimulateControl(model, coupling, ThreadCoupledData(robot), q0, qd0, planned, src.control))
+        : coupling.identity()
+            ? SimulateControl(model, ThreadData(robot), q0, qd0, *src.reference, src.control)
+            : SimulateControl(model, coupling, ThreadCoupledData(robot), q0, qd0, *src.reference, src.control);
     r.sim = std::move(cr.simulation);
     r.controlled = true;
     r.q_ref = std::move(cr.q_ref);

@@ -95,8 +95,12 @@ json TorquesSchema() {
                                {"kp", {{"type", "number"}}},
                                {"ki", {{"type", "number"}}},
                                {"kd", {{"type", "number"}}},
-                               {"gravity_compensation", {{"type", "boolean"}}}},
-                              {"goal"});
+                               {"gravity_compensation", {{"type", "boolean"}}},
+                               {"reference",
+                                {{"type", "object"},
+                                 {"description",
+                                  "instead of goal and duration: a /trajectory or /time-optimal answer to track (its t, q "
+                                  "and qd; qd estimated from q when absent), joined by cubic Hermite interpolation"}}}});
   return {{"oneOf", {Obj({{"constant", tau}}, {"constant"}), Obj({{"table", table}}, {"table"}),
                      Obj({{"controller", controller}}, {"controller"})}}};
 }

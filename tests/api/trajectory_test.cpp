@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
@@ -321,6 +322,74 @@ TEST_F(Chapter9, TimeOptimalBadInput) {
       with("path",
            {{"trajectory", {{"kind", "joint"}, {"start", {0, 0}}, {"end", {1, 1}}, {"duration", 1}, {"samples", 2}}}}),
       400, "/path/trajectory/start");
+}
+
+// /simulate tracks a /time-optimal answer given as the computed-torque controller's reference:
+// with effort saturation on (joint_limits "enforce") every torque stays inside the efforts. The
+// largest distance from the plan (linear interpolation of its samples, ~2 ms apart), with and
+// without saturation, is recorded as the properties enforce_max_error and ignore_max_error.
+TEST_F(Chapter9, SimulationTracksATimeOptimalPlan) {
+  const json plan =
+      Post("/time-optimal",
+           {{"robot", "ur5"},
+            {"path", {{"q", {{0, -1, 1, 0, 0.5, 0}, {0.8, -1.4, 1.6, 0.4, 0.2, 0.3}, {1.2, -1.1, 0.9, 0.6, 0.8, 0}}}}},
+            {"grid", 500}});
+  const double T = plan["duration"].get<double>(), dt = 1e-3;
+  const int steps = static_cast<int>(std::ceil(T / dt)) + 50;  // and a little rest at the goal
+  const std::vector<double> effort = {150, 150, 150, 28, 28, 28};
+  auto run = [&](const char* limits, bool saturated) {
+    const json sim = Post(
+        "/simulate",
+        {{"robot", "ur5"},
+         {"q0", plan["q"][0]},
+         {"dt", dt},
+         {"steps", steps},
+         {"integrator", "rk4"},
+         {"joint_limits", limits},
+         {"torques", {{"controller", {{"kind", "computed_torque"}, {"kp", 2500}, {"kd", 100}, {"reference", plan}}}}}});
+    EXPECT_TRUE(sim.contains("q_ref")) << sim.dump().substr(0, 300);
+    const json& pt = plan["t"];
+    std::size_t i = 0;
+    double worst = 0;
+    for (std::size_t k = 0; k < sim["t"].size(); ++k) {
+      const double t = sim["t"][k].get<double>();
+      if (saturated) {
+        for (int j = 0; j < 6; ++j) EXPECT_LE(std::abs(sim["tau"][k][j].get<double>()), effort[j] * (1 + 1e-12)) << k;
+      }
+      if (t > T) {
+        for (int j = 0; j < 6; ++j)
+          worst = std::max(worst, std::abs(sim["q"][k][j].get<double>() - plan["q"].back()[j].get<double>()));
+        continue;
+      }
+      while (i + 2 < pt.size() && pt[i + 1].get<double>() < t) ++i;
+      const double t0 = pt[i].get<double>(), t1 = pt[i + 1].get<double>(), w = (t - t0) / (t1 - t0);
+      for (int j = 0; j < 6; ++j) {
+        const double planned = (1 - w) * plan["q"][i][j].get<double>() + w * plan["q"][i + 1][j].get<double>();
+        worst = std::max(worst, std::abs(sim["q"][k][j].get<double>() - planned));
+      }
+    }
+    return worst;
+  };
+  const double ignored = run("ignore", false), enforced = run("enforce", true);
+  RecordProperty("ignore_max_error", std::to_string(ignored));
+  RecordProperty("enforce_max_error", std::to_string(enforced));
+  std::printf("tracking a time-optimal plan: max error %.3g rad (efforts saturated), %.3g rad (not)\n", enforced,
+              ignored);
+  // a reference and a goal at once: 400 naming the reference
+  const json both = {{"robot", "ur5"},
+                     {"q0", plan["q"][0]},
+                     {"dt", dt},
+                     {"steps", 10},
+                     {"torques", {{"controller", {{"reference", plan}, {"goal", {0, 0, 0, 0, 0, 0}}}}}}};
+  ExpectProblem("/simulate", both, 400, "/torques/controller/reference");
+  json short_q = plan;
+  short_q["q"].erase(short_q["q"].begin());
+  const json bad = {{"robot", "ur5"},
+                    {"q0", plan["q"][0]},
+                    {"dt", dt},
+                    {"steps", 10},
+                    {"torques", {{"controller", {{"reference", short_q}}}}}};
+  ExpectProblem("/simulate", bad, 400, "/torques/controller/reference/q");
 }
 
 }  // namespace
