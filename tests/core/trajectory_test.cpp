@@ -13,9 +13,7 @@ namespace {
 std::string ArgumentOf(const std::function<void()>& f) {
   try {
     f();
-  } catch (const InvalidArgument& e) {
-    return e.argument();
-  }
+  } catch (const InvalidArgument& e) { return e.argument(); }
   return "no throw";
 }
 
@@ -81,7 +79,7 @@ TEST(JointTrajectory, BookExample) {
   start << 1, 0, 0, 1, 1, 0.2, 0, 1;
   end << 1.2, 0.5, 0.6, 1.1, 2, 2, 0.9, 1;
   MatrixXd expected(6, 8);
-  expected << 1, 0, 0, 1, 1, 0.2, 0, 1,                        //
+  expected << 1, 0, 0, 1, 1, 0.2, 0, 1,                         //
       1.0208, 0.052, 0.0624, 1.0104, 1.104, 0.3872, 0.0936, 1,  //
       1.0704, 0.176, 0.2112, 1.0352, 1.352, 0.8336, 0.3168, 1,  //
       1.1296, 0.324, 0.3888, 1.0648, 1.648, 1.3664, 0.5832, 1,  //
@@ -145,6 +143,88 @@ TEST(CartesianTrajectory, BookExample) {
   EXPECT_LT((traj[3] - BookXend()).cwiseAbs().maxCoeff(), 1e-14);
 }
 
+// The book's examples at every sample against closed forms derived by hand, to 1e-12.
+// R_end = [0 0 1; 1 0 0; 0 1 0] is the rotation by 2 pi / 3 about w = (1, 1, 1) / sqrt(3), and
+// R_start = I, so both paths turn by phi(s) = 2 pi s / 3 about w (Rodrigues, book 3.51):
+//   R(s) = I + sin(phi) [w] + (1 - cos(phi)) [w]^2.
+// Cartesian (9.6-9.7): p(s) = p_start + s (p_end - p_start).
+// Screw (9.5): a screw motion about the axis through a point q0 along w with pitch h (book
+// 3.3.2.2): p(s) = p_start + (I - R(s)) q0 + h phi(s) w, where h (2 pi / 3) = w . dp takes the
+// component of dp = p_end - p_start along w, and q0 (perpendicular to w) solves
+// (I - R_end) q0 = dp - (w . dp) w.
+Matrix3d BookRotation(double s) {
+  const Vector3d w = Vector3d::Ones().normalized();
+  Matrix3d W;
+  W << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  const double phi = 2 * M_PI / 3 * s;
+  return Matrix3d::Identity() + std::sin(phi) * W + (1 - std::cos(phi)) * W * W;
+}
+
+TEST(ScrewTrajectory, BookExampleClosedFormAtEverySample) {
+  const Vector3d w = Vector3d::Ones().normalized();
+  const Vector3d ps(1, 0, 1), pe(0.1, 0, 4.1), dp = pe - ps;
+  ASSERT_LT((BookRotation(1) - BookXend().topLeftCorner<3, 3>()).norm(), 1e-15);
+  const double along = w.dot(dp);  // h phi(1)
+  const Matrix3d A = Matrix3d::Identity() - BookRotation(1);
+  const Vector3d rhs = dp - along * w;
+  // q0 = the least-norm solution (the perpendicular foot): A is singular along w only
+  const Vector3d q0 = A.completeOrthogonalDecomposition().solve(rhs);
+  ASSERT_LT((A * q0 - rhs).norm(), 1e-14);
+  for (int method : {3, 5}) {
+    for (int N : {4, 11}) {
+      const double Tf = 5;
+      const std::vector<Matrix4d> traj = ScrewTrajectory(BookXstart(), BookXend(), Tf, N, method);
+      ASSERT_EQ(traj.size(), static_cast<size_t>(N));
+      for (int i = 0; i < N; ++i) {
+        const double tau = static_cast<double>(i) / (N - 1);
+        const double s = method == 3 ? 3 * tau * tau - 2 * tau * tau * tau
+                                     : 10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5);
+        Matrix4d X = Matrix4d::Identity();
+        X.topLeftCorner<3, 3>() = BookRotation(s);
+        X.topRightCorner<3, 1>() = ps + (Matrix3d::Identity() - BookRotation(s)) * q0 + s * along * w;
+        EXPECT_LT((traj[i] - X).cwiseAbs().maxCoeff(), 1e-12) << "method " << method << " N " << N << " i " << i;
+      }
+    }
+  }
+}
+
+TEST(CartesianTrajectory, BookExampleClosedFormAtEverySample) {
+  const Vector3d ps(1, 0, 1), pe(0.1, 0, 4.1);
+  for (int method : {3, 5}) {
+    for (int N : {4, 11}) {
+      const double Tf = 5;
+      const std::vector<Matrix4d> traj = CartesianTrajectory(BookXstart(), BookXend(), Tf, N, method);
+      ASSERT_EQ(traj.size(), static_cast<size_t>(N));
+      for (int i = 0; i < N; ++i) {
+        const double tau = static_cast<double>(i) / (N - 1);
+        const double s = method == 3 ? 3 * tau * tau - 2 * tau * tau * tau
+                                     : 10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5);
+        Matrix4d X = Matrix4d::Identity();
+        X.topLeftCorner<3, 3>() = BookRotation(s);
+        X.topRightCorner<3, 1>() = ps + s * (pe - ps);
+        EXPECT_LT((traj[i] - X).cwiseAbs().maxCoeff(), 1e-12) << "method " << method << " N " << N << " i " << i;
+      }
+    }
+  }
+}
+
+// The one-s paths are the trajectories' samples.
+TEST(ScrewPath, SamplesOfTheTrajectories) {
+  for (int method : {3, 5}) {
+    const std::vector<Matrix4d> screw = ScrewTrajectory(BookXstart(), BookXend(), 5, 7, method);
+    const std::vector<Matrix4d> cart = CartesianTrajectory(BookXstart(), BookXend(), 5, 7, method);
+    for (int i = 0; i < 7; ++i) {
+      const double s = TimeScaling(method, 5, 5.0 * i / 6).s;
+      EXPECT_LT((ScrewPath(BookXstart(), BookXend(), s) - screw[i]).cwiseAbs().maxCoeff(), 1e-15);
+      EXPECT_LT((CartesianPath(BookXstart(), BookXend(), s) - cart[i]).cwiseAbs().maxCoeff(), 1e-15);
+    }
+  }
+  EXPECT_EQ(ArgumentOf([] { ScrewPath(BookXstart(), BookXend(), NAN); }), "s");
+  Matrix4d bad = BookXend();
+  bad(3, 3) = 2;
+  EXPECT_EQ(ArgumentOf([&] { CartesianPath(BookXstart(), bad, 0.5); }), "Xend");
+}
+
 // Properties with independent truths: the screw path has X_start^-1 X_i = exp(s_i [S theta]) with a
 // fixed screw (so log(X_start^-1 X_i) is s_i times the full log); the Cartesian path moves the origin
 // on the straight line and turns about the fixed axis of R_start^T R_end.
@@ -201,6 +281,43 @@ TEST(QuinticJointTrajectory, MatchesJointTrajectoryAndDerivatives) {
     EXPECT_EQ((q - b).norm(), 0.0);
     EXPECT_EQ(qd.norm() + qdd.norm(), 0.0);
   }
+}
+
+// Cubic Hermite interpolation reproduces a cubic motion exactly (q, qd, qdd), whatever the sample
+// times; it holds the ends outside them.
+TEST(SampledJointTrajectory, ReproducesACubicMotion) {
+  auto cubic = [](double t, int j) { return 0.3 * j - 1.1 * t + 0.7 * t * t - (0.2 + j) * t * t * t; };
+  auto dcubic = [](double t, int j) { return -1.1 + 1.4 * t - 3 * (0.2 + j) * t * t; };
+  auto ddcubic = [](double t, int j) { return 1.4 - 6 * (0.2 + j) * t; };
+  const Eigen::Vector4d t(0, 0.3, 0.35, 1.2);
+  MatrixXd q(4, 2), qd(4, 2);
+  for (int k = 0; k < 4; ++k)
+    for (int j = 0; j < 2; ++j) {
+      q(k, j) = cubic(t[k], j);
+      qd(k, j) = dcubic(t[k], j);
+    }
+  const SampledJointTrajectory traj(t, q, qd);
+  VectorXd a(2), b(2), c(2);
+  for (double s = 0.01; s < 1.2; s += 0.037) {
+    traj.Evaluate(s, a, b, c);
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_NEAR(a[j], cubic(s, j), 1e-14);
+      EXPECT_NEAR(b[j], dcubic(s, j), 1e-13);
+      EXPECT_NEAR(c[j], ddcubic(s, j), 1e-11);
+    }
+  }
+  traj.Evaluate(-1, a, b, c);
+  EXPECT_EQ((a - q.row(0).transpose()).norm() + b.norm() + c.norm(), 0.0);
+  traj.Evaluate(5, a, b, c);
+  EXPECT_EQ((a - q.row(3).transpose()).norm() + b.norm() + c.norm(), 0.0);
+  // velocities estimated from q alone: exact for a straight line
+  MatrixXd line(4, 1);
+  for (int k = 0; k < 4; ++k) line(k, 0) = 2 - 3 * t[k];
+  const SampledJointTrajectory est(t, line);
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(est.qd(k, 0), -3, 1e-13);
+  EXPECT_EQ(ArgumentOf([&] { SampledJointTrajectory(Eigen::Vector4d(0, 1, 1, 2), q, qd); }), "t");
+  EXPECT_EQ(ArgumentOf([&] { SampledJointTrajectory(t, q, qd.leftCols(1)); }), "qd");
+  EXPECT_EQ(ArgumentOf([&] { SampledJointTrajectory(t, q.topRows(3)); }), "q");
 }
 
 TEST(Trajectory, BadArguments) {
