@@ -16,3 +16,18 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID MATCH
   target_compile_definitions(chaindyn_core PRIVATE CHAINDYN_BATCH_X86=1)
   target_link_libraries(chaindyn_core PRIVATE mvec)
 endif()
+
+# -DCHAINDYN_NATIVE=ON with GCC: -march=native tunes for the newest CPU GCC knows (GCC 12:
+# znver3 on a Zen 4/5), and with that cost model and AVX-512 available the SLP vectoriser packs
+# the 3-vector blocks of the single-state recursions (SE3::AdInv / AdInvT, BodyInertia products,
+# the joint placement) into wide vectors joined by shuffles: InverseDynamics ran 21-35 % slower
+# than the portable x86-64-v2 build. Generic tuning with 128-bit preferred vectors keeps the
+# portable build's code shape with the native instruction set (the same ISA and the same Eigen
+# configuration: no type's layout changes). Measured in docs/benchmarks.md: ID as fast as
+# portable, the CRBA ~10 % faster than either default, the ABA unchanged.
+if(CHAINDYN_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  foreach(f inverse_dynamics.cpp mass_matrix.cpp forward_dynamics.cpp)
+    set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/${f} PROPERTIES COMPILE_OPTIONS
+                                "-mtune=generic;-mprefer-vector-width=128")
+  endforeach()
+endif()
