@@ -4,7 +4,9 @@
 #include <archive.h>
 #include <archive_entry.h>
 
+#include <algorithm>
 #include <memory>
+#include <set>
 
 #include "api/problem.hpp"
 
@@ -80,8 +82,12 @@ std::vector<ArchiveFile> ReadArchive(std::string_view bytes, const ArchiveLimits
   archive_read_support_format_zip(a.get());
   if (archive_read_open_memory(a.get(), bytes.data(), bytes.size()) != ARCHIVE_OK)
     throw Invalid("", std::string("the body is not a .tar.gz or .zip archive: ") + archive_error_string(a.get()));
-  const double ratio_cap = limits.max_ratio * static_cast<double>(bytes.size() < 4096 ? 4096 : bytes.size());
+  // Against the bytes sent: the smaller of the archive and what came on the wire, with a floor
+  // of 4 KiB (an archive smaller than that may still unpack to max_ratio x 4 KiB).
+  const std::uint64_t sent = limits.wire_bytes > 0 ? std::min<std::uint64_t>(limits.wire_bytes, bytes.size()) : bytes.size();
+  const double ratio_cap = limits.max_ratio * static_cast<double>(std::max<std::uint64_t>(sent, 4096));
   std::vector<ArchiveFile> files;
+  std::vector<std::string> folder_entries;
   std::uint64_t total = 0;
   archive_entry* e = nullptr;
   for (;;) {
@@ -97,6 +103,7 @@ std::vector<ArchiveFile> ReadArchive(std::string_view bytes, const ArchiveLimits
     if (type == AE_IFLNK) Refuse(name, "symbolic links are not accepted");
     if (type == AE_IFDIR) {
       if (!path.empty() && !SafeEntryPath(path)) Refuse(name, "not a safe relative path (absolute, '..' or hidden)");
+      if (!path.empty()) folder_entries.push_back(path);
       continue;
     }
     if (type != AE_IFREG) Refuse(name, "only regular files and folders are accepted");
@@ -106,6 +113,15 @@ std::vector<ArchiveFile> ReadArchive(std::string_view bytes, const ArchiveLimits
              "max-archive-files", static_cast<double>(limits.max_files));
     files.push_back({path, ReadEntry(a.get(), name, total, limits, ratio_cap)});
   }
+  // A path cannot be a file and a folder at once ("pkg/a" beside "pkg/a/b", in either order, or
+  // beside a folder entry "pkg/a/"): writing the second would fail on the first.
+  std::set<std::string> folders(folder_entries.begin(), folder_entries.end());
+  for (const ArchiveFile& f : files)
+    for (std::size_t slash = f.path.find('/'); slash != std::string::npos; slash = f.path.find('/', slash + 1))
+      folders.insert(f.path.substr(0, slash));
+  for (const ArchiveFile& f : files)
+    if (folders.count(f.path))
+      Refuse(f.path, "is a file, and a folder of other entries too (\"" + f.path + "/...\"): a path is one or the other");
   return files;
 }
 

@@ -3,14 +3,18 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <netdb.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstring>
+#include <optional>
 #include <string_view>
 #include <unordered_map>
 
@@ -21,6 +25,11 @@ using Clock = std::chrono::steady_clock;
 // A header larger than this is handed to httplib as it is, which refuses it (its lines are
 // limited to 8 KiB); the front never buffers more per connection.
 constexpr std::size_t kMaxHeaderBytes = 64 * 1024;
+
+// A connection the server closes after an answer lingers (GatedServer::Linger): the front
+// discards what the client still sends for at most this long and this many bytes.
+constexpr auto kLingerTime = std::chrono::seconds(5);
+constexpr std::size_t kLingerBytes = 64 * 1024 * 1024;
 
 struct GatedServer::Connection {
   int fd = -1;
@@ -35,6 +44,9 @@ struct GatedServer::Connection {
   bool started = false;          // a byte of the next request has arrived
   std::string unsent;            // an answer served in the front that the socket did not take
   bool close_after = false;      // ... and the connection closes once it is sent
+  bool lingering = false;        // write side shut down: what arrives is discarded (Linger)
+  Clock::time_point linger_until;
+  std::size_t lingered = 0;      // bytes discarded so far
   ~Connection() {
     if (fd >= 0) {
       ::shutdown(fd, SHUT_RDWR);
@@ -91,6 +103,47 @@ int Milliseconds(Clock::duration d) {
 }
 
 thread_local bool t_body_too_slow = false;  // this thread's request body was cut (gate.hpp)
+thread_local bool t_screened = false;       // the service screened this thread's request head
+thread_local Clock::time_point t_request_start;
+
+// Where the request at the start of `buf` ends by its framing, read as httplib reads it: the
+// head's lines end in CRLF (httplib skips a line that does not, so one here makes the framing
+// ambiguous), a blank line ends the head, and a body is Content-Length bytes, given once as
+// digits. nullopt when the framing is not that plain (no complete head, Transfer-Encoding, a
+// doubtful Content-Length, a bare LF, a line that is not "token: value"): such a connection
+// never serves another request.
+std::optional<std::size_t> RequestEnd(const std::string& buf) {
+  std::size_t at = 0, length = 0;
+  bool seen_length = false;
+  for (bool first = true;; first = false) {
+    const std::size_t lf = buf.find('\n', at);
+    if (lf == std::string::npos || lf == at || buf[lf - 1] != '\r') return std::nullopt;
+    const std::string_view line(buf.data() + at, lf - 1 - at);
+    at = lf + 1;
+    if (line.empty()) break;  // the blank line: end of the head
+    if (first) continue;      // the request line
+    const std::size_t colon = line.find(':');
+    if (colon == std::string_view::npos || colon == 0) return std::nullopt;
+    std::string name(line.substr(0, colon));
+    for (char& ch : name) {
+      // A name of token characters only (RFC 9110 5.6.2): httplib keeps "Content-Length " (a
+      // space before the colon) as another header, and would leave that body unread.
+      const auto b = static_cast<unsigned char>(ch);
+      if (!std::isalnum(b) && !std::strchr("!#$%&'*+-.^_`|~", ch)) return std::nullopt;
+      ch = static_cast<char>(std::tolower(b));
+    }
+    if (name == "transfer-encoding") return std::nullopt;
+    if (name != "content-length") continue;
+    std::string_view v = line.substr(colon + 1);
+    while (!v.empty() && (v.front() == ' ' || v.front() == '\t')) v.remove_prefix(1);
+    while (!v.empty() && (v.back() == ' ' || v.back() == '\t')) v.remove_suffix(1);
+    if (seen_length || v.empty() || v.size() > 18 || v.find_first_not_of("0123456789") != std::string_view::npos)
+      return std::nullopt;
+    seen_length = true;
+    length = std::stoull(std::string(v));
+  }
+  return at + length;
+}
 
 // httplib's stream over a connection: the front's buffer first, then the socket, with
 // httplib's read and write timeouts per call. Bytes read beyond the request stay in the
@@ -139,6 +192,7 @@ class ConnectionStream : public httplib::Stream {
     const std::size_t n = std::min(size, c_.buf.size() - pos_);
     std::memcpy(ptr, c_.buf.data() + pos_, n);
     pos_ += n;
+    consumed_ += n;
     return static_cast<ssize_t>(n);
   }
   ssize_t write(const char* ptr, size_t size) override {
@@ -171,6 +225,8 @@ class ConnectionStream : public httplib::Stream {
     ip = c_.local_ip, port = c_.local_port;
   }
   socket_t socket() const override { return c_.fd; }
+  // Bytes httplib has read through this stream (its request line, head and body).
+  std::size_t consumed() const { return consumed_; }
 
  private:
   // Waits for body bytes up to the read timeout and the progress deadline; false at either.
@@ -197,6 +253,7 @@ class ConnectionStream : public httplib::Stream {
   Clock::time_point body_start_;  // the body's deadline before the rate floor: body_timeout
   double min_rate_;               // bytes/s
   std::size_t body_bytes_ = 0;    // read from the socket so far
+  std::size_t consumed_ = 0;      // handed to httplib so far
   bool in_front_;
 };
 
@@ -238,7 +295,7 @@ void Strike(GatedServer::Demotions& demoted, const std::string& ip, Clock::time_
   d.until = now + kFrontDemotion;
 }
 
-bool ServedInFront(const std::string& buf) {
+bool ServedInFront(const std::string& buf, const GatedServer::FrontFilter& filter) {
   const std::size_t end = buf.find("\r\n\r\n");
   if (end == std::string::npos) return false;
   const std::string_view head(buf.data(), end + 2);
@@ -249,6 +306,7 @@ bool ServedInFront(const std::string& buf) {
   if (!CheapRoute(line.substr(0, sp1), line.substr(sp1 + 1, sp2 - sp1 - 1))) return false;
   std::size_t length = 0;
   bool seen_length = false;
+  std::string_view content_type;
   for (std::size_t at = eol + 2; at < head.size();) {
     const std::size_t next = head.find("\r\n", at);
     const std::string_view h = head.substr(at, next - at);
@@ -257,7 +315,12 @@ bool ServedInFront(const std::string& buf) {
     if (colon == std::string_view::npos) return false;
     std::string name(h.substr(0, colon));
     for (char& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    if (name == "transfer-encoding" || name == "expect") return false;
+    if (name == "transfer-encoding" || name == "expect" || name == "content-encoding" || name == "range") return false;
+    if (name == "content-type") {
+      content_type = h.substr(colon + 1);
+      while (!content_type.empty() && (content_type.front() == ' ' || content_type.front() == '\t'))
+        content_type.remove_prefix(1);
+    }
     if (name == "content-length") {
       if (seen_length) return false;  // two: httplib's screening decides (ScreenRequestHead)
       seen_length = true;
@@ -270,7 +333,10 @@ bool ServedInFront(const std::string& buf) {
   }
   if (length > kFrontBodyBytes || buf.size() < end + 4 + length) return false;
   // The key is spelled out in JSON, CBOR and MessagePack alike.
-  return std::string_view(buf.data() + end + 4, length).find("states") == std::string_view::npos;
+  const std::string_view body(buf.data() + end + 4, length);
+  if (body.find("states") != std::string_view::npos) return false;
+  const std::string_view target = line.substr(sp1 + 1, sp2 - sp1 - 1);
+  return !filter || filter(target.substr(0, target.find('?')), content_type, body);
 }
 
 }  // namespace
@@ -305,10 +371,43 @@ GatedServer::~GatedServer() {
 }
 
 int GatedServer::Bind(const std::string& host, int port, int backlog) {
-  if (port == 0) port = bind_to_any_port(host);
-  else if (!bind_to_port(host, port)) port = -1;
-  if (port < 0) return -1;
-  if (::listen(svr_sock_, backlog) != 0) return -1;
+  const std::string where = host + ":" + std::to_string(port);
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+  addrinfo* found = nullptr;
+  const std::string service = std::to_string(port);
+  if (const int rc = ::getaddrinfo(host.empty() ? nullptr : host.c_str(), service.c_str(), &hints, &found); rc != 0)
+    throw std::runtime_error("cannot listen on " + where + ": " + ::gai_strerror(rc));
+  std::string error = "no address";
+  int fd = -1;
+  for (addrinfo* a = found; a && fd < 0; a = a->ai_next) {
+    fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) {
+      error = std::strerror(errno);
+      continue;
+    }
+    const int on = 1, off = 0;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &on, sizeof on);  // not SO_REUSEPORT (gate.hpp)
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
+    if (a->ai_family == AF_INET6) ::setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &off, sizeof off);
+    if (::bind(fd, a->ai_addr, a->ai_addrlen) != 0 || ::listen(fd, backlog) != 0) {
+      error = errno == EADDRINUSE ? "the port is already in use (another server listens on it; replicas each need "
+                                    "their own port, behind a proxy)"
+                                  : std::strerror(errno);
+      ::close(fd);
+      fd = -1;
+    }
+  }
+  ::freeaddrinfo(found);
+  if (fd < 0) throw std::runtime_error("cannot listen on " + where + ": " + error);
+  sockaddr_storage bound{};
+  socklen_t len = sizeof bound;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&bound), &len);
+  port = bound.ss_family == AF_INET6 ? ntohs(reinterpret_cast<sockaddr_in6*>(&bound)->sin6_port)
+                                     : ntohs(reinterpret_cast<sockaddr_in*>(&bound)->sin_port);
+  svr_sock_ = fd;  // listen_after_bind() accepts on it; stop() closes it
   return port;
 }
 
@@ -316,9 +415,26 @@ bool GatedServer::process_and_close_socket(socket_t sock) {
   auto c = std::make_unique<Connection>();
   c->fd = sock;
   c->ip = PeerAddress(sock);
+  const int on = 1;
+  ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
   if (stopping_) return false;  // ~Connection closes it
   Admit(std::move(c));
   return true;
+}
+
+void GatedServer::Linger(std::unique_ptr<Connection> c) {
+  if (!c || c->fd < 0) return;
+  ::shutdown(c->fd, SHUT_WR);  // the answer is followed by FIN
+  c->lingering = true;
+  c->linger_until = Clock::now() + kLingerTime;
+  c->buf.clear();
+  c->unsent.clear();
+  {
+    std::lock_guard lock(front_mutex_);
+    incoming_.push_back(std::move(c));
+  }
+  const char b = 1;
+  [[maybe_unused]] auto n = ::write(wake_[1], &b, 1);
 }
 
 void GatedServer::Admit(std::unique_ptr<Connection> c) {
@@ -342,11 +458,12 @@ void GatedServer::FrontLoop() {
   Demotions demoted;
   while (!stopping_) {
     std::map<std::string, std::size_t> per_address;
-    for (const auto& c : conns) ++per_address[c->ip];
+    for (const auto& c : conns)
+      if (!c->lingering) ++per_address[c->ip];
     {
       std::lock_guard lock(front_mutex_);
       for (auto& c : incoming_) {
-        if (c->served == 0 && ++per_address[c->ip] > cap) {
+        if (!c->lingering && c->served == 0 && ++per_address[c->ip] > cap) {
           SayAndClose(*c, "429 Too Many Requests");  // too many connections waiting for a header
           continue;
         }
@@ -358,10 +475,20 @@ void GatedServer::FrontLoop() {
     const auto now = Clock::now();
     auto next = now + std::chrono::seconds(60);
     bool again = false;  // a buffered request waits for the front's next round
+    std::size_t lingering = 0;
     for (auto& c : conns) {
+      if (c->lingering) {
+        if (now >= c->linger_until) {
+          c.reset();
+        } else {
+          ++lingering;
+          next = std::min(next, c->linger_until);
+        }
+        continue;
+      }
       if (FrontsNext(*c, demoted)) {
         if (!AnswerInFront(*c, demoted)) {
-          c.reset();
+          Linger(std::move(c));
           continue;
         }
         // A pipelined request the front answers too: on the next round (one request per
@@ -392,7 +519,7 @@ void GatedServer::FrontLoop() {
       next = std::min(next, due);
     }
     std::erase(conns, nullptr);
-    waiting_ = conns.size();
+    waiting_ = conns.size() - lingering;
     fds.assign(1, pollfd{wake_[0], POLLIN, 0});
     for (const auto& c : conns)
       fds.push_back(pollfd{c->fd, static_cast<short>(c->HeaderComplete() || !c->unsent.empty() ? 0 : POLLIN), 0});
@@ -404,6 +531,12 @@ void GatedServer::FrontLoop() {
       if (!fds[i].revents) continue;
       Connection& c = *conns[i - 1];
       char chunk[16384];
+      if (c.lingering) {  // discarded; closed at the client's end, an error or kLingerBytes
+        const ssize_t n = ::recv(c.fd, chunk, sizeof chunk, MSG_DONTWAIT);
+        if (n > 0) c.lingered += static_cast<std::size_t>(n);
+        if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR) || c.lingered > kLingerBytes) conns[i - 1].reset();
+        continue;
+      }
       const ssize_t n = ::recv(c.fd, chunk, std::min(sizeof chunk, kMaxHeaderBytes - c.buf.size()), MSG_DONTWAIT);
       if (n > 0) {
         c.buf.append(chunk, static_cast<std::size_t>(n));
@@ -455,10 +588,13 @@ bool GatedServer::ServeInFront(Connection& c) {
   bool closed = false;
   bool ok = false;
   t_body_too_slow = false;
+  t_screened = false;
+  t_request_start = Clock::now();
+  const std::optional<std::size_t> end = RequestEnd(c.buf);
   {
     ConnectionStream stream(c, options_.limits, /*in_front=*/true);
     ok = process_request(stream, last, closed, nullptr);
-    ok = stream.Flush() && ok;
+    ok = stream.Flush() && ok && t_screened && end && stream.consumed() == *end;
   }
   ++c.served;
   served_in_front_.fetch_add(1, std::memory_order_relaxed);
@@ -467,7 +603,8 @@ bool GatedServer::ServeInFront(Connection& c) {
 
 // The front answers the connection's next request itself (ServedInFront, not demoted).
 bool GatedServer::FrontsNext(const Connection& c, Demotions& demoted) const {
-  return c.unsent.empty() && c.HeaderComplete() && ServedInFront(c.buf) && !Demoted(demoted, c.ip, Clock::now());
+  return c.unsent.empty() && c.HeaderComplete() && ServedInFront(c.buf, front_filter_) &&
+         !Demoted(demoted, c.ip, Clock::now());
 }
 
 // ServeInFront, a strike for its address if it was slow, and the connection re-armed for its
@@ -490,25 +627,38 @@ std::unique_ptr<GatedServer::Connection> GatedServer::Serve(std::unique_ptr<Conn
     ConnectionStream stream(*c, options_.limits);
     const bool sent = stream.write(c->unsent.data(), c->unsent.size()) >= 0 && stream.Flush();
     c->unsent.clear();
-    if (!sent || c->close_after || stopping_) return nullptr;
-    return c;
+    if (sent && !c->close_after && !stopping_) return c;
+    Linger(std::move(c));
+    return nullptr;
   }
   const bool last = stopping_ || c->served + 1 >= keep_alive_max_count_;
   bool closed = false;
   bool ok = false;
   t_body_too_slow = false;
+  t_screened = false;
+  t_request_start = Clock::now();
+  const std::optional<std::size_t> end = RequestEnd(c->buf);  // the head is buffered (HeaderComplete)
+  std::size_t consumed = 0;
   {
     ConnectionStream stream(*c, options_.limits);
     ok = process_request(stream, last, closed, nullptr);
     ok = stream.Flush() && ok;
+    consumed = stream.consumed();
   }
   ++c->served;
-  // A cut body leaves its rest unread on the socket: the connection closes, never read on.
-  if (ok && !closed && !last && !stopping_ && !t_body_too_slow) return c;
+  // The connection serves its next request only if this one's bytes were all read, no more and
+  // no less, as its framing says: an answer httplib gave before the service's screening (414,
+  // 416, 400), a body a route left unread (a GET's) or a body cut for arriving too slowly leave
+  // bytes that must never be parsed as a request. Such connections close after the answer.
+  if (ok && !closed && !last && !stopping_ && !t_body_too_slow && t_screened && end && consumed == *end) return c;
+  Linger(std::move(c));
   return nullptr;
 }
 
 bool GatedServer::BodyTooSlow() { return t_body_too_slow; }
+void GatedServer::NoteScreened() { t_screened = true; }
+bool GatedServer::Screened() { return t_screened; }
+Clock::time_point GatedServer::RequestStart() { return t_request_start; }
 
 std::size_t WorkersPerAddress(const api::Options& o) {
   if (o.limits.max_client_workers > 0) return o.limits.max_client_workers;

@@ -37,6 +37,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <unordered_map>
 #include <vector>
@@ -56,22 +57,40 @@ class GatedServer : public httplib::Server {
   GatedServer(const GatedServer&) = delete;
   GatedServer& operator=(const GatedServer&) = delete;
 
-  // Binds host:port (port 0: any free port) and widens the listen backlog to `backlog`;
-  // returns the port, or -1. httplib 0.11 listens with a backlog of 5 (compiled into Debian's
-  // library): a burst of connects overflows it, and the connects past it wait for SYN or
-  // SYN-ACK retries (1 s, 3 s, ...) before the front even sees them. Linux lets listen(2) be
-  // called again on a listening socket to change its backlog (capped at net.core.somaxconn).
+  // Binds host:port (port 0: any free port) with a listen backlog of `backlog`; returns the
+  // port. The socket is made here, not by httplib: httplib 0.11 binds with SO_REUSEPORT, so a
+  // second server on a port another process already serves would start without error and the
+  // kernel would split the connections between them. Here the port must be free (SO_REUSEADDR
+  // only, for TIME_WAIT leftovers): otherwise std::runtime_error "host:port is already in use".
+  // httplib 0.11 would also listen with a backlog of 5 (compiled into Debian's library): a burst
+  // of connects overflows it, and the connects past it wait for SYN or SYN-ACK retries (1 s,
+  // 3 s, ...) before the front even sees them.
   int Bind(const std::string& host, int port, int backlog = 4096);
 
   // After listen_after_bind() returned: true if every request in flight finished within the
   // grace period, false if some were still running (the caller then exits without them).
   bool drained() const { return drained_; }
+  // Whether a small, wholly buffered request on a cheap route (gate.cpp, ServedInFront) is
+  // cheap enough for the front thread, from its path, Content-Type and body, decided before it
+  // is answered: the service looks at the robot it names (a 500-joint robot's mass matrix takes
+  // ~40 ms, which would stall every connection behind it). Unset: every such request is. Set
+  // before listen; called on the front thread.
+  using FrontFilter = std::function<bool(std::string_view path, std::string_view content_type, std::string_view body)>;
+  void set_front_filter(FrontFilter f) { front_filter_ = std::move(f); }
   // Connections waiting in the front for a header (for tests and metrics).
   std::size_t waiting() const { return waiting_.load(); }
   // True while this thread answers a request whose body was cut for arriving too slowly
   // (--body-timeout, --min-body-rate): httplib then answers 400, which the service's error
   // handler turns into 408. Valid on a worker thread from the body read to the answer.
   static bool BodyTooSlow();
+  // The service's screening of a request head (its pre-routing handler) calls NoteScreened();
+  // an answer httplib gives before it (414 long URI, 416 unparsable Range, 400 on a malformed
+  // request line or header) leaves Screened() false on this thread: the connection then closes
+  // after the answer (lingering, below), so that no byte after the head (an unread body) is ever
+  // parsed as a request. RequestStart(): when this thread began the request (its log duration).
+  static void NoteScreened();
+  static bool Screened();
+  static std::chrono::steady_clock::time_point RequestStart();
   // Requests the front thread answered itself (gate.cpp, ServedInFront), for tests and metrics.
   std::uint64_t served_in_front() const { return served_in_front_.load(std::memory_order_relaxed); }
   // Workers inside a request (for tests and metrics).
@@ -115,6 +134,11 @@ class GatedServer : public httplib::Server {
   bool process_and_close_socket(socket_t sock) override;
   void FrontLoop();
   void Admit(std::unique_ptr<Connection> c);        // a connection enters (or returns to) the front
+  // A connection the server closes after an answer: its write side shut down, then the front
+  // reads and discards what the client still sends (an unread body) for at most kLingerTime and
+  // kLingerBytes before closing. Closing with unread bytes in the socket makes the kernel send a
+  // reset, which can destroy the answer before the client reads it (an early 413).
+  void Linger(std::unique_ptr<Connection> c);
   // A worker: one request, httplib's processing (or the rest of an answer the front could not
   // send at once); returns the connection if it stays open.
   std::unique_ptr<Connection> Serve(std::unique_ptr<Connection> c);
@@ -125,6 +149,7 @@ class GatedServer : public httplib::Server {
   void Shutdown();                                  // from Queue::shutdown(): end front, drain workers
 
   const api::Options options_;
+  FrontFilter front_filter_;
   std::atomic<bool> stopping_{false};
   std::atomic<std::size_t> waiting_{0};
   std::atomic<std::uint64_t> served_in_front_{0};

@@ -16,7 +16,7 @@ namespace {
 nlohmann::json ToJson(const JobInfo& j) {
   return {{"id", j.id},           {"robot", j.robot},     {"status", j.status},
           {"reason", j.reason},   {"progress", j.progress}, {"steps", j.steps},
-          {"created", j.created}, {"created_ns", j.created_ns}, {"expires", j.expires}};
+          {"created", j.created}, {"created_ns", j.created_ns}, {"expires", j.expires}, {"owner", j.owner}};
 }
 
 bool Active(const std::string& status) { return status == "queued" || status == "running"; }
@@ -69,7 +69,8 @@ JobQueue::~JobQueue() {
   }
 }
 
-bool JobQueue::Submit(JobInfo info, std::function<void(JobControl&)> work) {
+bool JobQueue::Submit(JobInfo info, std::function<void(JobControl&)> work, bool* client_full) {
+  if (client_full) *client_full = false;
   info.status = "queued";
   info.progress = 0;
   info.created = Now();
@@ -83,6 +84,12 @@ bool JobQueue::Submit(JobInfo info, std::function<void(JobControl&)> work) {
     // local_ holds the running and the waiting jobs: room for max_jobs + max_queued of them.
     if (stopping_ || local_.size() >= static_cast<std::size_t>(std::max(1, options_.max_jobs)) + options_.max_queued)
       return false;
+    const auto waiting = std::count_if(queue_.begin(), queue_.end(),
+                                       [&](const auto& j) { return j->info.owner == info.owner; });
+    if (static_cast<std::size_t>(waiting) >= options_.max_client_queued) {
+      if (client_full) *client_full = true;
+      return false;
+    }
     Write(info);  // before it is visible: a GET on another replica finds it at once
     queue_.push_back(job);
     local_[info.id] = job;
@@ -98,8 +105,21 @@ void JobQueue::Worker() {
       std::unique_lock lock(mutex_);
       work_cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
       if (stopping_) return;
-      job = queue_.front();
-      queue_.pop_front();
+      // The oldest job (queue_ is oldest first) of the owner with the fewest running, among
+      // those the owner whose last job started longest ago (round robin between owners).
+      auto rank = [&](const std::shared_ptr<Job>& j) {
+        const auto r = running_.find(j->info.owner);
+        const auto l = last_start_.find(j->info.owner);
+        return std::pair(r == running_.end() ? 0 : r->second, l == last_start_.end() ? 0 : l->second);
+      };
+      auto pick = queue_.begin();
+      for (auto it = queue_.begin(); it != queue_.end(); ++it)
+        if (rank(*it) < rank(*pick)) pick = it;
+      job = *pick;
+      queue_.erase(pick);
+      ++running_[job->info.owner];
+      if (last_start_.size() > 4096) last_start_.clear();  // forgets the order, never a job
+      last_start_[job->info.owner] = ++starts_;
       job->info.status = "running";
       try {
         Write(job->info);  // under the lock: a DELETE meanwhile cannot be undone by this write
@@ -122,6 +142,7 @@ void JobQueue::Run(const std::shared_ptr<Job>& job) {
     failure = e.what();
   }
   std::lock_guard lock(mutex_);
+  if (--running_[job->info.owner] <= 0) running_.erase(job->info.owner);
   const bool removed = !local_.count(job->info.id);  // DELETE came first: nothing to record
   local_.erase(job->info.id);
   if (removed) return;
@@ -187,6 +208,7 @@ std::optional<JobInfo> JobQueue::ReadRecord(const fs::path& file) const {
     j.created = m.at("created").get<std::int64_t>();
     j.created_ns = m.at("created_ns").get<std::int64_t>();
     j.expires = m.at("expires").get<std::int64_t>();
+    j.owner = m.value("owner", std::string());  // records written before owners were kept have none
   } catch (const std::exception&) {
     return std::nullopt;  // a record being replaced is renamed into place, so this is not ours
   }

@@ -12,8 +12,10 @@
 // died: every replica reports it `failed`, reason "... no heartbeat ...", and rewrites it so.
 // Without a data dir the records live in memory only.
 //
-// Pool: --max-jobs workers; up to --max-queued-jobs jobs wait beyond them; Submit refuses
-// more (the caller answers 429). The destructor cancels what is queued or running (records
+// Pool: --max-jobs workers; up to --max-queued-jobs jobs wait beyond them, at most
+// --max-client-queued-jobs of one owner; Submit refuses more (the caller answers 429). A free
+// worker takes the oldest waiting job of the owner with the fewest jobs running, so one client's
+// queue of long jobs does not stand in front of another's. The destructor cancels what is queued or running (records
 // `cancelled`, reason "the server stopped") and joins the workers.
 #pragma once
 
@@ -43,6 +45,7 @@ struct JobInfo {
   int steps = 0;
   std::int64_t created = 0, expires = 0;  // Unix seconds (expires 0: never)
   std::int64_t created_ns = 0;            // for newest-first ordering
+  std::string owner;                      // the client that submitted it (Call::client), in the record
 };
 
 // What a running job sees: its progress to report and whether it was cancelled.
@@ -60,6 +63,7 @@ class JobCancelled : public std::runtime_error {
 struct JobOptions {
   int max_jobs = 2;            // workers
   std::size_t max_queued = 64; // waiting beyond the workers
+  std::size_t max_client_queued = 16;  // waiting jobs of one owner (JobInfo::owner)
   double lease_s = 10;         // a record not rewritten for this long belongs to a dead replica
   std::int64_t ttl_s = 86400;  // failed/cancelled records are kept this long (0 = forever)
   std::function<std::int64_t()> now;  // Unix seconds
@@ -76,9 +80,10 @@ class JobQueue {
   const JobOptions& options() const { return options_; }
 
   // Queues `work` as job `info.id` (status queued, created stamped). false: the queue is
-  // full. `work` runs on a worker; it saves the result itself and throws to fail the job
-  // (the exception's what() is the reason; JobCancelled when it saw the cancel flag).
-  bool Submit(JobInfo info, std::function<void(JobControl&)> work);
+  // full, or (with *client_full set) info.owner's share of it is. `work` runs on a worker; it
+  // saves the result itself and throws to fail the job (the exception's what() is the reason;
+  // JobCancelled when it saw the cancel flag).
+  bool Submit(JobInfo info, std::function<void(JobControl&)> work, bool* client_full = nullptr);
 
   // The job's record: this replica's, else the data dir's (a stale lease reads `failed`).
   std::optional<JobInfo> Find(const std::string& id);
@@ -112,6 +117,9 @@ class JobQueue {
   bool stopping_ = false;
   std::deque<std::shared_ptr<Job>> queue_;
   std::map<std::string, std::shared_ptr<Job>> local_;  // queued and running jobs of this replica
+  std::map<std::string, int> running_;                 // running jobs by owner
+  std::map<std::string, std::uint64_t> last_start_;    // by owner: starts_ when its last job started
+  std::uint64_t starts_ = 0;
   std::map<std::string, JobInfo> ended_;               // memory mode: failed/cancelled records
   std::vector<std::thread> workers_;
   std::thread heartbeat_;

@@ -161,6 +161,11 @@ std::vector<Setting> ServerRows() {
           "accept the keys of FILE as --api-key does: one key per line, optionally a name after it (results and "
           "uploads are attributed to the name); '#' comments; a bad line refuses start-up",
           "(none)"),
+      TextRow<&O::admin_key_name>(
+          "admin-key-name", "NAME",
+          "with API keys, results, jobs and uploaded robots (for DELETE) belong to their key's name and other keys "
+          "get 404; the key of this name sees and deletes all",
+          "(none)"),
       TextRow<&O::cors_origin>("cors-origin", "ORIGIN",
                                "answer CORS requests from this origin ('*' for any); CORS is off when empty", "(off)"),
       TextRow<&O::trusted_proxies>(
@@ -203,7 +208,19 @@ std::vector<Setting> LimitRows() {
       NumberRow<&L::max_archive_files, std::size_t{1}>("max-archive-files", "N", "most files in an uploaded package archive"),
       NumberRow<&L::max_archive_ratio, 1>("max-archive-ratio", "X",
                                             "largest unpacked size of an archive over its own size (compression bombs)"),
+      NumberRow<&L::max_converters, 0>(
+          "max-converters", "N",
+          "mesh converter processes running at once in this server (uploads, start-up); more wait their turn",
+          "the hardware threads"),
+      NumberRow<&L::max_converter_memory, std::uint64_t{1}>(
+          "max-converter-memory", "BYTES",
+          "address space the running mesh converters may hold together, each counted at its own limit (1 GiB); one "
+          "always runs"),
       NumberRow<&L::max_json_depth, 2>("max-json-depth", "N", "deepest nesting of a request document"),
+      NumberRow<&L::max_decoded_bytes, std::size_t{1}>(
+          "max-decoded-bytes", "BYTES",
+          "memory one request document (JSON, CBOR, MessagePack) may take once decoded, counted as its values are "
+          "built (413 above)"),
       NumberRow<&L::max_ik_iterations, 1>("max-ik-iterations", "N", "most inverse-kinematics iterations"),
       NumberRow<&L::compute_timeout_s, 1, 1000>("compute-timeout", "SECONDS",
                                                  "longest work of one request: a simulation, a batch, IK, a picture, the "
@@ -219,6 +236,11 @@ std::vector<Setting> LimitRows() {
           "max-client-workers", "N",
           "requests of one client address served at once; more wait unread (behind a proxy: set to --threads)",
           "--threads / 4 (at least 1)"),
+      NumberRow<&L::front_max_dof, 0>(
+          "front-max-dof", "N",
+          "a small one-state query (dynamics, kinematics) on a robot of at most N joints is answered by the "
+          "connection-polling thread itself, saving two thread switches; larger robots' go to a worker (a mass "
+          "matrix grows with the square of the joints: 64 take ~0.7 ms, 500 ~40 ms)"),
       NumberRow<&L::body_timeout_s, 1>(
           "body-timeout", "SECONDS",
           "a request body must arrive within this plus its bytes / --min-body-rate (408 and close otherwise)"),
@@ -244,6 +266,11 @@ std::vector<Setting> LimitRows() {
       NumberRow<&L::max_jobs, 1>("max-jobs", "N", "simulation jobs (\"async\": true) run at once; more wait in a queue"),
       NumberRow<&L::max_queued_jobs, std::size_t{0}>("max-queued-jobs", "N",
                                                       "jobs waiting for a worker; a job past that gets 429"),
+      NumberRow<&L::max_client_queued_jobs, std::size_t{0}>(
+          "max-client-queued-jobs", "N",
+          "jobs of one client (its API key's name, else its address) waiting for a worker; its job past that gets "
+          "429 while others' still queue. A free worker takes the oldest job of the client with the fewest running",
+          "--max-queued-jobs / 4 (at least 1)"),
       NumberRow<&L::job_lease_s, 1, 10>(
           "job-lease", "SECONDS",
           "a queued or running job whose record was not refreshed this long (its server died) reads failed"),

@@ -31,7 +31,10 @@ struct Limits {
   std::uint64_t max_archive_entry_bytes = 128ull << 20;  // one file of it, unpacked
   std::size_t max_archive_files = 4096;                  // files of it
   double max_archive_ratio = 200;                        // unpacked size / archive size (bombs)
+  int max_converters = 0;                                // mesh converter processes at once (0: hardware threads)
+  std::uint64_t max_converter_memory = 2ull << 30;       // their address-space limits together
   int max_json_depth = 64;                     // nesting of a request document
+  std::size_t max_decoded_bytes = 256u << 20;  // memory one request document may take decoded (413 above)
   int max_ik_iterations = 1000;                // inverse kinematics iterations
   double compute_timeout_s = 30;               // one request's work (simulate, batch, IK, pictures, upload conversion)
   int read_timeout_s = 10;                     // a client that sends too slowly is cut off
@@ -40,6 +43,7 @@ struct Limits {
   int header_timeout_s = 10;                   // a request header must be complete within this
   std::size_t max_client_connections = 128;    // connections of one address waiting for a header
   std::size_t max_client_workers = 0;          // requests of one address served at once (0: threads / 4)
+  int front_max_dof = 64;                      // joints of a robot whose one-state queries the front answers
   int body_timeout_s = 10;                     // a request body gets this long before the rate floor applies
   std::size_t min_body_rate = 8192;            // bytes/s a body must keep up after body_timeout_s (408 below)
   std::size_t keep_alive_max = 100000;         // requests per keep-alive connection
@@ -52,6 +56,7 @@ struct Limits {
   std::uint64_t max_robot_store_bytes = 512ull << 20;    // uploads of one client (0 = none)
   int max_jobs = 2;                            // simulation jobs ("async": true) run at once
   std::size_t max_queued_jobs = 64;            // jobs waiting beyond them (429 above)
+  std::size_t max_client_queued_jobs = 0;      // jobs of one client waiting (0: max_queued_jobs / 4, at least 1)
   double job_lease_s = 10;                     // a job without heartbeat this long is failed
 };
 
@@ -69,6 +74,7 @@ struct Options {
   std::string access_log = "-";                // "-" = stderr, "off", or a file path
   std::string api_key;                         // non-empty: every route but /healthz needs it
   std::filesystem::path api_keys_file;         // non-empty: keys (one a line, with a name) accepted too
+  std::string admin_key_name;                  // with keys: the key name that sees every client's results and jobs
   std::string cors_origin;                     // non-empty: CORS for this origin; empty: CORS off
   std::string trusted_proxies;                 // addresses / CIDR blocks whose X-Forwarded-For is believed
   Limits limits;

@@ -538,6 +538,12 @@ RobotPtr RobotRegistry::Store(const std::string& name, const std::string& urdf_t
   return r;
 }
 
+std::string RobotRegistry::OwnerOf(const std::string& name) const {
+  std::string who;
+  if (!ValidRobotName(name) || options_.data_dir.empty() || !ReadFile(uploads_dir() / name / kOwnerFile, who)) return {};
+  return who;
+}
+
 void RobotRegistry::Delete(const std::string& name) {
   {
     std::shared_lock lock(mutex_);

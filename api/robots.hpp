@@ -78,6 +78,8 @@ class RobotRegistry {
                          bool strict = false, const std::string& owner = {});
   // Removes an uploaded robot. Throws ApiError (404 unknown, 409 bundled).
   void Delete(const std::string& name);
+  // The owner recorded with an uploaded robot (its .owner file); empty if none or unknown.
+  std::string OwnerOf(const std::string& name) const;
 
   // What `owner` has uploaded (the .owner file of every uploaded robot's folder, so every
   // replica and a restarted server count the same), plus its uploads in progress here.

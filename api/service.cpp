@@ -21,6 +21,7 @@
 #include "api/request.hpp"
 #include "api/store.hpp"
 #include "core/urdf/robot.hpp"
+#include "meshconv/client.hpp"
 #include "render/render_process.hpp"
 #include "render/renderer.hpp"
 
@@ -122,8 +123,73 @@ std::string StatusTitle(int status) {
     case 414: return "URI too long";
     case 415: return "unsupported media type";
     case 416: return "range not satisfiable";
+    case 431: return "request header fields too large";
     default: return status >= 500 ? "internal error" : "error";
   }
+}
+
+// Byte ranges (Range: bytes=...) are served only where a client may want part of an answer: a
+// stored result and a frame, when the answer is a body in memory (a streamed answer's provider
+// reads on, not at an offset). At most kMaxRanges ranges, non-overlapping and within the answer,
+// so a ranged answer is never larger than the whole one (httplib 0.11 would send one part per
+// range, overlapping or not: 2,600 ranges of "0-" multiply an answer 2,600 times).
+constexpr std::size_t kMaxRanges = 4;
+
+bool RangeRoute(const Route& r) {
+  const std::string_view path = r.path;
+  return std::string_view(r.method) == "GET" &&
+         (path == "/simulations/{id}" || path == "/simulations/{id}/frames/{k}.png");
+}
+
+// httplib's reading of one range against an answer of `size` bytes: [first, last], or false if it
+// lies outside (first at or past the end, an empty suffix, last before first).
+bool ResolveRange(const httplib::Range& r, std::size_t size, std::size_t& first, std::size_t& last) {
+  if (size == 0) return false;
+  if (r.first < 0) {  // "-n": the last n bytes
+    if (r.second <= 0) return false;
+    first = size - std::min<std::size_t>(size, static_cast<std::size_t>(r.second));
+    last = size - 1;
+    return true;
+  }
+  first = static_cast<std::size_t>(r.first);
+  last = r.second < 0 ? size - 1 : std::min<std::size_t>(size - 1, static_cast<std::size_t>(r.second));
+  return first < size && first <= last;
+}
+
+// After the route's handler: the request's ranges kept (206), dropped (the whole answer, as a
+// server without range support answers; RFC 9110 14.2), or refused (416, a problem document).
+void ScreenRanges(const httplib::Request& req, httplib::Response& res, const Route* route) {
+  auto& ranges = const_cast<httplib::Request&>(req).ranges;  // httplib's own object; applied after this
+  if (ranges.empty()) return;
+  if (!route || !RangeRoute(*route) || res.status != 200 || res.body.empty()) {
+    ranges.clear();
+    return;
+  }
+  const std::size_t size = res.body.size();
+  std::vector<std::pair<std::size_t, std::size_t>> spans;
+  bool fits = ranges.size() <= kMaxRanges;
+  for (const httplib::Range& r : ranges) {
+    std::size_t first = 0, last = 0;
+    if (!ResolveRange(r, size, first, last)) fits = false;
+    spans.emplace_back(first, last);
+  }
+  std::sort(spans.begin(), spans.end());
+  for (std::size_t i = 1; i < spans.size(); ++i)
+    if (spans[i].first <= spans[i - 1].second) fits = false;
+  if (fits) {
+    res.status = 206;
+    return;
+  }
+  ranges.clear();
+  res.body.clear();
+  res.headers.erase("Content-Type");
+  res.headers.erase("Content-Encoding");
+  res.set_header("Content-Range", "bytes */" + std::to_string(size));
+  SetProblem(res,
+             ApiError(416, "range-not-satisfiable", "range not satisfiable",
+                      "Range " + req.get_header_value("Range") + ": at most " + std::to_string(kMaxRanges) +
+                          " non-overlapping ranges within the answer's " + std::to_string(size) + " bytes"),
+             req.path);
 }
 
 }  // namespace
@@ -171,8 +237,16 @@ const Value& Call::Body() {
                    "application/msgpack");
   const std::string_view body = RawBody();
   if (body.empty()) throw Invalid("", "the request body is empty: a JSON object is expected");
+  const std::size_t budget = service.limits().max_decoded_bytes;
   try {
-    doc_.emplace(Document::Parse(body, in, service.limits().max_json_depth));
+    doc_.emplace(Document::Parse(body, in, service.limits().max_json_depth, budget));
+  } catch (const DecodeTooLarge&) {
+    ApiError err(413, "http-413", "payload too large",
+                 "the request body (" + std::to_string(body.size()) + " bytes" + (t_gzip_body ? " inflated" : "") +
+                     ") needs more than --max-decoded-bytes " + std::to_string(budget) + " of memory decoded");
+    err.limit_name = "max-decoded-bytes";
+    err.limit_value = static_cast<double>(budget);
+    throw err;
   } catch (const DecodeError& e) {
     // "#": the decoder gave the pointer up (too deep, or a huge key): the document as a whole.
     throw Invalid(e.pointer() == "#" ? std::string() : e.pointer(), e.what());
@@ -240,9 +314,11 @@ Service::Service(Options options)
   store.memory_cache = options_.limits.result_cache;
   store.max_jobs = options_.limits.max_jobs;
   store.max_queued_jobs = options_.limits.max_queued_jobs;
+  store.max_client_queued_jobs = options_.limits.max_client_queued_jobs;
   store.job_lease_s = options_.limits.job_lease_s;
   store_ = std::make_unique<ResultStore>(options_.data_dir, std::move(store));
   proxies_ = TrustedProxies::Parse(options_.trusted_proxies);  // throws naming the bad entry
+  meshconv::SetConverterBounds(options_.limits.max_converters, options_.limits.max_converter_memory);
   if (!options_.api_key.empty()) keys_.push_back({options_.api_key, "api-key"});
   if (!options_.api_keys_file.empty())
     for (ApiKey& k : ReadApiKeys(options_.api_keys_file)) {
@@ -374,6 +450,11 @@ std::string Service::Authenticate(const httplib::Request& req, httplib::Response
   return "key:" + (by_header ? *by_header : *by_bearer);
 }
 
+bool Service::MaySee(const std::string& client, const std::string& owner) const {
+  if (keys_.empty() || client == owner) return true;
+  return !options_.admin_key_name.empty() && client == "key:" + options_.admin_key_name;
+}
+
 void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
   const auto& routes = Routes();
   Call call(req, res, *this);
@@ -423,6 +504,7 @@ void Service::Dispatch(const httplib::Request& req, httplib::Response& res) {
       ~Reset() { t_deadline = std::chrono::steady_clock::time_point::max(); }
     } reset_deadline;
     route->handler(call);
+    ScreenRanges(req, res, route);
   } catch (const ApiError& e) {
     SetProblem(res, e, req.path);
   } catch (const chaindyn::InvalidArgument& e) {
@@ -468,7 +550,11 @@ std::string LogField(std::string_view text) {
 }
 
 void Service::Log(const httplib::Request& req, const httplib::Response& res) {
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  // An answer httplib gave before the screening (414, 416, 400) has neither a route nor the
+  // screening's start time: the gate's start of the request stands for it.
+  if (!GatedServer::Screened()) t_route = -1;
+  const auto start = GatedServer::Screened() ? t_start : GatedServer::RequestStart();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   metrics_.Observe(t_route, res.status, secs);
   t_route = -1;
   if (!log_enabled_) return;
@@ -526,6 +612,7 @@ namespace {
 // (Transfer-Encoding, Content-Length, Content-Encoding) screened; Handled when it is refused.
 httplib::Server::HandlerResponse ScreenRequestHead(const httplib::Request& req, httplib::Response& res,
                                                    std::uint64_t max_body) {
+  GatedServer::NoteScreened();
   t_start = std::chrono::steady_clock::now();
   t_route = -1;
   t_streamed_problem = false;
@@ -570,6 +657,12 @@ httplib::Server::HandlerResponse ScreenRequestHead(const httplib::Request& req, 
     // httplib's own non-const object; the handlers are given it as const.
     if (const std::uint64_t length = std::stoull(cl); length <= max_body)
       const_cast<httplib::Request&>(req).body.reserve(length);
+    // httplib reads a body for POST, PUT, PATCH and DELETE only: a GET's is left on the
+    // connection, which the gate then closes after the answer (never parsing those bytes); the
+    // answer says so.
+    if (std::stoull(cl) > 0 && req.method != "POST" && req.method != "PUT" && req.method != "PATCH" &&
+        req.method != "DELETE")
+      res.set_header("Connection", "close");
   }
   // httplib inflates a Content-Encoding: gzip body itself, without bound (a 200 KB body
   // becomes 200 MB). The header is taken off here, before the body is read, so httplib keeps
@@ -593,8 +686,27 @@ httplib::Server::HandlerResponse ScreenRequestHead(const httplib::Request& req, 
 
 }  // namespace
 
+bool Service::CheapInFront(std::string_view content_type, std::string_view body) {
+  if (body.empty()) return true;  // the health check
+  Format in = Format::kJson;
+  if (!content_type.empty() && !FormatFromMediaType(std::string(content_type), in)) return true;  // 415, cheaply
+  try {
+    const Document doc = Document::Parse(body, in, options_.limits.max_json_depth, 1u << 20);
+    const Value* robot = doc.root().is_object() ? doc.root().find("robot") : nullptr;
+    if (!robot || !robot->is_string()) return robot == nullptr;  // an inline URDF is parsed by a worker
+    const RobotPtr r = robots_.Find(std::string(robot->str()));
+    return !r || r->robot->model.dof() <= options_.limits.front_max_dof;
+  } catch (const std::exception&) {
+    return true;  // the 400 is cheap
+  }
+}
+
 void Service::Attach(httplib::Server& server) {
   const Limits& l = options_.limits;
+  if (auto* gated = dynamic_cast<GatedServer*>(&server))
+    gated->set_front_filter([this](std::string_view, std::string_view content_type, std::string_view body) {
+      return CheapInFront(content_type, body);
+    });
   auto dispatch = [this](const httplib::Request& req, httplib::Response& res) { Dispatch(req, res); };
   // One catch-all per method: the route table does the matching (and 404/405 answers).
   server.Get(".*", dispatch);
@@ -612,6 +724,12 @@ void Service::Attach(httplib::Server& server) {
                                 std::to_string(l.min_body_rate) + " bytes/s";
   server.set_error_handler(httplib::Server::HandlerWithResponse([slow_body](const httplib::Request& req,
                                                                             httplib::Response& res) {
+    // Error answers are whole: httplib would apply the request's ranges to them (a 404 sent
+    // once per range).
+    const_cast<httplib::Request&>(req).ranges.clear();
+    // An answer before the screening (414, 416, 400 on a malformed head): the gate closes the
+    // connection after it (gate.hpp), and the answer says so.
+    if (!GatedServer::Screened() && !res.has_header("Connection")) res.set_header("Connection", "close");
     if (!res.body.empty() || t_streamed_problem) return httplib::Server::HandlerResponse::Unhandled;
     if (GatedServer::BodyTooSlow()) {  // the front cut the body (gate.hpp): the connection closes
       res.status = 408;

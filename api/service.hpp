@@ -53,11 +53,18 @@ class Service {
 
   void Dispatch(const httplib::Request& req, httplib::Response& res);
 
+  // With API keys, results, jobs and uploaded robots belong to their key's name: true if
+  // `client` (Call::client) may see or delete what `owner` holds, i.e. keys are off, it is its
+  // own, or `client` is the --admin-key-name key. Others are answered 404, as for an unknown id.
+  bool MaySee(const std::string& client, const std::string& owner) const;
+
  private:
   void Log(const httplib::Request& req, const httplib::Response& res);
   // 401 without a valid key (when keys are in use); returns the request's client (Call::client).
   std::string Authenticate(const httplib::Request& req, httplib::Response& res);
   std::string ClientAddress(const httplib::Request& req) const;
+  // GatedServer's front filter: a one-state request on a robot of at most --front-max-dof joints.
+  bool CheapInFront(std::string_view content_type, std::string_view body);
   Options options_;
   std::vector<ApiKey> keys_;  // --api-key (named "api-key") and the keys of --api-keys
   TrustedProxies proxies_;    // --trusted-proxies

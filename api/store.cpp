@@ -252,6 +252,8 @@ ResultStore::ResultStore(fs::path data_dir, StoreOptions options)
   JobOptions jo;
   jo.max_jobs = options_.max_jobs;
   jo.max_queued = options_.max_queued_jobs;
+  jo.max_client_queued = options_.max_client_queued_jobs > 0 ? options_.max_client_queued_jobs
+                                                             : std::max<std::size_t>(1, options_.max_queued_jobs / 4);
   jo.lease_s = options_.job_lease_s;
   jo.ttl_s = options_.ttl_s;
   jo.now = options_.now;
@@ -484,7 +486,8 @@ std::optional<StoredAnswer> ResultStore::Answer(const std::string& id) {
   auto it = index_.find(id);
   if (it == index_.end() || Expired(it->second.expires, now) || it->second.answer_gzip_bytes == 0)
     return std::nullopt;
-  return StoredAnswer{dir_ / id / "answer.json.gz", it->second.answer_bytes, it->second.answer_gzip_bytes};
+  return StoredAnswer{dir_ / id / "answer.json.gz", it->second.answer_bytes, it->second.answer_gzip_bytes,
+                      it->second.owner};
 }
 
 // The result if this process holds it parsed (memory mode, or the LRU cache); nullptr with
@@ -677,12 +680,13 @@ bool ResultStore::Delete(const std::string& id) {
 std::vector<ResultStore::Listed> ResultStore::List() {
   std::map<std::string, Listed> all;
   for (const JobInfo& j : jobs_->List())
-    all[j.id] = Listed{j.id, j.robot, j.status, j.created, j.expires, j.created_ns, j.steps, j.progress};
+    all[j.id] = Listed{j.id, j.robot, j.status, j.created, j.expires, j.created_ns, j.steps, j.progress, j.owner};
   const std::int64_t now = Now();
   {
     std::lock_guard lock(mutex_);
     for (const auto& [id, e] : index_)
-      if (!Expired(e.expires, now)) all[id] = Listed{id, e.robot, "done", e.created, e.expires, e.created_ns, e.steps, 1.0};
+      if (!Expired(e.expires, now))
+        all[id] = Listed{id, e.robot, "done", e.created, e.expires, e.created_ns, e.steps, 1.0, e.owner};
   }
   std::vector<Listed> out;
   for (auto& [id, l] : all) out.push_back(std::move(l));

@@ -111,6 +111,7 @@ struct StoreOptions {
   std::size_t memory_cache = Limits{}.result_cache;      // --result-cache: results of the data dir kept parsed (LRU)
   int max_jobs = Limits{}.max_jobs;                      // --max-jobs: simulation job workers
   std::size_t max_queued_jobs = Limits{}.max_queued_jobs; // --max-queued-jobs: jobs waiting beyond them
+  std::size_t max_client_queued_jobs = 0;                // --max-client-queued-jobs (0: max_queued_jobs / 4, >= 1)
   double job_lease_s = Limits{}.job_lease_s;             // --job-lease: a job without heartbeat this long failed
   // The clock (Unix seconds); tests replace it.
   std::function<std::int64_t()> now;
@@ -132,6 +133,7 @@ using AnswerFn = std::function<std::string(const StoredSimulation&)>;
 struct StoredAnswer {
   std::filesystem::path gzip_file;
   std::uint64_t bytes = 0, gzip_bytes = 0;
+  std::string owner;  // the result's (StoredSimulation::owner)
 };
 
 // Save refused because the result's owner holds its share of the store already.
@@ -200,6 +202,7 @@ class ResultStore {
     std::int64_t created = 0, expires = 0, created_ns = 0;
     int steps = 0;
     double progress = 0;
+    std::string owner;
   };
   // Results and jobs, newest first.
   std::vector<Listed> List();

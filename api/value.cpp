@@ -78,6 +78,7 @@ void* Document::AllocateBytes(std::size_t bytes, std::size_t align) {
   const std::size_t last = chunks_.empty() ? 0 : chunks_.back().size;
   std::size_t size = std::max<std::size_t>({std::size_t{16} << 10, bytes + align, last * 2});
   size = std::min<std::size_t>(size, std::max<std::size_t>(bytes + align, std::size_t{8} << 20));
+  Charge(size);
   Chunk c;
   c.data.reset(new unsigned char[size]);  // operator new[] aligns for max_align_t
   c.size = size;
@@ -345,6 +346,7 @@ class JsonParser {
           e.PrependIndex(items_[depth].size());
           throw;
         }
+        doc_.Charge(sizeof(Value));     // the scratch holds it until the array is done
         items_[depth].push_back(item);  // re-index: the recursion may have grown items_
         SkipWs();
         if (Eof()) Fail("unterminated array");
@@ -392,6 +394,7 @@ class JsonParser {
           e.PrependKey(key);
           throw;
         }
+        doc_.Charge(sizeof(Member));
         members_[depth].push_back(Member{key, item});
         SkipWs();
         if (Eof()) Fail("unterminated object");
@@ -566,7 +569,10 @@ class CborParser : BinaryReader {
   }
   Value IndefiniteMap(int depth) {
     std::vector<Member> tmp;
-    while (!AtBreak()) tmp.push_back(MapEntry(depth));
+    while (!AtBreak()) {
+      doc_.Charge(sizeof(Member));
+      tmp.push_back(MapEntry(depth));
+    }
     ++pos_;
     Member* out = doc_.Allocate<Member>(tmp.size());
     for (std::size_t i = 0; i < tmp.size(); ++i) new (out + i) Member(tmp[i]);
@@ -589,7 +595,10 @@ class CborParser : BinaryReader {
         if (ai == 31) {
           std::vector<Value> tmp;
           try {
-            while (!AtBreak()) tmp.push_back(Item(depth + 1, false));
+            while (!AtBreak()) {
+              doc_.Charge(sizeof(Value));
+              tmp.push_back(Item(depth + 1, false));
+            }
           } catch (DecodeError& e) {
             e.PrependIndex(tmp.size());
             throw;
@@ -732,8 +741,9 @@ class MsgpackParser : BinaryReader {
 
 }  // namespace
 
-Document Document::Parse(std::string_view body, Format format, int max_depth) {
+Document Document::Parse(std::string_view body, Format format, int max_depth, std::size_t max_bytes) {
   Document doc;
+  doc.budget_ = max_bytes;
   switch (format) {
     case Format::kJson:
       // A UTF-8 byte order mark (EF BB BF) is not JSON (RFC 8259 8.1) but some editors and

@@ -67,6 +67,18 @@ class DecodeError : public std::runtime_error {
   std::string pointer_;
 };
 
+// Thrown when decoding would hold more than the document's memory budget (Document::Parse).
+class DecodeTooLarge : public DecodeError {
+ public:
+  explicit DecodeTooLarge(std::size_t budget)
+      : DecodeError(0, "the decoded document needs more than " + std::to_string(budget) + " bytes of memory"),
+        budget_(budget) {}
+  std::size_t budget() const noexcept { return budget_; }
+
+ private:
+  std::size_t budget_;
+};
+
 enum class Format { kJson, kCbor, kMsgpack };
 
 // Owns the arena; root() stays valid as long as the Document lives.
@@ -79,8 +91,13 @@ class Document {
   const Value& root() const { return root_; }
 
   // Decodes `body` (which the document keeps a reference to for unescaped strings: the
-  // caller keeps `body` alive as long as the document). max_depth bounds nesting.
-  static Document Parse(std::string_view body, Format format, int max_depth = 64);
+  // caller keeps `body` alive as long as the document). max_depth bounds nesting; max_bytes
+  // the memory the decoding may hold (the arena's chunks and the decoders' scratch, counted as
+  // values are built; DecodeTooLarge beyond). A count read from the wire is only bounded by the
+  // bytes that remain, and nested containers each announce theirs before their elements are
+  // read: without the budget 64 nested lies of n elements would reserve 64 n Values.
+  static Document Parse(std::string_view body, Format format, int max_depth = 64,
+                        std::size_t max_bytes = static_cast<std::size_t>(-1));
 
   // Arena allocation of n objects of trivially copyable T (used by the decoders).
   template <class T>
@@ -88,6 +105,11 @@ class Document {
     return static_cast<T*>(AllocateBytes(n * sizeof(T), alignof(T)));
   }
   char* CopyString(std::string_view s);
+  // Counts `bytes` against the budget; throws DecodeTooLarge once it is exceeded.
+  void Charge(std::size_t bytes) {
+    if (bytes > budget_ - charged_) throw DecodeTooLarge(budget_);
+    charged_ += bytes;
+  }
   void set_root(const Value& v) { root_ = v; }
   // True once the body held a CBOR typed array (tag 86): the answer then uses them too.
   bool typed_arrays() const { return typed_arrays_; }
@@ -102,6 +124,7 @@ class Document {
   std::vector<Chunk> chunks_;
   Value root_;
   bool typed_arrays_ = false;
+  std::size_t budget_ = static_cast<std::size_t>(-1), charged_ = 0;
 };
 
 }  // namespace chaindyn::api

@@ -11,6 +11,8 @@
 #include <cctype>
 #include <cerrno>
 #include <chrono>
+#include <condition_variable>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <mutex>
@@ -26,6 +28,49 @@ namespace {
 
 std::mutex path_mutex;
 fs::path configured_path;
+
+// The process-wide bound on converters (SetConverterBounds).
+struct Bounds {
+  std::mutex mutex;
+  std::condition_variable freed;
+  int max_running = 0;                      // 0: the hardware threads
+  std::uint64_t max_memory = 2ull << 30;
+  int running = 0;
+  std::uint64_t memory = 0;                 // the running converters' address-space limits
+} bounds;
+
+// A place among the running converters, held for one conversion.
+class Slot {
+ public:
+  Slot(std::uint64_t memory, std::chrono::steady_clock::time_point deadline) : memory_(memory) {
+    std::unique_lock lock(bounds.mutex);
+    auto room = [&] {
+      const int cap = bounds.max_running > 0 ? bounds.max_running
+                                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      return bounds.running == 0 || (bounds.running < cap && bounds.memory + memory_ <= bounds.max_memory);
+    };
+    if (!bounds.freed.wait_until(lock, deadline, room)) return;
+    ++bounds.running;
+    bounds.memory += memory_;
+    held_ = true;
+  }
+  ~Slot() {
+    if (!held_) return;
+    {
+      std::lock_guard lock(bounds.mutex);
+      --bounds.running;
+      bounds.memory -= memory_;
+    }
+    bounds.freed.notify_all();
+  }
+  Slot(const Slot&) = delete;
+  Slot& operator=(const Slot&) = delete;
+  bool held() const { return held_; }
+
+ private:
+  std::uint64_t memory_;
+  bool held_ = false;
+};
 
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -214,6 +259,17 @@ ConvertResult Failed(ConvertResult r, const std::string& file, const std::string
 
 }  // namespace
 
+void SetConverterBounds(int max_running, std::uint64_t max_memory_bytes) {
+  std::lock_guard lock(bounds.mutex);
+  bounds.max_running = max_running;
+  bounds.max_memory = max_memory_bytes;
+}
+
+int RunningConverters() {
+  std::lock_guard lock(bounds.mutex);
+  return bounds.running;
+}
+
 void SetConverterPath(const fs::path& path) {
   std::lock_guard lock(path_mutex);
   configured_path = path;
@@ -277,8 +333,17 @@ ConvertResult ConvertMesh(const fs::path& source, const fs::path& out, const Con
     return Failed(result, file, std::string("cannot create the output: ") + std::strerror(errno));
   err_r.fd = pipe_fds[0], err_w.fd = pipe_fds[1];
 
+  // The wall clock counts from here: the wait for a place among the converters and the run.
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::milliseconds(static_cast<long long>(1000 * limits.timeout_seconds));
+  const Slot slot(limits.max_memory_bytes, deadline);
+  if (!slot.held()) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "the mesh converters were busy for the whole %g s timeout (--max-converters, --max-converter-memory)",
+                  limits.timeout_seconds);
+    return Failed(result, file, text);
+  }
   const pid_t pid = Spawn(exe, cleanup.dir, Argv(exe, name, limits), out_fd.fd, err_w.fd);
   if (pid < 0) return Failed(result, file, "cannot start " + exe.string() + ": " + std::strerror(errno));
   err_w.Reset();

@@ -43,6 +43,14 @@ struct ConvertResult {
 ConvertResult ConvertMesh(const std::filesystem::path& source, const std::filesystem::path& out,
                           const ConvertLimits& limits = {});
 
+// The converters of the whole process: at most `max_running` at once (0: the hardware threads),
+// and together at most `max_memory_bytes` of address space, each counted at its
+// limits.max_memory_bytes (one always runs, whatever its limit). A conversion past either bound
+// waits for a running one to end, up to its limits.timeout_seconds; then it fails ("busy").
+void SetConverterBounds(int max_running, std::uint64_t max_memory_bytes);
+// Converters running now (for tests and metrics).
+int RunningConverters();
+
 void SetConverterPath(const std::filesystem::path& path);
 // The executable ConvertMesh starts (see above); empty if none is found.
 std::filesystem::path ConverterPath();

@@ -129,7 +129,9 @@ void UploadArchive(Call& call, const std::string& name) {
   if (!req.has_param("urdf"))
     throw Invalid("", "an archive upload names its URDF with ?urdf=path/inside/archive.urdf");
   const Limits& l = call.service.limits();
-  const ArchiveLimits limits{l.max_archive_bytes, l.max_archive_entry_bytes, l.max_archive_files, l.max_archive_ratio};
+  // The ratio counts against the body as sent (req.body: gzip'd if it came so), not inflated.
+  const ArchiveLimits limits{l.max_archive_bytes, l.max_archive_entry_bytes, l.max_archive_files, l.max_archive_ratio,
+                             req.body.size()};
   std::vector<ArchiveFile> entries = ReadArchive(call.RawBody(), limits);
   RobotPtr r;
   try {
@@ -199,7 +201,12 @@ void UploadRobot(Call& call) {
 }
 
 void DeleteRobot(Call& call) {
-  call.service.robots().Delete(call.params.at(0));
+  const std::string& name = call.params.at(0);
+  // Another key's upload is unknown to this one (Service::MaySee); a bundled robot answers 409.
+  const RobotPtr r = call.service.robots().Find(name);
+  if (r && r->source != RobotSource::kBundled && !call.service.MaySee(call.client, call.service.robots().OwnerOf(name)))
+    throw NotFound("no uploaded robot called \"" + name + "\"");
+  call.service.robots().Delete(name);
   call.res.status = 204;
 }
 

@@ -197,7 +197,9 @@ SimulationPtr LoadSimulation(Call& call) {
     throw ApiError(410, "expired", "simulation expired",
                    "simulation " + id + " expired at " + Rfc3339(expired_at) + " (results are kept --result-ttl " +
                        std::to_string(call.service.store().options().ttl_s) + " s after they are made)");
-  if (!s) throw NotFound("no simulation " + id + " (ids come from POST /simulate; results are deleted after they expire)");
+  // Another key's result is answered as an unknown one (Service::MaySee).
+  if (!s || !call.service.MaySee(call.client, s->owner))
+    throw NotFound("no simulation " + id + " (ids come from POST /simulate; results are deleted after they expire)");
   return s;
 }
 
@@ -627,6 +629,7 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
   info.id = RandomHex(16);
   info.robot = rq.query.robot->name;
   info.steps = rq.options.steps;
+  info.owner = call.client;
   const std::string id = info.id, url = "/simulations/" + id;
   Service& service = call.service;
   // A client at its share is told now; one that fills it while the job runs gets a failed job.
@@ -636,6 +639,7 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
     throw ClientShareProblem(e);
   }
   auto shared = std::make_shared<SimulateRequest>(std::move(rq));
+  bool client_full = false;
   const bool queued = service.store().jobs().Submit(info, [&service, shared, id, owner = call.client](JobControl& control) {
     RunResult res = RunSimulation(service, *shared, [&](double done) {
       control.progress = std::clamp(done, 0.0, 1.0);
@@ -647,12 +651,18 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
     s.owner = owner;
     service.store().Save(s, SimulationJson);
     if (control.cancelled) service.store().Delete(id);  // DELETE while it was being saved
-  });
+  }, &client_full);
   if (!queued) {
     const JobOptions& jo = service.store().jobs().options();
     ApiError busy(429, "too-many-jobs", "too many simulation jobs",
-                  std::to_string(jo.max_jobs) + " jobs are running and " + std::to_string(jo.max_queued) +
-                      " are waiting (--max-jobs, --max-queued-jobs): retry later");
+                  client_full ? "client " + call.client + " has " + std::to_string(jo.max_client_queued) +
+                                    " jobs waiting, its share of the queue (--max-client-queued-jobs): retry later"
+                              : std::to_string(jo.max_jobs) + " jobs are running and " + std::to_string(jo.max_queued) +
+                                    " are waiting (--max-jobs, --max-queued-jobs): retry later");
+    if (client_full) {
+      busy.limit_name = "max-client-queued-jobs";
+      busy.limit_value = static_cast<double>(jo.max_client_queued);
+    }
     busy.retry_after_s = 1;
     throw busy;
   }
@@ -785,7 +795,7 @@ bool InflateSome(InflatingAnswer& a, httplib::DataSink& sink) {
 // re-serialisation, no copy of the result in memory). false: none stored (the caller writes it).
 bool StreamStoredAnswer(Call& call, const std::string& id) {
   const std::optional<StoredAnswer> stored = call.service.store().Answer(id);
-  if (!stored) return false;
+  if (!stored || !call.service.MaySee(call.client, stored->owner)) return false;  // LoadSimulation answers
   auto file = std::make_shared<AnswerFile>();
   file->fd = ::open(stored->gzip_file.c_str(), O_RDONLY | O_CLOEXEC);
   if (file->fd < 0) return false;  // deleted meanwhile: the usual path answers 404 or 410
@@ -830,7 +840,7 @@ void GetSimulation(Call& call) {
   const std::vector<std::string> fields =
       call.req.has_param("fields") ? ReadFields(call.req.get_param_value("fields")) : std::vector<std::string>{};
   if (ResultStore::ValidId(id))
-    if (std::optional<JobInfo> job = call.service.store().jobs().Find(id)) {
+    if (std::optional<JobInfo> job = call.service.store().jobs().Find(id); job && call.service.MaySee(call.client, job->owner)) {
       Writer w = call.MakeWriter();
       WriteJob(w, *job);
       return call.Reply(w);
@@ -855,7 +865,8 @@ void ListSimulations(Call& call) {
         (limit = std::stoll(v)) < 1 || limit > 1000)
       throw Invalid("", "?limit= is an integer in 1..1000 (default 100), not \"" + v + "\"");
   }
-  const std::vector<ResultStore::Listed> all = call.service.store().List();
+  std::vector<ResultStore::Listed> all = call.service.store().List();
+  std::erase_if(all, [&](const ResultStore::Listed& l) { return !call.service.MaySee(call.client, l.owner); });
   std::size_t start = 0;
   if (call.req.has_param("after")) {
     const std::string after = call.req.get_param_value("after");
@@ -872,7 +883,7 @@ void ListSimulations(Call& call) {
   w.BeginArray(end - start);
   for (std::size_t i = start; i < end; ++i) {
     const auto& l = all[i];
-    WriteJob(w, JobInfo{l.id, l.robot, l.status, "", l.progress, l.steps, l.created, l.expires, l.created_ns});
+    WriteJob(w, JobInfo{l.id, l.robot, l.status, "", l.progress, l.steps, l.created, l.expires, l.created_ns, l.owner});
   }
   w.End();
   w.Key("next");
@@ -885,9 +896,17 @@ void ListSimulations(Call& call) {
 // DELETE /simulations/{id}: cancels the job and deletes the result; 204, then 404.
 void DeleteSimulation(Call& call) {
   const std::string& id = call.params.at(0);
+  const ApiError unknown = NotFound("no simulation " + id + " (GET /simulations lists them)");
+  // Another key's job or result is unknown to this one (Service::MaySee): neither is touched.
+  if (ResultStore::ValidId(id)) {
+    if (const std::optional<JobInfo> j = call.service.store().jobs().Find(id); j && !call.service.MaySee(call.client, j->owner))
+      throw unknown;
+    if (const SimulationPtr s = call.service.store().Load(id); s && !call.service.MaySee(call.client, s->owner))
+      throw unknown;
+  }
   const bool job = ResultStore::ValidId(id) && call.service.store().jobs().Remove(id);
   const bool result = call.service.store().Delete(id);
-  if (!job && !result) throw NotFound("no simulation " + id + " (GET /simulations lists them)");
+  if (!job && !result) throw unknown;
   call.res.status = 204;
 }
 

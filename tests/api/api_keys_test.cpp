@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 
 #include "test_server.hpp"
 
@@ -87,6 +88,54 @@ TEST(ApiKeys, ABadFileRefusesStartUpAndAGoodOneAuthenticates) {
   EXPECT_EQ(c.Post("/inverse-dynamics", {{"Authorization", "Bearer beta-key-0002"}}, body, "application/json")->status,
             200);
   EXPECT_EQ(c.Post("/inverse-dynamics", {{"X-API-Key", "gamma-key-0004"}}, body, "application/json")->status, 401);
+}
+
+// With keys, results, jobs and uploaded robots belong to their key's name: Bob neither lists,
+// reads, draws nor deletes Alice's (404, as for an unknown id); the admin key name sees all.
+TEST(ApiKeys, ResultsJobsAndRobotsBelongToTheirKey) {
+  const auto dir = TempDir("api-keys-owner");
+  std::ofstream(dir / "keys.txt") << "alice-key-0001 alice\nbob-key-00002 bob\nroot-key-0003 ops\n";
+  Options o = TestServer::MakeOptions(TestRobotsDir(), dir / "data");
+  o.api_keys_file = dir / "keys.txt";
+  o.admin_key_name = "ops";
+  TestServer s(o);
+  auto c = s.Client();
+  const httplib::Headers alice{{"X-API-Key", "alice-key-0001"}}, bob{{"X-API-Key", "bob-key-00002"}},
+      ops{{"X-API-Key", "root-key-0003"}};
+  auto sim = c.Post("/simulate", alice, R"({"robot":"planar2r","q0":[0.1,0.2],"dt":0.01,"steps":10})",
+                    "application/json");
+  ASSERT_TRUE(sim && sim->status == 200) << (sim ? sim->body : "no answer");
+  const std::string id = nlohmann::json::parse(sim->body).at("id").get<std::string>();
+  auto job = c.Post("/simulate", alice, R"({"robot":"planar2r","q0":[0.1,0.2],"dt":0.01,"steps":10,"async":true})",
+                    "application/json");
+  ASSERT_TRUE(job && job->status == 202) << (job ? job->body : "no answer");
+  const std::string job_id = nlohmann::json::parse(job->body).at("id").get<std::string>();
+  auto listed = [&](const httplib::Headers& who) {
+    std::set<std::string> ids;
+    const nlohmann::json all = nlohmann::json::parse(c.Get("/simulations", who)->body);
+    for (const auto& l : all.at("simulations")) ids.insert(l.at("id").get<std::string>());
+    return ids;
+  };
+  EXPECT_TRUE(listed(alice).count(id) && listed(alice).count(job_id));
+  EXPECT_TRUE(listed(bob).empty());
+  EXPECT_TRUE(listed(ops).count(id) && listed(ops).count(job_id));
+  for (const std::string& path : {"/simulations/" + id, "/simulations/" + job_id, "/simulations/" + id + "/plot.svg",
+                                  "/simulations/" + id + "/frames/0.png", "/simulations/" + id + "?fields=t"}) {
+    EXPECT_EQ(c.Get(path, bob)->status, 404) << path;
+    EXPECT_EQ(c.Get(path, ops)->status, 200) << path;
+    EXPECT_EQ(c.Get(path, alice)->status, 200) << path;
+  }
+  EXPECT_EQ(c.Delete("/simulations/" + id, bob)->status, 404);
+  EXPECT_EQ(c.Delete("/simulations/" + job_id, bob)->status, 404);
+  EXPECT_EQ(c.Get("/simulations/" + id, alice)->status, 200);  // untouched by Bob's DELETE
+  EXPECT_EQ(c.Delete("/simulations/" + id, ops)->status, 204);
+  EXPECT_EQ(c.Delete("/simulations/" + job_id, alice)->status, 204);
+  // An uploaded robot: everyone may use it, only its owner (or the admin) deletes it.
+  ASSERT_EQ(c.Post("/robots?name=alices_arm", alice, Planar2R("alices_arm"), "application/xml")->status, 201);
+  EXPECT_EQ(c.Delete("/robots/alices_arm", bob)->status, 404);
+  EXPECT_EQ(c.Get("/robots/alices_arm", bob)->status, 200);
+  EXPECT_EQ(c.Delete("/robots/planar2r", bob)->status, 409);  // bundled
+  EXPECT_EQ(c.Delete("/robots/alices_arm", alice)->status, 204);
 }
 
 }  // namespace

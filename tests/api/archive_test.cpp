@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "api/gzip.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -27,8 +28,10 @@ struct Entry {
 // An archive of `entries`: format "tar.gz" or "zip".
 std::string MakeArchive(const std::vector<Entry>& entries, const std::string& format) {
   archive* a = archive_write_new();
-  if (format == "zip") {
+  if (format == "zip" || format == "zip-store") {
     archive_write_set_format_zip(a);
+    // Entries stored, not deflated: a zip as large as its contents.
+    if (format == "zip-store") archive_write_set_format_option(a, "zip", "compression", "store");
   } else {
     archive_write_set_format_pax_restricted(a);
     archive_write_add_filter_gzip(a);
@@ -170,6 +173,47 @@ TEST(ArchiveUpload, HostileArchivesAreRefusedNamingTheEntry) {
   EXPECT_EQ(s.Client().Get("/healthz")->status, 200);
   auto list = json::parse(s.Client().Get("/robots")->body)["robots"];
   for (const auto& r : list) EXPECT_EQ(r["source"], "bundled") << r.dump();
+}
+
+// gzip around a zip whose padding entry is stored: the zip is as large as what it unpacks to,
+// but the request is a few KiB. The bomb ratio counts against the bytes sent.
+TEST(ArchiveUpload, GzipAroundAZipBombCountsTheBytesSent) {
+  TestServer s(TestRobotsDir(), TempDir("data-archive-gzip-bomb"));
+  const std::string urdf = Planar2R("packaged");
+  const std::string zip =
+      MakeArchive({{"p/r.urdf", urdf, "", false}, {"p/pad.stl", std::string(8u << 20, '\0'), "", false}}, "zip-store");
+  ASSERT_GT(zip.size(), 8u << 20);  // stored: the zip itself passes a ratio counted against it
+  const std::string sent = Gzip(zip, 9);
+  ASSERT_LT(sent.size() * 200, zip.size());
+  auto r = s.Client().Post("/robots?name=bomb&urdf=p/r.urdf", {{"Content-Encoding", "gzip"}}, sent, "application/zip");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400) << r->body;
+  EXPECT_NE(r->body.find("max-archive-ratio"), std::string::npos) << r->body;
+  // The same zip sent as it is: the ratio against its own size holds, and it is stored.
+  auto plain = s.Client().Post("/robots?name=plainzip&urdf=p/r.urdf", zip, "application/zip");
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(plain->status, 201) << plain->body;
+}
+
+// A path that is a file and a folder of other entries, in either order and either format: 400
+// naming it (writing the second entry would fail on the first).
+TEST(ArchiveUpload, AFileAndAFolderOfTheSameNameIsRefused) {
+  TestServer s(TestRobotsDir(), TempDir("data-archive-file-folder"));
+  const std::string urdf = Planar2R("packaged");
+  int k = 0;
+  for (const bool file_first : {true, false}) {
+    const Entry file{"p/a", "x", "", false}, inside{"p/a/b", "y", "", false};
+    std::vector<Entry> entries = {{"p/r.urdf", urdf, "", false}};
+    if (file_first) entries.insert(entries.end(), {file, inside});
+    else entries.insert(entries.end(), {inside, file});
+    for (const char* format : {"tar.gz", "zip"}) {
+      auto r = PostArchive(s, "name=ff" + std::to_string(k++) + "&urdf=p/r.urdf", MakeArchive(entries, format),
+                           format == std::string("zip") ? "application/zip" : "application/gzip");
+      ASSERT_TRUE(r);
+      EXPECT_EQ(r->status, 400) << format << " file first " << file_first << ": " << r->body;
+      EXPECT_NE(r->body.find("entry \\\"p/a\\\""), std::string::npos) << r->body;
+    }
+  }
 }
 
 }  // namespace

@@ -374,15 +374,44 @@ TEST(Gate, AnswersTheFrontCannotSendAtOnceArriveWholeInOrderAndTheFrontGoesOn) {
   EXPECT_GT(all.size(), 5u << 20);
 }
 
-// An address whose requests held the front too long twice (a 500-joint chain's mass matrix:
-// 250,000 numbers, ~5 MB of JSON; robots have at most 512 links) has its next requests served
-// by workers; other addresses still by the front.
+// A one-state query on a robot larger than --front-max-dof (a 500-joint chain's mass matrix:
+// 250,000 numbers, ~5 MB of JSON, ~40 ms) goes to a worker from the first request of every
+// address, decided from the robot before answering; a small robot's goes to the front.
+TEST(Gate, ALargeRobotsQueryIsServedByAWorkerFromTheFirstRequest) {
+  const std::filesystem::path robots = TempDir("gate-large-robots");
+  std::ofstream(robots / "chain500.urdf") << ChainUrdf(500);
+  std::ofstream(robots / "chain8.urdf") << ChainUrdf(8);
+  Options o = FewWorkers("gate-large", 2);
+  o.robots_dir = robots;
+  o.limits.max_urdf_bytes = 4u << 20;
+  TestServer server(o);
+  GatedServer& gate = server.server();
+  auto in_front = [&](const char* from, const std::string& robot, int n) {
+    std::string q = "[";
+    for (int i = 0; i < n; ++i) q += i ? ",0" : "0";
+    const std::uint64_t before = gate.served_in_front();
+    RawSocket s(server.port(), from);
+    s.Send(Post("/mass-matrix", R"({"robot":")" + robot + R"(","q":)" + q + "]}", "Connection: close\r\n"));
+    const std::string answer = s.ReadAll(20);
+    EXPECT_EQ(answer.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << answer.substr(0, 300);
+    return gate.served_in_front() - before;
+  };
+  for (const char* from : {"127.0.0.1", "127.0.0.4", "127.0.0.5"}) {
+    EXPECT_EQ(in_front(from, "chain500", 500), 0u) << from;
+    EXPECT_EQ(in_front(from, "chain8", 8), 1u) << from;
+  }
+}
+
+// An address whose requests held the front too long twice (with --front-max-dof raised to let
+// a 500-joint chain's mass matrix into the front) has its next requests served by workers;
+// other addresses still by the front.
 TEST(Gate, AnAddressWithASlowFrontRequestIsServedByWorkersForAWhile) {
   const std::filesystem::path robots = TempDir("gate-slow-robots");
   std::ofstream(robots / "chain500.urdf") << ChainUrdf(500);
   Options o = FewWorkers("gate-slow", 2);
   o.robots_dir = robots;
   o.limits.max_urdf_bytes = 4u << 20;
+  o.limits.front_max_dof = 512;
   TestServer server(o);
   GatedServer& gate = server.server();
   std::string q = "[";

@@ -3,6 +3,8 @@
 // queue bound (429), and a job whose server was killed (-9) reads failed on another replica.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <atomic>
 #include <csignal>
 #include <functional>
@@ -166,6 +168,39 @@ TEST(Jobs, QueueBoundAnswers429) {
   EXPECT_NE(h.find("Retry-After"), h.end());
   Send(c, "DELETE", "/simulations/" + b, {}, 204);
   Send(c, "DELETE", "/simulations/" + a, {}, 204);
+}
+
+// One client fills only its share of the queue (--max-client-queued-jobs), and a free worker
+// takes the next client's job before the first client's next one (round robin between clients).
+TEST(Jobs, EachClientHasAShareOfTheQueueAndTheirJobsAlternate) {
+  const auto dir = TempDir("data-jobs-fair");
+  std::ofstream(dir / "keys.txt") << "alice-key-0001 alice\nbob-key-00002 bob\n";
+  Options o = TestServer::MakeOptions(TestRobotsDir(), dir / "data", JobLimits(1, 8, 10));
+  o.limits.max_client_queued_jobs = 2;
+  o.api_keys_file = dir / "keys.txt";
+  TestServer server(o);
+  auto alice = server.Client(), bob = server.Client();
+  alice.set_default_headers({{"X-API-Key", "alice-key-0001"}});
+  bob.set_default_headers({{"X-API-Key", "bob-key-00002"}});
+  json body = Swing(1000000);
+  body["async"] = true;
+  const std::string a1 = Send(alice, "POST", "/simulate", body, 202)["id"];
+  ASSERT_EQ(Until(alice, a1, [](const json& x) { return x["status"] == "running"; }, 20)["status"], "running");
+  const std::string a2 = Send(alice, "POST", "/simulate", body, 202)["id"];
+  const std::string a3 = Send(alice, "POST", "/simulate", body, 202)["id"];
+  const json full = Send(alice, "POST", "/simulate", body, 429);  // its third waiting job
+  EXPECT_NE(full["detail"].get<std::string>().find("--max-client-queued-jobs"), std::string::npos) << full.dump();
+  EXPECT_EQ(full["limit"]["name"], "max-client-queued-jobs");
+  const std::string b1 = Send(bob, "POST", "/simulate", body, 202)["id"];  // the queue has room for others
+  Send(alice, "DELETE", "/simulations/" + a1, {}, 204);
+  // The worker is free: Bob's job runs next, though Alice's two were queued before it.
+  EXPECT_EQ(Until(bob, b1, [](const json& x) { return x["status"] == "running"; }, 20)["status"], "running");
+  EXPECT_EQ(Send(alice, "GET", "/simulations/" + a2, {}, 200)["status"], "queued");
+  EXPECT_EQ(Send(alice, "GET", "/simulations/" + a3, {}, 200)["status"], "queued");
+  Send(bob, "DELETE", "/simulations/" + b1, {}, 204);
+  EXPECT_EQ(Until(alice, a2, [](const json& x) { return x["status"] == "running"; }, 20)["status"], "running");
+  Send(alice, "DELETE", "/simulations/" + a3, {}, 204);
+  Send(alice, "DELETE", "/simulations/" + a2, {}, 204);
 }
 
 TEST(Jobs, ListingIsNewestFirstWithPages) {

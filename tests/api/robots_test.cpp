@@ -1,11 +1,15 @@
 // GET/POST/DELETE /robots: the bundled robots, durable uploads shared by replicas.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <thread>
+
 #include <fstream>
 #include <iterator>
 #include <set>
 
 #include "render/mesh_cache.hpp"
+#include "meshconv/client.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -406,4 +410,50 @@ TEST(Robots, BehindATrustedProxyTheShareIsTheForwardedClients) {
 }
 
 }  // namespace
+// Uploads whose meshes convert at once share --max-converters: three uploads, each a ~180,000-face
+// OBJ, with one converter allowed: never two converter processes at a time, and all stored.
+TEST(Robots, MeshConvertersRunWithinTheGlobalBound) {
+  Limits l;
+  l.max_converters = 1;
+  TestServer s(TestRobotsDir(), TempDir("data-converters"), l);
+  std::string obj;
+  constexpr int kN = 300;
+  for (int i = 0; i < kN; ++i)
+    for (int j = 0; j < kN; ++j) obj += "v " + std::to_string(i * 0.001) + " " + std::to_string(j * 0.001) + " 0\n";
+  for (int i = 0; i + 1 < kN; ++i)
+    for (int j = 0; j + 1 < kN; ++j) {
+      const int a = i * kN + j + 1, b = a + 1, c = a + kN, d = c + 1;
+      obj += "f " + std::to_string(a) + " " + std::to_string(b) + " " + std::to_string(d) + "\nf " + std::to_string(a) +
+             " " + std::to_string(d) + " " + std::to_string(c) + "\n";
+    }
+  const std::string urdf =
+      "<robot name=\"m\"><link name=\"base\"/><link name=\"l1\"><inertial><mass value=\"1\"/>"
+      "<inertia ixx=\"0.01\" iyy=\"0.01\" izz=\"0.01\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial>"
+      "<visual><geometry><mesh filename=\"meshes/grid.obj\"/></geometry></visual></link>"
+      "<joint name=\"j\" type=\"continuous\"><parent link=\"base\"/><child link=\"l1\"/><axis xyz=\"0 0 1\"/></joint>"
+      "</robot>";
+  std::atomic<bool> done{false};
+  std::atomic<int> most{0};
+  std::thread watch([&] {
+    while (!done) {
+      most = std::max(most.load(), meshconv::RunningConverters());
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  });
+  std::vector<std::thread> uploads;
+  std::vector<int> status(3, 0);
+  for (int k = 0; k < 3; ++k)
+    uploads.emplace_back([&, k] {
+      httplib::MultipartFormDataItems items = {{"urdf", urdf, "robot.urdf", "application/xml"},
+                                               {"mesh", obj + "# " + std::to_string(k) + "\n", "meshes/grid.obj", "model/obj"}};
+      auto r = s.Client().Post("/robots?name=grid" + std::to_string(k), items);
+      status[static_cast<std::size_t>(k)] = r ? r->status : -1;
+    });
+  for (auto& t : uploads) t.join();
+  done = true;
+  watch.join();
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(status[static_cast<std::size_t>(k)], 201) << k;
+  EXPECT_EQ(most.load(), 1);
+}
+
 }  // namespace chaindyn::api::test
