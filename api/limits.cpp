@@ -136,10 +136,10 @@ std::vector<Setting> ServerRows() {
               }},
       TextRow<&O::data_dir>("data", "DIR", "uploaded robots and simulation results (shared by replicas)",
                             "(none: results in memory)"),
-      NumberRow<&O::threads, 1>("threads", "N",
-                                "worker threads: requests served at once (idle and slow-sending connections hold none)"),
-      NumberRow<&O::shutdown_grace_s, 0>("shutdown-grace", "SECONDS",
-                                           "on SIGTERM, requests in flight get this long to finish, then the server exits"),
+      NumberRow<&O::threads, 1>(
+          "threads", "N", "worker threads: requests served at once (idle and slow-sending connections hold none)"),
+      NumberRow<&O::shutdown_grace_s, 0>(
+          "shutdown-grace", "SECONDS", "on SIGTERM, requests in flight get this long to finish, then the server exits"),
       NumberRow<&O::renderers, 1>(
           "renderers", "N",
           "OpenGL (OSMesa) contexts shared by all requests that draw in the server's process (--render-processes 0); "
@@ -194,8 +194,8 @@ std::vector<Setting> LimitRows() {
       NumberRow<&L::max_pixels, std::size_t{1}>("max-pixels", "N", "largest image: width * height"),
       NumberRowAtMost<&L::max_image_side, 1, render::kMaxImageSide>(
           "max-image-side", "PX", "largest image width or height (at most the default: the renderer's largest)"),
-      NumberRow<&L::max_visuals, std::size_t{1}>("max-visuals", "N",
-                                                 "most <visual> elements of a robot that is drawn (one draw call each)"),
+      NumberRow<&L::max_visuals, std::size_t{1}>(
+          "max-visuals", "N", "most <visual> elements of a robot that is drawn (one draw call each)"),
       NumberRow<&L::max_triangles, std::size_t{1}>(
           "max-triangles", "N",
           "most triangles of one picture (its meshes and shapes, counted before drawing; 422 above)"),
@@ -205,9 +205,10 @@ std::vector<Setting> LimitRows() {
                                                          "largest unpacked size of an uploaded package archive"),
       NumberRow<&L::max_archive_entry_bytes, std::uint64_t{1}>("max-archive-entry-bytes", "BYTES",
                                                                "largest unpacked file of an uploaded package archive"),
-      NumberRow<&L::max_archive_files, std::size_t{1}>("max-archive-files", "N", "most files in an uploaded package archive"),
+      NumberRow<&L::max_archive_files, std::size_t{1}>("max-archive-files", "N",
+                                                       "most files in an uploaded package archive"),
       NumberRow<&L::max_archive_ratio, 1>("max-archive-ratio", "X",
-                                            "largest unpacked size of an archive over its own size (compression bombs)"),
+                                          "largest unpacked size of an archive over its own size (compression bombs)"),
       NumberRow<&L::max_converters, 0>(
           "max-converters", "N",
           "mesh converter processes running at once in this server (uploads, start-up); more wait their turn",
@@ -222,12 +223,14 @@ std::vector<Setting> LimitRows() {
           "memory one request document (JSON, CBOR, MessagePack) may take once decoded, counted as its values are "
           "built (413 above)"),
       NumberRow<&L::max_ik_iterations, 1>("max-ik-iterations", "N", "most inverse-kinematics iterations"),
-      NumberRow<&L::compute_timeout_s, 1, 1000>("compute-timeout", "SECONDS",
-                                                 "longest work of one request: a simulation, a batch, IK, a picture, the "
-                                                 "mesh conversions of an upload (503 above)"),
+      NumberRow<&L::compute_timeout_s, 1, 1000>(
+          "compute-timeout", "SECONDS",
+          "longest work of one request: a simulation, a batch, IK, a picture, the "
+          "mesh conversions of an upload (503 above)"),
       NumberRow<&L::read_timeout_s, 1>("read-timeout", "SECONDS", "a client sending slower than this is cut off"),
       NumberRow<&L::write_timeout_s, 1>("write-timeout", "SECONDS", "a client reading slower than this is cut off"),
-      NumberRow<&L::keep_alive_timeout_s, 1>("keep-alive-timeout", "SECONDS", "idle keep-alive connections close after this"),
+      NumberRow<&L::keep_alive_timeout_s, 1>("keep-alive-timeout", "SECONDS",
+                                             "idle keep-alive connections close after this"),
       NumberRow<&L::header_timeout_s, 1>("header-timeout", "SECONDS",
                                          "a request header must arrive whole within this (408 and close otherwise)"),
       NumberRow<&L::max_client_connections, std::size_t{1}>(
@@ -244,17 +247,17 @@ std::vector<Setting> LimitRows() {
       NumberRow<&L::body_timeout_s, 1>(
           "body-timeout", "SECONDS",
           "a request body must arrive within this plus its bytes / --min-body-rate (408 and close otherwise)"),
-      NumberRow<&L::min_body_rate, std::size_t{1}>(
-          "min-body-rate", "BYTES", "bytes per second a request body must keep up after --body-timeout"),
+      NumberRow<&L::min_body_rate, std::size_t{1}>("min-body-rate", "BYTES",
+                                                   "bytes per second a request body must keep up after --body-timeout"),
       NumberRow<&L::keep_alive_max, std::size_t{1}>("keep-alive-max", "N", "requests per keep-alive connection"),
       NumberRow<&L::inline_robot_cache, std::size_t{1}>("inline-robot-cache", "N", "inline URDFs kept parsed (LRU)"),
       NumberRow<&L::result_cache, std::size_t{1}>("result-cache", "N", "simulation results kept in memory (LRU)"),
-      NumberRow<&L::result_ttl_s, std::int64_t{0}>(
-          "result-ttl", "SECONDS",
-          "a simulation result (trajectory, frames, plot) is kept this long after it is made, then deleted (0 = forever)"),
-      NumberRow<&L::max_result_bytes, std::uint64_t{0}>(
-          "max-result-bytes", "BYTES",
-          "bound of the result store; a simulation that would exceed it gets 507, live results are never evicted (0 = none)"),
+      NumberRow<&L::result_ttl_s, std::int64_t{0}>("result-ttl", "SECONDS",
+                                                   "a simulation result (trajectory, frames, plot) is kept this long "
+                                                   "after it is made, then deleted (0 = forever)"),
+      NumberRow<&L::max_result_bytes, std::uint64_t{0}>("max-result-bytes", "BYTES",
+                                                        "bound of the result store; a simulation that would exceed it "
+                                                        "gets 507, live results are never evicted (0 = none)"),
       NumberRow<&L::max_client_result_bytes, std::uint64_t{0}>(
           "max-client-result-bytes", "BYTES",
           "results one client (its API key's name, else its address) may hold in the store; beyond it 507 with its "
@@ -263,9 +266,10 @@ std::vector<Setting> LimitRows() {
                                                 "robots one client may have uploaded (429 beyond; 0 = none)"),
       NumberRow<&L::max_robot_store_bytes, std::uint64_t{0}>(
           "max-robot-store-bytes", "BYTES", "bytes of uploads one client may have stored (507 beyond; 0 = none)"),
-      NumberRow<&L::max_jobs, 1>("max-jobs", "N", "simulation jobs (\"async\": true) run at once; more wait in a queue"),
+      NumberRow<&L::max_jobs, 1>("max-jobs", "N",
+                                 "simulation jobs (\"async\": true) run at once; more wait in a queue"),
       NumberRow<&L::max_queued_jobs, std::size_t{0}>("max-queued-jobs", "N",
-                                                      "jobs waiting for a worker; a job past that gets 429"),
+                                                     "jobs waiting for a worker; a job past that gets 429"),
       NumberRow<&L::max_client_queued_jobs, std::size_t{0}>(
           "max-client-queued-jobs", "N",
           "jobs of one client (its API key's name, else its address) waiting for a worker; its job past that gets "

@@ -33,10 +33,10 @@ fs::path configured_path;
 struct Bounds {
   std::mutex mutex;
   std::condition_variable freed;
-  int max_running = 0;                      // 0: the hardware threads
+  int max_running = 0;  // 0: the hardware threads
   std::uint64_t max_memory = 2ull << 30;
   int running = 0;
-  std::uint64_t memory = 0;                 // the running converters' address-space limits
+  std::uint64_t memory = 0;  // the running converters' address-space limits
 } bounds;
 
 // A place among the running converters, held for one conversion.

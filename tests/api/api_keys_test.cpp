@@ -1,6 +1,6 @@
-// api/api_keys: the --api-keys file (one key per line, an optional name, '#' comments), its
+// api/http/api_keys: the --api-keys file (one key per line, an optional name, '#' comments), its
 // errors by line number (a bad file refuses start-up), and requests attributed to the name.
-#include "api/api_keys.hpp"
+#include "api/http/api_keys.hpp"
 
 #include <gtest/gtest.h>
 
@@ -102,8 +102,8 @@ TEST(ApiKeys, ResultsJobsAndRobotsBelongToTheirKey) {
   auto c = s.Client();
   const httplib::Headers alice{{"X-API-Key", "alice-key-0001"}}, bob{{"X-API-Key", "bob-key-00002"}},
       ops{{"X-API-Key", "root-key-0003"}};
-  auto sim = c.Post("/simulate", alice, R"({"robot":"planar2r","q0":[0.1,0.2],"dt":0.01,"steps":10})",
-                    "application/json");
+  auto sim =
+      c.Post("/simulate", alice, R"({"robot":"planar2r","q0":[0.1,0.2],"dt":0.01,"steps":10})", "application/json");
   ASSERT_TRUE(sim && sim->status == 200) << (sim ? sim->body : "no answer");
   const std::string id = nlohmann::json::parse(sim->body).at("id").get<std::string>();
   auto job = c.Post("/simulate", alice, R"({"robot":"planar2r","q0":[0.1,0.2],"dt":0.01,"steps":10,"async":true})",

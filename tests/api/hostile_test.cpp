@@ -15,7 +15,7 @@
 #include <sstream>
 #include <thread>
 
-#include "api/gzip.hpp"
+#include "api/wire/gzip.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -128,10 +128,9 @@ TEST_F(Hostile, EarlyRange416ClosesBeforeTheBodyIsParsed) {
 // The same with a keep-alive client that pipelines a request of its own after the hidden one:
 // neither the hidden request nor the client's next one is answered on this connection.
 TEST_F(Hostile, EarlyRange416WithAPipelinedRequestBehind) {
-  ExpectOneAnswerThenClose(server_->port(),
-                           Post("/mass-matrix", "Range: bytes=x\r\n", kHidden) +
-                               "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n",
-                           416);
+  ExpectOneAnswerThenClose(
+      server_->port(), Post("/mass-matrix", "Range: bytes=x\r\n", kHidden) + "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n",
+      416);
 }
 
 // A request line over httplib's 8 KiB: 414 before any handler, the body unread.
@@ -162,10 +161,10 @@ TEST_F(Hostile, ALengthHttplibDoesNotSeeClosesTheConnection) {
 
 // httplib reads no body for GET: the bytes stay on the connection, which closes after the answer.
 TEST_F(Hostile, GetWithBodyClosesBeforeTheBodyIsParsed) {
-  ExpectOneAnswerThenClose(server_->port(),
-                           "GET /healthz HTTP/1.1\r\nHost: x\r\nContent-Length: " + std::to_string(kHidden.size()) +
-                               "\r\n\r\n" + kHidden,
-                           200);
+  ExpectOneAnswerThenClose(
+      server_->port(),
+      "GET /healthz HTTP/1.1\r\nHost: x\r\nContent-Length: " + std::to_string(kHidden.size()) + "\r\n\r\n" + kHidden,
+      200);
 }
 
 // Plain keep-alive is untouched: two pipelined requests, two answers, the connection open.
@@ -350,8 +349,8 @@ TEST(HostileDecode, TheDecodedDocumentStaysWithinItsBudget) {
   auto j = c.Post("/inverse-dynamics", numbers + "]", "application/json");
   ASSERT_TRUE(j);
   EXPECT_EQ(j->status, 413) << j->body;
-  auto ok = c.Post("/inverse-dynamics", R"({"robot":"planar2r","q":[0.1,0.2],"qd":[0,0],"qdd":[0,0]})",
-                   "application/json");
+  auto ok =
+      c.Post("/inverse-dynamics", R"({"robot":"planar2r","q":[0.1,0.2],"qd":[0,0],"qdd":[0,0]})", "application/json");
   ASSERT_TRUE(ok);
   EXPECT_EQ(ok->status, 200) << ok->body;
 }

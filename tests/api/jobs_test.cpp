@@ -1,17 +1,17 @@
 // Simulation jobs through the real server: "async": true, GET while running and when done,
 // GET /simulations (newest first, pages), DELETE (cancel / delete, then 404), ?fields=, the
 // queue bound (429), and a job whose server was killed (-9) reads failed on another replica.
+#include "api/storage/jobs.hpp"
+
 #include <gtest/gtest.h>
-
-#include <fstream>
-
-#include <atomic>
-#include <csignal>
-#include <functional>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "api/jobs.hpp"
+#include <atomic>
+#include <csignal>
+#include <fstream>
+#include <functional>
+
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -185,7 +185,9 @@ TEST(Jobs, EachClientHasAShareOfTheQueueAndTheirJobsAlternate) {
   json body = Swing(1000000);
   body["async"] = true;
   const std::string a1 = Send(alice, "POST", "/simulate", body, 202)["id"];
-  ASSERT_EQ(Until(alice, a1, [](const json& x) { return x["status"] == "running"; }, 20)["status"], "running");
+  ASSERT_EQ(Until(
+                alice, a1, [](const json& x) { return x["status"] == "running"; }, 20)["status"],
+            "running");
   const std::string a2 = Send(alice, "POST", "/simulate", body, 202)["id"];
   const std::string a3 = Send(alice, "POST", "/simulate", body, 202)["id"];
   const json full = Send(alice, "POST", "/simulate", body, 429);  // its third waiting job
@@ -194,11 +196,15 @@ TEST(Jobs, EachClientHasAShareOfTheQueueAndTheirJobsAlternate) {
   const std::string b1 = Send(bob, "POST", "/simulate", body, 202)["id"];  // the queue has room for others
   Send(alice, "DELETE", "/simulations/" + a1, {}, 204);
   // The worker is free: Bob's job runs next, though Alice's two were queued before it.
-  EXPECT_EQ(Until(bob, b1, [](const json& x) { return x["status"] == "running"; }, 20)["status"], "running");
+  EXPECT_EQ(Until(
+                bob, b1, [](const json& x) { return x["status"] == "running"; }, 20)["status"],
+            "running");
   EXPECT_EQ(Send(alice, "GET", "/simulations/" + a2, {}, 200)["status"], "queued");
   EXPECT_EQ(Send(alice, "GET", "/simulations/" + a3, {}, 200)["status"], "queued");
   Send(bob, "DELETE", "/simulations/" + b1, {}, 204);
-  EXPECT_EQ(Until(alice, a2, [](const json& x) { return x["status"] == "running"; }, 20)["status"], "running");
+  EXPECT_EQ(Until(
+                alice, a2, [](const json& x) { return x["status"] == "running"; }, 20)["status"],
+            "running");
   Send(alice, "DELETE", "/simulations/" + a3, {}, 204);
   Send(alice, "DELETE", "/simulations/" + a2, {}, 204);
 }

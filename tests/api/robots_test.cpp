@@ -2,14 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
-#include <thread>
-
 #include <fstream>
 #include <iterator>
 #include <set>
+#include <thread>
 
-#include "render/mesh_cache.hpp"
 #include "meshconv/client.hpp"
+#include "render/mesh_cache.hpp"
 #include "test_server.hpp"
 
 namespace chaindyn::api::test {
@@ -444,8 +443,9 @@ TEST(Robots, MeshConvertersRunWithinTheGlobalBound) {
   std::vector<int> status(3, 0);
   for (int k = 0; k < 3; ++k)
     uploads.emplace_back([&, k] {
-      httplib::MultipartFormDataItems items = {{"urdf", urdf, "robot.urdf", "application/xml"},
-                                               {"mesh", obj + "# " + std::to_string(k) + "\n", "meshes/grid.obj", "model/obj"}};
+      httplib::MultipartFormDataItems items = {
+          {"urdf", urdf, "robot.urdf", "application/xml"},
+          {"mesh", obj + "# " + std::to_string(k) + "\n", "meshes/grid.obj", "model/obj"}};
       auto r = s.Client().Post("/robots?name=grid" + std::to_string(k), items);
       status[static_cast<std::size_t>(k)] = r ? r->status : -1;
     });
