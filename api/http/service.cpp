@@ -730,7 +730,9 @@ void Service::Attach(httplib::Server& server) {
     // An answer before the screening (414, 416, 400 on a malformed head): the gate closes the
     // connection after it (gate.hpp), and the answer says so.
     if (!GatedServer::Screened() && !res.has_header("Connection")) res.set_header("Connection", "close");
-    if (!res.body.empty() || t_streamed_problem) return httplib::Server::HandlerResponse::Unhandled;
+    // (t_streamed_problem is this request's only once the screening reset it.)
+    if (!res.body.empty() || (GatedServer::Screened() && t_streamed_problem))
+      return httplib::Server::HandlerResponse::Unhandled;
     if (GatedServer::BodyTooSlow()) {  // the front cut the body (gate.hpp): the connection closes
       res.status = 408;
       res.set_header("Connection", "close");
