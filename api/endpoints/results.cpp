@@ -151,7 +151,9 @@ SimulationPtr LoadSimulation(Call& call) {
     throw ApiError(410, "expired", "simulation expired",
                    "simulation " + id + " expired at " + Rfc3339(expired_at) + " (results are kept --result-ttl " +
                        std::to_string(call.service.store().options().ttl_s) + " s after they are made)");
-  if (!s) throw NotFound("no simulation " + id + " (ids come from POST /simulate; results are deleted after they expire)");
+  // Another key's result is answered as an unknown one (Service::MaySee).
+  if (!s || !call.service.MaySee(call.client, s->owner))
+    throw NotFound("no simulation " + id + " (ids come from POST /simulate; results are deleted after they expire)");
   return s;
 }
 
@@ -279,7 +281,7 @@ bool InflateSome(InflatingAnswer& a, httplib::DataSink& sink) {
 // re-serialisation, no copy of the result in memory). false: none stored (the caller writes it).
 bool StreamStoredAnswer(Call& call, const std::string& id) {
   const std::optional<StoredAnswer> stored = call.service.store().Answer(id);
-  if (!stored) return false;
+  if (!stored || !call.service.MaySee(call.client, stored->owner)) return false;  // LoadSimulation answers
   auto file = std::make_shared<AnswerFile>();
   file->fd = ::open(stored->gzip_file.c_str(), O_RDONLY | O_CLOEXEC);
   if (file->fd < 0) return false;  // deleted meanwhile: the usual path answers 404 or 410
@@ -326,7 +328,8 @@ void GetSimulation(Call& call) {
   const std::vector<std::string> fields =
       call.req.has_param("fields") ? ReadFields(call.req.get_param_value("fields")) : std::vector<std::string>{};
   if (ResultStore::ValidId(id))
-    if (std::optional<JobInfo> job = call.service.store().jobs().Find(id)) {
+    if (std::optional<JobInfo> job = call.service.store().jobs().Find(id);
+        job && call.service.MaySee(call.client, job->owner)) {
       Writer w = call.MakeWriter();
       WriteJob(w, *job);
       return call.Reply(w);
@@ -351,7 +354,8 @@ void ListSimulations(Call& call) {
         (limit = std::stoll(v)) < 1 || limit > 1000)
       throw Invalid("", "?limit= is an integer in 1..1000 (default 100), not \"" + v + "\"");
   }
-  const std::vector<ResultStore::Listed> all = call.service.store().List();
+  std::vector<ResultStore::Listed> all = call.service.store().List();
+  std::erase_if(all, [&](const ResultStore::Listed& l) { return !call.service.MaySee(call.client, l.owner); });
   std::size_t start = 0;
   if (call.req.has_param("after")) {
     const std::string after = call.req.get_param_value("after");
@@ -368,7 +372,7 @@ void ListSimulations(Call& call) {
   w.BeginArray(end - start);
   for (std::size_t i = start; i < end; ++i) {
     const auto& l = all[i];
-    WriteJob(w, JobInfo{l.id, l.robot, l.status, "", l.progress, l.steps, l.created, l.expires, l.created_ns});
+    WriteJob(w, JobInfo{l.id, l.robot, l.status, "", l.progress, l.steps, l.created, l.expires, l.created_ns, l.owner});
   }
   w.End();
   w.Key("next");
@@ -381,9 +385,18 @@ void ListSimulations(Call& call) {
 // DELETE /simulations/{id}: cancels the job and deletes the result; 204, then 404.
 void DeleteSimulation(Call& call) {
   const std::string& id = call.params.at(0);
+  const ApiError unknown = NotFound("no simulation " + id + " (GET /simulations lists them)");
+  // Another key's job or result is unknown to this one (Service::MaySee): neither is touched.
+  if (ResultStore::ValidId(id)) {
+    if (const std::optional<JobInfo> j = call.service.store().jobs().Find(id);
+        j && !call.service.MaySee(call.client, j->owner))
+      throw unknown;
+    if (const SimulationPtr s = call.service.store().Load(id); s && !call.service.MaySee(call.client, s->owner))
+      throw unknown;
+  }
   const bool job = ResultStore::ValidId(id) && call.service.store().jobs().Remove(id);
   const bool result = call.service.store().Delete(id);
-  if (!job && !result) throw NotFound("no simulation " + id + " (GET /simulations lists them)");
+  if (!job && !result) throw unknown;
   call.res.status = 204;
 }
 

@@ -465,6 +465,7 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
   info.id = RandomHex(16);
   info.robot = rq.query.robot->name;
   info.steps = rq.options.steps;
+  info.owner = call.client;
   const std::string id = info.id, url = "/simulations/" + id;
   Service& service = call.service;
   // A client at its share is told now; one that fills it while the job runs gets a failed job.
@@ -474,23 +475,33 @@ void SubmitSimulation(Call& call, SimulateRequest rq) {
     throw ClientShareProblem(e);
   }
   auto shared = std::make_shared<SimulateRequest>(std::move(rq));
-  const bool queued = service.store().jobs().Submit(info, [&service, shared, id, owner = call.client](JobControl& control) {
-    RunResult res = RunSimulation(service, *shared, [&](double done) {
-      control.progress = std::clamp(done, 0.0, 1.0);
-      return !control.cancelled;
-    });
-    if (res.sim.status == SimulationStatus::kCancelled) throw JobCancelled();
-    control.progress = 1.0;
-    StoredSimulation s = ToStored(*shared, std::move(res), service.limits(), id);
-    s.owner = owner;
-    service.store().Save(s, SimulationJson);
-    if (control.cancelled) service.store().Delete(id);  // DELETE while it was being saved
-  });
+  bool client_full = false;
+  const bool queued = service.store().jobs().Submit(
+      info,
+      [&service, shared, id, owner = call.client](JobControl& control) {
+        RunResult res = RunSimulation(service, *shared, [&](double done) {
+          control.progress = std::clamp(done, 0.0, 1.0);
+          return !control.cancelled;
+        });
+        if (res.sim.status == SimulationStatus::kCancelled) throw JobCancelled();
+        control.progress = 1.0;
+        StoredSimulation s = ToStored(*shared, std::move(res), service.limits(), id);
+        s.owner = owner;
+        service.store().Save(s, SimulationJson);
+        if (control.cancelled) service.store().Delete(id);  // DELETE while it was being saved
+      },
+      &client_full);
   if (!queued) {
     const JobOptions& jo = service.store().jobs().options();
     ApiError busy(429, "too-many-jobs", "too many simulation jobs",
-                  std::to_string(jo.max_jobs) + " jobs are running and " + std::to_string(jo.max_queued) +
-                      " are waiting (--max-jobs, --max-queued-jobs): retry later");
+                  client_full ? "client " + call.client + " has " + std::to_string(jo.max_client_queued) +
+                                    " jobs waiting, its share of the queue (--max-client-queued-jobs): retry later"
+                              : std::to_string(jo.max_jobs) + " jobs are running and " + std::to_string(jo.max_queued) +
+                                    " are waiting (--max-jobs, --max-queued-jobs): retry later");
+    if (client_full) {
+      busy.limit_name = "max-client-queued-jobs";
+      busy.limit_value = static_cast<double>(jo.max_client_queued);
+    }
     busy.retry_after_s = 1;
     throw busy;
   }
