@@ -340,8 +340,9 @@ Tree BuildTree(const Parsed& p, const LoadOptions& options, ModelBuilder& builde
       world = it.world * ToSE3(j->parent_to_joint_origin_transform);
       CheckDistance(owner, "its origin", world.p);
       if (child->inertial) CheckDistance("link '" + child->name + "'", "its centre of mass", (world * ToSE3(child->inertial->origin)).p);
-      // A fixed joint on a link attached to the base welds the child to the (fixed) base.
-      judge.welded = j->type == ::urdf::Joint::FIXED && it.parent_body == -1;
+      // A fixed joint on a link attached to the base welds the child to the base: to the world
+      // when the base is fixed; a floating root carries it along, so it is judged as moving.
+      judge.welded = j->type == ::urdf::Joint::FIXED && it.parent_body == -1 && !builder.model().floating;
       const SpatialInertia I =
           child->inertial ? ToInertia(*child->inertial, child->name, judge, warnings) : SpatialInertia();
       if (j->type == ::urdf::Joint::FIXED) {
@@ -652,15 +653,20 @@ Robot LoadUrdfString(const std::string& xml, const fs::path& base_dir, const Loa
   // (no warnings, an unusable one is zero), as before it was not read at all.
   const ::urdf::LinkConstSharedPtr root_link = parsed.urdf->getLink(parsed.root);
   if (root_link && root_link->inertial) {
+    detail::InertiaContext root_context;
+    root_context.strict = options.strict;
+    root_context.length_scale = RobotLengthScale(parsed);
     if (floating) {
       Named("link '" + parsed.root + "'", [&] {
-        builder.SetBaseInertia(ToInertia(*root_link->inertial, parsed.root, options.strict, warnings));
+        builder.SetBaseInertia(ToInertia(*root_link->inertial, parsed.root, root_context, warnings));
         return 0;
       });
     } else {
       try {
         std::vector<Warning> ignored;
-        builder.SetBaseInertia(ToInertia(*root_link->inertial, parsed.root, false, ignored));
+        root_context.strict = false;
+        root_context.welded = true;
+        builder.SetBaseInertia(ToInertia(*root_link->inertial, parsed.root, root_context, ignored));
       } catch (const std::exception&) {
         builder.SetBaseInertia(SpatialInertia());
       }
