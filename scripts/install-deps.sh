@@ -37,6 +37,7 @@ TOOL_PKGS=(
   wrk
   nginx debootstrap python3
   python3-numpy python3-pytest python3-cbor2 python3-setuptools python3-pip python3-venv
+  python3-jsonschema
 )
 # What the chaindyn-server binary needs at run time (the Dockerfile's runtime stage; proven
 # by tests/deploy/runtime-chroot.sh in a minimal debootstrapped bookworm and by

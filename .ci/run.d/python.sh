@@ -7,5 +7,5 @@ cd "$(dirname "$0")/../.."
 server=build/server/chaindyn-server
 [[ -x "$server" ]] || { echo "python.sh: no $server (CI step 1 builds it)"; exit 1; }
 py=/usr/bin/python3
-"$py" -c 'import numpy, pytest' || { echo "python.sh: needs python3-numpy and python3-pytest (scripts/install-deps.sh)"; exit 1; }
+"$py" -c 'import numpy, pytest, jsonschema' || { echo "python.sh: needs python3-numpy, python3-pytest and python3-jsonschema (scripts/install-deps.sh)"; exit 1; }
 CHAINDYN_BUILD_DIR="$PWD/build" timeout 300 "$py" -m pytest -q -p no:cacheprovider tests/python

@@ -632,7 +632,9 @@ json ForwardDynamicsOperation(const Limits&) {
                                                     {{"q", q}, {"qd", qd}, {"tau", tau}, {"f_tip", LoadFields()["f_tip"]}},
                                                     {"q", "qd", "tau"}))},
           {"responses",
-           {{"200", JsonOk(QueryAnswer(Obj({{"qdd", JointVector("joint accelerations (rad/s^2 | m/s^2)")}}, {"qdd"})))}}}});
+           {{"200", JsonOk(QueryAnswer(Obj({{"qdd", JointVector("joint accelerations (rad/s^2 | m/s^2)")}}, {"qdd"})))},
+            {"422", ProblemResponse("M(q) is singular (a massless moving body), or a number overflowed",
+                                    {"singular-mass-matrix", "numerical-error"})}}}});
 }
 
 json BiasForcesOperation(const Limits&) {

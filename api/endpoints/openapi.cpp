@@ -6,6 +6,8 @@
 // problem responses (400/413/415 for a body, 404 for a path parameter or a body, 500).
 #include "api/endpoints/openapi.hpp"
 
+#include <algorithm>
+
 #include "api/route.hpp"
 
 namespace chaindyn::api {
@@ -51,8 +53,17 @@ json Content(const json& schema, bool binary_formats) {
   return c;
 }
 
-json ProblemResponse(const std::string& d) {
-  return {{"description", d}, {"content", {{"application/problem+json", {{"schema", Ref("Problem")}}}}}};
+json ProblemResponse(const std::string& d, const std::vector<std::string>& types, bool retry_after) {
+  json urns = json::array();
+  for (const auto& t : types) urns.push_back("urn:chaindyn:problem:" + t);
+  const json schema = {{"allOf", {Ref("Problem"), {{"properties", {{"type", {{"enum", urns}}}}}}}}};
+  json r = {{"description", d},
+            {"x-problem-types", types},
+            {"content", {{"application/problem+json", {{"schema", schema}}}}}};
+  if (retry_after)
+    r["headers"]["Retry-After"] = {{"description", "seconds until a retry may succeed"},
+                                   {"schema", {{"type", "string"}}}};
+  return r;
 }
 
 json JsonRequestBody(const json& schema) { return {{"required", true}, {"content", Content(schema)}}; }
@@ -98,14 +109,43 @@ json Operation(const Route& r, const Limits& l) {
   if (!params.empty()) op["parameters"] = params;
   if (fragment.contains("requestBody")) op["requestBody"] = fragment["requestBody"];
   json responses = fragment.value("responses", json::object());
-  if (method == "post") {
-    responses["400"] = ProblemResponse("invalid request; `pointer` names the field");
-    responses["413"] = ProblemResponse("body larger than " + std::to_string(l.max_body_bytes) + " bytes");
-    responses["415"] = ProblemResponse("unsupported Content-Type");
+  // The errors every route shares; a route's own fragment may list more types for a status.
+  auto add = [&](int status, const std::string& description, std::vector<std::string> types, bool retry = false) {
+    const std::string key = std::to_string(status);
+    if (responses.contains(key)) {
+      json& have = responses[key];
+      for (const json& t : have.value("x-problem-types", json::array())) types.push_back(t.get<std::string>());
+      std::sort(types.begin(), types.end());
+      types.erase(std::unique(types.begin(), types.end()), types.end());
+      retry = retry || (have.contains("headers") && have["headers"].contains("Retry-After"));
+      responses[key] = ProblemResponse(have.value("description", description), types, retry);
+    } else {
+      responses[key] = ProblemResponse(description, types, retry);
+    }
+  };
+  const bool body = method == "post";
+  add(400, "invalid request; `pointer` names the field (query parameter: the empty pointer)",
+      body ? std::vector<std::string>{"invalid-request", "limit-exceeded", "http-400"}
+           : std::vector<std::string>{"invalid-request", "http-400"});
+  if (path != "/healthz") {
+    add(401, "this server needs an API key (--api-key): 'Authorization: Bearer KEY' or 'X-API-Key: KEY'",
+        {"unauthorized"});
+    responses["401"]["headers"]["WWW-Authenticate"] = {{"description", "Bearer"}, {"schema", {{"type", "string"}}}};
   }
-  if (path.find('{') != std::string::npos || method == "post")
-    responses["404"] = ProblemResponse("unknown robot, simulation or frame");
-  responses["500"] = ProblemResponse("unexpected error (never a crash)");
+  if (body) {
+    add(408, "the body arrived too slowly (--body-timeout, --min-body-rate)", {"http-408"});
+    add(411, "a Transfer-Encoding body: send Content-Length", {"length-required"});
+    add(413, "body larger than " + std::to_string(l.max_body_bytes) + " bytes (--max-body-bytes), or the answer "
+             "larger than --max-response-bytes",
+        {"http-413", "response-too-large"});
+    add(415, "unsupported Content-Type or Content-Encoding", {"unsupported-media-type"});
+    add(422, "the numbers overflowed a double", {"numerical-error"});
+  }
+  if (path.find('{') != std::string::npos || body) add(404, "unknown robot, simulation or frame", {"not-found"});
+  add(414, "the request line is too long", {"http-414"});
+  add(431, "the request headers are too large", {"http-431"});
+  add(500, "unexpected error (never a crash)", {"internal"});
+  add(503, "the compute deadline (--compute-timeout) passed, or memory ran out", {"timeout", "out-of-memory"});
   op["responses"] = responses;
   return op;
 }
@@ -116,8 +156,12 @@ json ProblemSchema() {
               {"detail", {{"type", "string"}}},
               {"pointer", {{"type", "string"}, {"description", "JSON pointer (RFC 6901) to the failing field"}}},
               {"instance", {{"type", "string"}}},
-              {"limit", Obj({{"name", {{"type", "string"}}}, {"value", {{"type", "number"}}}})}},
-             {"title", "status"});
+              {"limit", Obj({{"name", {{"type", "string"}}}, {"value", {{"type", "number"}}}})},
+              {"client", {{"type", "string"}, {"description", "over a per-client share: whose (key:NAME | addr:ADDRESS)"}}},
+              {"used", {{"type", "integer"}, {"description", "what the client holds"}}},
+              {"asked", {{"type", "integer"}, {"description", "what this request asked for"}}},
+              {"cap", {{"type", "integer"}, {"description", "the client's share"}}}},
+             {"type", "title", "status", "detail"});
 }
 
 }  // namespace
@@ -141,6 +185,9 @@ std::string OpenApiJson(const Options& options) {
                                         "base frame; f_tip is the wrench the end-effector applies to the environment, in "
                                         "the tip frame. Errors are RFC 9457 problem documents with a JSON pointer."}}},
               {"paths", paths},
+              // Answers no operation gives: an unknown path (404), a method the path lacks (405,
+              // with Allow), or a request the HTTP layer refuses before routing.
+              {"x-unrouted-statuses", {400, 401, 404, 405, 408, 411, 413, 414, 415, 431}},
               {"components", {{"schemas", schemas}}}};
   return doc.dump();
 }

@@ -27,8 +27,11 @@ json QueryBody(json common, json state, std::vector<std::string> required_state)
 json QueryAnswer(json result);
 // A content map: JSON, and CBOR and MessagePack unless binary_formats is false.
 json Content(const json& schema, bool binary_formats = true);
-// A response whose body is a problem document.
-json ProblemResponse(const std::string& description);
+// A response whose body is a problem document of one of `types` (the last part of the type
+// URN: "invalid-request"), listed as "x-problem-types" and enforced by the schema; with
+// retry_after the Retry-After header is declared.
+json ProblemResponse(const std::string& description, const std::vector<std::string>& types,
+                     bool retry_after = false);
 // {"required": true, "content": Content(schema)}
 json JsonRequestBody(const json& schema);
 // {"description": "OK", "content": Content(schema)}

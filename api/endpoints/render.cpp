@@ -64,7 +64,17 @@ json RenderOperation(const Limits&) {
                        {"grid", {{"type", "boolean"}, {"default", true}}},
                        {"triads", {{"type", "boolean"}, {"default", false}}}};
   return {{"requestBody", JsonRequestBody(Obj(render, {"robot", "q"}))},
-          {"responses", {{"200", MediaOk("PNG image", "image/png")}}}};
+          {"responses",
+           {{"200", {{"description", "PNG image"},
+                     {"headers", {{"Chaindyn-Warnings",
+                                   {{"description", "the robot's and its meshes' warnings, one line of JSON: "
+                                                    "[{\"kind\", \"detail\"}, ...] (e.g. mesh_missing)"},
+                                    {"schema", {{"type", "string"}}}}}}},
+                     {"content", {{"image/png", json::object()}}}}},
+            {"422", ProblemResponse("the picture is too large to draw, or a mesh could not be converted",
+                                    {"too-many-triangles", "mesh-conversion-failed", "numerical-error"})},
+            {"503", ProblemResponse("the compute deadline passed, memory ran out, or a renderer failed",
+                                    {"timeout", "out-of-memory", "renderer-unavailable"}, true)}}}};
 }
 
 const std::vector<Route>& RenderRoutes() {

@@ -221,8 +221,18 @@ json UploadOperation(const Limits&) {
                {{"schema",
                  {{"type", "object"}, {"properties", {{"urdf", {{"type", "string"}}}}}, {"required", {"urdf"}}}}}}}}}},
           {"responses",
-           {{"201", {{"description", "stored"}, {"content", Content(Ref("Robot"), false)}}},
-            {"409", ProblemResponse("the name exists (or is a bundled robot)")}}}};
+           {{"201", {{"description", "stored"},
+                     {"headers", {{"Location", {{"description", "/robots/{name}"}, {"schema", {{"type", "string"}}}}}}},
+                     {"content", Content(Ref("Robot"), false)}}},
+            {"409", ProblemResponse("the name exists (or is a bundled robot)", {"conflict"})},
+            {"415", ProblemResponse("an unsupported Content-Type or mesh format", {"unsupported-media-type", "unsupported-mesh"})},
+            {"422", ProblemResponse("a mesh could not be converted",
+                                    {"mesh-conversion-failed", "numerical-error"})},
+            {"429", ProblemResponse("the client has --max-robots uploads", {"too-many-robots"})},
+            {"503", ProblemResponse("the compute deadline passed, memory ran out, or the store failed",
+                                    {"timeout", "out-of-memory", "storage", "no-data-dir"})},
+            {"507", ProblemResponse("the client's uploads reach --max-robot-store-bytes, or the disk is full",
+                                    {"client-robot-store-full", "storage"}, true)}}}};
 }
 
 const std::vector<Route>& RobotRoutes() {
@@ -241,7 +251,8 @@ const std::vector<Route>& RobotRoutes() {
        [](const Limits&) -> json {
          return {{"responses",
                   {{"204", {{"description", "deleted"}}},
-                   {"409", ProblemResponse("bundled robots cannot be deleted")}}}};
+                   {"409", ProblemResponse("bundled robots cannot be deleted", {"conflict"})},
+                   {"503", ProblemResponse("the store failed", {"storage"})}}}};
        }},
       {"GET", "/robots/{name}/urdf", GetRobotUrdf, "the robot's URDF text", "curl BASE/robots/ur5/urdf",
        [](const Limits&) -> json { return {{"responses", {{"200", MediaOk("URDF", "application/xml")}}}}; }},

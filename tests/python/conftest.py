@@ -1,7 +1,8 @@
 """A real chaindyn-server for the tests: from the build tree, on a free port, data in a temp dir.
 
 The binary: $CHAINDYN_SERVER, else $CHAINDYN_BUILD_DIR/server/chaindyn-server, else
-build/server/chaindyn-server of this checkout.
+build/server/chaindyn-server of this checkout. `robots`: the robots folder (default the bundled
+robots/).
 """
 import os
 import re
@@ -27,7 +28,7 @@ def server_binary():
 
 
 class Server:
-    def __init__(self, tmp, *extra):
+    def __init__(self, tmp, *extra, robots=None):
         binary = server_binary()
         if not binary.is_file():
             pytest.fail(f"no server binary at {binary}: build it (cmake --build build --target chaindyn-server) "
@@ -36,7 +37,7 @@ class Server:
         self.log = open(Path(tmp) / "server.log", "w+b")
         env = {k: v for k, v in os.environ.items() if not k.startswith("CHAINDYN_")}
         self.proc = subprocess.Popen(
-            [str(binary), "--port", "0", "--host", "127.0.0.1", "--robots", str(ROOT / "robots"),
+            [str(binary), "--port", "0", "--host", "127.0.0.1", "--robots", str(robots or ROOT / "robots"),
              "--data", str(self.data), "--threads", "8", "--renderers", "2", "--access-log", "off", *extra],
             stdout=subprocess.DEVNULL, stderr=self.log, env=env)
         deadline = time.monotonic() + 30
