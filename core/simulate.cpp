@@ -45,6 +45,19 @@ const char* SimulationStatusName(SimulationStatus status) {
   return "unknown";
 }
 
+bool MassMatrixRegular(MatrixXd M) {
+  const VectorXd own = M.diagonal();
+  for (Eigen::Index k = M.rows() - 1; k >= 0; --k) {
+    const double d = M(k, k);
+    if (!(d > 1e-12 * std::abs(own[k])) || !std::isfinite(d)) return false;
+    for (Eigen::Index i = 0; i < k; ++i) {
+      const double l = M(k, i) / d;
+      for (Eigen::Index j = 0; j <= i; ++j) M(i, j) -= l * M(k, j);
+    }
+  }
+  return true;
+}
+
 namespace {
 
 // The joint-space dynamics a run integrates: the one place where qdd, M(q) and E(q, qd) are
@@ -108,20 +121,16 @@ class Plant {
   const MatrixXd& MassMatrix(const VectorXd& q) {
     return cd_ ? CoupledMassMatrix(model_, *coupling_, *cd_, q) : chaindyn::MassMatrix(model_, data_, q);
   }
-  // M(q) numerically singular: an LDL^T pivot <= 1e-12 of the largest (as ForwardDynamicsNaive);
-  // coupled: a Cholesky pivot L_aa^2 <= 1e-12 of the largest diagonal entry of M (as
-  // CoupledForwardDynamics).
+  // M(q) singular, scale-aware: M = L^T D L eliminated from the last coordinate to the first
+  // (for a tree numbered parents first, the ABA's order), so that D_i is the articulated
+  // inertia about joint i's axis, S_i^T IA_i S_i, and M_ii = S_i^T Ic_i S_i the inertia of the
+  // subtree joint i moves about its own axis. Singular when some D_i <= 1e-12 M_ii: the motion
+  // of joint i is (numerically) free of inertia once its descendants are accounted for. Each
+  // joint is measured against its own subtree, never against the largest entry of M, so a
+  // light finger far from the base (large M of the arm) is not taken for a massless body.
   bool Singular(const VectorXd& q) {
     if (!q.allFinite()) return false;
-    if (cd_) {
-      const MatrixXd& M = MassMatrix(q);
-      cd_->llt.compute(M);
-      const double tiny = 1e-12 * M.diagonal().cwiseAbs().maxCoeff();
-      return cd_->llt.info() != Eigen::Success || !(cd_->llt.matrixLLT().diagonal().cwiseAbs2().minCoeff() > tiny);
-    }
-    data_.ldlt.compute(MassMatrix(q));
-    const auto& D = data_.ldlt.vectorD();
-    return data_.ldlt.info() != Eigen::Success || !(D.minCoeff() > 1e-12 * D.cwiseAbs().maxCoeff());
+    return !MassMatrixRegular(MassMatrix(q));
   }
 
  private:
@@ -225,6 +234,8 @@ class Run {
   bool ApplyStops();
   void NoteEvents(int step, LimitEventKind kind);
   void Stop(int k, SimulationStatus status, const std::string& why);
+  std::string BlownUp() const;
+  std::string Advice() const;
   void Finish();
 
   const std::vector<Joint> joints_;
@@ -235,6 +246,7 @@ class Run {
   Rk4Workspace rk4_;
   JointStopWorkspace stops_;
   VectorXd q_, qd_, qdd_;
+  VectorXd q_last_, qd_last_;  // the last state whose dynamics were evaluated (finite)
   std::vector<char> active_, now_;  // per kind and joint: the condition at the previous / this step
   SimulationResult res_;
   int rec_ = 0;
@@ -321,6 +333,8 @@ void Run::Account(int k) {
   for (int j = 0; j < 3; ++j) power_prev_[j] = power[j];
   b.end = E_k_;
   res_.energy_before_failure = E_k_;
+  q_last_ = q_;
+  qd_last_ = qd_;
 }
 
 void Run::Record(double t) {
@@ -380,7 +394,9 @@ bool Run::ApplyStops() {
   try {
     StopImpulse(plant_.MassMatrix(q_), qd_, e, stops_);
   } catch (const NumericalError& e) {
-    return eval_.Fail(SimulationStatus::kSingular, e.what());
+    if (plant_.Singular(q_)) return eval_.Fail(SimulationStatus::kSingular, e.what());
+    return eval_.Fail(SimulationStatus::kDiverged, std::string("the stop impulse failed (") + e.what() +
+                                                       ", but M(q) is regular there)");
   }
   const double P = plant_.Potential(q_);
   double K = plant_.Kinetic(q_, qd_);
@@ -409,6 +425,23 @@ void Run::NoteEvents(int step, LimitEventKind kind) {
 }
 
 void Run::Stop(int k, SimulationStatus status, const std::string& why) {
+  std::string text = why;
+  if (status == SimulationStatus::kSingular && k > 0) {
+    // A mass matrix that went singular during a run whose energy account no longer holds (the
+    // integrator made more than a tenth of the energy that moved: the energy_drift warning is
+    // at a hundredth) is the run blowing up, a state so far out that M is ill-conditioned, not
+    // a robot without mass: a divergence.
+    const EnergyBalance& b = res_.energy_balance;
+    const double mismatch = (b.end - b.start) - (b.work_applied - b.work_tip - b.loss_friction - b.loss_impacts);
+    const double scale = K_max_ + (P_max_ - P_min_) + std::abs(b.work_applied) + std::abs(b.work_tip) +
+                         b.loss_friction + std::abs(b.loss_impacts);
+    if (!(std::abs(mismatch) <= 0.1 * scale)) {
+      status = SimulationStatus::kDiverged;
+      char e[96];
+      std::snprintf(e, sizeof e, "the energy account was off by %.3g J of %.3g J that moved", mismatch, scale);
+      text = std::string("M(q) became ill-conditioned at a state the integration blew up to (") + e + ")";
+    }
+  }
   res_.ok = false;
   res_.status = status;
   res_.failed_step = k;
@@ -416,11 +449,37 @@ void Run::Stop(int k, SimulationStatus status, const std::string& why) {
     char energy[96];
     std::snprintf(energy, sizeof energy, "the energy was %.6g J before (%.6g J at the start)",
                   res_.energy_before_failure, res_.energy_balance.start);
+    res_.failed_quantity = BlownUp();
+    res_.advice = Advice();
     res_.message = "the simulation diverged at step " + std::to_string(k) + " (t = " + std::to_string(k * opt_.dt) +
-                   " s): " + why + "; " + energy + "; try a smaller dt or the rk4 integrator";
+                   " s): " + text + "; " + res_.failed_quantity + "; " + energy + "; " + res_.advice;
   } else {
-    res_.message = "step " + std::to_string(k) + ": " + why;
+    res_.message = "step " + std::to_string(k) + ": " + text;
   }
+}
+
+// What grew without bound: the joint with the largest speed at the last evaluated state.
+std::string Run::BlownUp() const {
+  if (qd_last_.size() != n_ || n_ == 0) return "qdd at the initial state";
+  Eigen::Index i = 0;
+  const double v = qd_last_.cwiseAbs().maxCoeff(&i);
+  const bool prismatic = joints_[i].type == JointType::kPrismatic;
+  char text[320];
+  std::snprintf(text, sizeof text, "the fastest joint was '%s', qd = %.3g %s at q = %.3g %s", joints_[i].name.c_str(),
+                v, prismatic ? "m/s" : "rad/s", q_last_[i], prismatic ? "m" : "rad");
+  return text;
+}
+
+// What would help this run: a smaller dt always; an integrator of higher order than the one in
+// use; the joint stops when they were off.
+std::string Run::Advice() const {
+  char dt[64];
+  std::snprintf(dt, sizeof dt, "a smaller dt (e.g. %.3g s)", opt_.dt / 10);
+  std::string a = std::string("try ") + dt;
+  if (opt_.integrator == Integrator::kEuler) a += ", integrator \"semi_implicit_euler\" or \"rk4\"";
+  else if (opt_.integrator == Integrator::kSemiImplicitEuler) a += ", integrator \"rk4\"";
+  if (opt_.joint_limits == JointLimitMode::kIgnore) a += ", joint_limits \"enforce\"";
+  return a;
 }
 
 void Run::Finish() {

@@ -91,6 +91,15 @@ enum class SimulationStatus {
 // "done" | "diverged" | "singular_mass_matrix" | "non_finite_torque" | "cancelled"
 const char* SimulationStatusName(SimulationStatus status);
 
+// The scale-aware regularity test of a mass matrix (what a simulation reads as "singular"):
+// M = L^T D L eliminated from the last coordinate to the first (for a tree numbered parents
+// first, the ABA's order), so that D_i is the articulated inertia about joint i's axis,
+// S_i^T IA_i S_i, and M_ii = S_i^T Ic_i S_i the inertia of the subtree joint i moves about its
+// own axis. Regular when every D_i > 1e-12 M_ii: each joint is measured against its own
+// subtree, not against the largest entry of M, so a light body far from the base (where M of
+// the arm is huge) is not taken for a massless one. A zero or non-finite pivot is singular.
+bool MassMatrixRegular(MatrixXd M);
+
 struct SimulationResult {
   std::vector<double> t;       // recorded times (s), t[0] = 0
   // rows = records, cols = n; q.row(0) = q0; row k = state after k * record_every steps.
@@ -105,6 +114,10 @@ struct SimulationResult {
   SimulationStatus status = SimulationStatus::kDone;
   int failed_step = -1;
   std::string message;
+  // diverged: what blew up (the fastest joint at the last evaluated state, with q and qd) and
+  // what would help this run (a smaller dt; a higher-order integrator than the one in use;
+  // joint_limits enforce when they were ignored). Empty otherwise.
+  std::string failed_quantity, advice;
   double energy_before_failure = 0;
   std::vector<LimitEvent> events;  // in step order, at most max_events
   int events_dropped = 0;          // events beyond max_events

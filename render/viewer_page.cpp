@@ -84,10 +84,17 @@ button { min-width: 36px; }
 
 // The visible page: the heading, the frame with its controls (play/pause, step, slider, time),
 // and the plot beside it when there is one.
-std::string PageBody(const std::string& title, int w, int h, const std::string& plot_url) {
+std::string PageBody(const std::string& title, int w, int h, const std::string& plot_url,
+                     const std::vector<std::string>& notes) {
   std::string body = R"(<body>
 <h1>)" + HtmlEscape(title) + R"(</h1>
-<div class="row">
+)";
+  if (!notes.empty()) {
+    body += "<ul class=\"notes\" style=\"color:#b00\">\n";
+    for (const auto& n : notes) body += "<li>" + HtmlEscape(n) + "</li>\n";
+    body += "</ul>\n";
+  }
+  body += R"(<div class="row">
 <div class="panel">
 <img id="frame" alt="simulation frame" width=")" + std::to_string(w) + "\" height=\"" + std::to_string(h) + R"(">
 <div class="controls">
@@ -162,7 +169,7 @@ std::string ViewerPage(const ViewerPageOptions& o) {
   if (!std::isfinite(o.fps) || o.fps <= 0) throw InvalidArgument("fps", "fps must be positive");
   if (!std::isfinite(o.t0)) throw InvalidArgument("t0", "t0 is not finite");
   const int w = o.width > 0 ? o.width : 640, h = o.height > 0 ? o.height : 480;
-  return PageHead(o.title, w, h) + PageBody(o.title, w, h, o.plot_url) +
+  return PageHead(o.title, w, h) + PageBody(o.title, w, h, o.plot_url, o.notes) +
          PlayerScript(o.frame_urls, o.fps, o.t0, o.autoplay) + "</body>\n</html>\n";
 }
 

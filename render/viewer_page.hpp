@@ -20,6 +20,8 @@ struct ViewerPageOptions {
   std::string plot_url;                 // image beside the animation (empty: none)
   int width = 640, height = 480;        // the frames' size in pixels (layout before they load)
   bool autoplay = true;
+  // Lines shown in red under the heading (how the run failed, its warnings); none: no list.
+  std::vector<std::string> notes;
 };
 
 // The URLs of a simulation's frames and plot as the page served at /simulations/{id}/view

@@ -243,6 +243,9 @@ void GetView(Call& call) {
   o.plot_url = render::kSimulationPlotUrl;
   o.width = s->width;
   o.height = s->height;
+  if (!s->ok) o.notes.push_back("failed (" + s->status + ") at step " + std::to_string(s->failed_step) + ": " + s->message);
+  for (const auto& w : s->warnings)
+    if (s->ok || w.kind != s->status) o.notes.push_back("warning " + w.kind + ": " + w.detail);
   // The URLs are relative to the page's own route /simulations/{id}/view: "frames/k.png".
   call.ReplyText(render::ViewerPage(o), "text/html; charset=utf-8");
 }

@@ -82,8 +82,14 @@ void GetPlot(Call& call) {
   std::string title = "simulation " + s->id.substr(0, 8) + " of " + s->robot + " (" + s->integrator + ", dt " +
                       std::to_string(s->dt) + " s, joint limits " + s->joint_limits + ")";
   if (!s->ok) title += ", stopped at step " + std::to_string(s->failed_step);
+  // How the run ended and its warnings, in red under the title: a drifting or failed run does
+  // not look like a fine one.
+  std::vector<std::string> notes;
+  if (!s->ok) notes.push_back("failed (" + s->status + ") at step " + std::to_string(s->failed_step) + ": " + s->message);
+  for (const auto& w : s->warnings)
+    if (s->ok || w.kind != s->status) notes.push_back("warning " + w.kind + ": " + w.detail);
   call.res.set_header("Cache-Control", "public, max-age=31536000, immutable");
-  call.ReplyText(PlotSvg(title, s->t, PlotPanels(*s, PrismaticJoints(call, *s))), "image/svg+xml");
+  call.ReplyText(PlotSvg(title, s->t, PlotPanels(*s, PrismaticJoints(call, *s)), 900, 220, notes), "image/svg+xml");
 }
 
 }  // namespace chaindyn::api::endpoints::simulation

@@ -194,7 +194,7 @@ int DrawPanel(std::string& s, const Frame& f, const std::vector<double>& t, cons
 }  // namespace
 
 std::string PlotSvg(const std::string& title, const std::vector<double>& t, const std::vector<PlotPanel>& panels,
-                    int width, int panel_height) {
+                    int width, int panel_height, const std::vector<std::string>& notes) {
   Frame f;
   std::size_t longest = 0;  // legend column: ~7 px per character at font-size 12
   for (const auto& p : panels)
@@ -204,7 +204,7 @@ std::string PlotSvg(const std::string& title, const std::vector<double>& t, cons
   width = f.left + f.plot_w + f.right;
   f.t0 = t.empty() ? 0 : t.front();
   f.t1 = t.empty() ? 1 : (t.back() > f.t0 ? t.back() : f.t0 + 1);
-  const int top = 40, gap = 40;
+  const int top = 40 + 16 * static_cast<int>(notes.size()), gap = 40;
   int height = top + 10;
   for (const auto& p : panels) height += std::max(panel_height, 28 + 16 * LegendRows(p)) + gap;
 
@@ -215,6 +215,14 @@ std::string PlotSvg(const std::string& title, const std::vector<double>& t, cons
        "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   s += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   s += "<text x=\"" + std::to_string(f.left) + "\" y=\"22\" font-size=\"15\">" + Escape(title) + "</text>\n";
+  for (std::size_t i = 0; i < notes.size(); ++i) {
+    // ~7 px a character; cut before a UTF-8 continuation byte so no character is split
+    std::size_t cut = std::min(notes[i].size(), static_cast<std::size_t>(std::max(20, width / 7)));
+    while (cut > 0 && cut < notes[i].size() && (static_cast<unsigned char>(notes[i][cut]) & 0xC0) == 0x80) --cut;
+    const std::string line = notes[i].substr(0, cut) + (cut < notes[i].size() ? "..." : "");
+    s += "<text class=\"note\" x=\"" + std::to_string(f.left) + "\" y=\"" + std::to_string(40 + 16 * static_cast<int>(i)) +
+         "\" fill=\"#b00\"><title>" + Escape(notes[i]) + "</title>" + Escape(line) + "</text>\n";
+  }
   int y = top + 14;
   for (const auto& panel : panels) y += DrawPanel(s, f, t, panel, y, panel_height) + gap;
   s += "<text x=\"" + std::to_string(f.left + f.plot_w / 2) + "\" y=\"" + std::to_string(height - 2) +

@@ -34,7 +34,9 @@ struct PlotPanel {
 };
 
 // t: the shared time samples (s). Non-finite samples are skipped. width/height in px.
+// notes: lines drawn in red under the title (how a run failed, its warnings), each cut to the
+// plot's width.
 std::string PlotSvg(const std::string& title, const std::vector<double>& t, const std::vector<PlotPanel>& panels,
-                    int width = 900, int panel_height = 220);
+                    int width = 900, int panel_height = 220, const std::vector<std::string>& notes = {});
 
 }  // namespace chaindyn::api

@@ -48,7 +48,25 @@ void WriteArray(Writer& w, const StoredSimulation& s, const std::string& name) {
   else w.Rows(s.error);
 }
 
-void WriteRunReport(Writer& w, const StoredSimulation& s) {
+// "done", or "failed" for a run that stopped early (ok false).
+std::string RunStatus(const StoredSimulation& s) { return s.ok ? "done" : "failed"; }
+
+// ok, reason (null, or how the run stopped: diverged | singular_mass_matrix |
+// non_finite_torque | cancelled), and for a divergence what blew up and the advice.
+void WriteOutcome(Writer& w, const StoredSimulation& s) {
+  w.MemberBool("ok", s.ok);
+  w.Key("reason");
+  if (s.ok) w.Null();
+  else w.String(s.status);
+  if (!s.ok) {
+    w.MemberInt("failed_step", s.failed_step);
+    w.Member("message", s.message);
+    if (!s.failed_quantity.empty()) w.Member("failed_quantity", s.failed_quantity);
+    if (!s.advice.empty()) w.Member("advice", s.advice);
+  }
+}
+
+void WriteWarnings(Writer& w, const StoredSimulation& s) {
   w.Key("warnings");
   w.BeginArray(s.warnings.size());
   for (const auto& x : s.warnings) {
@@ -58,6 +76,10 @@ void WriteRunReport(Writer& w, const StoredSimulation& s) {
     w.End();
   }
   w.End();
+}
+
+void WriteEvents(Writer& w, const StoredSimulation& s) {
+  w.MemberInt("events_total", s.events_total);
   w.Key("events");
   w.BeginArray(s.events.size());
   for (const auto& e : s.events) {
@@ -70,6 +92,11 @@ void WriteRunReport(Writer& w, const StoredSimulation& s) {
     w.End();
   }
   w.End();
+}
+
+void WriteRunReport(Writer& w, const StoredSimulation& s) {
+  WriteWarnings(w, s);
+  WriteEvents(w, s);
   const EnergyBalance& b = s.energy_balance;
   w.Key("energy_balance");
   w.BeginObject();
@@ -80,13 +107,20 @@ void WriteRunReport(Writer& w, const StoredSimulation& s) {
   w.End();
 }
 
-// GET /simulations/{id}?fields=t,q: id, url, status and only the arrays named.
+// GET /simulations/{id}?fields=t,q: id, url, status, how the run went (ok, reason, warnings,
+// events_total) and only the arrays named; "events" may be named too.
 void WriteFields(Writer& w, const StoredSimulation& s, const std::vector<std::string>& fields) {
   w.BeginObject();
   w.Member("id", s.id);
   w.Member("url", "/simulations/" + s.id);
-  w.Member("status", std::string("done"));
-  for (const auto& f : fields) WriteArray(w, s, f);
+  w.Member("status", RunStatus(s));
+  WriteOutcome(w, s);
+  WriteWarnings(w, s);
+  const bool events = std::find(fields.begin(), fields.end(), "events") != fields.end();
+  if (events) WriteEvents(w, s);
+  else w.MemberInt("events_total", s.events_total);
+  for (const auto& f : fields)
+    if (f != "events") WriteArray(w, s, f);
   w.End();
 }
 
@@ -97,7 +131,7 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
   w.BeginObject();
   w.Member("id", s.id);
   w.Member("url", base);
-  w.Member("status", std::string("done"));
+  w.Member("status", RunStatus(s));
   w.Member("robot", s.robot);
   w.Key("joints");
   w.BeginArray(s.joints.size());
@@ -115,11 +149,7 @@ void WriteSimulation(Writer& w, const StoredSimulation& s) {
   w.Key("expires_at");
   if (s.expires != 0) w.String(Rfc3339(s.expires));
   else w.Null();
-  w.MemberBool("ok", s.ok);
-  if (!s.ok) {
-    w.MemberInt("failed_step", s.failed_step);
-    w.Member("message", s.message);
-  }
+  WriteOutcome(w, s);
   WriteRunReport(w, s);
   for (const auto& name : ArrayFields())
     if (s.controlled || !ControllerField(name)) WriteArray(w, s, name);
@@ -194,10 +224,10 @@ std::vector<std::string> ReadFields(const std::string& text) {
     const std::size_t end = std::min(text.find(',', start), text.size());
     const std::string f = text.substr(start, end - start);
     const auto& known = ArrayFields();
-    if (std::find(known.begin(), known.end(), f) == known.end())
+    if (f != "events" && std::find(known.begin(), known.end(), f) == known.end())
       throw Invalid("", "?fields= lists arrays of the result (t, q, qd, qdd, tau, energy; q_ref, qd_ref, error of "
-                        "controller runs), comma-separated; \"" + f +
-                            "\" is none of them");
+                        "controller runs) or events, comma-separated (id, url, status, ok, reason, warnings and "
+                        "events_total are always there); \"" + f + "\" is none of them");
     if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
     start = end + 1;
   }
@@ -368,7 +398,7 @@ void ListSimulations(Call& call) {
   w.BeginArray(end - start);
   for (std::size_t i = start; i < end; ++i) {
     const auto& l = all[i];
-    WriteJob(w, JobInfo{l.id, l.robot, l.status, "", l.progress, l.steps, l.created, l.expires, l.created_ns});
+    WriteJob(w, JobInfo{l.id, l.robot, l.status, l.reason, l.progress, l.steps, l.created, l.expires, l.created_ns});
   }
   w.End();
   w.Key("next");

@@ -370,6 +370,9 @@ StoredSimulation ToStored(const SimulateRequest& rq, RunResult run, const Limits
   s.status = SimulationStatusName(res.status);
   s.failed_step = res.failed_step;
   s.message = res.message;
+  s.failed_quantity = res.failed_quantity;
+  s.advice = res.advice;
+  s.events_total = static_cast<int>(res.events.size()) + res.events_dropped;
   s.warnings = RunWarnings(rq, res);
   for (const auto& ev : res.events) s.events.push_back({ev.step, ev.t, ev.joint, LimitEventKindName(ev.kind)});
   s.energy_balance = res.energy_balance;

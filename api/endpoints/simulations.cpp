@@ -178,6 +178,11 @@ json Warning() {
              {"kind", "detail"});
 }
 
+json Reason() {
+  return {{"enum", {nullptr, "diverged", "singular_mass_matrix", "non_finite_torque", "cancelled"}},
+          {"description", "null: the run went to the end; else how it stopped"}};
+}
+
 json Event() {
   return Obj({{"step", Int("0-based step")},
               {"t", Num("s")},
@@ -225,7 +230,7 @@ json SimulationSchema() {
   p["error"] = Rows("controller runs: q_ref - q");
   p["id"] = Str();
   p["url"] = Str();
-  p["status"] = {{"const", "done"}};
+  p["status"] = {{"enum", {"done", "failed"}}, {"description", "failed: the run stopped early (ok false)"}};
   p["robot"] = Str();
   p["joints"] = {{"type", "array"}, {"items", {{"type", "string"}}}};
   p["integrator"] = {{"enum", {"euler", "semi_implicit_euler", "rk4"}}};
@@ -240,6 +245,10 @@ json SimulationSchema() {
   p["ok"] = {{"type", "boolean"}, {"description", "false: the run stopped early at failed_step"}};
   p["failed_step"] = Int("0-based step the run stopped at (ok false)");
   p["message"] = Str("why the run stopped (ok false)");
+  p["reason"] = Reason();
+  p["failed_quantity"] = Str("diverged: what blew up (the fastest joint at the last evaluated state, q and qd)");
+  p["advice"] = Str("diverged: what would help this run (a smaller dt, a higher-order integrator, joint stops)");
+  p["events_total"] = Int("limit events of the run, listed or not");
   p["warnings"] = {{"type", "array"}, {"items", Warning()}};
   p["events"] = {{"type", "array"}, {"items", Event()}, {"description", "limit events, at most 1000"}};
   p["energy_balance"] = EnergyBalanceSchema();
@@ -248,7 +257,8 @@ json SimulationSchema() {
   p["frames"] = {{"type", "array"}, {"items", {{"type", "string"}}}, {"description", "frame URLs (render requested)"}};
   p["render"] = Obj({{"fps", Num()}, {"width", Int()}, {"height", Int()}}, {"fps", "width", "height"});
   return Obj(p, {"id", "url", "status", "robot", "joints", "integrator", "dynamics", "joint_limits", "restitution",
-                 "dt", "steps", "record_every", "created_at", "expires_at", "ok", "warnings", "events",
+                 "dt", "steps", "record_every", "created_at", "expires_at", "ok", "reason", "warnings", "events",
+                 "events_total",
                  "energy_balance", "t", "q", "qd", "qdd", "tau", "energy", "plot_url", "view_url", "frames"});
 }
 
@@ -262,9 +272,19 @@ void SimulationSchemas(json& schemas, const Limits&) {
   json fields = Arrays();
   fields["id"] = Str();
   fields["url"] = Str();
-  fields["status"] = {{"const", "done"}};
-  schemas["SimulationFields"] = Obj(fields, {"id", "url", "status"});
-  schemas["SimulationFields"]["description"] = "?fields=: id, url, status and the arrays named";
+  fields["status"] = {{"enum", {"done", "failed"}}};
+  fields["ok"] = {{"type", "boolean"}};
+  fields["reason"] = Reason();
+  fields["failed_step"] = Int();
+  fields["message"] = Str();
+  fields["failed_quantity"] = Str();
+  fields["advice"] = Str();
+  fields["warnings"] = {{"type", "array"}, {"items", Warning()}};
+  fields["events_total"] = Int();
+  fields["events"] = {{"type", "array"}, {"items", Event()}};
+  schemas["SimulationFields"] = Obj(fields, {"id", "url", "status", "ok", "reason", "warnings", "events_total"});
+  schemas["SimulationFields"]["description"] =
+      "?fields=: id, url, status, ok, reason, warnings, events_total, and the arrays (or events) named";
   auto job = [](json status) {
     return Obj({{"id", Str()},
                 {"url", Str()},

@@ -67,6 +67,9 @@ nlohmann::json MetaJson(const StoredSimulation& s) {
           {"ok", s.ok},
           {"failed_step", s.failed_step},
           {"message", s.message},
+          {"failed_quantity", s.failed_quantity},
+          {"advice", s.advice},
+          {"events_total", s.events_total},
           {"warnings", WarningsJson(s.warnings)},
           {"events", EventsJson(s.events)},
           {"joint_limits", s.joint_limits},
@@ -192,7 +195,10 @@ void ReadMeta(const nlohmann::json& m, const fs::path& meta_file, std::int64_t t
   s.ok = m.at("ok").get<bool>();
   s.failed_step = m.at("failed_step").get<int>();
   s.message = m.at("message").get<std::string>();
+  s.failed_quantity = m.value("failed_quantity", std::string());
+  s.advice = m.value("advice", std::string());
   ReadRunFields(m, s);
+  s.events_total = m.value("events_total", static_cast<int>(s.events.size()));
   s.render = m.at("render").get<bool>();
   s.fps = m.at("fps").get<double>();
   s.width = m.at("width").get<int>();
@@ -375,7 +381,7 @@ void ResultStore::Reserve(const StoredSimulation& s, std::uint64_t need) {
     CheckShareLocked(s.owner, need);
     if (options_.max_bytes != 0 && bytes_ + need > options_.max_bytes) return false;
     Remember(s.id, Entry{s.expires, need, ++seq_, {}, s.robot, s.steps, s.created, s.created_ns, s.answer_bytes,
-                         s.answer_gzip_bytes, s.owner});
+                         s.answer_gzip_bytes, s.owner, s.ok ? -1 : s.failed_step, s.ok ? "" : s.status});
     return true;
   };
   if (take()) return;
@@ -471,7 +477,7 @@ SimulationPtr ResultStore::Load(const std::string& id, Found* found, std::int64_
   std::lock_guard lock(mutex_);
   if (!index_.count(id))
     Remember(id, Entry{s->expires, bytes, ++seq_, {}, s->robot, s->steps, s->created, s->created_ns, s->answer_bytes,
-                       s->answer_gzip_bytes, s->owner});
+                       s->answer_gzip_bytes, s->owner, s->ok ? -1 : s->failed_step, s->ok ? "" : s->status});
   Cache(s);
   f = Found::kYes;
   return s;
@@ -616,6 +622,10 @@ std::optional<ResultStore::Entry> ResultStore::ReadEntry(const fs::path& folder,
     e.answer_bytes = m.value("answer_bytes", std::uint64_t{0});
     e.answer_gzip_bytes = m.value("answer_gzip_bytes", std::uint64_t{0});
     e.owner = m.value("owner", std::string());
+    if (!m.value("ok", true)) {
+      e.failed_step = m.value("failed_step", 0);
+      e.reason = m.value("status", std::string("failed"));
+    }
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -677,12 +687,19 @@ bool ResultStore::Delete(const std::string& id) {
 std::vector<ResultStore::Listed> ResultStore::List() {
   std::map<std::string, Listed> all;
   for (const JobInfo& j : jobs_->List())
-    all[j.id] = Listed{j.id, j.robot, j.status, j.created, j.expires, j.created_ns, j.steps, j.progress};
+    all[j.id] = Listed{j.id, j.robot, j.status, j.reason, j.created, j.expires, j.created_ns, j.steps, j.progress};
   const std::int64_t now = Now();
   {
     std::lock_guard lock(mutex_);
     for (const auto& [id, e] : index_)
-      if (!Expired(e.expires, now)) all[id] = Listed{id, e.robot, "done", e.created, e.expires, e.created_ns, e.steps, 1.0};
+      if (!Expired(e.expires, now)) {
+        // A run that stopped early is "failed" at the step it reached (progress = its share).
+        if (e.failed_step >= 0)
+          all[id] = Listed{id, e.robot, "failed", e.reason, e.created, e.expires, e.created_ns, e.steps,
+                           e.steps > 0 ? static_cast<double>(e.failed_step) / e.steps : 0.0};
+        else
+          all[id] = Listed{id, e.robot, "done", "", e.created, e.expires, e.created_ns, e.steps, 1.0};
+      }
   }
   std::vector<Listed> out;
   for (auto& [id, l] : all) out.push_back(std::move(l));

@@ -77,6 +77,8 @@ struct StoredSimulation {
   std::string status = "done";          // how the run ended (core SimulationStatusName)
   int failed_step = -1;
   std::string message;
+  std::string failed_quantity, advice;  // diverged: what blew up, what would help (core SimulationResult)
+  int events_total = 0;                 // limit events before any merging or cap (listed or not)
   std::vector<SimWarning> warnings;
   std::vector<SimEvent> events;
   EnergyBalance energy_balance;
@@ -194,9 +196,10 @@ class ResultStore {
   // Deletes a result (and its frames); false if there was none.
   bool Delete(const std::string& id);
 
-  // One line of GET /simulations: a stored result (status "done") or a job.
+  // One line of GET /simulations: a stored result (status "done", or "failed" with its reason
+  // when the run stopped early) or a job.
   struct Listed {
-    std::string id, robot, status;
+    std::string id, robot, status, reason;
     std::int64_t created = 0, expires = 0, created_ns = 0;
     int steps = 0;
     double progress = 0;
@@ -226,6 +229,10 @@ class ResultStore {
     std::int64_t created = 0, created_ns = 0;
     std::uint64_t answer_bytes = 0, answer_gzip_bytes = 0;
     std::string owner;
+    // a run that stopped early (ok false): the step and the reason (core SimulationStatusName),
+    // so the listing reads "failed"; failed_step -1: it ran to the end
+    int failed_step = -1;
+    std::string reason;
   };
   struct Seen;
   std::uint64_t OwnerBytesLocked(const std::string& owner) const;              // under mutex_

@@ -136,6 +136,9 @@ TEST_F(Simulation, NonFiniteStopsAndReportsTheStep) {
   b["torques"] = {{"constant", {1e308, -1e308}}};
   const json r = Post("/simulate", b);
   EXPECT_FALSE(r["ok"].get<bool>());
+  EXPECT_EQ(r["status"], "failed");
+  EXPECT_EQ(r["reason"], "diverged");
+  EXPECT_NE(r.value("advice", std::string()).find("smaller dt"), std::string::npos) << r.dump().substr(0, 600);
   ASSERT_FALSE(r["warnings"].empty());
   EXPECT_EQ(r["warnings"].back()["kind"], "diverged") << r["warnings"].dump();
   EXPECT_NE(r["message"].get<std::string>().find("diverged"), std::string::npos) << r["message"];

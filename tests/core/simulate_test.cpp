@@ -280,6 +280,49 @@ TEST(Simulate, SingularMassMatrixIsReportedNotOk) {
   EXPECT_EQ(r.q.rows(), 0);
 }
 
+// The singular test is scale-aware: an arm link (I1 about its axis) carrying a light body
+// (m = 15 g) that slides tangentially 1e5 m out has M = [[I1 + m r^2, m r], [m r, m]], whose
+// pivots about the arm's axis are m and I1 (closed form: the Schur complement of m is exactly
+// I1). Against the largest entry of M (1.5e8) the slider's pivot m I1 / (m r^2 + I1) ~ 1e-12 is
+// "singular"; against its own subtree it is regular. A massless leaf stays singular.
+TEST(Simulate, SingularTestIsScaleAware) {
+  const double m = 0.015, I1 = 0.01, r = 1e5;
+  ModelBuilder b("far_slider");
+  JointSpec j1;
+  j1.name = "arm";
+  j1.A = JointSpec::RevoluteAxis(Vector3d::UnitZ());
+  b.AddBody(j1, SpatialInertia(1.0, Vector3d::Zero(), Matrix3d::Identity() * I1), "arm");  // its mass on the axis
+  JointSpec j2;
+  j2.name = "slider";
+  j2.parent = 0;
+  j2.type = JointType::kPrismatic;
+  j2.A = JointSpec::PrismaticAxis(Vector3d::UnitY());
+  j2.origin = SE3(Matrix3d::Identity(), Vector3d(r, 0, 0));
+  b.AddBody(j2, SpatialInertia(m, Vector3d::Zero(), Matrix3d::Zero()), "finger");
+  const Model model = b.Build();
+  Data data(model);
+  const MatrixXd M = MassMatrix(model, data, Eigen::Vector2d(0, 0));
+  ASSERT_NEAR(M(0, 0), I1 + m * r * r, 1e-6 * M(0, 0));
+  ASSERT_NEAR(std::abs(M(0, 1)), m * r, 1e-9 * m * r);
+  ASSERT_NEAR(M(1, 1), m, 1e-12);
+  // What a pivot relative to the largest one says: "singular".
+  Eigen::LDLT<MatrixXd> ldlt(M);
+  EXPECT_LT(ldlt.vectorD().minCoeff(), 1e-12 * ldlt.vectorD().cwiseAbs().maxCoeff());
+  EXPECT_TRUE(MassMatrixRegular(M));
+  // The massless leaf of SingularMassMatrixIsReportedNotOk: zero inertia about its axis.
+  MatrixXd ghost(2, 2);
+  ghost << 1.0, 0.0, 0.0, 0.0;
+  EXPECT_FALSE(MassMatrixRegular(ghost));
+  // A pivot of 1e-13 of its own subtree's inertia is singular, whatever the scale.
+  for (double scale : {1e-6, 1.0, 1e6}) {
+    MatrixXd near(2, 2);
+    near << 1.0, 1.0, 1.0, 1.0 + 1e-13;
+    EXPECT_FALSE(MassMatrixRegular(scale * near)) << scale;
+    near(1, 1) = 1.0 + 1e-9;
+    EXPECT_TRUE(MassMatrixRegular(scale * near)) << scale;
+  }
+}
+
 TEST(Simulate, RejectsBadArguments) {
   const Model model = test::BookChain();
   Data data(model);
@@ -474,7 +517,10 @@ TEST(Simulate, BlowUpIsReportedAsDivergence) {
   EXPECT_GT(r.failed_step, 0);
   EXPECT_NE(r.message.find("diverged at step " + std::to_string(r.failed_step)), std::string::npos) << r.message;
   EXPECT_EQ(r.message.find("singular"), std::string::npos) << r.message;
-  EXPECT_NE(r.message.find("rk4"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("rk4"), std::string::npos) << r.message;  // the default integrator is euler
+  EXPECT_NE(r.failed_quantity.find("the fastest joint was"), std::string::npos) << r.failed_quantity;
+  EXPECT_NE(r.advice.find("smaller dt (e.g. 0.05 s)"), std::string::npos) << r.advice;
+  EXPECT_NE(r.message.find(r.advice), std::string::npos) << r.message;
   EXPECT_TRUE(std::isfinite(r.energy_before_failure));
   EXPECT_EQ(r.energy_before_failure, r.energy.back());  // every step is recorded here
 }

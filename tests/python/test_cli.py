@@ -42,3 +42,18 @@ def test_cli_problem_is_reported(server, tmp_path):
     assert "400" in p.stderr and "/q0" in p.stderr
     p = run(server, "upload", "x", str(tmp_path / "missing.urdf"), expect=2)
     assert "missing.urdf" in p.stderr
+
+
+def test_cli_exit_status_of_failed_and_warned_runs(server, tmp_path):
+    # 3: the run stopped early (the Panda at dt 0.1 without stops diverges).
+    req = tmp_path / "diverges.json"
+    req.write_text(json.dumps({"robot": "panda", "q0": [0, -0.3, 0, -2.0, 0, 1.8, 0.8, 0.02, 0.02], "dt": 0.1,
+                               "steps": 30, "joint_limits": "ignore"}))
+    p = run(server, "simulate", str(req), expect=3)
+    assert "failed (diverged)" in p.stdout and '"kind": "diverged"' in p.stderr
+    # 4: to the end, with a warning about the run (explicit Euler at a coarse dt drifts).
+    req = tmp_path / "drifts.json"
+    req.write_text(json.dumps({"robot": "mr_example", "q0": [0.3, -0.2, 0.5], "dt": 0.02, "steps": 100,
+                               "joint_friction": False}))
+    p = run(server, "simulate", str(req), expect=4)
+    assert ", ok" in p.stdout and "energy_drift" in p.stderr

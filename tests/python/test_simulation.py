@@ -102,3 +102,54 @@ def test_fields_selects_arrays(client):
     if part.qd is not None:
         pytest.skip("this server sends every array whatever ?fields= says (issue 12 adds the selection)")
     assert part.tau is None and part.energy is None
+
+
+def _get(server, path):
+    import json
+    import urllib.request
+    with urllib.request.urlopen(server.url + path, timeout=60) as r:
+        return json.loads(r.read())
+
+
+def _post(server, path, body):
+    import json
+    import urllib.request
+    req = urllib.request.Request(server.url + path, data=json.dumps(body).encode(),
+                                 headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=120) as r:
+        return json.loads(r.read())
+
+
+def test_divergence_is_named_and_listed_as_failed(server):
+    # The Panda at dt 0.1 without its stops: the fingers fly off. A divergence, not a "singular"
+    # mass matrix (the finger is light against the arm's inertia about the base, not against its
+    # own subtree's about its axis).
+    s = _post(server, "/simulate", {"robot": "panda", "q0": [0, -0.3, 0, -2.0, 0, 1.8, 0.8, 0.02, 0.02],
+                                    "dt": 0.1, "steps": 30, "joint_limits": "ignore"})
+    assert s["ok"] is False and s["status"] == "failed" and s["reason"] == "diverged", s.get("message")
+    assert 0 < s["failed_step"] < 30
+    assert "singular" not in s["message"]
+    assert "fastest joint" in s["failed_quantity"] and "smaller dt" in s["advice"]
+    assert "joint_limits \"enforce\"" in s["advice"] and "semi_implicit_euler" in s["advice"]  # euler, ignore
+    assert any(w["kind"] == "diverged" for w in s["warnings"])
+    # The listing and ?fields= tell the failure without the arrays.
+    listed = [e for e in _get(server, "/simulations?limit=1000")["simulations"] if e["id"] == s["id"]]
+    assert listed and listed[0]["status"] == "failed" and listed[0]["reason"] == "diverged"
+    assert listed[0]["progress"] == s["failed_step"] / 30
+    f = _get(server, f"/simulations/{s['id']}?fields=t")
+    assert f["ok"] is False and f["reason"] == "diverged" and f["status"] == "failed"
+    assert f["warnings"] == s["warnings"] and f["events_total"] == s["events_total"]
+    assert "events" not in f and "q" not in f and len(f["t"]) == len(s["t"])
+    g = _get(server, f"/simulations/{s['id']}?fields=events")
+    assert g["events"] == s["events"]
+    # The plot and the view page say it failed, where, and list the warnings.
+    import urllib.request
+    for page in ("plot.svg", "view"):
+        with urllib.request.urlopen(f"{server.url}/simulations/{s['id']}/{page}", timeout=60) as r:
+            text = r.read().decode()
+        assert f"failed (diverged) at step {s['failed_step']}" in text, page
+    # A run that went to the end: ok, reason null.
+    ok = _post(server, "/simulate", {"robot": "panda", "q0": [0, -0.3, 0, -2.0, 0, 1.8, 0.8, 0.02, 0.02],
+                                     "dt": 0.001, "steps": 10})
+    assert ok["ok"] is True and ok["reason"] is None and ok["status"] == "done"
+    assert _get(server, f"/simulations/{ok['id']}?fields=q")["reason"] is None

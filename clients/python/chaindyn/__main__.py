@@ -59,7 +59,7 @@ def main(argv=None):
             if args.output:
                 with open(args.output, "w", encoding="utf-8") as f:
                     json.dump(sim.doc, f)
-            status = "ok" if sim.ok else f"failed at step {sim.failed_step}: {sim.message}"
+            status = "ok" if sim.ok else f"failed ({sim.reason}) at step {sim.failed_step}: {sim.message}"
             print(f"simulation {sim.id}: {len(sim.t)} records, t_end {sim.t[-1]:.6g} s, {status}")
             for w in sim.warnings:
                 print(f"warning: {w if isinstance(w, str) else json.dumps(w)}", file=sys.stderr)
@@ -67,6 +67,12 @@ def main(argv=None):
                 paths = sim.save_frames(args.frames)
                 print(f"{len(paths)} frames in {args.frames}")
             print(f"view: {sim.view_url}")
+            # Exit codes (README, "Command line"): 3 the run stopped early (ok false), 4 it went
+            # to the end with warnings about the run (every kind but "robot", the URDF's own).
+            if sim.ok is False:
+                return 3
+            if any(isinstance(w, dict) and w.get("kind") != "robot" for w in sim.warnings):
+                return 4
         elif args.command == "robots":
             for r in client.robots():
                 print(f"{r['name']:24} {r['dof']:3} joints  {r['source']}")

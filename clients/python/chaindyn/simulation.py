@@ -46,6 +46,7 @@ class Simulation:
         self.ok = doc.get("ok")
         self.message = doc.get("message")
         self.failed_step = doc.get("failed_step")
+        self.reason = doc.get("reason")
         self.joints = doc.get("joints", [])
         self.frame_urls = list(doc.get("frames", []))
         base = self._client.url
@@ -64,20 +65,24 @@ class Simulation:
         self.reason = doc.get("reason") or doc.get("message")
         if "progress" in doc:
             self.progress = float(doc["progress"])
-        if self._status == "done":
-            self.progress = 1.0
+        if self._status == "done" or "joints" in doc:  # a result: done, or failed (ok false) with its records
+            self.progress = 1.0 if self._status == "done" else self.progress
             self._load(doc)
         return self._status
 
     def wait(self, timeout=None, poll=0.2):
-        """Polls status() until the job ends; returns self (raises RuntimeError on failure)."""
+        """Polls status() until the job ends; returns self.
+
+        A run that stopped early (status "failed", ok False, reason e.g. "diverged") is returned
+        with its records; a job that failed without a result, or was cancelled, raises RuntimeError.
+        """
         deadline = None if timeout is None else time.monotonic() + timeout
         while self.asynchronous and self._status not in ("done", "failed", "cancelled"):
             if deadline is not None and time.monotonic() > deadline:
                 raise TimeoutError(f"simulation {self.id} still {self._status} after {timeout} s")
             time.sleep(poll)
             self.status()
-        if self._status in ("failed", "cancelled"):
+        if self._status in ("failed", "cancelled") and not (self._status == "failed" and self.ok is False):
             why = f": {self.reason}" if getattr(self, "reason", None) else ""
             raise RuntimeError(f"simulation {self.id} {self._status}{why}")
         return self
