@@ -334,14 +334,24 @@ std::vector<SimWarning> RunWarnings(const SimulateRequest& rq, const SimulationR
   if (!res.ok) w.push_back({SimulationStatusName(res.status), res.message});
   const EnergyBalance& e = res.energy_balance;
   if (e.drift()) {
+    // What would help this run: a smaller dt always; an integrator of higher order than the one
+    // in use (never the one it already uses); inelastic stops when bouncing stops were hit.
+    char dt[64];
+    std::snprintf(dt, sizeof dt, "a smaller dt (e.g. %g s)", rq.options.dt / 10);
+    std::string help = dt;
+    if (rq.integrator == "euler") help += ", integrator \"semi_implicit_euler\" or \"rk4\"";
+    else if (rq.integrator == "semi_implicit_euler") help += ", integrator \"rk4\"";
+    bool hit_stop = false;
+    for (const auto& ev : res.events) hit_stop = hit_stop || ev.kind == LimitEventKind::kPosition;
+    if (hit_stop && rq.joint_limits == "enforce" && rq.options.restitution > 0) help += ", restitution 0 (inelastic stops)";
     char text[400];
     std::snprintf(text, sizeof text,
                   "the energy account is off by %.6g J (E went from %.6g J to %.6g J; applied work %.6g J, "
                   "losses %.6g J), %.3g%% of the %.6g J of energy that moved: the integration is not accurate "
-                  "at dt = %g s with %s; use a smaller dt or integrator \"rk4\"",
+                  "at dt = %g s with %s; try ",
                   e.mismatch, e.start, e.end, e.work_applied - e.work_tip, e.loss_friction + e.loss_impacts,
                   e.scale > 0 ? 100 * std::abs(e.mismatch) / e.scale : 0.0, e.scale, rq.options.dt, rq.integrator.c_str());
-    w.push_back({"energy_drift", text});
+    w.push_back({"energy_drift", text + help});
   }
   if (res.events_dropped > 0)
     w.push_back({"limits_capped", std::to_string(res.events_dropped) + " more limit events are not listed (the first " +

@@ -153,3 +153,22 @@ def test_divergence_is_named_and_listed_as_failed(server):
                                      "dt": 0.001, "steps": 10})
     assert ok["ok"] is True and ok["reason"] is None and ok["status"] == "done"
     assert _get(server, f"/simulations/{ok['id']}?fields=q")["reason"] is None
+
+
+def test_drift_advice_fits_the_run(server):
+    # The advice of energy_drift never names the integrator the run already uses.
+    drifted = 0
+    for integrator in ("euler", "semi_implicit_euler", "rk4"):
+        s = _post(server, "/simulate", {"robot": "mr_example", "q0": [0.3, -0.2, 0.5], "dt": 0.05, "steps": 200,
+                                        "integrator": integrator, "joint_friction": False})
+        drift = [w["detail"] for w in s["warnings"] if w["kind"] == "energy_drift"]
+        if integrator == "euler":
+            assert drift, s["warnings"]  # explicit Euler at 50 ms drifts
+        for d in drift:
+            drifted += 1
+            advice = d.split("; try ", 1)[1]
+            assert "a smaller dt (e.g. 0.005 s)" in advice
+            assert f'"{integrator}"' not in advice, advice
+            if integrator == "rk4":
+                assert "integrator" not in advice, advice
+    assert drifted >= 1
