@@ -305,7 +305,8 @@ TEST(Robots, AConverterCrashOnAVisualMeshIsAWarningAndTheServerLivesOn) {
   const std::filesystem::path known = std::filesystem::path(CHAINDYN_SOURCE_DIR) / "fuzz" / "known" / "fuzz_mesh_dae";
   const std::vector<std::string> files{"self_instance_node_stack_overflow.dae", "huge_float_array_count_oom.dae"};
   const auto named = [](const std::string& body, const std::string& uri) {
-    for (const auto& w : json::parse(body)["warnings"])
+    const json d = json::parse(body);
+    for (const auto& w : d["warnings"])
       if (w["kind"] == "mesh_failed" && w["detail"].get<std::string>().find(uri) != std::string::npos) return true;
     return false;
   };
