@@ -138,7 +138,8 @@ int main(int argc, char** argv) {
 
   try {
     Service service(options);
-    for (const auto& problem : service.Start()) std::fprintf(stderr, "chaindyn-server: robot file: %s\n", problem.c_str());
+    for (const auto& problem : service.Start())
+      std::fprintf(stderr, "chaindyn-server: robot file: %s\n", problem.c_str());
     // Leftovers of writes a crash cut short (.tmp-* / .trash-* in robots/, simulations/ and
     // simulations/<id>/frames/): never listed, but they hold disk space. Only those older than
     // an hour go: a younger one may be another replica's write in progress on the shared dir.

@@ -2,9 +2,9 @@
 #include <algorithm>
 
 #include "api/endpoints/families.hpp"
+#include "api/endpoints/openapi.hpp"
 #include "api/endpoints/picture.hpp"
 #include "api/http/http.hpp"
-#include "api/endpoints/openapi.hpp"
 #include "api/wire/query.hpp"
 #include "render/mesh_cache.hpp"
 #include "render/scene.hpp"
@@ -22,11 +22,13 @@ std::string RenderWarnings(const urdf::Robot& robot, const render::RobotMeshes& 
   for (const auto& w : robot.load_warnings) out.push_back({{"link", w.link}, {"kind", w.kind}, {"detail", w.detail}});
   for (const auto& w : meshes.warnings) {
     // A visual mesh the converter refused at upload is already a load warning of that kind.
-    const bool listed = w.failed && std::any_of(robot.load_warnings.begin(), robot.load_warnings.end(), [&](const auto& l) {
-                          return l.kind == "mesh_failed" && l.link == w.link && l.detail.find(w.uri) != std::string::npos;
-                        });
+    const bool listed =
+        w.failed && std::any_of(robot.load_warnings.begin(), robot.load_warnings.end(), [&](const auto& l) {
+          return l.kind == "mesh_failed" && l.link == w.link && l.detail.find(w.uri) != std::string::npos;
+        });
     if (!listed)
-      out.push_back({{"link", w.link}, {"kind", w.failed ? "mesh_failed" : "mesh_conversion"}, {"detail", w.message()}});
+      out.push_back(
+          {{"link", w.link}, {"kind", w.failed ? "mesh_failed" : "mesh_conversion"}, {"detail", w.message()}});
   }
   return out.dump(-1, ' ', true, json::error_handler_t::replace);
 }

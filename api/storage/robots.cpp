@@ -3,11 +3,10 @@
 
 #include <strings.h>
 
-#include <cctype>
-#include <cstring>
-
 #include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -267,9 +266,7 @@ std::vector<std::string> RobotRegistry::LoadBundled() {
       auto entry = Make(name, RobotSource::kBundled, std::move(robot), f);
       std::unique_lock lock(mutex_);
       bundled_[name] = entry;
-    } catch (const std::exception& e) {
-      problems.push_back(f.string() + ": not loaded: " + e.what());
-    }
+    } catch (const std::exception& e) { problems.push_back(f.string() + ": not loaded: " + e.what()); }
   }
   return problems;
 }
@@ -469,8 +466,7 @@ RobotPtr RobotRegistry::Upload(const std::string& name, const std::string& urdf_
   const std::string parts_table = MapUploadedParts(urdf_text, files);
   for (const auto& f : files)
     if (!SafeRelativePath(f.stored) || f.stored == "robot.urdf" || f.stored == kMeshPartsFile ||
-        f.stored == kMeshFailuresFile ||
-        f.stored.rfind(kArchiveFolder, 0) == 0)
+        f.stored == kMeshFailuresFile || f.stored.rfind(kArchiveFolder, 0) == 0)
       throw Invalid("", "file name \"" + f.path + "\" is not a safe relative path (nor a mesh URI the URDF names)");
   // A file that is also a folder of another ("meshes" and "meshes/a.stl", "robot.urdf/x") cannot
   // be written: a 400, not a filesystem error and a 500 (found by fuzz/fuzz_api_request).

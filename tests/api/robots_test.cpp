@@ -113,8 +113,8 @@ TEST(Robots, MultipartUploadWithAMesh) {
   ASSERT_EQ(rd->status, 201) << rd->body;
   const auto failed = [](const json& d) {
     for (const auto& w : d["warnings"])
-      if (w["kind"] == "mesh_failed" && w["detail"].get<std::string>().find("'meshes/tri.dae' cannot be converted") !=
-                                            std::string::npos)
+      if (w["kind"] == "mesh_failed" &&
+          w["detail"].get<std::string>().find("'meshes/tri.dae' cannot be converted") != std::string::npos)
         return true;
     return false;
   };
