@@ -16,9 +16,9 @@
 //   MassMatrixBatch, ForwardDynamicsBatch   the same kBatch states through MassMatrixBatch and
 //                          ForwardDynamicsBatch (core/batch.hpp, the best ISA), per_state as above
 // and DART_<Function>/<robot>: the same on DART 6.12 (bench/dart_peer.hpp), MJ_<Function>/<robot>
-// on MuJoCo 2.2.2 (bench/mujoco_peer.hpp), same models, same states. Every benchmark cycles through kStates random states, so no library can answer from a
-// cache of the previous call (DART skips work when setPositions sees unchanged values).
-// Counter allocs_per_iter: heap allocations per iteration (bench/alloc_counter.hpp).
+// on MuJoCo 2.2.2 (bench/mujoco_peer.hpp), same models, same states. Every benchmark cycles through kStates random
+// states, so no library can answer from a cache of the previous call (DART skips work when setPositions sees unchanged
+// values). Counter allocs_per_iter: heap allocations per iteration (bench/alloc_counter.hpp).
 //
 // Before any benchmark runs, the results are cross-checked (chaindyn vs DART, naive vs fast);
 // a disagreement beyond the tolerance prints what differs and exits with status 1.
@@ -376,8 +376,7 @@ bool CheckGenerated(BenchRobot& r) {
   const int n = r.model.dof();
   Data data(r.model);
   Checker c;
-  std::fprintf(stderr, "chaindyn_bench: %s (%d DOF, %s), %d states\n", r.name.c_str(), n, r.source.c_str(),
-               kStates);
+  std::fprintf(stderr, "chaindyn_bench: %s (%d DOF, %s), %d states\n", r.name.c_str(), n, r.source.c_str(), kStates);
   double e_crba = 0;
   for (int k = 0; k < kStates; ++k) {
     const MatrixXd Mn = MassMatrixNaive(r.model, data, r.q[k]);

@@ -440,9 +440,7 @@ inline void TransposeLanes(Lane* a) {
 }
 
 // Index of M_ji (j <= i) in the packed upper triangle U: i (i + 1) / 2 + j.
-inline std::ptrdiff_t Packed(int j, int i) {
-  return static_cast<std::ptrdiff_t>(i) * (i + 1) / 2 + j;
-}
+inline std::ptrdiff_t Packed(int j, int i) { return static_cast<std::ptrdiff_t>(i) * (i + 1) / 2 + j; }
 
 // CRBA, tip to base:  F_i = Yc_i S_i,  M_ji = M_ij = S_j^T F_i for j = i and its ancestors,
 // Yc_lambda(i) += Yc_i.  Only the upper triangle is kept, packed (U, n (n + 1) / 2 lanes): column

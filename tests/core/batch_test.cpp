@@ -205,9 +205,7 @@ TEST(MassMatrixBatch, LargeChainAndBranchedTreeEqualSingleStateForEveryIsa) {
           EXPECT_EQ((Mb - Mb.transpose()).cwiseAbs().maxCoeff(), 0.0);
           for (int i = 0; i < n; ++i)
             for (int j = 0; j < n; ++j)
-              if (!related[i][j]) {
-                ASSERT_EQ(Mb(i, j), 0.0) << model.name << " (" << i << ", " << j << ")";
-              }
+              if (!related[i][j]) { ASSERT_EQ(Mb(i, j), 0.0) << model.name << " (" << i << ", " << j << ")"; }
         }
         EXPECT_LT(err, 1e-13) << BatchIsaName(isa) << " " << model.name << " n " << n << " count " << count;
       }
