@@ -411,7 +411,9 @@ json TimeOptimalOperation(const Limits&) {
                             {"tau", Rows("m(s) sddot + c(s) sdot^2 + g(s)")},
                             {"switches", Vec("s where the bound that limits the acceleration changes")}},
                            {"duration", "t", "s", "sdot", "sddot", "q", "qd", "qdd", "tau", "switches"}))},
-        {"422", ProblemResponse("infeasible path (the first s and the joint), or a path outside the joint limits")}}}};
+        {"422", ProblemResponse("infeasible path (the first s and the joint), a path outside the joint limits, a pose the "
+                                "inverse kinematics cannot reach, or a robot with mimic joints",
+                                {"infeasible-path", "inverse-kinematics-failed", "unsupported"})}}}};
 }
 
 #define CHAINDYN_JSON_POST "-H 'Content-Type: application/json' -d "
