@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 struct Entry {
   std::string path;
   std::string content;
-  std::string symlink;  // non-empty: a symbolic link to this target
+  std::string symlink = {};  // non-empty: a symbolic link to this target
   bool hardlink = false;
 };
 
