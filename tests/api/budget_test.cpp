@@ -59,7 +59,9 @@ Timed Post(httplib::Client& c, const std::string& path, const nlohmann::json& bo
 
 void ExpectTimeout(const Timed& t, const std::string& what) {
   EXPECT_EQ(t.status, 503) << what << ": " << t.body.dump();
-  if (t.status == 503) EXPECT_EQ(t.body["type"], "urn:chaindyn:problem:timeout") << what;
+  if (t.status == 503) {
+    EXPECT_EQ(t.body["type"], "urn:chaindyn:problem:timeout") << what;
+  }
   EXPECT_LT(t.seconds, kBudget + kSlack) << what << " answered after " << t.seconds << " s";
 }
 
@@ -147,11 +149,16 @@ TEST(ComputeBudget, InverseKinematicsInChunksIsTheOneCallIteration) {
     EXPECT_EQ(t.body["success"], direct.success) << reach;
     EXPECT_EQ(t.body["iterations"], direct.iterations) << reach;
     EXPECT_EQ(t.body["error_v"].get<double>(), direct.error_v) << reach;
-    if (reach > 1) EXPECT_EQ(direct.iterations, 100);
-    if (reach == 1.0) EXPECT_TRUE(direct.success);
+    if (reach > 1) {
+      EXPECT_EQ(direct.iterations, 100);
+    }
+    if (reach == 1.0) {
+      EXPECT_TRUE(direct.success);
+    }
     // q is wrapped into the joint ranges after the iteration; these stay inside them
-    if (reach == 1.0)
+    if (reach == 1.0) {
       for (int k = 0; k < 2; ++k) EXPECT_NEAR(t.body["q"][k].get<double>(), direct.q[k], 1e-12);
+    }
   }
 }
 

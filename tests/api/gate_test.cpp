@@ -83,7 +83,9 @@ double TimedGet(const TestServer& server, const char* path) {
   auto r = probe.Get(path);
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_TRUE(r) << path << ": " << httplib::to_string(r.error());
-  if (r) EXPECT_EQ(r->status, 200) << path;
+  if (r) {
+    EXPECT_EQ(r->status, 200) << path;
+  }
   return took;
 }
 

@@ -53,8 +53,11 @@ TEST(Settings, SettingAValueShowsIt) {
   SetOption(o, "package-path", "/a::/b");
   ASSERT_EQ(o.package_paths.size(), 2u);
   EXPECT_EQ(o.package_paths[1], "/b");
-  for (const Setting& s : SettingsTable())
-    if (std::string(s.flag) == "max-frames") EXPECT_EQ(s.show(o), "123");
+  for (const Setting& s : SettingsTable()) {
+    if (std::string(s.flag) == "max-frames") {
+      EXPECT_EQ(s.show(o), "123");
+    }
+  }
 }
 
 TEST(Settings, DefaultsRoundTripThroughTheirText) {

@@ -33,7 +33,7 @@ bool ParsesAsXml(const std::string& xml, std::string& error) {
 TEST(PlotSvg, TheXmlCheckerRejectsWhatXmlCannotHold) {
   std::string error;
   EXPECT_TRUE(ParsesAsXml("<svg a=\"&lt;&#9;\xc3\xa9\">t&amp;\xf0\x9f\xa4\x96</svg>", error)) << error;
-  for (const std::string bad : {
+  for (const std::string& bad : {
            std::string("<svg>&#1;</svg>"),          // a control character by reference
            std::string("<svg>\x01</svg>"),          // ... and as a raw byte
            std::string("<svg>&#xFFFE;</svg>"),      // a non-character

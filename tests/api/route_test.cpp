@@ -33,7 +33,9 @@ TEST(RouteTable, EveryRouteHasSummaryExampleAndSchemaOnce) {
     for (auto it = op["responses"].begin(); it != op["responses"].end(); ++it)
       success = success || it.key()[0] == '2';
     EXPECT_TRUE(success) << Label(r) << " documents no 2xx answer";
-    if (std::string(r.method) == "POST") EXPECT_TRUE(op.contains("requestBody")) << Label(r);
+    if (std::string(r.method) == "POST") {
+      EXPECT_TRUE(op.contains("requestBody")) << Label(r);
+    }
   }
   std::size_t in_families = 0;
   for (const EndpointFamily& f : Families()) in_families += f.routes().size();
