@@ -537,10 +537,19 @@ RobotPtr RobotRegistry::UploadArchive(const std::string& name, const std::string
       if (std::none_of(meshes.begin(), meshes.end(), [&](const auto& m) { return m.first == rel; }))
         meshes.emplace_back(rel, in_archive);
     }
+    // Collision meshes resolve through the same table (their hulls are made when a contact
+    // simulation first needs them), but are not drawn, so they are not converted here.
+    for (const auto& c : robot.collisions) {
+      if (c.mesh_path.empty() || table.count(c.mesh_uri)) continue;
+      const fs::path rel = c.mesh_path.lexically_relative(base);
+      if (rel.empty() || *rel.begin() == "..") continue;
+      if (c.mesh_uri.find_first_of("\t\n\r") != std::string::npos) continue;
+      table[c.mesh_uri] = rel.generic_string();
+    }
     std::string text;
     for (const auto& [uri, rel] : table) text += uri + '\t' + rel + '\n';
     WriteFileSynced(tmp / kMeshPartsFile, text);
-    ConvertUploadedMeshes(tmp, uploads_dir() / name, meshes, StoredPaths(text));  // all are visual meshes
+    ConvertUploadedMeshes(tmp, uploads_dir() / name, meshes, StoredPaths(text));  // the visual meshes
   });
 }
 

@@ -165,8 +165,9 @@ TEST_F(NoAllocation, SimulateStepsDoNotAllocate) {
     };
     const long short_run = count(10), long_run = count(2000);
     EXPECT_EQ(short_run, long_run) << IntegratorName(integ);
-    // the result's vectors and matrices and the run's workspace (stage vectors, stop buffers)
-    EXPECT_LE(long_run, 40) << IntegratorName(integ);
+    // the result's vectors and matrices (records, per-record contact counts) and the run's
+    // workspace (stage vectors, stop buffers): a fixed number, whatever the steps
+    EXPECT_LE(long_run, 44) << IntegratorName(integ);
   }
 }
 
