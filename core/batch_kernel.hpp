@@ -419,12 +419,24 @@ inline void LoadGroupQ(const IdBatch& b, int s0, BodyLanes* body) {
 // row x (x / b even) takes its first b of each 2b from itself and the next b from row x + b.
 inline void TransposeLanes(Lane* a) {
   typedef long long Index __attribute__((vector_size(W * sizeof(long long))));
-  auto stage = [a](int b, Index lo, Index hi) {
+  // Lane e of the result: lane m[e] of (X, Y) read as one 2W vector. GCC's __builtin_shuffle
+  // takes the mask as a vector; clang (the fuzz build) has no such builtin, so it selects lane
+  // by lane, which only the fuzz build's speed sees.
+  auto shuffle = [](const Lane& X, const Lane& Y, const Index& m) {
+#if defined(__clang__)
+    Lane out;
+    for (int e = 0; e < W; ++e) out[e] = m[e] < W ? X[m[e]] : Y[m[e] - W];
+    return out;
+#else
+    return __builtin_shuffle(X, Y, m);
+#endif
+  };
+  auto stage = [a, shuffle](int b, Index lo, Index hi) {
     for (int x = 0; x < W; ++x)
       if ((x / b) % 2 == 0) {
         const Lane X = a[x], Y = a[x + b];
-        a[x] = __builtin_shuffle(X, Y, lo);
-        a[x + b] = __builtin_shuffle(X, Y, hi);
+        a[x] = shuffle(X, Y, lo);
+        a[x + b] = shuffle(X, Y, hi);
       }
   };
 #if CHAINDYN_BATCH_LANES == 8
