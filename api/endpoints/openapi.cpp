@@ -143,6 +143,9 @@ json Operation(const Route& r, const Limits& l) {
   }
   if (path.find('{') != std::string::npos || body) add(404, "unknown robot, simulation or frame", {"not-found"});
   add(414, "the request line is too long", {"http-414"});
+  add(416, "a Range header that cannot be served: ranges are honoured only on a stored result and a frame (at most "
+           "4, non-overlapping); a Range the HTTP library cannot parse is answered before the route",
+      {"range-not-satisfiable", "http-416"});
   add(431, "the request headers are too large", {"http-431"});
   add(500, "unexpected error (never a crash)", {"internal"});
   add(503, "the compute deadline (--compute-timeout) passed, or memory ran out", {"timeout", "out-of-memory"});

@@ -121,7 +121,10 @@ def test_upload_allow_missing_meshes(client, tmp_path):
     urdf = tmp_path / "gen3.urdf"  # no package.xml around it: the meshes cannot be found
     shutil.copy(GEN3, urdf)
     d = client.upload_robot("gen3_bare", urdf, allow_missing=True)
-    assert d["dof"] == 7 and len([w for w in d["warnings"] if "not found" in str(w) or "mesh_missing" in str(w)]) == 8
+    missing = [w for w in d["warnings"] if w["kind"] == "mesh_missing"]
+    # each of the 8 links names its mesh twice: as <visual> (not drawn) and <collision> (touches nothing)
+    assert d["dof"] == 7 and len([w for w in missing if "not drawn" in w["detail"]]) == 8
+    assert len([w for w in missing if "touches nothing" in w["detail"]]) == 8
     q = [0, 0.26, 3.14, -2.27, 0, 0.96, 1.57]
     client.upload_robot("gen3_full", GEN3)
     # The meshes are drawn: the picture differs from the same robot without them.
