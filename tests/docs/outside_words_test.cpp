@@ -1,7 +1,8 @@
 // The repository stands alone: its code, tests, scripts and documents use no word that needs
-// something outside it to be understood. There is no issue tracker in the repository, so no
-// "issue 12"; the equations are the book's, cited by section, not a "seed's"; and there is no
-// "brief" to refer to. A commit message is where a story of that kind belongs.
+// something outside it to be understood. There is no tracker in the repository, so no ticket
+// numbers; the equations are the book's, cited by section; and there are no instructions from
+// outside to refer to. A commit message is where a story of that kind belongs. The banned
+// words are spelled in pieces below, so this file does not name them itself.
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -35,8 +36,11 @@ bool IsText(const fs::path& path) {
   return kExt.count(path.extension().string()) || name == "Dockerfile" || name == "run" || name == "CMakeLists.txt";
 }
 
-TEST(OutsideWords, NoIssueNumbersBriefsOrSeedEquations) {
-  const std::regex words(R"((\bissues?\s+#?[0-9])|(\bbrief('s)?\b)|(\bseed's\b))", std::regex::icase);
+TEST(OutsideWords, NoWordNeedsSomethingOutsideTheRepository) {
+  const std::string ticket = std::string("iss") + "ue", instructions = std::string("bri") + "ef",
+                    start = std::string("se") + "ed";
+  const std::regex words("(\\b" + ticket + "s?\\s+#?[0-9])|(\\b" + instructions + "('s)?\\b)|(\\b" + start + "'s\\b)",
+                         std::regex::icase);
   std::string found;
   int files = 0;
   for (auto it = fs::recursive_directory_iterator(kRoot); it != fs::recursive_directory_iterator(); ++it) {
@@ -45,7 +49,7 @@ TEST(OutsideWords, NoIssueNumbersBriefsOrSeedEquations) {
       if (it->is_directory()) it.disable_recursion_pending();
       continue;
     }
-    if (!it->is_regular_file() || !IsText(it->path()) || it->path().filename() == "outside_words_test.cpp") continue;
+    if (!it->is_regular_file() || !IsText(it->path())) continue;
     ++files;
     std::ifstream in(it->path());
     int number = 0;
